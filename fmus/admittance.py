@@ -1,0 +1,97 @@
+"""The admittance controller, eqs. (15), (16) and (25)-(28)."""
+
+from typing import Any
+
+import numpy as np
+
+from fmus import model
+from fmus.slave import QuadcosimSlave
+
+
+class Admittance(QuadcosimSlave):
+    """Mass-spring-damper admittance that bends the desired trajectory under a push.
+
+    M (Ẍ_d − Ẍ_r) + D (Ẋ_d − Ẋ_r) + K (X_d − X_r) = −F̃ (eq. 15, sign per
+    ``parameters.md``: the reference yields towards the push), where F̃ is the
+    estimated force after the switch of Section V-C.  The reference starts on
+    the desired trajectory: X_r(t0) = X_d(t0), Ẋ_r(t0) = Ẋ_d(t0).
+    """
+
+    description = "Admittance controller, eqs. (15), (16) and (25)-(28) of the report"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        for axis in "xyz":
+            self.parameter(f"M{axis}", 2.0, "kg", f"Apparent inertia along {axis}", "> 0")
+        for axis in "xyz":
+            self.parameter(f"D{axis}", 0.9, "N.s/m", f"Desired damping along {axis}", ">= 0")
+        for axis in "xyz":
+            self.parameter(f"K{axis}", 0.9, "N/m", f"Desired stiffness along {axis} (0: no return)", ">= 0")
+        self.parameter("threshold", 0.3, "N", "Force threshold of the switch", ">= 0", tunable=True)
+        self.integer_parameter("switch_mode", model.SWITCH_POSITIVE,
+                               "Switch rule: 0 per axis F_i > threshold (authors' code); "
+                               "1 per axis |F_i| > threshold; 2 norm above threshold for longer "
+                               "than dwell (ECC 2013), same rule to switch off",
+                               choices=model.SWITCH_MODES)
+        self.parameter("dwell", 0.3, "s", "Dwell time of switch rule 2", ">= 0", tunable=True)
+        self.boolean_parameter("bypass", False, "Pass the desired trajectory straight through (Figs. 3, 4)")
+
+        self.inputs("u_ad", model.DESIRED_NAMES + model.FORCE_NAMES, model.TRAJECTORY_UNITS + ("N",) * 3,
+                    tuple(f"Desired trajectory {n[:-1]}" for n in model.DESIRED_NAMES)
+                    + tuple(f"Estimated external force {n}" for n in model.FORCE_NAMES))
+
+        self.xi_ad = np.zeros(6)
+        for i, (name, unit) in enumerate(zip(model.REFERENCE_NAMES, model.TRAJECTORY_UNITS)):
+            axis = i % 3
+            desired = model.DESIRED_NAMES[i]
+            if i < 6:
+                # State-like, but equal to its input under bypass; at t0 it starts on X_d.
+                depends = (desired,)
+            else:
+                depends = tuple(model.DESIRED_NAMES[axis::3]) + (model.FORCE_NAMES[axis],)
+            self.output(name, unit, f"Modified reference {name[:-1]}", lambda i=i: self.reference()[i],
+                        depends=depends, initial_depends=self._parameters_of(axis, "bypass"))
+        for axis, name in enumerate(model.FORCE_NAMES):
+            self.output(f"{name}_applied", "N", f"Force {name} after the switch, seen by the admittance",
+                        lambda axis=axis: self.applied_force()[axis], depends=(name,),
+                        initial_depends=("threshold", "switch_mode", "bypass"))
+        self.default_run(stop_time=20.0)
+
+    @staticmethod
+    def _parameters_of(axis: int, *others: str) -> tuple[str, ...]:
+        """The parameters an initial output along ``axis`` depends on."""
+        name = "xyz"[axis]
+        return (f"M{name}", f"D{name}", f"K{name}", "threshold", "switch_mode", *others)
+
+    def start(self) -> None:
+        system = model.admittance_system(self.diagonal("M"), self.diagonal("D"), self.diagonal("K"))
+        self._meta.system = system
+        self._meta.zoh = model.ZohCache(system.A, system.B)
+        self.xi_ad = self.u_ad[0:6].copy()
+        self.switch = model.DwellSwitch()
+
+    def diagonal(self, prefix: str) -> np.ndarray:
+        return np.array([getattr(self, prefix + axis) for axis in "xyz"])
+
+    def applied_force(self) -> np.ndarray:
+        if self.bypass:
+            return np.zeros(3)
+        return model.switch_force(self.u_ad[9:12], self.threshold, self.switch_mode, self.switch.on)
+
+    def switched_input(self) -> np.ndarray:
+        return np.concatenate([self.u_ad[0:9], self.applied_force()])
+
+    def reference(self) -> np.ndarray:
+        """(X_r, v_r, a_r); a_r is fed through from the current inputs."""
+        if self.bypass:
+            return self.u_ad[0:9].copy()
+        system = self._meta.system
+        return system.C @ self.xi_ad + system.D @ self.switched_input()
+
+    def advance(self, t: float, h: float) -> None:
+        if self.bypass:
+            return
+        Phi, Gamma = self._meta.zoh(h)
+        self.xi_ad = Phi @ self.xi_ad + Gamma @ self.switched_input()
+        if self.switch_mode == model.SWITCH_DWELL:
+            self.switch.advance(self.u_ad[9:12], self.threshold, self.dwell, h)

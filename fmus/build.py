@@ -1,0 +1,57 @@
+"""Build the six FMUs from the sources in this folder with pythonfmu."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+
+from pythonfmu import FmuBuilder
+
+from fmus import COMPONENTS, shim
+
+HERE = Path(__file__).resolve().parent
+#: Modules every FMU carries in its resources, as the package ``fmus``.
+SUPPORT_MODULES = ("__init__.py", "model.py", "slave.py")
+
+
+def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BINARY) -> dict[str, Path]:
+    """Build every component of `COMPONENTS` into ``out/<name>.fmu``.
+
+    Returns the path of each FMU by instance name.  Each FMU holds its source
+    module and the shared modules `SUPPORT_MODULES` under ``resources/``, and
+    for linux64 the status shim as its binary, with pythonfmu's library beside it.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    built = {}
+    with tempfile.TemporaryDirectory(prefix="quadcosim_") as staging:
+        support = Path(staging) / "fmus"
+        support.mkdir()
+        for name in SUPPORT_MODULES:
+            shutil.copy2(HERE / name, support / name)
+        for name, module in COMPONENTS.items():
+            fmu = Path(FmuBuilder.build_FMU(
+                HERE / f"{module}.py", dest=out / f"{name}.fmu", project_files=[support],
+                canGetAndSetFMUstate=True, canSerializeFMUstate=True))
+            _install_shim(fmu, shim_binary)
+            built[name] = fmu
+    return built
+
+
+def _install_shim(fmu: Path, shim_binary: Path) -> None:
+    """Make the shim the linux64 binary; pythonfmu's library moves beside it.
+
+    Only linux64 is shimmed, so the other platforms' binaries are left out.
+    """
+    with zipfile.ZipFile(fmu) as archive:
+        entries = {info.filename: archive.read(info) for info in archive.infolist()}
+    binaries = [n for n in entries if n.startswith("binaries/")]
+    binary = next(n for n in binaries if n.startswith("binaries/linux64/"))
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in entries.items():
+            if name not in binaries:
+                archive.writestr(name, data)
+        archive.writestr(f"binaries/linux64/{shim.INNER_NAME}", entries[binary])
+        archive.write(shim_binary, binary)

@@ -1,0 +1,65 @@
+"""The Kalman filter with the force-augmented state, eqs. (17) and (19)-(23)."""
+
+from typing import Any
+
+import numpy as np
+
+from fmus import model
+from fmus.slave import QuadcosimSlave
+
+
+class Estimator(QuadcosimSlave):
+    """Steady-state Kalman filter estimating ξ and the external force F.
+
+    d ξ̂k/dt = (Ak − L Ck) ξ̂k + Bk u + L y (eq. 23), integrated exactly for
+    (u, y) held over each step.  L is the steady-state continuous-time gain,
+    ``lqe(Ak, I, Ck, W, V)``, computed at initialisation from this FMU's own
+    model parameters, which may differ from the plant's.
+    """
+
+    description = "Kalman filter with force-augmented state, eqs. (17) and (19)-(23) of the report"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.parameter("m", 2.0, "kg", "Vehicle mass m of the filter's model", "> 0")
+        for axis, inertia in zip("xyz", (0.5, 0.5, 0.9)):
+            self.parameter(f"I{axis}", inertia, "kg.m2",
+                           f"Moment of inertia about the body {axis} axis, filter's model", "> 0")
+        self.parameter("T1", 0.001, "s", "Torque lag T1 of the filter's model, eq. (5)", "> 0")
+        self.parameter("T2", 0.001, "s", "Rate-loop time constant T2 of the filter's model, eq. (4)", "> 0")
+        self.parameter("g", 9.81, "m/s2", "Gravitational acceleration g of the filter's model", "> 0")
+        self.parameter("W_state", 1000.0, "1", "Process noise covariance on each of the 15 vehicle states", "> 0")
+        self.parameter("W_force", 1000.0, "1", "Process noise covariance on each force state, eq. (17)", "> 0")
+        self.parameter("V_position", 10.0, "1", "Measurement noise covariance on each position channel", "> 0")
+        self.parameter("V_attitude", 10.0, "1", "Measurement noise covariance on each attitude channel", "> 0")
+
+        self.inputs("uy", model.INPUT_NAMES + model.MEASUREMENT_NAMES,
+                    model.INPUT_UNITS + model.MEASUREMENT_UNITS,
+                    ("Commanded thrust deviation T", "Commanded roll rate", "Commanded pitch rate",
+                     "Commanded yaw rate")
+                    + tuple(f"Measured {n[5:]}" for n in model.MEASUREMENT_NAMES))
+
+        self.xi_hat = np.zeros(model.N_AUGMENTED)
+        for i, (name, unit) in enumerate(zip(model.STATE_NAMES, model.STATE_UNITS)):
+            self.output(name, unit, f"Estimate of the state {name}", lambda i=i: self.xi_hat[i])
+        for i, name in enumerate(model.FORCE_NAMES):
+            self.output(name, "N", f"Estimate of the external force {name}",
+                        lambda i=i: self.xi_hat[model.N_STATES + i])
+        self.default_run(stop_time=20.0)
+
+    def covariances(self) -> tuple[np.ndarray, np.ndarray]:
+        """W (18×18) and V (6×6) from the covariance parameters."""
+        W = np.diag([self.W_state] * model.N_STATES + [self.W_force] * 3)
+        V = np.diag([self.V_position] * 3 + [self.V_attitude] * 3)
+        return W, V
+
+    def start(self) -> None:
+        augmented = model.augmented_model(self.m, self.Ix, self.Iy, self.Iz, self.T1, self.T2, self.g)
+        self._meta.L = model.kalman_gain(augmented.A, augmented.C, *self.covariances())
+        system = model.estimator_system(augmented, self._meta.L)
+        self._meta.zoh = model.ZohCache(system.A, system.B)
+        self.xi_hat = np.zeros(model.N_AUGMENTED)
+
+    def advance(self, t: float, h: float) -> None:
+        Phi, Gamma = self._meta.zoh(h)
+        self.xi_hat = Phi @ self.xi_hat + Gamma @ self.uy

@@ -1,0 +1,395 @@
+"""The mathematics of the study, in one place.
+
+Every matrix, gain and formula of ``report.md`` that the FMUs, the monolithic
+reference simulation and the tests need is built here, from plain parameters,
+as plain numpy arrays (the python-control convention).  Only numpy and scipy
+are imported, so this module can travel inside a pythonfmu FMU.
+
+Conventions fixed here
+----------------------
+* State order (Section II): ξ = (x, y, z, ẋ, ẏ, ż, φ, θ, ψ, p, q, r, τφ, τθ, τψ).
+* Control input (Section II): u = (T, ṗ_cmd... ) = (T, p_cmd, q_cmd, r_cmd) where
+  T = T̃ − mg is the thrust deviation from hover and acts with a minus sign on z̈,
+  eq. (7): m z̈ = −T.  The z axis therefore points down, as in eq. (1).
+* External force F = (Fx, Fy, Fz) in newtons enters the accelerations as F/m.
+  The report's f = F/m (eq. 17) differs only by this scaling; like the authors'
+  code (``parameters.md``) the filter keeps the force states in newtons.
+* Admittance sign: the reference yields in the direction of the push, i.e.
+  eq. (16) with +M⁻¹F.  The "= −F" of eq. (15) is a sign slip (``parameters.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+
+STATE_NAMES = (
+    "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi",
+    "p", "q", "r", "tau_phi", "tau_theta", "tau_psi",
+)
+STATE_UNITS = ("m",) * 3 + ("m/s",) * 3 + ("rad",) * 3 + ("rad/s",) * 3 + ("N.m",) * 3
+INPUT_NAMES = ("T", "p_cmd", "q_cmd", "r_cmd")
+INPUT_UNITS = ("N", "rad/s", "rad/s", "rad/s")
+FORCE_NAMES = ("Fx", "Fy", "Fz")
+MEASUREMENT_NAMES = tuple(f"meas_{n}" for n in ("x", "y", "z", "phi", "theta", "psi"))
+MEASUREMENT_UNITS = ("m",) * 3 + ("rad",) * 3
+DESIRED_NAMES = ("xd", "yd", "zd", "vxd", "vyd", "vzd", "axd", "ayd", "azd")
+REFERENCE_NAMES = ("xr", "yr", "zr", "vxr", "vyr", "vzr", "axr", "ayr", "azr")
+TRAJECTORY_UNITS = ("m",) * 3 + ("m/s",) * 3 + ("m/s2",) * 3
+
+N_STATES = 15
+N_AUGMENTED = 18
+#: Rows of ξ that y = Cξ measures: position and attitude (Section II).
+MEASURED_STATES = (0, 1, 2, 6, 7, 8)
+
+#: Switch modes of the admittance controller (Section V-C, ``parameters.md``).
+SWITCH_POSITIVE = 0  # per axis, F̂i > threshold (the authors' code)
+SWITCH_ABSOLUTE = 1  # per axis, |F̂i| > threshold
+SWITCH_DWELL = 2  # ECC 2013: ‖F̂‖ > threshold for longer than the dwell time
+SWITCH_MODES = (SWITCH_POSITIVE, SWITCH_ABSOLUTE, SWITCH_DWELL)
+
+#: Time instants this close to a push edge count as the edge, so that rounding
+#: of t = t0 + k·h in different programs cannot move the edge by a step.
+EDGE_TOLERANCE = 1e-9
+
+
+class ParameterError(ValueError):
+    """A parameter value outside its admissible set.
+
+    The message names the parameter and its value.
+    """
+
+    def __init__(self, name: str, value: float, rule: str) -> None:
+        super().__init__(f"parameter {name} = {value!r} is refused: {rule}")
+        self.name = name
+        self.value = value
+
+
+def require(name: str, value: float, rule: str) -> None:
+    """Raise `ParameterError` unless ``value`` satisfies ``rule``.
+
+    ``rule`` is one of ``"finite"``, ``"> 0"``, ``">= 0"``.  Every rule
+    implies finiteness.
+    """
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(name, value, "it must be finite")
+    if rule == "> 0" and not value > 0:
+        raise ParameterError(name, value, "it must be > 0")
+    if rule == ">= 0" and not value >= 0:
+        raise ParameterError(name, value, "it must be >= 0")
+
+
+class StateSpace(NamedTuple):
+    """Continuous-time system ẋ = A x + B u, y = C x + D u, as plain arrays."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+
+# --------------------------------------------------------------------------
+# Vehicle, eqs. (1)-(6) and (18)
+# --------------------------------------------------------------------------
+
+def plant_matrices(m: float, Ix: float, Iy: float, Iz: float,
+                   T1: float, T2: float, g: float) -> StateSpace:
+    """Linear near-hover quadrotor, eqs. (1)-(6) and (18).
+
+    Returns the system with inputs ``(T, p_cmd, q_cmd, r_cmd, Fx, Fy, Fz)``
+    and outputs y = (x, y, z, φ, θ, ψ) (measurement noise excluded).
+
+    The matrices follow ``parameters.md``: ẍ = −gθ and ÿ = +gφ (eq. 1 with
+    R ≈ I + S(Θ)), Θ̇ = ω (eq. 2), ω̇ = I⁻¹τ (eq. 3), and the torque lag of
+    eq. (6), τ̇ = I/(T1·T2)(ω_cmd − ω) − τ/T1.  Thrust acts as m z̈ = −T
+    (eq. 7) and the external force as F/m on the accelerations.
+    """
+    inertia = np.array([Ix, Iy, Iz], dtype=float)
+    A = np.zeros((N_STATES, N_STATES))
+    A[0:3, 3:6] = np.eye(3)
+    A[3, 7] = -g
+    A[4, 6] = g
+    A[6:9, 9:12] = np.eye(3)
+    A[9:12, 12:15] = np.diag(1.0 / inertia)
+    A[12:15, 9:12] = -np.diag(inertia) / (T1 * T2)
+    A[12:15, 12:15] = -np.eye(3) / T1
+    B = np.zeros((N_STATES, 7))
+    B[5, 0] = -1.0 / m
+    B[12:15, 1:4] = np.diag(inertia) / (T1 * T2)
+    B[3:6, 4:7] = np.eye(3) / m
+    C = np.zeros((6, N_STATES))
+    C[np.arange(6), MEASURED_STATES] = 1.0
+    return StateSpace(A, B, C, np.zeros((6, 7)))
+
+
+# --------------------------------------------------------------------------
+# Kalman filter with force-augmented state, eqs. (17), (19)-(23)
+# --------------------------------------------------------------------------
+
+def augmented_model(m: float, Ix: float, Iy: float, Iz: float,
+                    T1: float, T2: float, g: float) -> StateSpace:
+    """The filter's model, eqs. (19)-(22): ξk = (ξ, F), Ḟ = w (eq. 17).
+
+    A_k1 of eq. (20) is the force column of the plant, F/m on the
+    accelerations; the force states are in newtons.  Inputs are u (4), outputs
+    y = C_k ξk (6).
+    """
+    plant = plant_matrices(m, Ix, Iy, Iz, T1, T2, g)
+    Ak = np.zeros((N_AUGMENTED, N_AUGMENTED))
+    Ak[:N_STATES, :N_STATES] = plant.A
+    Ak[:N_STATES, N_STATES:] = plant.B[:, 4:7]
+    Bk = np.zeros((N_AUGMENTED, 4))
+    Bk[:N_STATES] = plant.B[:, 0:4]
+    Ck = np.zeros((6, N_AUGMENTED))
+    Ck[:, :N_STATES] = plant.C
+    return StateSpace(Ak, Bk, Ck, np.zeros((6, 4)))
+
+
+def kalman_gain(Ak: np.ndarray, Ck: np.ndarray, W: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """Steady-state continuous-time Kalman gain L of eq. (23).
+
+    Solves the filter Riccati equation Ak P + P Akᵀ − P Ckᵀ V⁻¹ Ck P + W = 0
+    (process noise input G = I) with `scipy.linalg.solve_continuous_are` and
+    returns L = P Ckᵀ V⁻¹.  This is MATLAB's and python-control's
+    ``lqe(Ak, I, Ck, W, V)``.
+    """
+    P = scipy.linalg.solve_continuous_are(Ak.T, Ck.T, W, V)
+    return P @ Ck.T @ np.linalg.inv(V)
+
+
+def estimator_system(model: StateSpace, L: np.ndarray) -> StateSpace:
+    """The filter of eq. (23) as a system with inputs (u, y) and output ξ̂k.
+
+    d ξ̂k/dt = (Ak − L Ck) ξ̂k + Bk u + L y.
+    """
+    A = model.A - L @ model.C
+    B = np.hstack([model.B, L])
+    return StateSpace(A, B, np.eye(N_AUGMENTED), np.zeros((N_AUGMENTED, B.shape[1])))
+
+
+# --------------------------------------------------------------------------
+# Admittance controller, eqs. (15), (16), (25)-(28)
+# --------------------------------------------------------------------------
+
+def admittance_system(M: np.ndarray, D: np.ndarray, K: np.ndarray) -> StateSpace:
+    """Admittance controller, eqs. (15), (16) and (25)-(28).
+
+    State ξ_ad = (X_r, v_r); input u_ad = (X_d, Ẋ_d, Ẍ_d, F); output
+    (X_r, v_r, a_r) with a_r = v̇_r a direct feed-through.  ``M``, ``D``, ``K``
+    are the diagonals (3,) of the apparent inertia, damping and stiffness.
+
+    The dynamics are eq. (15) solved for the reference acceleration, with the
+    sign of ``parameters.md`` (the reference yields in the direction of F):
+
+        Ẍ_r = Ẍ_d + M⁻¹ [ D (Ẋ_d − Ẋ_r) + K (X_d − X_r) + F ].
+
+    With Ẋ_d = Ẍ_d = 0, as the report sets during interaction, this is exactly
+    eq. (16), i.e. A_ad of eq. (26) and B_ad of eq. (27) with +M⁻¹.  Keeping the
+    derivatives lets a moving X_d (the circle of Fig. 8) be followed exactly
+    when no force acts.
+    """
+    Minv = np.diag(1.0 / np.asarray(M, dtype=float))
+    Dm = np.diag(np.asarray(D, dtype=float))
+    Km = np.diag(np.asarray(K, dtype=float))
+    I3, Z3 = np.eye(3), np.zeros((3, 3))
+    A = np.block([[Z3, I3], [-Minv @ Km, -Minv @ Dm]])
+    B = np.block([[Z3, Z3, Z3, Z3], [Minv @ Km, Minv @ Dm, I3, Minv]])
+    C = np.vstack([np.eye(6), A[3:6]])
+    Dfeed = np.vstack([np.zeros((6, 12)), B[3:6]])
+    return StateSpace(A, B, C, Dfeed)
+
+
+def switch_force(F_hat: np.ndarray, threshold: float, mode: int, on: bool) -> np.ndarray:
+    """The force the admittance controller sees, after the switch (Sec. V-C).
+
+    ``SWITCH_POSITIVE``: each component passes where F̂i > threshold, else 0
+    (the authors' code).  ``SWITCH_ABSOLUTE``: where |F̂i| > threshold.
+    ``SWITCH_DWELL``: the whole vector passes while ``on`` (see `DwellSwitch`).
+    """
+    if mode == SWITCH_POSITIVE:
+        return np.where(F_hat > threshold, F_hat, 0.0)
+    if mode == SWITCH_ABSOLUTE:
+        return np.where(np.abs(F_hat) > threshold, F_hat, 0.0)
+    return F_hat.copy() if on else np.zeros(3)
+
+
+class DwellSwitch:
+    """The ECC 2013 switch of reference [1] (``parameters.md``).
+
+    It turns on once ‖F̂‖ > threshold has held for more than ``dwell`` seconds,
+    and off once ‖F̂‖ ≤ threshold has held for more than ``dwell`` seconds.
+    `advance` is called once per communication step with the F̂ held over it.
+    """
+
+    def __init__(self) -> None:
+        self.on = False
+        self.elapsed = 0.0
+
+    def advance(self, F_hat: np.ndarray, threshold: float, dwell: float, h: float) -> None:
+        """Account for F̂ held over a step of length ``h``."""
+        above = float(np.linalg.norm(F_hat)) > threshold
+        if above == self.on:
+            self.elapsed = 0.0
+            return
+        self.elapsed += h
+        if self.elapsed > dwell:
+            self.on, self.elapsed = above, 0.0
+
+
+# --------------------------------------------------------------------------
+# Position and attitude controller, eqs. (9), (10), (13), (14) and (24)
+# --------------------------------------------------------------------------
+
+#: The controller's reference input r = (X_r, v_r, a_r, ψ_r).
+CONTROLLER_REFERENCE_NAMES = REFERENCE_NAMES + ("psir",)
+
+
+def controller_gains(kxp: float, kyp: float, kzp: float, kxd: float, kyd: float,
+                     kzd: float, kphi: float, ktheta: float, kpsi: float,
+                     m: float, g: float, acc_feedforward: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Gain matrices of eq. (24), u = K_ξ ξ̂ + K_r r, with r = (X_r, v_r, a_r, ψ_r).
+
+    The laws, with e_x = x_r − x etc.:
+
+    * eq. (9):  T = −m [kzp e_z + kzd e_ż + f z̈_r]
+    * eq. (10): r_cmd = kψ (ψ_r − ψ)
+    * eq. (13): θ_r = −(1/g)[kxp e_x + kxd e_ẋ + f ẍ_r]
+    * eq. (14): q_cmd = kθ (θ_r − θ) + f θ̇_r
+    * roll (``parameters.md``): φ_r = +(1/g)[kyp e_y + kyd e_ẏ + f ÿ_r] and
+      p_cmd = kφ (φ_r − φ) + f φ̇_r, because ÿ = +gφ.
+
+    f = 1 with ``acc_feedforward`` (the equations as printed), 0 without (the
+    authors' code, which reproduces the figures).  With feed-forward, θ̇_r and
+    φ̇_r are differentiated along the model (ẍ = −gθ, ÿ = +gφ, eq. 11) with
+    zero reference jerk; ψ̇_r, absent from the inputs, is taken as zero (the
+    φ̇_r printed in eq. 10 is read as ψ̇_r).
+    """
+    f = 1.0 if acc_feedforward else 0.0
+    K_xi = np.zeros((4, N_STATES))
+    K_r = np.zeros((4, len(CONTROLLER_REFERENCE_NAMES)))
+    x, y, z, vx, vy, vz, phi, theta, psi = range(9)
+    xr, yr, zr, vxr, vyr, vzr, axr, ayr, azr, psir = range(10)
+    # eq. (9)
+    K_xi[0, z], K_xi[0, vz] = m * kzp, m * kzd
+    K_r[0, zr], K_r[0, vzr], K_r[0, azr] = -m * kzp, -m * kzd, -m * f
+    # eq. (10)
+    K_xi[3, psi], K_r[3, psir] = -kpsi, kpsi
+    # eqs. (13), (14): q_cmd = kθ θ_r − kθ θ + f θ̇_r
+    K_xi[2, x], K_xi[2, vx] = ktheta * kxp / g, ktheta * kxd / g
+    K_r[2, xr], K_r[2, vxr], K_r[2, axr] = -ktheta * kxp / g, -ktheta * kxd / g, -ktheta * f / g
+    K_xi[2, theta] = -ktheta
+    # θ̇_r = −(1/g)[kxp (ẋ_r − ẋ) + kxd (ẍ_r + gθ)]
+    K_r[2, vxr] += -f * kxp / g
+    K_xi[2, vx] += f * kxp / g
+    K_r[2, axr] += -f * kxd / g
+    K_xi[2, theta] += -f * kxd
+    # roll channel: p_cmd = kφ φ_r − kφ φ + f φ̇_r
+    K_xi[1, y], K_xi[1, vy] = -kphi * kyp / g, -kphi * kyd / g
+    K_r[1, yr], K_r[1, vyr], K_r[1, ayr] = kphi * kyp / g, kphi * kyd / g, kphi * f / g
+    K_xi[1, phi] = -kphi
+    # φ̇_r = (1/g)[kyp (ẏ_r − ẏ) + kyd (ÿ_r − gφ)]
+    K_r[1, vyr] += f * kyp / g
+    K_xi[1, vy] += -f * kyp / g
+    K_r[1, ayr] += f * kyd / g
+    K_xi[1, phi] += -f * kyd
+    return K_xi, K_r
+
+
+# --------------------------------------------------------------------------
+# Sources: desired trajectory and the human's push (Section V)
+# --------------------------------------------------------------------------
+
+TRAJECTORY_POINT = 0
+TRAJECTORY_CIRCLE = 1
+
+
+def desired_trajectory(t: float, mode: int, point: np.ndarray, centre: np.ndarray,
+                       radius: float, omega: float, climb: float) -> np.ndarray:
+    """X_d, Ẋ_d, Ẍ_d at time t, stacked as (9,).
+
+    ``TRAJECTORY_POINT``: X_d = point.  ``TRAJECTORY_CIRCLE``:
+    X_d = centre + (R cos ωt, R sin ωt, c t); with c ≠ 0 a spiral (Fig. 4).
+    """
+    if mode == TRAJECTORY_POINT:
+        return np.concatenate([point, np.zeros(6)])
+    c, s = math.cos(omega * t), math.sin(omega * t)
+    R, w = radius, omega
+    return np.array([
+        centre[0] + R * c, centre[1] + R * s, centre[2] + climb * t,
+        -R * w * s, R * w * c, climb,
+        -R * w * w * c, -R * w * w * s, 0.0,
+    ])
+
+
+def push(t: float, amplitude: np.ndarray, t_start: float, t_end: float) -> np.ndarray:
+    """The human's push: ``amplitude`` for t_start ≤ t < t_end, else zero.
+
+    Times within `EDGE_TOLERANCE` of an edge count as that edge.
+    """
+    on = t >= t_start - EDGE_TOLERANCE and t < t_end - EDGE_TOLERANCE
+    return np.array(amplitude, dtype=float) if on else np.zeros(3)
+
+
+class MeasurementNoise:
+    """Gaussian measurement noise v of eq. (18), held over each sample period.
+
+    Sample k covers [k·Ts, (k+1)·Ts) from the start time; the samples come
+    from one seeded numpy generator in order, so a run is reproducible for a
+    given seed whatever the communication step.
+    """
+
+    def __init__(self, variance: float, sample_time: float, seed: int, start_time: float) -> None:
+        self.std = math.sqrt(variance)
+        self.sample_time = sample_time
+        self.start_time = start_time
+        self.rng = np.random.default_rng(seed)
+        self.index = 0
+        self.value = self._draw()
+
+    def _draw(self) -> np.ndarray:
+        if self.std == 0.0:
+            return np.zeros(6)
+        return self.std * self.rng.standard_normal(6)
+
+    def at(self, t: float) -> np.ndarray:
+        """The noise sample for time t (t must not decrease between calls)."""
+        k = math.floor((t - self.start_time) / self.sample_time + EDGE_TOLERANCE)
+        while self.index < k:
+            self.index += 1
+            self.value = self._draw()
+        return self.value
+
+
+# --------------------------------------------------------------------------
+# Exact discretisation
+# --------------------------------------------------------------------------
+
+def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation over a step h, with `scipy.linalg.expm`.
+
+    Returns (Φ, Γ) with x(t+h) = Φ x(t) + Γ u for u held over the step:
+    expm([[A, B], [0, 0]] h) = [[Φ, Γ], [0, I]].
+    """
+    n, k = B.shape
+    block = np.zeros((n + k, n + k))
+    block[:n, :n] = A * h
+    block[:n, n:] = B * h
+    E = scipy.linalg.expm(block)
+    return E[:n, :n], E[:n, n:]
+
+
+class ZohCache:
+    """`zoh` of one system, computed once per distinct step size."""
+
+    def __init__(self, A: np.ndarray, B: np.ndarray) -> None:
+        self.A, self.B = A, B
+        self._by_step: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def __call__(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        if h not in self._by_step:
+            self._by_step[h] = zoh(self.A, self.B, h)
+        return self._by_step[h]

@@ -1,0 +1,27 @@
+"""The FMI status shim that is the binary of every pythonfmu FMU (see ``status_shim.c``).
+
+``python -m fmus.shim`` recompiles the committed ``linux64/status_shim.so``
+from the source with the system C compiler.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+
+import fmpy
+
+SOURCE = Path(__file__).resolve().parent / "status_shim.c"
+BINARY = SOURCE.parent / "linux64" / "status_shim.so"
+#: Name under which the FMU carries pythonfmu's own library, beside the shim.
+INNER_NAME = "pythonfmu-export.so"
+
+
+def compile_shim(out: Path = BINARY, compiler: str | None = None) -> Path:
+    """Compile the shim with ``cc`` (or ``$CC``) against fmpy's FMI 2.0 headers."""
+    headers = Path(fmpy.__file__).parent / "c-code"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    subprocess.run([compiler or os.environ.get("CC", "cc"), "-std=c99", "-O2", "-Wall", "-shared",
+                    "-fPIC", f"-I{headers}", str(SOURCE), "-o", str(out), "-ldl"], check=True)
+    return out

@@ -1,0 +1,264 @@
+"""The base class of quadcosim's pythonfmu FMUs.
+
+pythonfmu's `Fmi2Slave` gives the FMI calling sequence.  `QuadcosimSlave` adds
+what a complete, self-describing FMU needs and pythonfmu does not write:
+
+* a unit on every Real, with the `UnitDefinitions` they use;
+* a ModelStructure that declares each output's true dependencies, in
+  `Outputs` and `InitialUnknowns`;
+* validation of every parameter when initialisation ends, and of every input
+  before a step, with a log message naming the variable and its value;
+* a deep copy of the whole instance in `fmi2GetFMUstate` and its restore, so a
+  master can roll a step back and redo it bit for bit.
+
+A subclass declares its variables in ``__init__`` with `parameter`, `inputs`
+and `output`, computes what depends on the parameters in `start`, and
+integrates over one communication step in `advance`.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from collections.abc import Callable, Sequence
+from types import SimpleNamespace
+from typing import Any
+from xml.etree.ElementTree import Element, SubElement
+
+import numpy as np
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status, Fmi2Variability
+
+from fmus.model import ParameterError, require
+
+#: The units a quadcosim FMU may use (FMI 2.0 `BaseUnit` exponents).
+UNITS = {
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "kg": {"kg": 1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "s": {"s": 1},
+    "1": {},
+    "N.s/m": {"kg": 1, "s": -1},
+    "N/m": {"kg": 1, "s": -2},
+    "1/s": {"s": -1},
+    "1/s2": {"s": -2},
+}
+
+
+class QuadcosimSlave(Fmi2Slave):
+    """Base of the six FMUs; see the module docstring."""
+
+    author = "quadcosim developers"
+    license = "MIT"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        # Everything under _meta is fixed by the declarations or derived from
+        # fixed parameters, so it is not part of the FMU state.
+        self._meta = SimpleNamespace(units={}, depends={}, initial_depends={},
+                                     rules={}, choices={}, input_arrays=[])
+        self.time = 0.0
+        self.initialized = False
+        self.stale = True
+
+    # -- declarations -----------------------------------------------------
+    def parameter(self, name: str, start: float, unit: str, description: str,
+                  rule: str = "finite", tunable: bool = False) -> None:
+        """Declare a Real parameter with its admissibility ``rule`` (see `require`)."""
+        setattr(self, name, float(start))
+        self._meta.rules[name] = rule
+        self._register(Real, name, unit, description, Fmi2Causality.parameter,
+                       Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
+                       lambda: getattr(self, name), lambda v: self._set_parameter(name, float(v)))
+
+    def integer_parameter(self, name: str, start: int, description: str,
+                          choices: Sequence[int] | None = None, tunable: bool = False) -> None:
+        """Declare an Integer parameter, optionally restricted to ``choices``."""
+        setattr(self, name, int(start))
+        if choices is not None:
+            self._meta.choices[name] = tuple(choices)
+        self._register(Integer, name, None, description, Fmi2Causality.parameter,
+                       Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
+                       lambda: getattr(self, name), lambda v: self._set_parameter(name, int(v)))
+
+    def boolean_parameter(self, name: str, start: bool, description: str) -> None:
+        """Declare a fixed Boolean parameter."""
+        setattr(self, name, bool(start))
+        self._register(Boolean, name, None, description, Fmi2Causality.parameter,
+                       Fmi2Variability.fixed,
+                       lambda: getattr(self, name), lambda v: self._set_parameter(name, bool(v)))
+
+    def inputs(self, attribute: str, names: Sequence[str], units: Sequence[str],
+               descriptions: Sequence[str]) -> None:
+        """Declare Real inputs stored, in order, in the array ``self.<attribute>``."""
+        setattr(self, attribute, np.zeros(len(names)))
+        self._meta.input_arrays.append((attribute, tuple(names)))
+        for i, (name, unit, text) in enumerate(zip(names, units, descriptions)):
+            self._register(Real, name, unit, text, Fmi2Causality.input, Fmi2Variability.continuous,
+                           lambda i=i: float(getattr(self, attribute)[i]),
+                           lambda v, i=i: self._set_input(attribute, i, v))
+
+    def output(self, name: str, unit: str, description: str, getter: Callable[[], float],
+               depends: Sequence[str] = (), initial_depends: Sequence[str] = ()) -> None:
+        """Declare a Real output.
+
+        ``depends`` lists the inputs it depends on directly (feed-through) during
+        stepping; ``initial_depends`` adds the parameters and inputs its initial
+        value depends on.
+        """
+        self._meta.depends[name] = tuple(depends)
+        self._meta.initial_depends[name] = tuple(dict.fromkeys((*depends, *initial_depends)))
+        self._register(Real, name, unit, description, Fmi2Causality.output,
+                       Fmi2Variability.continuous, lambda: float(self._live(getter)), None)
+
+    def default_run(self, stop_time: float, step_size: float = 1e-3) -> None:
+        """Set the DefaultExperiment of the model description."""
+        self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=stop_time,
+                                                    step_size=step_size)
+
+    def _register(self, kind: type, name: str, unit: str | None, description: str,
+                  causality: Fmi2Causality, variability: Fmi2Variability,
+                  getter: Callable[[], Any], setter: Callable[[Any], None] | None) -> None:
+        if unit is not None:
+            if unit not in UNITS:
+                raise ValueError(f"unit {unit!r} of {name} is not one of {sorted(UNITS)}")
+            self._meta.units[name] = unit
+        self.register_variable(kind(name, causality=causality, variability=variability,
+                                    description=description, getter=getter, setter=setter))
+
+    # -- values -----------------------------------------------------------
+    def _set_parameter(self, name: str, value: Any) -> None:
+        setattr(self, name, value)
+        self.stale = True
+
+    def _set_input(self, attribute: str, index: int, value: float) -> None:
+        getattr(self, attribute)[index] = value
+        if not self.initialized:
+            self.stale = True
+
+    def _live(self, getter: Callable[[], float]) -> float:
+        # Before initialisation ends, outputs follow the parameters and inputs set so far.
+        if not self.initialized and self.stale:
+            try:
+                self._start_checked()
+            except ParameterError as error:
+                self.refuse(f"{self.instance_name}: {error}")
+                return math.nan
+        return getter()
+
+    def _start_checked(self) -> None:
+        self.validate()
+        self.start()
+        self.stale = False
+
+    def validate(self) -> None:
+        """Raise `ParameterError` for the first inadmissible parameter."""
+        for name, rule in self._meta.rules.items():
+            require(name, getattr(self, name), rule)
+        for name, choices in self._meta.choices.items():
+            if getattr(self, name) not in choices:
+                raise ParameterError(name, getattr(self, name), f"it must be one of {choices}")
+
+    def start(self) -> None:
+        """Compute what depends on the parameters, and the initial state."""
+
+    def advance(self, t: float, h: float) -> None:
+        """Integrate over [t, t + h] with the inputs held."""
+
+    def refuse(self, message: str) -> None:
+        """Log ``message`` with status fmi2Error.
+
+        The FMU's binary (``shim/status_shim.c``) then returns fmi2Error from
+        the current FMI call.  No Python exception is raised: pythonfmu would
+        turn it into fmi2Fatal and discard the instance.
+        """
+        self.log(message, Fmi2Status.error)
+
+    # -- FMI calling sequence -----------------------------------------------
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        self.time = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        try:
+            self._start_checked()
+        except ParameterError as error:
+            self.refuse(f"{self.instance_name}: {error}")
+            return
+        self.initialized = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        problem = self._step_problem(current_time, step_size)
+        if problem:
+            self.refuse(f"{self.instance_name}: {problem}")
+            return False
+        self.advance(current_time, step_size)
+        self.time = current_time + step_size
+        return True
+
+    def _step_problem(self, t: float, h: float) -> str | None:
+        if not self.initialized:
+            return "cannot step: initialisation did not complete"
+        if not (math.isfinite(h) and h > 0):
+            return f"communication step size {h!r} is refused: it must be > 0"
+        for attribute, names in self._meta.input_arrays:
+            values = getattr(self, attribute)
+            if not np.all(np.isfinite(values)):
+                i = int(np.flatnonzero(~np.isfinite(values))[0])
+                return f"input {names[i]} = {float(values[i])!r} at t = {t!r} is refused: it must be finite"
+        return None
+
+    # -- deep state save and restore ------------------------------------------
+    _NOT_STATE = frozenset({"vars", "log_queue", "_meta"})
+
+    def _get_fmu_state(self) -> dict[str, Any]:
+        return {key: copy.deepcopy(value) for key, value in self.__dict__.items()
+                if key not in self._NOT_STATE}
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            setattr(self, key, copy.deepcopy(value))
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        return pickle.dumps(state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
+        return pickle.loads(state)
+
+    # -- model description ------------------------------------------------------
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
+        root = super().to_xml(model_options or {})
+        meta = self._meta
+        index = {v.name: i + 1 for i, v in enumerate(self.vars.values())}
+
+        for node in root.find("ModelVariables"):
+            unit = meta.units.get(node.get("name"))
+            if unit is not None:
+                node.find("Real").set("unit", unit)
+
+        units = Element("UnitDefinitions")
+        for name in sorted(set(meta.units.values())):
+            base = SubElement(SubElement(units, "Unit", name=name), "BaseUnit")
+            for si, exponent in UNITS[name].items():
+                base.set(si, str(exponent))
+        root.insert(list(root).index(root.find("CoSimulation")) + 1, units)
+
+        root.remove(root.find("ModelStructure"))
+        structure = SubElement(root, "ModelStructure")
+        for section, table in (("Outputs", meta.depends), ("InitialUnknowns", meta.initial_depends)):
+            element = SubElement(structure, section)
+            for name, depends in table.items():
+                deps = " ".join(str(index[d]) for d in sorted(depends, key=index.get))
+                SubElement(element, "Unknown", index=str(index[name]), dependencies=deps)
+        return root

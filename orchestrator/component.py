@@ -1,0 +1,155 @@
+"""One FMU instance, driven through fmpy with the FMI 2.0 calling sequence.
+
+A thin wrapper around `fmpy.fmi2.FMU2Slave`: variables by name, typed set
+and get, log messages collected and passed on with the instance name, and FMI
+failures turned into `ComponentError`, which names the component, the call,
+the time and the FMI status.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable, Iterable, Mapping
+from ctypes import byref
+from pathlib import Path
+
+import fmpy
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
+
+STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
+
+#: Called with (instance name, FMI status, message) for every log message.
+LogSink = Callable[[str, int, str], None]
+
+
+class ComponentError(RuntimeError):
+    """An FMI call that did not return fmi2OK or fmi2Warning."""
+
+    def __init__(self, component: str, call: str, status: int, time: float | None,
+                 detail: str = "") -> None:
+        at = f" at t = {time:.6g} s" if time is not None else ""
+        label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+        text = f"component {component}: {call}{at} returned {label}"
+        super().__init__(text + (f": {detail}" if detail else ""))
+        self.component, self.call, self.status, self.time = component, call, status, time
+
+
+class Component:
+    """An instantiated co-simulation FMU.
+
+    Parameters
+    ----------
+    fmu : path of the ``.fmu`` file
+    name : instance name
+    log : where log messages go, besides `messages`
+    """
+
+    def __init__(self, fmu: Path | str, name: str, log: LogSink | None = None) -> None:
+        self.name = name
+        self.log = log
+        self.messages: list[tuple[int, str]] = []
+        self.unzip_dir = fmpy.extract(str(fmu))
+        self.description = read_model_description(self.unzip_dir)
+        if self.description.coSimulation is None:
+            raise ValueError(f"component {name}: {fmu} is not a co-simulation FMU")
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(byref(self._callbacks))
+        self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
+                             modelIdentifier=self.description.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.time: float | None = None
+        self._call("fmi2Instantiate", lambda: self.fmu.instantiate(callbacks=self._callbacks,
+                                                                    loggingOn=True))
+
+    def _on_log(self, env: object, instance: bytes, status: int, category: bytes,
+                message: bytes) -> None:
+        text = message.decode("utf-8", "replace")
+        self.messages.append((status, text))
+        if self.log is not None:
+            self.log(self.name, status, text)
+
+    def _call(self, call: str, action: Callable[[], object]) -> object:
+        first = len(self.messages)
+        try:
+            return action()
+        except FMICallException as error:
+            errors = [m for s, m in self.messages[first:] if s >= 3]
+            raise ComponentError(self.name, call, error.status, self.time,
+                                 errors[0] if errors else "") from None
+
+    # -- variables --------------------------------------------------------
+    def variable(self, name: str) -> fmpy.model_description.ScalarVariable:
+        """The variable ``name``; `KeyError` naming the component if it has none."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise KeyError(f"component {self.name} has no variable {name!r}") from None
+
+    def set(self, values: Mapping[str, float | int | bool]) -> None:
+        """Set variables by name, each with its own FMI type."""
+        by_type: dict[str, tuple[list[int], list]] = {}
+        for name, value in values.items():
+            v = self.variable(name)
+            refs, vals = by_type.setdefault(v.type, ([], []))
+            refs.append(v.valueReference)
+            vals.append(value)
+        setters = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
+                   "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}
+        for kind, (refs, vals) in by_type.items():
+            if kind == "Integer":
+                vals = [int(v) for v in vals]
+            elif kind == "Boolean":
+                vals = [bool(v) for v in vals]
+            self._call(f"fmi2Set{kind}", lambda s=setters[kind], r=refs, v=vals: s(r, v))
+
+    def get(self, names: Iterable[str]) -> list[float]:
+        """Get Real variables by name."""
+        refs = [self.variable(n).valueReference for n in names]
+        return self._call("fmi2GetReal", lambda: self.fmu.getReal(refs))
+
+    # -- calling sequence ---------------------------------------------------
+    def setup(self, start_time: float, stop_time: float | None = None,
+              parameters: Mapping[str, float | int | bool] | None = None) -> None:
+        """setupExperiment, parameters, then enterInitializationMode."""
+        self.time = start_time
+        self._call("fmi2SetupExperiment",
+                   lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time))
+        if parameters:
+            self.set(parameters)
+        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+
+    def step(self, t: float, h: float) -> None:
+        self.time = t
+        self._call("fmi2DoStep", lambda: self.fmu.doStep(currentCommunicationPoint=t,
+                                                          communicationStepSize=h))
+
+    def get_state(self) -> object:
+        return self._call("fmi2GetFMUstate", self.fmu.getFMUstate)
+
+    def set_state(self, state: object) -> None:
+        self._call("fmi2SetFMUstate", lambda: self.fmu.setFMUstate(state))
+
+    def close(self) -> None:
+        """terminate (if it still can) and freeInstance, then remove the unpacked files."""
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+    def __enter__(self) -> Component:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

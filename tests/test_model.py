@@ -1,0 +1,86 @@
+"""The model module against the report's equations, written out independently here."""
+
+import numpy as np
+import pytest
+
+from fmus import model
+
+PLANT = dict(m=2.0, Ix=0.5, Iy=0.5, Iz=0.9, T1=0.001, T2=0.001, g=9.81)
+
+
+def plant_derivative_by_equations(xi, u, F, m, Ix, Iy, Iz, T1, T2, g):
+    """Eqs. (1)-(6), (7) and (11) of the report, component by component."""
+    x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, tp, tt, ts = xi
+    T, pc, qc, rc = u
+    inertia = np.array([Ix, Iy, Iz])
+    omega = np.array([p, q, r])
+    tau = np.array([tp, tt, ts])
+    acc = np.array([-g * theta, g * phi, -T / m]) + np.asarray(F) / m  # eqs. (1), (7), (11)
+    tau_dot = inertia / (T1 * T2) * (np.array([pc, qc, rc]) - omega) - tau / T1  # eq. (6)
+    return np.concatenate([[vx, vy, vz], acc, omega, tau / inertia, tau_dot])  # eqs. (2), (3)
+
+
+def test_plant_matrices_are_eqs_1_to_6():
+    rng = np.random.default_rng(1)
+    plant = model.plant_matrices(**PLANT)
+    for _ in range(5):
+        xi, u, F = rng.normal(size=15), rng.normal(size=4), rng.normal(size=3)
+        expected = plant_derivative_by_equations(xi, u, F, **PLANT)
+        np.testing.assert_allclose(plant.A @ xi + plant.B @ np.concatenate([u, F]), expected, rtol=1e-12)
+        np.testing.assert_array_equal(plant.C @ xi, xi[[0, 1, 2, 6, 7, 8]])
+
+
+def test_augmented_model_is_eqs_19_to_22():
+    plant = model.plant_matrices(**PLANT)
+    aug = model.augmented_model(**PLANT)
+    np.testing.assert_array_equal(aug.A[:15, :15], plant.A)
+    np.testing.assert_array_equal(aug.A[15:], 0)  # eq. (17): F' = w
+    np.testing.assert_array_equal(aug.A[3:6, 15:], np.eye(3) / PLANT["m"])  # force in newtons
+    np.testing.assert_array_equal(aug.B[:15], plant.B[:, :4])
+    np.testing.assert_array_equal(aug.B[15:], 0)
+    np.testing.assert_array_equal(aug.C[:, 15:], 0)
+
+
+def test_kalman_gain_equals_control_lqe_and_published_poles():
+    control = pytest.importorskip("control")
+    aug = model.augmented_model(**PLANT)
+    W, V = 1000 * np.eye(18), 10 * np.eye(6)
+    L = model.kalman_gain(aug.A, aug.C, W, V)
+    L_ref, _, poles_ref = control.lqe(aug.A, np.eye(18), aug.C, W, V)
+    np.testing.assert_allclose(L, L_ref, rtol=1e-7, atol=1e-9)
+    poles = np.linalg.eigvals(aug.A - L @ aug.C)
+    assert np.all(poles.real < 0)
+    slow = np.sort(poles.real)[::-1][:5]
+    # parameters.md: slowest poles near -0.37 (double), -0.68, -0.74 and -1.37 1/s.
+    np.testing.assert_allclose(slow, [-0.37, -0.37, -0.68, -0.74, -1.37], atol=0.01)
+
+
+def test_zoh_equals_python_control_sampling():
+    control = pytest.importorskip("control")
+    plant = model.plant_matrices(**PLANT)
+    Phi, Gamma = model.zoh(plant.A, plant.B, 0.01)
+    sampled = control.sample_system(control.ss(plant.A, plant.B, plant.C, plant.D), 0.01, method="zoh")
+    np.testing.assert_allclose(Phi, sampled.A, atol=1e-10)
+    np.testing.assert_allclose(Gamma, sampled.B, atol=1e-10)
+
+
+def test_admittance_is_eq_16_when_desired_derivatives_vanish():
+    M, D, K = np.array([2.0, 1.0, 3.0]), np.array([0.9, 0.5, 0.2]), np.array([0.9, 0.0, 1.5])
+    ad = model.admittance_system(M, D, K)
+    rng = np.random.default_rng(2)
+    Xr, vr, Xd, F = (rng.normal(size=3) for _ in range(4))
+    u_ad = np.concatenate([Xd, np.zeros(6), F])
+    derivative = ad.A @ np.concatenate([Xr, vr]) + ad.B @ u_ad
+    # eq. (16) with +M^-1 F (parameters.md)
+    v_dot = (-K * Xr - D * vr + K * Xd + F) / M
+    np.testing.assert_allclose(derivative, np.concatenate([vr, v_dot]), rtol=1e-12)
+
+
+def test_parameter_rules():
+    model.require("m", 1.0, "> 0")
+    with pytest.raises(model.ParameterError, match=r"m = 0\.0"):
+        model.require("m", 0.0, "> 0")
+    with pytest.raises(model.ParameterError, match="D = -0.1"):
+        model.require("D", -0.1, ">= 0")
+    with pytest.raises(model.ParameterError, match="finite"):
+        model.require("k", float("nan"), "finite")
