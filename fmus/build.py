@@ -19,25 +19,29 @@ SUPPORT_MODULES = ("__init__.py", "model.py", "slave.py")
 def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BINARY) -> dict[str, Path]:
     """Build every component of `COMPONENTS` into ``out/<name>.fmu``.
 
-    Returns the path of each FMU by instance name.  Each FMU holds its source
-    module and the shared modules `SUPPORT_MODULES` under ``resources/``, and
-    for linux64 the status shim as its binary, with pythonfmu's library beside it.
+    Returns the path of each FMU by instance name.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    built = {}
+    return {name: build_fmu(HERE / f"{module}.py", Path(out) / f"{name}.fmu", shim_binary)
+            for name, module in COMPONENTS.items()}
+
+
+def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
+    """Build one FMU from a pythonfmu slave module that imports ``fmus``.
+
+    The FMU holds the module and the shared modules `SUPPORT_MODULES` under
+    ``resources/``, and for linux64 the status shim as its binary, with
+    pythonfmu's library beside it.
+    """
+    fmu.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="quadcosim_") as staging:
         support = Path(staging) / "fmus"
         support.mkdir()
         for name in SUPPORT_MODULES:
             shutil.copy2(HERE / name, support / name)
-        for name, module in COMPONENTS.items():
-            fmu = Path(FmuBuilder.build_FMU(
-                HERE / f"{module}.py", dest=out / f"{name}.fmu", project_files=[support],
-                canGetAndSetFMUstate=True, canSerializeFMUstate=True))
-            _install_shim(fmu, shim_binary)
-            built[name] = fmu
-    return built
+        FmuBuilder.build_FMU(source, dest=fmu, project_files=[support],
+                             canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+    _install_shim(fmu, shim_binary)
+    return fmu
 
 
 def _install_shim(fmu: Path, shim_binary: Path) -> None:

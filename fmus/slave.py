@@ -118,7 +118,7 @@ class QuadcosimSlave(Fmi2Slave):
         self._meta.depends[name] = tuple(depends)
         self._meta.initial_depends[name] = tuple(dict.fromkeys((*depends, *initial_depends)))
         self._register(Real, name, unit, description, Fmi2Causality.output,
-                       Fmi2Variability.continuous, lambda: float(self._live(getter)), None)
+                       Fmi2Variability.continuous, lambda: float(getter()), None)
 
     def default_run(self, stop_time: float, step_size: float = 1e-3) -> None:
         """Set the DefaultExperiment of the model description."""
@@ -145,15 +145,15 @@ class QuadcosimSlave(Fmi2Slave):
         if not self.initialized:
             self.stale = True
 
-    def _live(self, getter: Callable[[], float]) -> float:
+    def get_real(self, vrs: list[int]) -> list[float]:
         # Before initialisation ends, outputs follow the parameters and inputs set so far.
         if not self.initialized and self.stale:
             try:
                 self._start_checked()
             except ParameterError as error:
-                self.refuse(f"{self.instance_name}: {error}")
-                return math.nan
-        return getter()
+                self.refuse(str(error))
+                return [math.nan] * len(vrs)
+        return super().get_real(vrs)
 
     def _start_checked(self) -> None:
         self.validate()
@@ -192,14 +192,14 @@ class QuadcosimSlave(Fmi2Slave):
         try:
             self._start_checked()
         except ParameterError as error:
-            self.refuse(f"{self.instance_name}: {error}")
+            self.refuse(str(error))
             return
         self.initialized = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         problem = self._step_problem(current_time, step_size)
         if problem:
-            self.refuse(f"{self.instance_name}: {problem}")
+            self.refuse(problem)
             return False
         self.advance(current_time, step_size)
         self.time = current_time + step_size

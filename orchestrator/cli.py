@@ -1,4 +1,4 @@
-"""The ``quadcosim`` command line."""
+"""quadcosim: the report's admittance-controlled quadcopter as an FMI co-simulation."""
 
 from __future__ import annotations
 
@@ -6,18 +6,70 @@ import argparse
 import sys
 from pathlib import Path
 
-from fmus.build import build_fmus
+from orchestrator import experiments
+from orchestrator.errors import ConfigurationError, UserError
+from orchestrator.master import SimulationError
+
+
+def _assignment(text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or "." not in name:
+        raise argparse.ArgumentTypeError(f"{text!r} is not of the form component.parameter=value")
+    return name.strip(), value.strip()
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="quadcosim", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    build = commands.add_parser("build", help="build the six FMUs and quadcopter.ssp")
+    build.add_argument("--out", type=Path, default=experiments.DEFAULT_BUILD,
+                       help=f"output folder (default {experiments.DEFAULT_BUILD})")
+
+    commands.add_parser("list", help="list the experiments")
+
+    run = commands.add_parser("run", help="run one experiment, write its CSV and figure")
+    run.add_argument("experiment", help="an experiment name (see 'list') or an SSV file")
+    run.add_argument("--stop-time", type=float, help="stop time [s] (default: the experiment's)")
+    run.add_argument("--step", type=float, help="communication step [s] (default: the SSD's, 0.001)")
+    run.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
+                     help="change a parameter; may be repeated")
+    run.add_argument("--system", type=Path, help="an .ssp or SSD to run instead of the built quadcopter.ssp")
+    run.add_argument("--bound", type=float, default=1e6,
+                     help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
+    run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+
+    paper = commands.add_parser("paper", help="run all experiments: Figs. 3-8 and a summary table")
+    paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="quadcosim", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True)
-    build = commands.add_parser("build", help="build the six FMUs")
-    build.add_argument("--out", type=Path, default=Path("build/fmus"), help="output folder")
-    args = parser.parse_args(argv)
-    if args.command == "build":
-        for name, path in build_fmus(args.out).items():
-            print(f"{name}: {path}")
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "build":
+            print(experiments.build_system(args.out))
+        elif args.command == "list":
+            for name, description in experiments.experiments().items():
+                print(f"{name:20s} {description}")
+        elif args.command == "run":
+            overrides = dict(args.set)
+            if len(overrides) != len(args.set):
+                raise ConfigurationError("a parameter is set twice with --set")
+            _, written = experiments.run_experiment(args.experiment, args.out, args.system, args.stop_time,
+                                                    args.step, overrides, bound=args.bound)
+            for path in written:
+                print(path)
+        elif args.command == "paper":
+            print(experiments.paper(args.out))
+            print(f"figures, CSVs and summary.txt in {args.out}")
+    except SimulationError as error:
+        print(f"quadcosim: error: {error} (the points computed so far are written, marked incomplete)",
+              file=sys.stderr)
+        return 1
+    except UserError as error:
+        print(f"quadcosim: error: {error}", file=sys.stderr)
+        return 1
     return 0
 
 

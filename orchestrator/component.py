@@ -8,16 +8,28 @@ the time and the FMI status.
 
 from __future__ import annotations
 
+import itertools
 import shutil
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from ctypes import byref
 from pathlib import Path
 
 import fmpy
+import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import (
+    FMU2Slave,
+    defaultCallbacks,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Real,
+    fmi2True,
+    fmi2ValueReference,
+)
 from fmpy.logging import addLoggerProxy
+
+from orchestrator.errors import UserError
 
 STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
 
@@ -25,7 +37,7 @@ STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal"
 LogSink = Callable[[str, int, str], None]
 
 
-class ComponentError(RuntimeError):
+class ComponentError(UserError, RuntimeError):
     """An FMI call that did not return fmi2OK or fmi2Warning."""
 
     def __init__(self, component: str, call: str, status: int, time: float | None,
@@ -35,6 +47,19 @@ class ComponentError(RuntimeError):
         text = f"component {component}: {call}{at} returned {label}"
         super().__init__(text + (f": {detail}" if detail else ""))
         self.component, self.call, self.status, self.time = component, call, status, time
+
+
+def _dispatch(env: int | None, instance: bytes, status: int, category: bytes, message: bytes) -> None:
+    component = _LOGGING.get(env or 0)
+    if component is not None:
+        component.on_log(status, message.decode("utf-8", "replace"))
+
+
+# fmpy's native logger proxy formats the variadic message and calls one Python
+# logger per process, so one dispatcher routes messages by componentEnvironment.
+_LOGGING: dict[int, Component] = {}
+_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+_keys = itertools.count(1)
 
 
 class Component:
@@ -56,10 +81,13 @@ class Component:
         if self.description.coSimulation is None:
             raise ValueError(f"component {name}: {fmu} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.description.modelVariables}
+        self._key = next(_keys)
+        _LOGGING[self._key] = self
         self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        self._callbacks.logger = _LOGGER
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        self._callbacks.componentEnvironment = self._key
         addLoggerProxy(byref(self._callbacks))
         self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
@@ -68,9 +96,8 @@ class Component:
         self._call("fmi2Instantiate", lambda: self.fmu.instantiate(callbacks=self._callbacks,
                                                                     loggingOn=True))
 
-    def _on_log(self, env: object, instance: bytes, status: int, category: bytes,
-                message: bytes) -> None:
-        text = message.decode("utf-8", "replace")
+    def on_log(self, status: int, text: str) -> None:
+        """Keep a message of this instance and pass it on to `log`."""
         self.messages.append((status, text))
         if self.log is not None:
             self.log(self.name, status, text)
@@ -80,9 +107,63 @@ class Component:
         try:
             return action()
         except FMICallException as error:
-            errors = [m for s, m in self.messages[first:] if s >= 3]
-            raise ComponentError(self.name, call, error.status, self.time,
-                                 errors[0] if errors else "") from None
+            raise self._failure(call, error.status, first) from None
+
+    def _failure(self, call: str, status: int, first_message: int) -> ComponentError:
+        errors = [m for s, m in self.messages[first_message:] if s >= 3]
+        return ComponentError(self.name, call, status, self.time, errors[0] if errors else "")
+
+    # -- prepared calls for the master's inner loop ---------------------------
+    def _prepared(self, call: str, function: Callable, *arguments: object) -> Callable[[], None]:
+        """``function(component, *arguments)``, with failures as `ComponentError` naming ``call``."""
+        component = self.fmu.component
+
+        def invoke() -> None:
+            first = len(self.messages)
+            try:
+                function(component, *arguments)
+            except FMICallException as error:
+                raise self._failure(call, error.status, first) from None
+        return invoke
+
+    def _real_buffer(self, names: Sequence[str]) -> tuple[tuple, np.ndarray]:
+        n = len(names)
+        refs = (fmi2ValueReference * n)(*[self.variable(v).valueReference for v in names])
+        buffer = (fmi2Real * n)()
+        return (refs, n, buffer), (np.ctypeslib.as_array(buffer) if n else np.zeros(0))
+
+    def reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
+        """A function that gets the Reals ``names`` into one reused array."""
+        arguments, view = self._real_buffer(names)
+        get = self._prepared("fmi2GetReal", self.fmu.fmi2GetReal, *arguments)
+
+        def read() -> np.ndarray:
+            get()
+            return view
+        return read
+
+    def writer(self, names: Sequence[str]) -> Callable[[np.ndarray], None]:
+        """A function that sets the Reals ``names`` from an array."""
+        arguments, view = self._real_buffer(names)
+        set_real = self._prepared("fmi2SetReal", self.fmu.fmi2SetReal, *arguments)
+
+        def write(values: np.ndarray) -> None:
+            view[:] = values
+            set_real()
+        return write
+
+    def stepper(self) -> Callable[[float, float], None]:
+        """A function that calls fmi2DoStep(t, h)."""
+        do_step, component = self.fmu.fmi2DoStep, self.fmu.component
+
+        def step(t: float, h: float) -> None:
+            self.time = t
+            first = len(self.messages)
+            try:
+                do_step(component, t, h, fmi2True)
+            except FMICallException as error:
+                raise self._failure("fmi2DoStep", error.status, first) from None
+        return step
 
     # -- variables --------------------------------------------------------
     def variable(self, name: str) -> fmpy.model_description.ScalarVariable:
@@ -146,6 +227,7 @@ class Component:
         except FMICallException:
             pass
         self.fmu.freeInstance()
+        _LOGGING.pop(self._key, None)
         shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
     def __enter__(self) -> Component:

@@ -7,13 +7,27 @@ from pathlib import Path
 
 import pytest
 
-from fmus.build import build_fmus
+from fmus import COMPONENTS
 from orchestrator.component import Component
+from orchestrator.experiments import ARCHIVE_NAME, build_system
 
 
 @pytest.fixture(scope="session")
-def fmu_paths(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    return build_fmus(tmp_path_factory.mktemp("fmus"))
+def build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The six FMUs and quadcopter.ssp, built once."""
+    out = tmp_path_factory.mktemp("build")
+    build_system(out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def fmu_paths(build_dir: Path) -> dict[str, Path]:
+    return {name: build_dir / f"{name}.fmu" for name in COMPONENTS}
+
+
+@pytest.fixture(scope="session")
+def archive(build_dir: Path) -> Path:
+    return build_dir / ARCHIVE_NAME
 
 
 class Opener:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import shutil
+import subprocess
+import sys
 
 import control
 import numpy as np
@@ -443,3 +445,21 @@ def test_the_committed_shim_is_built_from_its_source(tmp_path):
         with pytest.raises(ComponentError) as error:
             plant.exit_initialization()
         assert error.value.status == 3 and "parameter m = -1.0" in str(error.value)
+
+
+def test_a_python_host_exits_cleanly_after_using_the_fmus(fmu_paths, tmp_path):
+    """pythonfmu's library frees a static twice at process exit; the shim must prevent it."""
+    script = tmp_path / "host.py"
+    script.write_text(
+        "import sys\n"
+        "from orchestrator.component import Component\n"
+        "c = Component(sys.argv[1], 'plant')\n"
+        "c.setup(0.0)\n"
+        "c.exit_initialization()\n"
+        "c.step(0.0, 0.001)\n"
+        "if sys.argv[2] == 'close':\n"
+        "    c.close()\n")
+    for mode in ("close", "keep") * 4:
+        process = subprocess.run([sys.executable, str(script), str(fmu_paths["plant"]), mode],
+                                 capture_output=True, text=True, timeout=120)
+        assert process.returncode == 0, (mode, process.returncode, process.stderr[-500:])

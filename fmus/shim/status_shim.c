@@ -8,6 +8,13 @@
  * pythonfmu's library from the same folder (INNER_NAME), forwards every FMI
  * call to it, and returns fmi2Error from any call during which the Python
  * side logged a message with status fmi2Error.
+ *
+ * It also works around an exit-time use-after-free in pythonfmu's library:
+ * its ELF destructor resets a static shared_ptr that the C++ runtime has
+ * already destroyed at process exit.  Calling the library's own
+ * finalizePythonInterpreter from an exit handler registered after the
+ * library is loaded (so it runs first) leaves that pointer empty, and the
+ * late destructor then has nothing to free.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -44,6 +51,12 @@ typedef struct {
     int error_logged;
 } Shim;
 
+static void (*inner_finalize)(void);
+
+static void finalize_inner(void) {
+    if (inner_finalize) inner_finalize();
+}
+
 static int load_inner(void) {
     static void *library = NULL;
     Dl_info self;
@@ -60,6 +73,8 @@ static int load_inner(void) {
 #define BIND(name) *(void **)&inner.name = dlsym(library, #name); if (!inner.name) return 0;
     FMI2_API(BIND)
 #undef BIND
+    *(void **)&inner_finalize = dlsym(library, "finalizePythonInterpreter");
+    if (inner_finalize) atexit(finalize_inner);
     return 1;
 }
 

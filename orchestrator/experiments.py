@@ -1,0 +1,96 @@
+"""The report's experiments: building the system, running them, and what they show."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+import ssp
+from fmus import shim
+from fmus.build import HERE as FMU_SOURCES
+from fmus.build import build_fmus
+from orchestrator import figures
+from orchestrator.master import DIVERGENCE_BOUND, SimulationError, simulate
+from orchestrator.reference import default_parameters
+from orchestrator.result import Result
+from orchestrator.structure import read_ssv, write_archive
+
+#: The SSD of Fig. 2 and the experiments' parameter sets.
+SSD = ssp.DIR / "SystemStructure.ssd"
+DEFAULT_BUILD = Path("build/fmus")
+ARCHIVE_NAME = "quadcopter.ssp"
+
+
+def experiments() -> dict[str, str]:
+    """Each experiment's name and one-line description, in the report's order."""
+    return {p.stem: read_ssv(p).description for p in sorted(ssp.DIR.glob("*.ssv"))}
+
+
+def build_system(out: Path | str = DEFAULT_BUILD) -> Path:
+    """Build the six FMUs into ``out`` and the archive ``out/quadcopter.ssp``."""
+    out = Path(out)
+    fmus = build_fmus(out)
+    return write_archive(SSD, fmus, sorted(ssp.DIR.glob("*.ssv")), out / ARCHIVE_NAME)
+
+
+def ensure_built(out: Path | str = DEFAULT_BUILD) -> Path:
+    """The archive in ``out``, built first if it is missing or older than its sources."""
+    archive = Path(out) / ARCHIVE_NAME
+    sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
+    if not archive.is_file() or archive.stat().st_mtime < max(p.stat().st_mtime for p in sources):
+        build_system(out)
+    return archive
+
+
+def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
+                   stop_time: float | None = None, step_size: float | None = None,
+                   overrides: Mapping[str, object] | None = None, progress: bool | None = None,
+                   bound: float = DIVERGENCE_BOUND) -> tuple[Result, list[Path]]:
+    """Run one experiment and write ``out/<name>.csv`` and ``out/<name>.png``.
+
+    ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
+    (by default the archive in `DEFAULT_BUILD`, built if needed).  If the run stops
+    early, the points computed are still written before the error is raised.
+    """
+    name = Path(experiment).stem
+    out = Path(out)
+    system = ensure_built() if system is None else system
+    try:
+        result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
+                          progress=progress, bound=bound)
+    except SimulationError as error:
+        error.result.write_csv(out / f"{name}.csv")
+        raise
+    written = [result.write_csv(out / f"{name}.csv"), figure(result, name, out / f"{name}.png")]
+    return result, written
+
+
+def push_start(result: Result) -> float | None:
+    """The first time the human pushes, if ever."""
+    force = np.column_stack([result[f"human.F{a}"] for a in "xyz"])
+    pushing = np.flatnonzero(np.abs(force).max(axis=1) > 0)
+    return float(result.time[pushing[0]]) if pushing.size else None
+
+
+def figure(result: Result, name: str, out: Path) -> Path:
+    """The report-style figure for a run: interaction plots if the human pushes, else the 3-D path."""
+    title = experiments().get(name, name)
+    if push_start(result) is None:
+        return figures.path_figure(result, title, out)
+    return figures.interaction_figure(result, title, out)
+
+
+def paper(out: Path | str = Path("results"), progress: bool | None = None) -> str:
+    """Run all five experiments, write their figures, Fig. 5 and the summary; return the summary."""
+    out = Path(out)
+    system = ensure_built()
+    rows = []
+    for name in experiments():
+        result, _ = run_experiment(name, out, system, progress=progress)
+        rows.append(figures.summarize(name, result, push_start(result)))
+    figures.poles_figure(default_parameters("estimator"), out / "fig5-estimator-poles.png")
+    table = figures.format_table(rows)
+    (out / "summary.txt").write_text(table + "\n")
+    return table

@@ -1,0 +1,59 @@
+"""Opening a system: an ``.ssp`` archive or an SSD, and the parameter set to apply."""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from orchestrator.errors import ConfigurationError
+from orchestrator.structure import ParameterSet, SystemStructure, extract_archive, read_ssd, read_ssv
+
+
+@dataclass
+class Loaded:
+    structure: SystemStructure
+    parameter_set: ParameterSet | None
+    folder: Path
+
+    def experiments(self) -> dict[str, Path]:
+        """The parameter sets beside the SSD (or in the archive's resources), by name."""
+        return {p.stem: p for folder in (self.folder, self.folder / "resources")
+                for p in sorted(folder.glob("*.ssv"))}
+
+
+@contextmanager
+def load(system: Path | str, parameter_set: Path | str | None = None,
+         fmu_dir: Path | str | None = None) -> Iterator[Loaded]:
+    """Read ``system`` (unpacking an archive into a temporary folder for the duration).
+
+    ``parameter_set`` is an SSV path, or the name of an SSV beside the SSD or in the
+    archive's resources.
+    """
+    system = Path(system)
+    with tempfile.TemporaryDirectory(prefix="quadcosim_ssp_") as unpacked:
+        if system.suffix == ".ssp":
+            ssd = extract_archive(system, unpacked)
+        else:
+            ssd = system
+        structure = read_ssd(ssd)
+        if fmu_dir is not None:
+            for spec in structure.components.values():
+                spec.source = Path(fmu_dir) / spec.source.name
+        loaded = Loaded(structure, None, ssd.parent)
+        if parameter_set is not None:
+            loaded.parameter_set = read_ssv(_find_parameter_set(loaded, parameter_set))
+        yield loaded
+
+
+def _find_parameter_set(loaded: Loaded, parameter_set: Path | str) -> Path:
+    path = Path(parameter_set)
+    if path.suffix == ".ssv":
+        return path
+    known = loaded.experiments()
+    if str(parameter_set) not in known:
+        raise ConfigurationError(f"unknown experiment {str(parameter_set)!r}; the experiments are "
+                                 f"{', '.join(known) or 'none'}")
+    return known[str(parameter_set)]

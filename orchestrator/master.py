@@ -1,0 +1,342 @@
+"""The fixed-step master algorithm, for a system read from an SSD.
+
+At each communication point t_k = t0 + k·h it
+
+1. reads the state-like outputs, those that depend on no input;
+2. evaluates the feed-through outputs in topological order of the
+   ModelStructure dependencies: a component's inputs that feed its outputs
+   are set, then those outputs are read;
+3. sets every input;
+4. steps every FMU over [t_k, t_k + h].
+
+The co-simulated loop is then the monolithic loop discretised with a
+zero-order hold, with no output a step late.  A cycle of feed-through (an
+algebraic loop) is refused before the run, naming the components in it.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.component import Component, LogSink
+from orchestrator.errors import ConfigurationError, UserError
+from orchestrator.loading import load
+from orchestrator.result import Result
+from orchestrator.structure import StructureError, SystemStructure
+
+#: Default bound on every recorded signal; beyond it the run is stopped.
+DIVERGENCE_BOUND = 1e6
+
+
+class SimulationError(UserError, RuntimeError):
+    """A run that stopped early.  ``result`` holds what was computed up to then."""
+
+    def __init__(self, message: str, result: Result) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class _Plan:
+    """Prepared calls of one component for the inner loop."""
+
+    component: Component
+    read_state: Callable[[], np.ndarray]
+    state_columns: np.ndarray
+    set_feed_inputs: Callable[[np.ndarray], None]
+    feed_input_sources: np.ndarray
+    read_feed: Callable[[], np.ndarray]
+    feed_columns: np.ndarray
+    set_inputs: Callable[[np.ndarray], None]
+    input_sources: np.ndarray
+    step: Callable[[float, float], None]
+    feed_through: bool = field(default=False)
+
+
+def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> list[str]:
+    """Order ``nodes`` so that every edge (a, b) has a before b; refuse a cycle."""
+    remaining, order = list(nodes), []
+    while remaining:
+        ready = [n for n in remaining if not any(b == n and a in remaining for a, b in edges)]
+        if not ready:
+            raise StructureError(f"algebraic loop: the {what} of components {', '.join(sorted(remaining))} "
+                                 "depend on each other")
+        order.extend(ready)
+        remaining = [n for n in remaining if n not in ready]
+    return order
+
+
+class CoSimulation:
+    """A system of FMUs instantiated from a `SystemStructure`, ready to run once."""
+
+    def __init__(self, structure: SystemStructure, log: LogSink | None = None) -> None:
+        self.structure = structure
+        self.components: dict[str, Component] = {}
+        try:
+            for name, spec in structure.components.items():
+                if not spec.source.is_file():
+                    raise StructureError(f"component {name}: FMU {spec.source} is missing")
+                self.components[name] = Component(spec.source, name, log)
+            self._check_connectors()
+        except BaseException:
+            self.close()
+            raise
+        self.columns = [f"{c}.{v.name}" for c, comp in self.components.items()
+                        for v in comp.description.modelVariables if v.causality == "output"]
+        self.column = {name: i for i, name in enumerate(self.columns)}
+
+    def _check_connectors(self) -> None:
+        for name, spec in self.structure.components.items():
+            variables = self.components[name].variables
+            for connector in spec.connectors.values():
+                v = variables.get(connector.name)
+                if v is None:
+                    raise StructureError(f"component {name}: connector {connector.name!r} is not a variable "
+                                         f"of its FMU {spec.source.name}")
+                if v.causality != connector.kind or (connector.unit and v.unit != connector.unit):
+                    raise StructureError(f"component {name}: connector {connector.name} ({connector.kind}, "
+                                         f"{connector.unit}) does not match the FMU's variable "
+                                         f"({v.causality}, {v.unit})")
+
+    # -- the plan -----------------------------------------------------------
+    def _sources(self) -> dict[str, dict[str, int]]:
+        """For each component, the column feeding each connected input."""
+        sources: dict[str, dict[str, int]] = {name: {} for name in self.components}
+        for c in self.structure.connections:
+            sources[c.end[0]][c.end[1]] = self.column[".".join(c.start)]
+        return sources
+
+    @staticmethod
+    def _dependencies(component: Component, initial: bool) -> dict[str, set[str]]:
+        md = component.description
+        unknowns = md.initialUnknowns if initial else md.outputs
+        inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+        # An absent dependency list means "depends on all inputs" (FMI 2.0, 2.2.8).
+        return {u.variable.name: ({d.name for d in u.dependencies} & inputs if u.dependencies is not None
+                                  else set(inputs)) for u in unknowns}
+
+    def _order(self, initial: bool) -> tuple[list[str], dict[str, dict[str, set[str]]]]:
+        """All components, each after those its (initial or feed-through) outputs depend on."""
+        depends = {n: self._dependencies(c, initial) for n, c in self.components.items()}
+        edges = set()
+        for c in self.structure.connections:
+            if any(c.end[1] in d for d in depends[c.end[0]].values()):
+                edges.add((c.start[0], c.end[0]))
+        what = "initial outputs" if initial else "feed-through outputs"
+        return _topological(list(self.components), edges, what), depends
+
+    def _plan(self) -> list[_Plan]:
+        order, depends = self._order(initial=False)
+        sources = self._sources()
+        plans = []
+        for name in order:
+            c = self.components[name]
+            outputs = [v.name for v in c.description.modelVariables if v.causality == "output"]
+            state = [o for o in outputs if not depends[name][o]]
+            feed = [o for o in outputs if depends[name][o]]
+            feed_inputs = sorted(set().union(set(), *depends[name].values()) & set(sources[name]))
+            inputs = sorted(sources[name])
+            plans.append(_Plan(
+                component=c,
+                read_state=c.reader(state),
+                state_columns=np.array([self.column[f"{name}.{o}"] for o in state], dtype=int),
+                set_feed_inputs=c.writer(feed_inputs),
+                feed_input_sources=np.array([sources[name][i] for i in feed_inputs], dtype=int),
+                read_feed=c.reader(feed),
+                feed_columns=np.array([self.column[f"{name}.{o}"] for o in feed], dtype=int),
+                set_inputs=c.writer(inputs),
+                input_sources=np.array([sources[name][i] for i in inputs], dtype=int),
+                step=c.stepper(),
+                feed_through=bool(feed),
+            ))
+        return plans
+
+    # -- initialisation ---------------------------------------------------------
+    def initialize(self, start_time: float, stop_time: float,
+                   parameters: Mapping[str, Mapping[str, float | int | bool]]) -> np.ndarray:
+        """Set up every FMU, propagate the initial outputs along the connections, exit initialisation.
+
+        Returns the values of every output column at ``start_time``.
+        """
+        for name, c in self.components.items():
+            c.setup(start_time, stop_time, parameters.get(name, {}))
+        values = np.zeros(len(self.columns))
+        order, depends = self._order(initial=True)
+        sources = self._sources()
+        for name in order:
+            c = self.components[name]
+            if sources[name]:
+                c.set(dict(zip(sources[name], values[list(sources[name].values())])))
+            outputs = [v.name for v in c.description.modelVariables if v.causality == "output"]
+            values[[self.column[f"{name}.{o}"] for o in outputs]] = c.get(outputs)
+        for name in order:
+            c = self.components[name]
+            if sources[name]:
+                c.set(dict(zip(sources[name], values[list(sources[name].values())])))
+            c.exit_initialization()
+        return values
+
+    # -- the run ------------------------------------------------------------------
+    def run(self, start_time: float, step_size: float, n_steps: int,
+            bound: float = DIVERGENCE_BOUND, progress: bool | None = None) -> Result:
+        """Step the initialised system ``n_steps`` times and record every output at every point."""
+        plans = self._plan()
+        record = np.full((n_steps + 1, len(self.columns)), np.nan)
+        time = start_time + step_size * np.arange(n_steps + 1)
+        values = np.zeros(len(self.columns))
+        bar = _progress_bar(n_steps, progress)
+        done = 0
+        try:
+            for k in range(n_steps + 1):
+                t = time[k]
+                for p in plans:
+                    p.component.time = t
+                    values[p.state_columns] = p.read_state()
+                for p in plans:
+                    if p.feed_through:
+                        p.set_feed_inputs(values[p.feed_input_sources])
+                        values[p.feed_columns] = p.read_feed()
+                record[k] = values
+                done = k + 1
+                self._check_bounds(values, t, bound)
+                if k == n_steps:
+                    break
+                for p in plans:
+                    p.set_inputs(values[p.input_sources])
+                for p in plans:
+                    p.step(t, step_size)
+                if bar is not None and k % 1000 == 999:
+                    bar.update(1000)
+        except UserError as error:
+            partial = Result(self.columns, time[:done], record[:done], error=str(error))
+            raise SimulationError(str(error), partial) from None
+        finally:
+            if bar is not None:
+                bar.close()
+        return Result(self.columns, time, record)
+
+    def _check_bounds(self, values: np.ndarray, t: float, bound: float) -> None:
+        bad = ~(np.abs(values) <= bound)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ConfigurationError(f"divergence: {self.columns[i]} = {float(values[i])!r} at t = {t:.6g} s "
+                                     f"is not finite or exceeds the bound {bound:g}")
+
+    def close(self) -> None:
+        for c in self.components.values():
+            c.close()
+        self.components = {}
+
+
+def _progress_bar(n_steps: int, progress: bool | None):  # noqa: ANN202 - tqdm is optional in type terms
+    if progress is None:
+        progress = sys.stderr.isatty() and n_steps >= 10_000
+    if not progress:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=n_steps, unit="step", unit_scale=True, leave=False, file=sys.stderr)
+
+
+def group_parameters(cosim: CoSimulation, values: Mapping[str, object]) -> dict[str, dict[str, object]]:
+    """Split ``{"component.parameter": value}`` by component, checking names and converting types.
+
+    Values may be strings, as they come from the command line.
+    """
+    grouped: dict[str, dict[str, object]] = {}
+    for key, value in values.items():
+        component, _, name = key.partition(".")
+        if component not in cosim.components:
+            raise ConfigurationError(f"unknown component {component!r} in {key!r}; the components are "
+                                     f"{', '.join(cosim.components)}")
+        variable = cosim.components[component].variables.get(name)
+        if variable is None or variable.causality != "parameter":
+            raise ConfigurationError(f"component {component} has no parameter {name!r}")
+        grouped.setdefault(component, {})[name] = _convert(key, variable.type, value)
+    return grouped
+
+
+def _convert(key: str, kind: str, value: object) -> float | int | bool:
+    try:
+        if kind == "Boolean":
+            if isinstance(value, str):
+                if value.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError
+                return value.lower() in ("true", "1")
+            return bool(value)
+        if kind == "Integer":
+            number = float(value)
+            if number != int(number):
+                raise ValueError
+            return int(number)
+        return float(value)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"parameter {key} = {value!r} is not a valid {kind}") from None
+
+
+def steps_between(start_time: float, stop_time: float, step_size: float) -> int:
+    """The number of steps h from t0 to the stop time; refuses h ≤ 0 and stop ≤ start."""
+    if not (math.isfinite(step_size) and step_size > 0):
+        raise ConfigurationError(f"step size {step_size!r} is refused: it must be > 0")
+    if not (math.isfinite(stop_time) and stop_time > start_time):
+        raise ConfigurationError(f"stop time {stop_time!r} is refused: it must be after the start "
+                                 f"time {start_time!r}")
+    return max(1, int(math.floor((stop_time - start_time) / step_size + 1e-9)))
+
+
+def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_time: float | None = None,
+             step_size: float | None = None, overrides: Mapping[str, object] | None = None,
+             start_time: float | None = None, bound: float = DIVERGENCE_BOUND,
+             progress: bool | None = None, log: LogSink | None = None,
+             fmu_dir: Path | str | None = None) -> Result:
+    """Co-simulate an SSP system.
+
+    Parameters
+    ----------
+    system : an ``.ssp`` archive or an SSD file
+    parameter_set : an SSV, or the name of one inside the archive (e.g. ``"fig6-force-k0"``)
+    stop_time, step_size, start_time : override the SSV's and SSD's values
+    overrides : ``{"component.parameter": value}`` applied after the parameter set
+    bound : every recorded signal must stay finite and within ±bound
+    progress : show a progress bar (default: on a terminal, for long runs)
+    log : receives every FMU log message as (component, status, message);
+        by default they are printed to stderr, prefixed with the component
+    fmu_dir : for an SSD outside an archive, the folder holding the FMUs
+        (by default the SSD's component sources are read relative to it)
+
+    Returns
+    -------
+    Result
+        Every output of every FMU at every communication point.
+
+    Raises
+    ------
+    SimulationError
+        When the run stops early; its ``result`` holds the points computed.
+    """
+    with load(system, parameter_set, fmu_dir) as loaded:
+        structure, pset = loaded.structure, loaded.parameter_set
+        start = structure.start_time if start_time is None else start_time
+        stop = stop_time if stop_time is not None else (pset.stop_time if pset and pset.stop_time
+                                                        else structure.stop_time)
+        if stop is None:
+            raise ConfigurationError("no stop time: give one, or use an SSD with a DefaultExperiment")
+        h = structure.step_size if step_size is None else step_size
+        n_steps = steps_between(start, stop, h)
+        cosim = CoSimulation(structure, log if log is not None else _print_log)
+        try:
+            values = dict(pset.values) if pset else {}
+            values.update(overrides or {})
+            cosim.initialize(start, start + n_steps * h, group_parameters(cosim, values))
+            return cosim.run(start, h, n_steps, bound, progress)
+        finally:
+            cosim.close()
+
+
+def _print_log(component: str, status: int, message: str) -> None:
+    print(f"{component}: {message}", file=sys.stderr)

@@ -1,0 +1,65 @@
+"""The recorded signals of a run."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+
+class Result:
+    """Every recorded signal at every communication point.
+
+    Columns are named ``component.variable``; ``time`` is separate.  A run
+    that stopped early has ``complete`` false and its reason in ``error``.
+    """
+
+    def __init__(self, names: Sequence[str], time: np.ndarray, data: np.ndarray,
+                 error: str | None = None) -> None:
+        self.names = list(names)
+        self.time = np.asarray(time, dtype=float)
+        self.data = np.asarray(data, dtype=float).reshape(len(self.time), len(self.names))
+        self.error = error
+        self._index = {n: i for i, n in enumerate(self.names)}
+
+    @property
+    def complete(self) -> bool:
+        return self.error is None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.time
+        try:
+            return self.data[:, self._index[name]]
+        except KeyError:
+            raise KeyError(f"no signal {name!r} in the result") from None
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def to_structured(self) -> np.ndarray:
+        """A numpy structured array with a field ``time`` and one per signal."""
+        out = np.empty(len(self.time), dtype=[("time", float)] + [(n, float) for n in self.names])
+        out["time"] = self.time
+        for i, n in enumerate(self.names):
+            out[n] = self.data[:, i]
+        return out
+
+    def to_dataframe(self):  # noqa: ANN201 - pandas is an optional dependency
+        """A pandas DataFrame with a column ``time`` and one per signal (needs pandas)."""
+        import pandas as pd
+        frame = pd.DataFrame(self.data, columns=self.names)
+        frame.insert(0, "time", self.time)
+        return frame
+
+    def write_csv(self, path: Path | str) -> Path:
+        """Write ``time`` and every signal; an incomplete run starts with a ``#`` line saying why."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("w") as f:
+            if not self.complete:
+                f.write(f"# incomplete run: {self.error}\n")
+            f.write(",".join(["time"] + self.names) + "\n")
+            np.savetxt(f, np.column_stack([self.time, self.data]), delimiter=",", fmt="%.17g")
+        return path

@@ -1,0 +1,211 @@
+"""Reading SSP 1.0 files: the system structure (SSD), parameter sets (SSV) and archives (.ssp).
+
+Each file is validated against the SSP 1.0 schemas that fmpy ships before it
+is read.  Problems are reported as `StructureError`, whose message names the
+file and the offending element.
+"""
+
+from __future__ import annotations
+
+import os
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+import fmpy
+from lxml import etree
+
+from orchestrator.errors import UserError
+
+SCHEMA_DIR = Path(fmpy.__file__).parent / "ssp" / "schema"
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "qc": "urn:quadcosim:ssp",
+}
+#: The communication step when the SSD states none.
+DEFAULT_STEP = 1e-3
+
+
+class StructureError(UserError, ValueError):
+    """A malformed or inconsistent SSD, SSV or SSP archive."""
+
+
+@dataclass(frozen=True)
+class Connector:
+    name: str
+    kind: str
+    unit: str | None
+
+
+@dataclass
+class ComponentSpec:
+    """An SSD component: its FMU and its declared connectors."""
+
+    name: str
+    source: Path
+    connectors: dict[str, Connector]
+
+
+@dataclass(frozen=True)
+class Connection:
+    start: tuple[str, str]
+    end: tuple[str, str]
+
+    def __str__(self) -> str:
+        return f"{'.'.join(self.start)} -> {'.'.join(self.end)}"
+
+
+@dataclass
+class SystemStructure:
+    """What the master needs of an SSD."""
+
+    name: str
+    components: dict[str, ComponentSpec]
+    connections: list[Connection]
+    start_time: float = 0.0
+    stop_time: float | None = None
+    step_size: float = DEFAULT_STEP
+
+
+@dataclass
+class ParameterSet:
+    """An SSV: values by ``component.parameter`` name, and the experiment's stop time."""
+
+    name: str
+    description: str
+    values: dict[str, float | int | bool | str] = field(default_factory=dict)
+    stop_time: float | None = None
+
+
+def _parse(path: Path, schema: str, what: str) -> etree._Element:
+    try:
+        root = etree.parse(str(path)).getroot()
+    except OSError as error:
+        raise StructureError(f"cannot read {what} {path}: {error}") from None
+    except etree.XMLSyntaxError as error:
+        raise StructureError(f"malformed {what} {path}: {error}") from None
+    validator = etree.XMLSchema(file=str(SCHEMA_DIR / schema))
+    if not validator.validate(root):
+        first = validator.error_log[0]
+        raise StructureError(f"malformed {what} {path}, line {first.line}: {first.message}")
+    return root
+
+
+def _float(element: etree._Element | None, attribute: str) -> float | None:
+    if element is None or element.get(attribute) is None:
+        return None
+    return float(element.get(attribute))
+
+
+def read_ssd(path: Path | str) -> SystemStructure:
+    """Read and check an SSD; component sources are resolved against its folder."""
+    path = Path(path)
+    root = _parse(path, "SystemStructureDescription.xsd", "SSD")
+    system = root.find("ssd:System", NS)
+    if system.find("ssd:Elements/ssd:System", NS) is not None:
+        raise StructureError(f"SSD {path}: nested systems are not supported")
+    components = {}
+    for element in system.findall("ssd:Elements/ssd:Component", NS):
+        name = element.get("name")
+        connectors = {}
+        for c in element.findall("ssd:Connectors/ssd:Connector", NS):
+            real = c.find("ssc:Real", NS)
+            connectors[c.get("name")] = Connector(c.get("name"), c.get("kind"),
+                                                  real.get("unit") if real is not None else None)
+        components[name] = ComponentSpec(name, path.parent / element.get("source"), connectors)
+    connections = []
+    for c in system.findall("ssd:Connections/ssd:Connection", NS):
+        if c.get("startElement") is None or c.get("endElement") is None:
+            raise StructureError(f"SSD {path}: connections to the system's own connectors are not supported")
+        connection = Connection((c.get("startElement"), c.get("startConnector")),
+                                (c.get("endElement"), c.get("endConnector")))
+        _check_connection(path, components, connection)
+        connections.append(connection)
+
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    step = (_float(system.find("ssd:Annotations/ssc:Annotation/oms:Annotations/oms:SimulationInformation/"
+                               "oms:FixedStepMaster", NS), "stepSize")
+            or _float(root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
+                                "osp:FixedStepAlgorithm", NS), "baseStepSize")
+            or DEFAULT_STEP)
+    return SystemStructure(root.get("name"), components, connections,
+                           start_time=_float(experiment, "startTime") or 0.0,
+                           stop_time=_float(experiment, "stopTime"), step_size=step)
+
+
+def _check_connection(path: Path, components: dict[str, ComponentSpec], connection: Connection) -> None:
+    ends = []
+    for (element, connector), kind in ((connection.start, "output"), (connection.end, "input")):
+        if element not in components:
+            raise StructureError(f"SSD {path}: connection {connection}: no component {element!r}")
+        declared = components[element].connectors.get(connector)
+        if declared is None:
+            raise StructureError(f"SSD {path}: connection {connection}: component {element} "
+                                 f"has no connector {connector!r}")
+        if declared.kind != kind:
+            raise StructureError(f"SSD {path}: connection {connection}: {element}.{connector} "
+                                 f"is an {declared.kind}, not an {kind}")
+        ends.append(declared)
+    if ends[0].unit != ends[1].unit:
+        raise StructureError(f"SSD {path}: unit mismatch on connection {connection}: "
+                             f"{ends[0].unit} -> {ends[1].unit}")
+
+
+def read_ssv(path: Path | str) -> ParameterSet:
+    """Read an SSV parameter set, with the stop time of its quadcosim annotation if any."""
+    path = Path(path)
+    root = _parse(path, "SystemStructureParameterValues.xsd", "SSV")
+    values: dict[str, float | int | bool | str] = {}
+    for p in root.findall("ssv:Parameters/ssv:Parameter", NS):
+        value = p[0]
+        kind = etree.QName(value).localname
+        text = value.get("value")
+        if kind == "Real":
+            values[p.get("name")] = float(text)
+        elif kind == "Integer":
+            values[p.get("name")] = int(text)
+        elif kind == "Boolean":
+            values[p.get("name")] = text in ("true", "1")
+        else:
+            raise StructureError(f"SSV {path}: parameter {p.get('name')} is of unsupported type {kind}")
+    experiment = root.find("ssv:Annotations/ssc:Annotation/qc:Experiment", NS)
+    return ParameterSet(root.get("name"), root.get("description") or "", values,
+                        stop_time=_float(experiment, "stopTime"))
+
+
+def extract_archive(archive: Path | str, destination: Path | str) -> Path:
+    """Unpack an ``.ssp`` into ``destination`` and return the path of its SSD.
+
+    Every entry is checked first; one whose path is absolute or leaves the
+    archive (``..``) is refused before anything is written.
+    """
+    archive, destination = Path(archive), Path(destination)
+    try:
+        with zipfile.ZipFile(archive) as zf:
+            for name in zf.namelist():
+                pure = PurePosixPath(name.replace("\\", "/"))
+                if pure.is_absolute() or ".." in pure.parts or (pure.parts and ":" in pure.parts[0]):
+                    raise StructureError(f"SSP archive {archive}: entry {name!r} escapes the archive")
+            if "SystemStructure.ssd" not in zf.namelist():
+                raise StructureError(f"SSP archive {archive} has no SystemStructure.ssd at its root")
+            zf.extractall(destination)
+    except zipfile.BadZipFile:
+        raise StructureError(f"SSP archive {archive} is not a zip file") from None
+    except OSError as error:
+        raise StructureError(f"cannot read SSP archive {archive}: {error}") from None
+    return destination / "SystemStructure.ssd"
+
+
+def write_archive(ssd: Path, fmus: dict[str, Path], parameter_sets: list[Path], out: Path) -> Path:
+    """Write an ``.ssp``: the SSD at the root, the FMUs and SSVs under ``resources/``."""
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.write(ssd, "SystemStructure.ssd")
+        for name, fmu in fmus.items():
+            zf.write(fmu, f"resources/{name}.fmu")
+        for ssv in parameter_sets:
+            zf.write(ssv, f"resources/{os.path.basename(ssv)}")
+    return out

@@ -1,0 +1,48 @@
+"""The Python API: results as a table, a structured array or a DataFrame; parameters; progress."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from orchestrator.master import simulate
+
+
+@pytest.fixture(scope="module")
+def short_run(archive):
+    return simulate(archive, "fig6-force-k0", stop_time=1.2, overrides={"plant.m": 2.1}, progress=False)
+
+
+def test_result_as_table_structured_array_and_dataframe(short_run):
+    r = short_run
+    assert len(r) == 1201 and r.complete
+    assert {"plant.x", "estimator.Fx", "admittance.xr", "controller.T", "human.Fx"} <= set(r.names)
+    structured = r.to_structured()
+    assert structured.dtype.names[0] == "time"
+    np.testing.assert_array_equal(structured["plant.x"], r["plant.x"])
+    pd = pytest.importorskip("pandas")
+    frame = r.to_dataframe()
+    assert isinstance(frame, pd.DataFrame) and list(frame.columns) == ["time", *r.names]
+    np.testing.assert_array_equal(frame["estimator.Fx"].to_numpy(), r["estimator.Fx"])
+
+
+def test_csv_round_trip(short_run, tmp_path):
+    path = short_run.write_csv(tmp_path / "run.csv")
+    data = np.genfromtxt(path, delimiter=",", names=True, deletechars="")
+    np.testing.assert_array_equal(data["plant.y"], short_run["plant.y"])
+    np.testing.assert_array_equal(data["time"], short_run.time)
+
+
+def test_overrides_reach_the_fmus(archive, short_run):
+    default = simulate(archive, "fig6-force-k0", stop_time=1.2, progress=False)
+    # the push starts at t = 1 s; a heavier vehicle accelerates less: x ~ F t^2 / (2 m)
+    assert 0 < short_run["plant.x"][-1] < default["plant.x"][-1]
+    with pytest.raises(KeyError, match="no signal 'plant.w'"):
+        short_run["plant.w"]
+
+
+def test_progress_bar_only_when_asked_or_on_a_terminal(archive, capsys):
+    simulate(archive, "fig6-force-k0", stop_time=2.0, progress=True)
+    assert "step" in capsys.readouterr().err
+    simulate(archive, "fig6-force-k0", stop_time=2.0)  # stderr is not a terminal here
+    assert capsys.readouterr().err == ""

@@ -1,0 +1,211 @@
+"""Bad input gets a clear, one-line error that names the thing; nothing computed is lost."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ssp
+from fmus.build import build_fmu
+from orchestrator.cli import main
+from orchestrator.errors import ConfigurationError
+from orchestrator.master import SimulationError, simulate
+from orchestrator.structure import StructureError, extract_archive
+
+HERE = Path(__file__).parent
+SSD_TEXT = (ssp.DIR / "SystemStructure.ssd").read_text()
+
+
+def make_system(folder: Path, fmu_paths: dict[str, Path], ssd_text: str = SSD_TEXT,
+                replace: dict[str, Path] | None = None) -> Path:
+    """An SSD with its FMUs under resources/, as in the archive; some FMUs may be replaced."""
+    (folder / "resources").mkdir(parents=True)
+    for name, path in {**fmu_paths, **(replace or {})}.items():
+        shutil.copy(path, folder / "resources" / f"{name}.fmu")
+    ssd = folder / "SystemStructure.ssd"
+    ssd.write_text(ssd_text)
+    return ssd
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300)
+
+
+def assert_clean_failure(process: subprocess.CompletedProcess, *fragments: str) -> None:
+    assert process.returncode != 0
+    assert "Traceback" not in process.stderr
+    last = process.stderr.strip().splitlines()[-1]
+    assert last.startswith("quadcosim: error: ")
+    for fragment in fragments:
+        assert fragment in process.stderr, process.stderr
+
+
+# -- the command line -------------------------------------------------------------------
+
+def test_unknown_experiment(archive, tmp_path):
+    assert_clean_failure(cli("run", "fig9-nothing", "--system", str(archive), cwd=tmp_path),
+                         "unknown experiment 'fig9-nothing'", "fig6-force-k0")
+
+
+def test_unknown_component_and_parameter(archive, tmp_path):
+    assert_clean_failure(cli("run", "fig6-force-k0", "--system", str(archive), "--set", "drone.m=2",
+                             cwd=tmp_path), "unknown component 'drone'")
+    assert_clean_failure(cli("run", "fig6-force-k0", "--system", str(archive), "--set", "plant.mass=2",
+                             cwd=tmp_path), "component plant has no parameter 'mass'")
+    assert_clean_failure(cli("run", "fig6-force-k0", "--system", str(archive), "--set", "plant.seed=x",
+                             cwd=tmp_path), "plant.seed = 'x'")
+
+
+def test_refused_parameter_shows_the_fmus_message(archive, tmp_path):
+    process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "plant.m=-2", cwd=tmp_path)
+    assert_clean_failure(process, "plant: parameter m = -2.0 is refused: it must be > 0", "fmi2Error")
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--step", "0"], "step size 0.0 is refused"),
+    (["--step", "-0.001"], "step size -0.001 is refused"),
+    (["--stop-time", "0"], "stop time 0.0 is refused"),
+    (["--stop-time", "-1"], "stop time -1.0 is refused"),
+])
+def test_bad_step_or_stop_time(archive, tmp_path, args, fragment):
+    assert_clean_failure(cli("run", "fig6-force-k0", "--system", str(archive), *args, cwd=tmp_path), fragment)
+
+
+def test_divergence_stops_the_run_and_keeps_what_was_computed(archive, tmp_path):
+    process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "controller.kxp=-20",
+                  "--stop-time", "12", "--out", "out", cwd=tmp_path)
+    assert_clean_failure(process, "divergence: plant.", "exceeds the bound 1e+06")
+    lines = (tmp_path / "out" / "fig6-force-k0.csv").read_text().splitlines()
+    assert lines[0].startswith("# incomplete run: divergence")
+    assert lines[1].startswith("time,")
+    last_time = float(lines[-1].split(",")[0])
+    assert 1.0 < last_time < 12.0 and len(lines) - 2 == round(last_time / 1e-3) + 1
+
+
+def test_run_writes_csv_and_figure_and_is_quiet(archive, tmp_path):
+    process = cli("run", "fig7-force-k09", "--system", str(archive), "--stop-time", "1.5", "--out", "out",
+                  cwd=tmp_path)
+    assert process.returncode == 0, process.stderr
+    assert process.stderr == ""  # no progress bar when not on a terminal
+    header = (tmp_path / "out" / "fig7-force-k09.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "time" and {"plant.x", "estimator.Fx", "admittance.xr"} <= set(header)
+    assert (tmp_path / "out" / "fig7-force-k09.png").stat().st_size > 10_000
+
+
+def test_list_names_every_experiment(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out] == ["fig3-regulation", "fig4-spiral", "fig6-force-k0",
+                                                 "fig7-force-k09", "fig8-circle-force"]
+
+
+# -- the system structure ----------------------------------------------------------------------
+
+def test_malformed_ssd(fmu_paths, tmp_path):
+    broken = make_system(tmp_path / "a", fmu_paths, SSD_TEXT[: len(SSD_TEXT) // 2])
+    with pytest.raises(StructureError, match="malformed SSD"):
+        simulate(broken, stop_time=1.0)
+    invalid = make_system(tmp_path / "b", fmu_paths, SSD_TEXT.replace('version="1.0" name="quadcopter"',
+                                                                      'name="quadcopter"'))
+    with pytest.raises(StructureError, match="malformed SSD .*line 2.*version"):
+        simulate(invalid, stop_time=1.0)
+
+
+def test_malformed_ssv(archive, tmp_path):
+    bad = tmp_path / "bad.ssv"
+    bad.write_text((ssp.DIR / "fig6-force-k0.ssv").read_text().replace("<ssv:Real value=\"3.0\"/>",
+                                                                      "<ssv:Real val=\"3.0\"/>"))
+    with pytest.raises(StructureError, match="malformed SSV .*bad.ssv"):
+        simulate(archive, bad)
+    assert main(["run", str(bad), "--system", str(archive)]) == 1
+
+
+def test_connection_to_a_missing_connector(fmu_paths, tmp_path):
+    ssd = make_system(tmp_path / "a", fmu_paths, SSD_TEXT.replace('endConnector="psir"',
+                                                                  'endConnector="psi_ref"'))
+    with pytest.raises(StructureError, match=r"trajectory.psid -> controller.psi_ref: component controller "
+                                             r"has no connector 'psi_ref'"):
+        simulate(ssd, stop_time=1.0)
+    renamed = SSD_TEXT.replace('endConnector="psir"', 'endConnector="psi_ref"').replace(
+        'name="psir"', 'name="psi_ref"')
+    ssd = make_system(tmp_path / "b", fmu_paths, renamed)
+    with pytest.raises(StructureError, match="connector 'psi_ref' is not a variable of its FMU"):
+        simulate(ssd, stop_time=1.0)
+
+
+def test_unit_mismatch_on_a_connection(fmu_paths, tmp_path):
+    text = SSD_TEXT.replace('<ssd:Connector name="psir" kind="input" description="Yaw reference psi_r">\n'
+                            '            <ssc:Real unit="rad"/>',
+                            '<ssd:Connector name="psir" kind="input" description="Yaw reference psi_r">\n'
+                            '            <ssc:Real unit="m"/>')
+    assert text != SSD_TEXT
+    ssd = make_system(tmp_path / "a", fmu_paths, text)
+    with pytest.raises(StructureError, match=r"unit mismatch on connection trajectory.psid -> controller.psir: "
+                                             r"rad -> m"):
+        simulate(ssd, stop_time=1.0)
+
+
+def test_algebraic_loop_names_its_components(fmu_paths, tmp_path):
+    text = SSD_TEXT.replace('startElement="estimator" startConnector="Fx" endElement="admittance"',
+                            'startElement="controller" startConnector="T" endElement="admittance"')
+    ssd = make_system(tmp_path / "a", fmu_paths, text)
+    with pytest.raises(StructureError, match="algebraic loop: .* components admittance, controller "):
+        simulate(ssd, stop_time=1.0)
+
+
+def test_fmu_missing_from_the_archive(fmu_paths, tmp_path):
+    archive = tmp_path / "partial.ssp"
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.writestr("SystemStructure.ssd", SSD_TEXT)
+        for name, path in fmu_paths.items():
+            if name != "controller":
+                zf.write(path, f"resources/{name}.fmu")
+    with pytest.raises(StructureError, match="component controller: FMU .*controller.fmu is missing"):
+        simulate(archive, stop_time=1.0)
+
+
+@pytest.mark.parametrize("entry", ["../escaped.txt", "resources/../../escaped.txt", "/tmp/quadcosim-escaped.txt"])
+def test_archive_entries_that_escape_are_refused_before_extraction(tmp_path, entry):
+    archive = tmp_path / "evil.ssp"
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.writestr("SystemStructure.ssd", SSD_TEXT)
+        zf.writestr("resources/harmless.txt", "x")
+        zf.writestr(entry, "escaped")
+    destination = tmp_path / "unpacked" / "here"
+    destination.mkdir(parents=True)
+    with pytest.raises(StructureError, match="escapes the archive"):
+        extract_archive(archive, destination)
+    assert list(destination.iterdir()) == []
+    assert not (tmp_path / "unpacked" / "escaped.txt").exists()
+    assert not Path("/tmp/quadcosim-escaped.txt").exists()
+
+
+def test_bad_step_and_stop_time_in_the_api(archive):
+    with pytest.raises(ConfigurationError, match="step size 0 is refused"):
+        simulate(archive, "fig6-force-k0", step_size=0)
+    with pytest.raises(ConfigurationError, match="stop time 0.0 is refused"):
+        simulate(archive, "fig6-force-k0", stop_time=0.0)
+
+
+# -- an FMU that fails mid-run, swapped in for the human ----------------------------------------
+
+def test_fmu_error_mid_run_names_component_time_status_and_keeps_results(fmu_paths, tmp_path):
+    faulty = build_fmu(HERE / "fmus_for_tests" / "faulty_human.py", tmp_path / "faulty" / "human.fmu")
+    ssd = make_system(tmp_path / "system", fmu_paths, replace={"human": faulty})
+    messages = []
+    with pytest.raises(SimulationError) as error:
+        simulate(ssd, stop_time=1.0, log=lambda c, s, m: messages.append((c, m)))
+    text = str(error.value)
+    assert "component human: fmi2DoStep at t = 0.5 s returned fmi2Error: simulated failure" in text
+    assert ("human", "simulated failure at t = 0.5") in messages
+    result = error.value.result
+    assert not result.complete and result.error == text
+    np.testing.assert_array_equal(result.time, 1e-3 * np.arange(501))  # t = 0 … 0.5 s were computed
+    assert np.isfinite(result.data).all()

@@ -1,0 +1,247 @@
+"""The SSP system structure, the master algorithm and the report's experiments."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+from lxml import etree
+
+import ssp
+from fmus import model
+from orchestrator.master import simulate
+from orchestrator.reference import parameters_with, simulate_reference
+from orchestrator.structure import NS, SCHEMA_DIR, read_ssd, read_ssv
+
+EXPERIMENTS = ["fig3-regulation", "fig4-spiral", "fig6-force-k0", "fig7-force-k09", "fig8-circle-force"]
+QUIET = {"plant.noise_variance": 0.0}
+
+
+def validates(path: Path, schema: str) -> bool:
+    validator = etree.XMLSchema(file=str(SCHEMA_DIR / schema))
+    return validator.validate(etree.parse(str(path)))
+
+
+# -- the system structure ----------------------------------------------------------
+
+def test_ssd_and_ssvs_validate_against_fmpys_ssp_schemas():
+    assert validates(ssp.DIR / "SystemStructure.ssd", "SystemStructureDescription.xsd")
+    assert sorted(p.stem for p in ssp.DIR.glob("*.ssv")) == EXPERIMENTS
+    for name in EXPERIMENTS:
+        assert validates(ssp.DIR / f"{name}.ssv", "SystemStructureParameterValues.xsd")
+
+
+def test_ssd_wires_the_loop_of_fig_2():
+    s = read_ssd(ssp.DIR / "SystemStructure.ssd")
+    assert set(s.components) == {"plant", "estimator", "admittance", "controller", "trajectory", "human"}
+    wires = {(c.start, c.end) for c in s.connections}
+    expected = (
+        [(("trajectory", n), ("admittance", n)) for n in model.DESIRED_NAMES]
+        + [(("trajectory", "psid"), ("controller", "psir"))]
+        + [(("human", n), ("plant", n)) for n in model.FORCE_NAMES]
+        + [(("admittance", n), ("controller", n)) for n in model.REFERENCE_NAMES]
+        + [(("estimator", n), ("controller", n)) for n in model.STATE_NAMES]
+        + [(("estimator", n), ("admittance", n)) for n in model.FORCE_NAMES]
+        + [(("controller", n), (block, n)) for n in model.INPUT_NAMES for block in ("plant", "estimator")]
+        + [(("plant", n), ("estimator", n)) for n in model.MEASUREMENT_NAMES]
+    )
+    assert wires == set(expected)
+    # every input of every block is driven
+    driven = {end for _, end in wires}
+    for name, spec in s.components.items():
+        for c in spec.connectors.values():
+            assert c.unit, f"{name}.{c.name} has no unit"
+            if c.kind == "input":
+                assert (name, c.name) in driven
+
+
+def test_ssd_states_its_experiment_and_step_for_omsimulator_and_osp():
+    root = etree.parse(str(ssp.DIR / "SystemStructure.ssd")).getroot()
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    assert float(experiment.get("startTime")) == 0 and float(experiment.get("stopTime")) > 0
+    oms = root.find("ssd:System/ssd:Annotations/ssc:Annotation[@type='org.openmodelica']/oms:Annotations/"
+                    "oms:SimulationInformation/oms:FixedStepMaster", NS)
+    osp = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation[@type='com.opensimulationplatform']/"
+                    "osp:Algorithm/osp:FixedStepAlgorithm", NS)
+    assert float(oms.get("stepSize")) == 1e-3 and float(osp.get("baseStepSize")) == 1e-3
+    assert read_ssd(ssp.DIR / "SystemStructure.ssd").step_size == 1e-3
+
+
+@pytest.mark.parametrize("name, stop, values", [
+    ("fig3-regulation", 20, {"admittance.bypass": True, "trajectory.px": -3.0, "trajectory.py": 3.0,
+                             "trajectory.pz": 10.0}),
+    ("fig4-spiral", 50, {"admittance.bypass": True, "trajectory.mode": 1, "trajectory.radius": 1.0,
+                         "trajectory.omega": 1.0, "trajectory.climb": 2.0}),
+    ("fig6-force-k0", 20, {"admittance.Kx": 0.0, "admittance.Ky": 0.0, "human.amplitude_x": 3.0,
+                           "human.amplitude_y": 1.0, "human.t_start": 1.0, "human.t_end": 6.0}),
+    ("fig7-force-k09", 20, {"admittance.Kx": 0.9, "admittance.Ky": 0.9, "human.amplitude_x": 3.0,
+                            "human.t_start": 1.0, "human.t_end": 6.0}),
+    ("fig8-circle-force", 40, {"admittance.Kx": 0.9, "trajectory.mode": 1, "trajectory.radius": 1.0,
+                               "human.amplitude_x": 3.0, "human.amplitude_y": 1.0, "human.t_start": 20.0,
+                               "human.t_end": 25.0}),
+])
+def test_each_ssv_holds_its_experiment_of_parameters_md(name, stop, values):
+    pset = read_ssv(ssp.DIR / f"{name}.ssv")
+    assert pset.stop_time == stop
+    for key, value in values.items():
+        assert pset.values[key] == value, key
+
+
+def test_archive_holds_the_ssd_fmus_and_ssvs(archive, tmp_path):
+    with zipfile.ZipFile(archive) as zf:
+        names = set(zf.namelist())
+        zf.extractall(tmp_path)
+    assert "SystemStructure.ssd" in names
+    assert {f"resources/{c}.fmu" for c in ("plant", "estimator", "admittance", "controller", "trajectory",
+                                          "human")} <= names
+    assert {f"resources/{e}.ssv" for e in EXPERIMENTS} <= names
+    assert validates(tmp_path / "SystemStructure.ssd", "SystemStructureDescription.xsd")
+    for spec in read_ssd(tmp_path / "SystemStructure.ssd").components.values():
+        assert spec.source.is_file()
+
+
+# -- the experiments: co-simulation against the monolithic reference -------------------
+
+@pytest.fixture(scope="session")
+def quiet_runs(archive):
+    """Each experiment, co-simulated and by the reference, with the measurement noise off."""
+    runs = {}
+    for name in EXPERIMENTS:
+        pset = read_ssv(ssp.DIR / f"{name}.ssv")
+        cosim = simulate(archive, name, overrides=QUIET, progress=False)
+        reference = simulate_reference(pset.stop_time, 1e-3, {**pset.values, **QUIET})
+        runs[name] = cosim, reference
+    return runs
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_cosimulation_equals_the_monolithic_reference(quiet_runs, name):
+    cosim, reference = quiet_runs[name]
+    np.testing.assert_array_equal(cosim.time, reference["time"])
+    assert set(reference) - {"time"} <= set(cosim.names)
+    for signal in set(reference) - {"time"}:
+        np.testing.assert_allclose(cosim[signal], reference[signal], atol=1e-9, rtol=0, err_msg=signal)
+
+
+def test_noise_streams_agree_too(archive):
+    pset = read_ssv(ssp.DIR / "fig7-force-k09.ssv")
+    cosim = simulate(archive, "fig7-force-k09", stop_time=2.0, overrides={"plant.seed": 11}, progress=False)
+    reference = simulate_reference(2.0, 1e-3, {**pset.values, "plant.seed": 11})
+    for signal in ("plant.meas_x", "estimator.Fx", "plant.x", "controller.q_cmd"):
+        np.testing.assert_allclose(cosim[signal], reference[signal], atol=1e-9, rtol=0)
+
+
+def test_time_is_start_plus_k_h(quiet_runs):
+    cosim, _ = quiet_runs["fig6-force-k0"]
+    np.testing.assert_array_equal(cosim.time, 0.0 + 1e-3 * np.arange(20001))
+
+
+def test_initial_outputs_propagate_through_connections_before_t0(quiet_runs):
+    circle, _ = quiet_runs["fig8-circle-force"]
+    # the admittance starts on the desired trajectory, read through its connection at initialisation
+    assert circle["admittance.xr"][0] == 1.0 and circle["admittance.vyr"][0] == 1.0
+    regulation, _ = quiet_runs["fig3-regulation"]
+    assert regulation["admittance.zr"][0] == 10.0
+    # and the controller's first command already acts on it: eq. (9), T = -m kzp (z_r - z)
+    assert regulation["controller.T"][0] == pytest.approx(-2.0 * 20 * 10.0)
+
+
+# -- what the report states -----------------------------------------------------------------
+
+def test_fig6_ends_near_15_4_and_stays(quiet_runs):
+    r, _ = quiet_runs["fig6-force-k0"]
+    x, y, t = r["plant.x"], r["plant.y"], r.time
+    assert abs(x[-1] - 15) < 1.0 and abs(y[-1] - 4) < 0.6
+    # it stays: over the last 2 s it moves by less than 1 % of the way it was pushed
+    late = t >= 18.0
+    assert np.ptp(x[late]) < 0.01 * x[-1] and np.ptp(y[late]) < 0.01 * y[-1]
+    assert np.hypot(r["plant.vx"][-1], r["plant.vy"][-1]) < 0.06
+
+
+def test_fig7_moves_towards_3_1_and_returns(quiet_runs):
+    r, _ = quiet_runs["fig7-force-k09"]
+    x, y = r["plant.x"], r["plant.y"]
+    assert abs(x.max() - 3) < 0.5 and abs(y.max() - 1) < 0.2
+    assert abs(x[-1]) < 0.1 * x.max() and abs(y[-1]) < 0.1 * y.max()
+
+
+def test_fig3_reaches_the_goal(quiet_runs):
+    r, _ = quiet_runs["fig3-regulation"]
+    final = np.array([r["plant.x"][-1], r["plant.y"][-1], r["plant.z"][-1]])
+    np.testing.assert_allclose(final, [-3, 3, 10], atol=0.01)
+
+
+def test_fig8_returns_to_the_circle_after_the_push(quiet_runs):
+    r, _ = quiet_runs["fig8-circle-force"]
+    t = r.time
+    distance = np.hypot(r["plant.x"] - r["trajectory.xd"], r["plant.y"] - r["trajectory.yd"])
+    before, during, late = distance[(t > 10) & (t < 20)], distance[(t >= 20) & (t < 30)], distance[t >= 37]
+    assert during.max() > 1.0  # the push bends the path
+    assert late.max() < 0.15 * during.max()  # and it comes back to the circle
+    assert late.max() < distance[(t >= 30) & (t < 33)].max()  # still converging
+    assert before.max() < 0.1
+
+
+# -- convergence to the continuous-time loop ---------------------------------------------------
+
+def continuous_loop(parameters):
+    """The full linear loop of Fig. 2 in continuous time, assembled with python-control.
+
+    The switch is taken out (it passes F̂ as it is), X_d = 0 and ψ_r = 0; the input is the push F.
+    """
+    p = parameters
+    pl, es, ad, co = p["plant"], p["estimator"], p["admittance"], p["controller"]
+    vehicle = [pl[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")]
+    plant = model.plant_matrices(*vehicle)
+    aug = model.augmented_model(*vehicle)
+    W = np.diag([es["W_state"]] * 15 + [es["W_force"]] * 3)
+    V = np.diag([es["V_position"]] * 3 + [es["V_attitude"]] * 3)
+    est = model.estimator_system(aug, model.kalman_gain(aug.A, aug.C, W, V))
+    adm = model.admittance_system(*(np.array([ad[f"{k}{a}"] for a in "xyz"]) for k in "MDK"))
+    gains = [co[n] for n in ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")]
+    K_xi, K_r = model.controller_gains(*gains, co["m"], co["g"], False)
+
+    u_names = list(model.INPUT_NAMES)
+    sys_plant = control.ss(plant.A, plant.B, np.vstack([plant.C, np.eye(15)[:2]]), 0,
+                           inputs=u_names + ["Fx", "Fy", "Fz"],
+                           outputs=[f"y{i}" for i in range(6)] + ["x", "y"], name="plant")
+    sys_est = control.ss(est.A, est.B, est.C, 0, inputs=u_names + [f"y{i}" for i in range(6)],
+                         outputs=[f"xh{i}" for i in range(18)], name="estimator")
+    # admittance inputs: X_d, Xd', Xd'' are zero; only the estimated force enters
+    sys_adm = control.ss(adm.A, adm.B[:, 9:], adm.C, adm.D[:, 9:],
+                         inputs=["xh15", "xh16", "xh17"], outputs=[f"r{i}" for i in range(9)], name="admittance")
+    sys_ctrl = control.ss([], [], [], np.hstack([K_xi, K_r[:, :9]]),
+                          inputs=[f"xh{i}" for i in range(15)] + [f"r{i}" for i in range(9)],
+                          outputs=u_names, name="controller")
+    return control.interconnect([sys_plant, sys_est, sys_adm, sys_ctrl],
+                                inputs=["Fx", "Fy", "Fz"], outputs=["x", "y"])
+
+
+def test_cosimulation_converges_to_the_continuous_loop_like_h(archive):
+    overrides = {**QUIET, "admittance.switch_mode": model.SWITCH_ABSOLUTE, "admittance.threshold": 0.0,
+                 "admittance.Kx": 0.9, "admittance.Ky": 0.9, "admittance.Kz": 0.9,
+                 "human.amplitude_x": 3.0, "human.amplitude_y": 1.0, "human.t_start": 1.0, "human.t_end": 6.0}
+    loop = continuous_loop(parameters_with(overrides))
+    stop, grid = 10.0, 0.01
+    # the exact continuous response to the piecewise-constant push, segment by segment
+    t_all, y_all, x0 = [], [], np.zeros(loop.nstates)
+    for t0, t1, F in [(0, 1, [0, 0, 0]), (1, 6, [3, 1, 0]), (6, stop, [0, 0, 0])]:
+        T = np.linspace(t0, t1, int(round((t1 - t0) / grid)) + 1)
+        response = control.forced_response(loop, T - t0, np.tile(np.array(F, float)[:, None], len(T)), X0=x0)
+        x0 = response.states[:, -1]
+        t_all.append(T[:-1])
+        y_all.append(response.outputs[:, :-1])
+    truth = np.hstack(y_all)
+    errors = {}
+    for h in (0.01, 0.005, 0.002, 0.001):
+        r = simulate(archive, None, stop_time=stop, step_size=h, overrides=overrides, progress=False)
+        every = int(round(grid / h))
+        got = np.vstack([r["plant.x"][:-1:every], r["plant.y"][:-1:every]])
+        errors[h] = np.abs(got - truth).max()
+    # O(h): the error is proportional to the step
+    ratios = [errors[h] / h for h in errors]
+    assert max(ratios) / min(ratios) < 1.5, errors
+    assert 7 < errors[0.01] / errors[0.001] < 14, errors
