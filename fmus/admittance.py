@@ -49,12 +49,11 @@ class Admittance(QuadcosimSlave):
                 depends = (desired,)
             else:
                 depends = tuple(model.DESIRED_NAMES[axis::3]) + (model.FORCE_NAMES[axis],)
-            self.output(name, unit, f"Modified reference {name[:-1]}", lambda i=i: self.reference()[i],
-                        depends=depends, initial_depends=self._parameters_of(axis, "bypass"))
-        for axis, name in enumerate(model.FORCE_NAMES):
+            self.output(name, unit, f"Modified reference {name[:-1]}", depends=depends,
+                        initial_depends=self._parameters_of(axis, "bypass"))
+        for name in model.FORCE_NAMES:
             self.output(f"{name}_applied", "N", f"Force {name} after the switch, seen by the admittance",
-                        lambda axis=axis: self.applied_force()[axis], depends=(name,),
-                        initial_depends=("threshold", "switch_mode", "bypass"))
+                        depends=(name,), initial_depends=("threshold", "switch_mode", "bypass"))
         self.default_run(stop_time=20.0)
 
     @staticmethod
@@ -78,20 +77,19 @@ class Admittance(QuadcosimSlave):
             return np.zeros(3)
         return model.switch_force(self.u_ad[9:12], self.threshold, self.switch_mode, self.switch.on)
 
-    def switched_input(self) -> np.ndarray:
-        return np.concatenate([self.u_ad[0:9], self.applied_force()])
-
-    def reference(self) -> np.ndarray:
-        """(X_r, v_r, a_r); a_r is fed through from the current inputs."""
+    def outputs(self) -> np.ndarray:
+        """(X_r, v_r, a_r) and the switched force; a_r is fed through from the current inputs."""
         if self.bypass:
-            return self.u_ad[0:9].copy()
+            return np.concatenate([self.u_ad[0:9], np.zeros(3)])
+        applied = self.applied_force()
         system = self._meta.system
-        return system.C @ self.xi_ad + system.D @ self.switched_input()
+        reference = system.C @ self.xi_ad + system.D @ np.concatenate([self.u_ad[0:9], applied])
+        return np.concatenate([reference, applied])
 
     def advance(self, t: float, h: float) -> None:
         if self.bypass:
             return
         Phi, Gamma = self._meta.zoh(h)
-        self.xi_ad = Phi @ self.xi_ad + Gamma @ self.switched_input()
+        self.xi_ad = Phi @ self.xi_ad + Gamma @ np.concatenate([self.u_ad[0:9], self.applied_force()])
         if self.switch_mode == model.SWITCH_DWELL:
             self.switch.advance(self.u_ad[9:12], self.threshold, self.dwell, h)

@@ -52,13 +52,12 @@ class Controller(QuadcosimSlave):
                  "Pitch rate command q_cmd, eq. (14)", "Yaw rate command r_cmd, eq. (10)")
         for row, (name, unit, text) in enumerate(zip(model.INPUT_NAMES, model.INPUT_UNITS, texts)):
             depends = tuple(n for n, used in zip(inputs, pattern[row]) if used)
-            self.output(name, unit, text, lambda row=row: self.command()[row], depends=depends,
-                        initial_depends=(*_GAINS, "m", "g", "acc_feedforward"))
+            self.output(name, unit, text, depends=depends, initial_depends=(*_GAINS, "m", "g", "acc_feedforward"))
         self.gains_for = None
         self.gains = np.zeros((4, len(inputs)))
         self.default_run(stop_time=20.0)
 
-    def command(self) -> np.ndarray:
+    def outputs(self) -> np.ndarray:
         """u = K_ξ ξ̂ + K_r r, eq. (24)."""
         values = tuple(getattr(self, n) for n in _GAINS) + (self.m, self.g, self.acc_feedforward)
         if self.gains_for != values:

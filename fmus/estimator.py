@@ -40,11 +40,10 @@ class Estimator(QuadcosimSlave):
                     + tuple(f"Measured {n[5:]}" for n in model.MEASUREMENT_NAMES))
 
         self.xi_hat = np.zeros(model.N_AUGMENTED)
-        for i, (name, unit) in enumerate(zip(model.STATE_NAMES, model.STATE_UNITS)):
-            self.output(name, unit, f"Estimate of the state {name}", lambda i=i: self.xi_hat[i])
-        for i, name in enumerate(model.FORCE_NAMES):
-            self.output(name, "N", f"Estimate of the external force {name}",
-                        lambda i=i: self.xi_hat[model.N_STATES + i])
+        for name, unit in zip(model.STATE_NAMES, model.STATE_UNITS):
+            self.output(name, unit, f"Estimate of the state {name}")
+        for name in model.FORCE_NAMES:
+            self.output(name, "N", f"Estimate of the external force {name}")
         self.default_run(stop_time=20.0)
 
     def covariances(self) -> tuple[np.ndarray, np.ndarray]:
@@ -59,6 +58,10 @@ class Estimator(QuadcosimSlave):
         system = model.estimator_system(augmented, self._meta.L)
         self._meta.zoh = model.ZohCache(system.A, system.B)
         self.xi_hat = np.zeros(model.N_AUGMENTED)
+
+    def outputs(self) -> np.ndarray:
+        """ξ̂k = (ξ̂, F̂)."""
+        return self.xi_hat
 
     def advance(self, t: float, h: float) -> None:
         Phi, Gamma = self._meta.zoh(h)

@@ -21,11 +21,10 @@ class Human(QuadcosimSlave):
         self.parameter("t_end", 0.0, "s", "Time the push ends (exclusive)", tunable=True)
 
         params = ("amplitude_x", "amplitude_y", "amplitude_z", "t_start", "t_end")
-        for i, name in enumerate(model.FORCE_NAMES):
-            self.output(name, "N", f"Push along {name[1]}", lambda i=i: self.force()[i],
-                        initial_depends=params)
+        for name in model.FORCE_NAMES:
+            self.output(name, "N", f"Push along {name[1]}", initial_depends=params)
         self.default_run(stop_time=20.0)
 
-    def force(self) -> np.ndarray:
+    def outputs(self) -> np.ndarray:
         amplitude = np.array([self.amplitude_x, self.amplitude_y, self.amplitude_z])
         return model.push(self.time, amplitude, self.t_start, self.t_end)

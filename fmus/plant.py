@@ -40,14 +40,12 @@ class Plant(QuadcosimSlave):
             "External force along z"))
 
         self.xi = np.zeros(model.N_STATES)
-        for i, (name, unit) in enumerate(zip(model.STATE_NAMES, model.STATE_UNITS)):
-            self.output(name, unit, f"True state {name}", lambda i=i: self.xi[i],
-                        initial_depends=(f"{name}0",))
+        for name, unit in zip(model.STATE_NAMES, model.STATE_UNITS):
+            self.output(name, unit, f"True state {name}", initial_depends=(f"{name}0",))
         noise = ("noise_variance", "noise_sample_time", "seed")
         for row, (name, unit) in enumerate(zip(model.MEASUREMENT_NAMES, model.MEASUREMENT_UNITS)):
             state = model.STATE_NAMES[model.MEASURED_STATES[row]]
-            self.output(name, unit, f"Measured {state}, y = C xi + v", lambda row=row: self.measurement(row),
-                        initial_depends=(f"{state}0", *noise))
+            self.output(name, unit, f"Measured {state}, y = C xi + v", initial_depends=(f"{state}0", *noise))
         self.default_run(stop_time=20.0)
 
     def start(self) -> None:
@@ -57,8 +55,9 @@ class Plant(QuadcosimSlave):
         self.noise = model.MeasurementNoise(self.noise_variance, self.noise_sample_time,
                                             self.seed, self.time)
 
-    def measurement(self, row: int) -> float:
-        return self.xi[model.MEASURED_STATES[row]] + self.noise.at(self.time)[row]
+    def outputs(self) -> np.ndarray:
+        """ξ, then y = C ξ + v (eq. 18)."""
+        return np.concatenate([self.xi, self.xi[list(model.MEASURED_STATES)] + self.noise.at(self.time)])
 
     def advance(self, t: float, h: float) -> None:
         Phi, Gamma = self._meta.zoh(h)

@@ -64,8 +64,9 @@ class QuadcosimSlave(Fmi2Slave):
         super().__init__(**kwargs)
         # Everything under _meta is fixed by the declarations or derived from
         # fixed parameters, so it is not part of the FMU state.
-        self._meta = SimpleNamespace(units={}, depends={}, initial_depends={},
-                                     rules={}, choices={}, input_arrays=[])
+        self._meta = SimpleNamespace(units={}, depends={}, initial_depends={}, rules={}, choices={},
+                                     input_arrays=[], input_slots={}, output_slots={},
+                                     get_plans={}, set_plans={})
         self.time = 0.0
         self.initialized = False
         self.stale = True
@@ -103,22 +104,29 @@ class QuadcosimSlave(Fmi2Slave):
         setattr(self, attribute, np.zeros(len(names)))
         self._meta.input_arrays.append((attribute, tuple(names)))
         for i, (name, unit, text) in enumerate(zip(names, units, descriptions)):
+            self._meta.input_slots[len(self.vars)] = (attribute, i)
             self._register(Real, name, unit, text, Fmi2Causality.input, Fmi2Variability.continuous,
                            lambda i=i: float(getattr(self, attribute)[i]),
                            lambda v, i=i: self._set_input(attribute, i, v))
 
-    def output(self, name: str, unit: str, description: str, getter: Callable[[], float],
+    def output(self, name: str, unit: str, description: str,
                depends: Sequence[str] = (), initial_depends: Sequence[str] = ()) -> None:
-        """Declare a Real output.
+        """Declare the next Real output; its value is the next element of `outputs`.
 
         ``depends`` lists the inputs it depends on directly (feed-through) during
         stepping; ``initial_depends`` adds the parameters and inputs its initial
         value depends on.
         """
+        index = len(self._meta.output_slots)
+        self._meta.output_slots[len(self.vars)] = index
         self._meta.depends[name] = tuple(depends)
         self._meta.initial_depends[name] = tuple(dict.fromkeys((*depends, *initial_depends)))
         self._register(Real, name, unit, description, Fmi2Causality.output,
-                       Fmi2Variability.continuous, lambda: float(getter()), None)
+                       Fmi2Variability.continuous, lambda: float(self.outputs()[index]), None)
+
+    def outputs(self) -> np.ndarray:
+        """Every output, in the order declared, from the current state and inputs."""
+        raise NotImplementedError
 
     def default_run(self, stop_time: float, step_size: float = 1e-3) -> None:
         """Set the DefaultExperiment of the model description."""
@@ -153,7 +161,30 @@ class QuadcosimSlave(Fmi2Slave):
             except ParameterError as error:
                 self.refuse(str(error))
                 return [math.nan] * len(vrs)
-        return super().get_real(vrs)
+        # Outputs come from one evaluation of `outputs` per call, not one per variable.
+        key = tuple(vrs)
+        plan = self._meta.get_plans.get(key)
+        if plan is None:
+            slots = self._meta.output_slots
+            plan = self._meta.get_plans[key] = (np.array([slots[v] for v in vrs])
+                                                if all(v in slots for v in vrs) else False)
+        if plan is False:
+            return super().get_real(vrs)
+        return self.outputs()[plan].tolist()
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        key = tuple(vrs)
+        plan = self._meta.set_plans.get(key)
+        if plan is None:
+            slots = [self._meta.input_slots.get(v) for v in vrs]
+            same = all(s is not None and s[0] == slots[0][0] for s in slots)
+            plan = self._meta.set_plans[key] = (slots[0][0], np.array([s[1] for s in slots])) if same else False
+        if plan is False:
+            super().set_real(vrs, values)
+            return
+        getattr(self, plan[0])[plan[1]] = values
+        if not self.initialized:
+            self.stale = True
 
     def _start_checked(self) -> None:
         self.validate()
@@ -212,7 +243,8 @@ class QuadcosimSlave(Fmi2Slave):
             return f"communication step size {h!r} is refused: it must be > 0"
         for attribute, names in self._meta.input_arrays:
             values = getattr(self, attribute)
-            if not np.all(np.isfinite(values)):
+            # a finite sum is the common case, and cheap to check
+            if not (math.isfinite(values.sum()) or np.all(np.isfinite(values))):
                 i = int(np.flatnonzero(~np.isfinite(values))[0])
                 return f"input {names[i]} = {float(values[i])!r} at t = {t!r} is refused: it must be finite"
         return None

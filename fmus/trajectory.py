@@ -28,13 +28,14 @@ class Trajectory(QuadcosimSlave):
         self.parameter("yaw", 0.0, "rad", "Desired yaw psi_d", tunable=True)
 
         params = ("mode", "px", "py", "pz", "cx", "cy", "cz", "radius", "omega", "climb")
-        for i, (name, unit) in enumerate(zip(model.DESIRED_NAMES, model.TRAJECTORY_UNITS)):
-            self.output(name, unit, f"Desired trajectory {name[:-1]}", lambda i=i: self.desired()[i],
-                        initial_depends=params)
-        self.output("psid", "rad", "Desired yaw psi_d", lambda: self.yaw, initial_depends=("yaw",))
+        for name, unit in zip(model.DESIRED_NAMES, model.TRAJECTORY_UNITS):
+            self.output(name, unit, f"Desired trajectory {name[:-1]}", initial_depends=params)
+        self.output("psid", "rad", "Desired yaw psi_d", initial_depends=("yaw",))
         self.default_run(stop_time=50.0)
 
-    def desired(self) -> np.ndarray:
-        return model.desired_trajectory(
+    def outputs(self) -> np.ndarray:
+        """X_d, Ẋ_d, Ẍ_d at the current time, then ψ_d."""
+        desired = model.desired_trajectory(
             self.time, self.mode, np.array([self.px, self.py, self.pz]),
             np.array([self.cx, self.cy, self.cz]), self.radius, self.omega, self.climb)
+        return np.append(desired, self.yaw)

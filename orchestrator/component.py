@@ -26,6 +26,7 @@ from fmpy.fmi2 import (
     fmi2Real,
     fmi2True,
     fmi2ValueReference,
+    fmi2Warning,
 )
 from fmpy.logging import addLoggerProxy
 
@@ -114,16 +115,19 @@ class Component:
         return ComponentError(self.name, call, status, self.time, errors[0] if errors else "")
 
     # -- prepared calls for the master's inner loop ---------------------------
-    def _prepared(self, call: str, function: Callable, *arguments: object) -> Callable[[], None]:
-        """``function(component, *arguments)``, with failures as `ComponentError` naming ``call``."""
-        component = self.fmu.component
+    def _prepared(self, call: str, *arguments: object) -> Callable[[], None]:
+        """The FMI function ``call`` bound to this instance and ``arguments``.
+
+        It calls the ctypes function directly, without fmpy's per-call wrapper;
+        a status worse than fmi2Warning raises `ComponentError`.
+        """
+        function, component = self.fmu._functions[call], self.fmu.component
 
         def invoke() -> None:
             first = len(self.messages)
-            try:
-                function(component, *arguments)
-            except FMICallException as error:
-                raise self._failure(call, error.status, first) from None
+            status = function(component, *arguments)
+            if status > fmi2Warning:
+                raise self._failure(call, status, first)
         return invoke
 
     def _real_buffer(self, names: Sequence[str]) -> tuple[tuple, np.ndarray]:
@@ -135,7 +139,7 @@ class Component:
     def reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
         """A function that gets the Reals ``names`` into one reused array."""
         arguments, view = self._real_buffer(names)
-        get = self._prepared("fmi2GetReal", self.fmu.fmi2GetReal, *arguments)
+        get = self._prepared("fmi2GetReal", *arguments)
 
         def read() -> np.ndarray:
             get()
@@ -145,7 +149,7 @@ class Component:
     def writer(self, names: Sequence[str]) -> Callable[[np.ndarray], None]:
         """A function that sets the Reals ``names`` from an array."""
         arguments, view = self._real_buffer(names)
-        set_real = self._prepared("fmi2SetReal", self.fmu.fmi2SetReal, *arguments)
+        set_real = self._prepared("fmi2SetReal", *arguments)
 
         def write(values: np.ndarray) -> None:
             view[:] = values
@@ -154,15 +158,14 @@ class Component:
 
     def stepper(self) -> Callable[[float, float], None]:
         """A function that calls fmi2DoStep(t, h)."""
-        do_step, component = self.fmu.fmi2DoStep, self.fmu.component
+        function, component = self.fmu._functions["fmi2DoStep"], self.fmu.component
 
         def step(t: float, h: float) -> None:
             self.time = t
             first = len(self.messages)
-            try:
-                do_step(component, t, h, fmi2True)
-            except FMICallException as error:
-                raise self._failure("fmi2DoStep", error.status, first) from None
+            status = function(component, t, h, fmi2True)
+            if status > fmi2Warning:
+                raise self._failure("fmi2DoStep", status, first)
         return step
 
     # -- variables --------------------------------------------------------

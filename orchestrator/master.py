@@ -6,7 +6,7 @@ At each communication point t_k = t0 + k·h it
 2. evaluates the feed-through outputs in topological order of the
    ModelStructure dependencies: a component's inputs that feed its outputs
    are set, then those outputs are read;
-3. sets every input;
+3. sets every other input;
 4. steps every FMU over [t_k, t_k + h].
 
 The co-simulated loop is then the monolithic loop discretised with a
@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +56,6 @@ class _Plan:
     set_inputs: Callable[[np.ndarray], None]
     input_sources: np.ndarray
     step: Callable[[float, float], None]
-    feed_through: bool = field(default=False)
 
 
 def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> list[str]:
@@ -141,7 +140,8 @@ class CoSimulation:
             state = [o for o in outputs if not depends[name][o]]
             feed = [o for o in outputs if depends[name][o]]
             feed_inputs = sorted(set().union(set(), *depends[name].values()) & set(sources[name]))
-            inputs = sorted(sources[name])
+            # inputs that feed an output were set in step 2 already
+            inputs = sorted(set(sources[name]) - set(feed_inputs))
             plans.append(_Plan(
                 component=c,
                 read_state=c.reader(state),
@@ -153,7 +153,6 @@ class CoSimulation:
                 set_inputs=c.writer(inputs),
                 input_sources=np.array([sources[name][i] for i in inputs], dtype=int),
                 step=c.stepper(),
-                feed_through=bool(feed),
             ))
         return plans
 
@@ -187,6 +186,9 @@ class CoSimulation:
             bound: float = DIVERGENCE_BOUND, progress: bool | None = None) -> Result:
         """Step the initialised system ``n_steps`` times and record every output at every point."""
         plans = self._plan()
+        readers = [p for p in plans if p.state_columns.size]
+        feeders = [p for p in plans if p.feed_columns.size]
+        writers = [p for p in plans if p.input_sources.size]
         record = np.full((n_steps + 1, len(self.columns)), np.nan)
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
@@ -195,19 +197,17 @@ class CoSimulation:
         try:
             for k in range(n_steps + 1):
                 t = time[k]
-                for p in plans:
-                    p.component.time = t
+                for p in readers:
                     values[p.state_columns] = p.read_state()
-                for p in plans:
-                    if p.feed_through:
-                        p.set_feed_inputs(values[p.feed_input_sources])
-                        values[p.feed_columns] = p.read_feed()
+                for p in feeders:
+                    p.set_feed_inputs(values[p.feed_input_sources])
+                    values[p.feed_columns] = p.read_feed()
                 record[k] = values
                 done = k + 1
                 self._check_bounds(values, t, bound)
                 if k == n_steps:
                     break
-                for p in plans:
+                for p in writers:
                     p.set_inputs(values[p.input_sources])
                 for p in plans:
                     p.step(t, step_size)

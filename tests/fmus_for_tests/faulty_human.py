@@ -2,6 +2,8 @@
 
 from typing import Any
 
+import numpy as np
+
 from fmus.slave import QuadcosimSlave
 
 
@@ -14,8 +16,11 @@ class FaultyHuman(QuadcosimSlave):
         super().__init__(**kwargs)
         self.parameter("fail_time", 0.5, "s", "Time from which every step fails")
         for name in ("Fx", "Fy", "Fz"):
-            self.output(name, "N", f"Push {name} (always zero)", lambda: 0.0)
+            self.output(name, "N", f"Push {name} (always zero)")
         self.default_run(stop_time=1.0)
+
+    def outputs(self) -> np.ndarray:
+        return np.zeros(3)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if current_time >= self.fail_time - 1e-9:
