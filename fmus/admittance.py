@@ -64,7 +64,7 @@ class Admittance(QuadcosimSlave):
 
     def start(self) -> None:
         system = model.admittance_system(self.diagonal("M"), self.diagonal("D"), self.diagonal("K"))
-        self._meta.system = system
+        self._meta.output_map = np.hstack([system.C, system.D])
         self._meta.zoh = model.ZohCache(system.A, system.B)
         self.xi_ad = self.u_ad[0:6].copy()
         self.switch = model.DwellSwitch()
@@ -79,17 +79,18 @@ class Admittance(QuadcosimSlave):
 
     def outputs(self) -> np.ndarray:
         """(X_r, v_r, a_r) and the switched force; a_r is fed through from the current inputs."""
+        out = np.empty(12)
         if self.bypass:
-            return np.concatenate([self.u_ad[0:9], np.zeros(3)])
+            out[:9], out[9:] = self.u_ad[0:9], 0.0
+            return out
         applied = self.applied_force()
-        system = self._meta.system
-        reference = system.C @ self.xi_ad + system.D @ np.concatenate([self.u_ad[0:9], applied])
-        return np.concatenate([reference, applied])
+        out[:9] = self._meta.output_map @ np.concatenate((self.xi_ad, self.u_ad[0:9], applied))
+        out[9:] = applied
+        return out
 
     def advance(self, t: float, h: float) -> None:
         if self.bypass:
             return
-        Phi, Gamma = self._meta.zoh(h)
-        self.xi_ad = Phi @ self.xi_ad + Gamma @ np.concatenate([self.u_ad[0:9], self.applied_force()])
+        self.xi_ad = self._meta.zoh(h) @ np.concatenate((self.xi_ad, self.u_ad[0:9], self.applied_force()))
         if self.switch_mode == model.SWITCH_DWELL:
             self.switch.advance(self.u_ad[9:12], self.threshold, self.dwell, h)

@@ -59,8 +59,8 @@ class Controller(QuadcosimSlave):
 
     def outputs(self) -> np.ndarray:
         """u = K_ξ ξ̂ + K_r r, eq. (24)."""
-        values = tuple(getattr(self, n) for n in _GAINS) + (self.m, self.g, self.acc_feedforward)
-        if self.gains_for != values:
-            self.gains = np.hstack(model.controller_gains(*values))
-            self.gains_for = values
+        if self.gains_for != self.parameter_changes:
+            values = [getattr(self, n) for n in _GAINS]
+            self.gains = np.hstack(model.controller_gains(*values, self.m, self.g, self.acc_feedforward))
+            self.gains_for = self.parameter_changes
         return self.gains @ self.xi_r

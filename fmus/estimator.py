@@ -64,5 +64,4 @@ class Estimator(QuadcosimSlave):
         return self.xi_hat
 
     def advance(self, t: float, h: float) -> None:
-        Phi, Gamma = self._meta.zoh(h)
-        self.xi_hat = Phi @ self.xi_hat + Gamma @ self.uy
+        self.xi_hat = self._meta.zoh(h) @ np.concatenate((self.xi_hat, self.uy))

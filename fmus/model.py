@@ -210,10 +210,11 @@ def switch_force(F_hat: np.ndarray, threshold: float, mode: int, on: bool) -> np
     (the authors' code).  ``SWITCH_ABSOLUTE``: where |F̂i| > threshold.
     ``SWITCH_DWELL``: the whole vector passes while ``on`` (see `DwellSwitch`).
     """
+    # F̂ · mask + 0 is np.where(mask, F̂, 0) at a third of the cost (+0 turns -0.0 into 0.0)
     if mode == SWITCH_POSITIVE:
-        return np.where(F_hat > threshold, F_hat, 0.0)
+        return F_hat * (F_hat > threshold) + 0.0
     if mode == SWITCH_ABSOLUTE:
-        return np.where(np.abs(F_hat) > threshold, F_hat, 0.0)
+        return F_hat * (np.abs(F_hat) > threshold) + 0.0
     return F_hat.copy() if on else np.zeros(3)
 
 
@@ -307,31 +308,34 @@ TRAJECTORY_POINT = 0
 TRAJECTORY_CIRCLE = 1
 
 
-def desired_trajectory(t: float, mode: int, point: np.ndarray, centre: np.ndarray,
+def desired_trajectory(t: float | np.ndarray, mode: int, point: np.ndarray, centre: np.ndarray,
                        radius: float, omega: float, climb: float) -> np.ndarray:
-    """X_d, Ẋ_d, Ẍ_d at time t, stacked as (9,).
+    """X_d, Ẋ_d, Ẍ_d at time t, stacked as (9,), or (9, n) for n times.
 
     ``TRAJECTORY_POINT``: X_d = point.  ``TRAJECTORY_CIRCLE``:
     X_d = centre + (R cos ωt, R sin ωt, c t); with c ≠ 0 a spiral (Fig. 4).
     """
+    scalar = np.isscalar(t)
+    zero = 0.0 if scalar else np.zeros(np.shape(t))
     if mode == TRAJECTORY_POINT:
-        return np.concatenate([point, np.zeros(6)])
-    c, s = math.cos(omega * t), math.sin(omega * t)
+        return np.array([point[0] + zero, point[1] + zero, point[2] + zero] + [zero] * 6)
+    trig = math if scalar else np
+    c, s = trig.cos(omega * t), trig.sin(omega * t)
     R, w = radius, omega
     return np.array([
         centre[0] + R * c, centre[1] + R * s, centre[2] + climb * t,
-        -R * w * s, R * w * c, climb,
-        -R * w * w * c, -R * w * w * s, 0.0,
+        -R * w * s, R * w * c, climb + zero,
+        -R * w * w * c, -R * w * w * s, zero,
     ])
 
 
-def push(t: float, amplitude: np.ndarray, t_start: float, t_end: float) -> np.ndarray:
-    """The human's push: ``amplitude`` for t_start ≤ t < t_end, else zero.
+def push(t: float | np.ndarray, amplitude: np.ndarray, t_start: float, t_end: float) -> np.ndarray:
+    """The human's push: ``amplitude`` for t_start ≤ t < t_end, else zero; (3,) or (3, n).
 
     Times within `EDGE_TOLERANCE` of an edge count as that edge.
     """
-    on = t >= t_start - EDGE_TOLERANCE and t < t_end - EDGE_TOLERANCE
-    return np.array(amplitude, dtype=float) if on else np.zeros(3)
+    on = (t >= t_start - EDGE_TOLERANCE) & (t < t_end - EDGE_TOLERANCE)
+    return np.multiply.outer(np.asarray(amplitude, dtype=float), on)
 
 
 class MeasurementNoise:
@@ -363,6 +367,18 @@ class MeasurementNoise:
             self.value = self._draw()
         return self.value
 
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        """The samples for non-decreasing ``times`` from a fresh generator, (n, 6).
+
+        Equal to calling `at` for each time in turn: the generator fills an
+        array in the same order as it draws one sample after another.
+        """
+        k = np.floor((times - self.start_time) / self.sample_time + EDGE_TOLERANCE).astype(int)
+        if self.std == 0.0:
+            return np.zeros((len(k), 6))
+        later = self.std * self.rng.standard_normal((int(k[-1]) - self.index, 6))
+        return np.vstack([self.value[None, :], later])[k - self.index]
+
 
 # --------------------------------------------------------------------------
 # Exact discretisation
@@ -383,13 +399,16 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
 
 
 class ZohCache:
-    """`zoh` of one system, computed once per distinct step size."""
+    """`zoh` of one system, computed once per distinct step size.
+
+    Calling it with h returns [Φ Γ], so that x(t+h) = [Φ Γ] (x, u).
+    """
 
     def __init__(self, A: np.ndarray, B: np.ndarray) -> None:
         self.A, self.B = A, B
-        self._by_step: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._by_step: dict[float, np.ndarray] = {}
 
-    def __call__(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, h: float) -> np.ndarray:
         if h not in self._by_step:
-            self._by_step[h] = zoh(self.A, self.B, h)
+            self._by_step[h] = np.hstack(zoh(self.A, self.B, h))
         return self._by_step[h]

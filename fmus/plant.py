@@ -7,6 +7,8 @@ import numpy as np
 from fmus import model
 from fmus.slave import QuadcosimSlave
 
+_MEASURED = np.array(model.MEASURED_STATES)
+
 
 class Plant(QuadcosimSlave):
     """Linear near-hover quadrotor with Gaussian position and attitude measurements.
@@ -57,8 +59,10 @@ class Plant(QuadcosimSlave):
 
     def outputs(self) -> np.ndarray:
         """ξ, then y = C ξ + v (eq. 18)."""
-        return np.concatenate([self.xi, self.xi[list(model.MEASURED_STATES)] + self.noise.at(self.time)])
+        out = np.empty(model.N_STATES + 6)
+        out[:model.N_STATES] = self.xi
+        out[model.N_STATES:] = self.xi[_MEASURED] + self.noise.at(self.time)
+        return out
 
     def advance(self, t: float, h: float) -> None:
-        Phi, Gamma = self._meta.zoh(h)
-        self.xi = Phi @ self.xi + Gamma @ self.u
+        self.xi = self._meta.zoh(h) @ np.concatenate((self.xi, self.u))

@@ -70,6 +70,8 @@ class QuadcosimSlave(Fmi2Slave):
         self.time = 0.0
         self.initialized = False
         self.stale = True
+        #: Counts parameter changes, so that what depends on tunable parameters can be cached.
+        self.parameter_changes = 0
 
     # -- declarations -----------------------------------------------------
     def parameter(self, name: str, start: float, unit: str, description: str,
@@ -147,6 +149,7 @@ class QuadcosimSlave(Fmi2Slave):
     def _set_parameter(self, name: str, value: Any) -> None:
         setattr(self, name, value)
         self.stale = True
+        self.parameter_changes += 1
 
     def _set_input(self, attribute: str, index: int, value: float) -> None:
         getattr(self, attribute)[index] = value
@@ -237,9 +240,9 @@ class QuadcosimSlave(Fmi2Slave):
         return True
 
     def _step_problem(self, t: float, h: float) -> str | None:
-        if not self.initialized:
-            return "cannot step: initialisation did not complete"
-        if not (math.isfinite(h) and h > 0):
+        if not (self.initialized and h > 0 and math.isfinite(h)):
+            if not self.initialized:
+                return "cannot step: initialisation did not complete"
             return f"communication step size {h!r} is refused: it must be > 0"
         for attribute, names in self._meta.input_arrays:
             values = getattr(self, attribute)

@@ -35,7 +35,8 @@ class Trajectory(QuadcosimSlave):
 
     def outputs(self) -> np.ndarray:
         """X_d, Ẋ_d, Ẍ_d at the current time, then ψ_d."""
-        desired = model.desired_trajectory(
-            self.time, self.mode, np.array([self.px, self.py, self.pz]),
-            np.array([self.cx, self.cy, self.cz]), self.radius, self.omega, self.climb)
-        return np.append(desired, self.yaw)
+        out = np.empty(10)
+        out[:9] = model.desired_trajectory(self.time, self.mode, (self.px, self.py, self.pz),
+                                           (self.cx, self.cy, self.cz), self.radius, self.omega, self.climb)
+        out[9] = self.yaw
+        return out

@@ -46,6 +46,60 @@ def _axes(p: Mapping[str, float], prefix: str, suffix: str = "") -> np.ndarray:
     return np.array([p[f"{prefix}{axis}{suffix}"] for axis in "xyz"])
 
 
+#: Layout of the loop's signal vector z = (ξ, ξ̂k, ξ_ad, X_d Ẋ_d Ẍ_d, ψ_d, F, v, F_applied).
+_Z = dict(xi=slice(0, 15), xi_hat=slice(15, 33), xi_ad=slice(33, 39), desired=slice(39, 48),
+          psi=slice(48, 49), push=slice(49, 52), noise=slice(52, 58), applied=slice(58, 61))
+_N_STATE, _N_Z = 39, 61
+
+RECORDED = (["plant." + n for n in model.STATE_NAMES + model.MEASUREMENT_NAMES]
+            + ["estimator." + n for n in model.STATE_NAMES + model.FORCE_NAMES]
+            + ["admittance." + n for n in model.REFERENCE_NAMES]
+            + ["admittance." + n + "_applied" for n in model.FORCE_NAMES]
+            + ["controller." + n for n in model.INPUT_NAMES]
+            + ["trajectory." + n for n in model.DESIRED_NAMES + ("psid",)]
+            + ["human." + n for n in model.FORCE_NAMES])
+
+
+def loop_matrices(P: Mapping[str, Mapping[str, float]], step_size: float) -> tuple[np.ndarray, np.ndarray]:
+    """The loop of Fig. 2 over one step, as two matrices on the signal vector z.
+
+    With the force after the switch, F_applied, taken as an input, every block
+    is linear: the next state is (ξ, ξ̂k, ξ_ad)⁺ = T z and the recorded signals
+    are O z.  Each block is discretised with `model.zoh` for inputs held over
+    the step, exactly as in its FMU:
+
+    * y = C ξ + v (eq. 18);
+    * r = C_ad ξ_ad + D_ad (X_d, Ẋ_d, Ẍ_d, F_applied) (eqs. 15, 25), or r = X_d under bypass;
+    * u = K_ξ ξ̂ + K_r (r, ψ_d) (eq. 24);
+    * ξ⁺ = Φ ξ + Γ (u, F), ξ̂k⁺ = Φ_e ξ̂k + Γ_e (u, y) (eq. 23), ξ_ad⁺ = Φ_ad ξ_ad + Γ_ad (X_d, …, F_applied).
+    """
+    pl, es, ad, co = P["plant"], P["estimator"], P["admittance"], P["controller"]
+    z = {name: np.eye(_N_Z)[rows] for name, rows in _Z.items()}
+
+    plant = model.plant_matrices(*(pl[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")))
+    augmented = model.augmented_model(*(es[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")))
+    W = np.diag([es["W_state"]] * model.N_STATES + [es["W_force"]] * 3)
+    V = np.diag([es["V_position"]] * 3 + [es["V_attitude"]] * 3)
+    estimator = model.estimator_system(augmented, model.kalman_gain(augmented.A, augmented.C, W, V))
+    admittance = model.admittance_system(_axes(ad, "M"), _axes(ad, "D"), _axes(ad, "K"))
+    gains = [co[n] for n in ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")]
+    K = np.hstack(model.controller_gains(*gains, co["m"], co["g"], bool(co["acc_feedforward"])))
+
+    y = plant.C @ z["xi"] + z["noise"]
+    u_ad = np.vstack([z["desired"], z["applied"]])
+    reference = z["desired"] if ad["bypass"] else admittance.C @ z["xi_ad"] + admittance.D @ u_ad
+    u = K @ np.vstack([z["xi_hat"][:model.N_STATES], reference, z["psi"]])
+
+    Phi_p, Gamma_p = model.zoh(plant.A, plant.B, step_size)
+    Phi_e, Gamma_e = model.zoh(estimator.A, estimator.B, step_size)
+    Phi_a, Gamma_a = model.zoh(admittance.A, admittance.B, step_size)
+    T = np.vstack([Phi_p @ z["xi"] + Gamma_p @ np.vstack([u, z["push"]]),
+                   Phi_e @ z["xi_hat"] + Gamma_e @ np.vstack([u, y]),
+                   z["xi_ad"] if ad["bypass"] else Phi_a @ z["xi_ad"] + Gamma_a @ u_ad])
+    O = np.vstack([z["xi"], y, z["xi_hat"], reference, z["applied"], u, z["desired"], z["psi"], z["push"]])
+    return T, O
+
+
 def simulate_reference(stop_time: float, step_size: float,
                        overrides: Mapping[str, float] | None = None,
                        start_time: float = 0.0) -> dict[str, np.ndarray]:
@@ -53,78 +107,42 @@ def simulate_reference(stop_time: float, step_size: float,
 
     Returns arrays by ``component.variable`` name (the co-simulation's column
     names), plus ``time``, sampled at t_k = t0 + k·h for k = 0 … N with
-    N = round((stop − t0)/h).
+    N = round((stop − t0)/h).  Only the switch of the admittance controller is
+    not linear; it is applied at each step to the estimated force, as in the
+    admittance FMU, and the rest of the step is `loop_matrices`.
     """
     P = parameters_with(overrides or {})
-    pl, es, ad, co, tr, hu = (P[n] for n in ("plant", "estimator", "admittance",
-                                              "controller", "trajectory", "human"))
     for component, values in P.items():
         for name, value in values.items():
             model.require(f"{component}.{name}", value, "finite")
-
-    vehicle = [pl[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")]
-    plant = model.plant_matrices(*vehicle)
-    Phi_p, Gamma_p = model.zoh(plant.A, plant.B, step_size)
-    noise = model.MeasurementNoise(pl["noise_variance"], pl["noise_sample_time"],
-                                   int(pl["seed"]), start_time)
-
-    augmented = model.augmented_model(*[es[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")])
-    W = np.diag([es["W_state"]] * model.N_STATES + [es["W_force"]] * 3)
-    V = np.diag([es["V_position"]] * 3 + [es["V_attitude"]] * 3)
-    estimator = model.estimator_system(augmented, model.kalman_gain(augmented.A, augmented.C, W, V))
-    Phi_e, Gamma_e = model.zoh(estimator.A, estimator.B, step_size)
-
-    admittance = model.admittance_system(_axes(ad, "M"), _axes(ad, "D"), _axes(ad, "K"))
-    Phi_a, Gamma_a = model.zoh(admittance.A, admittance.B, step_size)
-    switch = model.DwellSwitch()
-
-    gains = [co[n] for n in ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")]
-    K = np.hstack(model.controller_gains(*gains, co["m"], co["g"], bool(co["acc_feedforward"])))
-
-    point, centre = _axes(tr, "p"), _axes(tr, "c")
-    amplitude = np.array([hu[f"amplitude_{axis}"] for axis in "xyz"])
+    pl, ad, tr, hu = P["plant"], P["admittance"], P["trajectory"], P["human"]
+    T, O = loop_matrices(P, step_size)
 
     n_steps = int(round((stop_time - start_time) / step_size))
-    xi = np.array([pl[f"{name}0"] for name in model.STATE_NAMES])
-    xi_hat = np.zeros(model.N_AUGMENTED)
-    desired = model.desired_trajectory(start_time, tr["mode"], point, centre,
-                                       tr["radius"], tr["omega"], tr["climb"])
-    xi_ad = desired[0:6].copy()
-
-    names = (["plant." + n for n in model.STATE_NAMES + model.MEASUREMENT_NAMES]
-             + ["estimator." + n for n in model.STATE_NAMES + model.FORCE_NAMES]
-             + ["admittance." + n for n in model.REFERENCE_NAMES]
-             + ["admittance." + n + "_applied" for n in model.FORCE_NAMES]
-             + ["controller." + n for n in model.INPUT_NAMES]
-             + ["trajectory." + n for n in model.DESIRED_NAMES + ("psid",)]
-             + ["human." + n for n in model.FORCE_NAMES])
-    record = np.empty((n_steps + 1, len(names)))
     time = start_time + step_size * np.arange(n_steps + 1)
+    desired = model.desired_trajectory(time, tr["mode"], _axes(tr, "p"), _axes(tr, "c"),
+                                       tr["radius"], tr["omega"], tr["climb"])
+    push = model.push(time, [hu[f"amplitude_{axis}"] for axis in "xyz"], hu["t_start"], hu["t_end"])
+    noise = model.MeasurementNoise(pl["noise_variance"], pl["noise_sample_time"], int(pl["seed"]),
+                                   start_time).samples(time)
+    exogenous = np.column_stack([desired.T, np.full(len(time), tr["yaw"]), push.T, noise])
 
-    for k, t in enumerate(time):
-        desired = model.desired_trajectory(t, tr["mode"], point, centre,
-                                           tr["radius"], tr["omega"], tr["climb"])
-        F = model.push(t, amplitude, hu["t_start"], hu["t_end"])
-        y = xi[list(model.MEASURED_STATES)] + noise.at(t)
-        F_hat = xi_hat[model.N_STATES:]
-        if ad["bypass"]:
-            F_applied = np.zeros(3)
-            reference = desired
-        else:
-            F_applied = model.switch_force(F_hat, ad["threshold"], ad["switch_mode"], switch.on)
-            u_ad = np.concatenate([desired, F_applied])
-            reference = admittance.C @ xi_ad + admittance.D @ u_ad
-        u = K @ np.concatenate([xi_hat[:model.N_STATES], reference, [tr["yaw"]]])
-        record[k] = np.concatenate([xi, y, xi_hat, reference, F_applied, u, desired, [tr["yaw"]], F])
-        if k == n_steps:
-            break
-        xi = Phi_p @ xi + Gamma_p @ np.concatenate([u, F])
-        xi_hat = Phi_e @ xi_hat + Gamma_e @ np.concatenate([u, y])
-        if not ad["bypass"]:
-            xi_ad = Phi_a @ xi_ad + Gamma_a @ u_ad
-            if ad["switch_mode"] == model.SWITCH_DWELL:
-                switch.advance(F_hat, ad["threshold"], ad["dwell"], step_size)
+    X = np.zeros(_N_STATE)
+    X[_Z["xi"]] = [pl[f"{name}0"] for name in model.STATE_NAMES]
+    X[_Z["xi_ad"]] = desired[0:6, 0]  # the reference starts on the desired trajectory
+    switch = model.DwellSwitch()
+    no_force = np.zeros(3)
+    Z = np.empty((n_steps + 1, _N_Z))
+    for k in range(n_steps + 1):
+        F_hat = X[30:33]
+        applied = no_force if ad["bypass"] else model.switch_force(F_hat, ad["threshold"], ad["switch_mode"],
+                                                                    switch.on)
+        Z[k] = np.concatenate((X, exogenous[k], applied))
+        X = T @ Z[k]
+        if ad["switch_mode"] == model.SWITCH_DWELL:
+            switch.advance(F_hat, ad["threshold"], ad["dwell"], step_size)
 
+    recorded = Z @ O.T
     result = {"time": time}
-    result.update({name: record[:, i] for i, name in enumerate(names)})
+    result.update({name: recorded[:, i] for i, name in enumerate(RECORDED)})
     return result

@@ -84,3 +84,21 @@ def test_parameter_rules():
         model.require("D", -0.1, ">= 0")
     with pytest.raises(model.ParameterError, match="finite"):
         model.require("k", float("nan"), "finite")
+
+
+def test_noise_samples_at_once_equal_samples_one_by_one():
+    times = 1e-3 * np.arange(3001)
+    one_by_one = model.MeasurementNoise(0.001, 0.002, 9, 0.0)
+    expected = np.array([one_by_one.at(t) for t in times])
+    np.testing.assert_array_equal(model.MeasurementNoise(0.001, 0.002, 9, 0.0).samples(times), expected)
+    assert np.all(model.MeasurementNoise(0.0, 0.001, 9, 0.0).samples(times) == 0)
+
+
+def test_sources_give_the_same_values_for_one_time_or_many():
+    times = np.linspace(0, 30, 301)
+    for mode in (model.TRAJECTORY_POINT, model.TRAJECTORY_CIRCLE):
+        args = (mode, np.array([1.0, -2, 3]), np.array([0.5, 0, 1]), 1.5, 0.7, 2.0)
+        many = model.desired_trajectory(times, *args)
+        np.testing.assert_array_equal(many, np.column_stack([model.desired_trajectory(t, *args) for t in times]))
+    many = model.push(times, [3.0, -1.0, 0.0], 1.0, 6.0)
+    np.testing.assert_array_equal(many, np.column_stack([model.push(t, [3.0, -1.0, 0.0], 1.0, 6.0) for t in times]))

@@ -1,0 +1,153 @@
+"""Co-simulation speed against the monolithic loop, on fig8-circle-force with the noise off.
+
+    python benchmarks/bench_cosim.py [--stop-time 40] [--repeat 3]
+
+Prints, for the orchestrator with the pythonfmu SSP and for the monolithic
+reference: the median wall time of the loop (loading excluded), the real-time
+factor and the ratio to the reference; the whole-process time of
+``quadcosim run``; where the co-simulation's time goes; and how the cost grows
+with the number of steps, with each step size's deviation from the finest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+import ssp
+from orchestrator.component import Component
+from orchestrator.experiments import ARCHIVE_NAME, build_system
+from orchestrator.loading import load
+from orchestrator.master import CoSimulation, group_parameters, steps_between
+from orchestrator.reference import simulate_reference
+from orchestrator.structure import read_ssv
+
+EXPERIMENT = "fig8-circle-force"
+QUIET = {"plant.noise_variance": 0.0}
+
+
+def cosimulation_loop(archive: Path, stop_time: float, step: float) -> tuple[float, dict[str, np.ndarray]]:
+    """Wall time of `CoSimulation.run` alone, and the result."""
+    with load(archive, EXPERIMENT) as loaded:
+        cosim = CoSimulation(loaded.structure)
+        try:
+            values = {**loaded.parameter_set.values, **QUIET}
+            n = steps_between(0.0, stop_time, step)
+            cosim.initialize(0.0, n * step, group_parameters(cosim, values))
+            start = time.perf_counter()
+            result = cosim.run(0.0, step, n, progress=False)
+            return time.perf_counter() - start, result
+        finally:
+            cosim.close()
+
+
+def reference_loop(stop_time: float, step: float) -> tuple[float, dict[str, np.ndarray]]:
+    values = {**read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values, **QUIET}
+    start = time.perf_counter()
+    result = simulate_reference(stop_time, step, values)
+    return time.perf_counter() - start, result
+
+
+def whole_process(archive: Path, stop_time: float, out: Path) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", EXPERIMENT, "--system", str(archive),
+                    "--stop-time", str(stop_time), "--set", "plant.noise_variance=0", "--out", str(out)],
+                   check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def where_time_goes(archive: Path, stop_time: float, step: float) -> tuple[float, dict[tuple[str, str], float]]:
+    """One co-simulation with every FMI call timed, by (component, call)."""
+    spent: dict[tuple[str, str], float] = defaultdict(float)
+    originals = {kind: getattr(Component, kind) for kind in ("reader", "writer", "stepper")}
+
+    def timed(kind: str, make: Callable) -> Callable:
+        def factory(self: Component, *args: object) -> Callable:
+            call = make(self, *args)
+
+            def measured(*call_args: object) -> object:
+                start = time.perf_counter()
+                out = call(*call_args)
+                spent[(self.name, kind)] += time.perf_counter() - start
+                return out
+            return measured
+        return factory
+
+    try:
+        for kind, make in originals.items():
+            setattr(Component, kind, timed(kind, make))
+        total, _ = cosimulation_loop(archive, stop_time, step)
+    finally:
+        for kind, make in originals.items():
+            setattr(Component, kind, make)
+    return total, spent
+
+
+def median_of(repeat: int, run: Callable[[], float]) -> float:
+    return statistics.median(run() for _ in range(repeat))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--stop-time", type=float, default=40.0, help="simulated time [s] (default 40)")
+    parser.add_argument("--repeat", type=int, default=3, help="repetitions for each median (default 3)")
+    args = parser.parse_args()
+    stop, h = args.stop_time, 1e-3
+
+    with tempfile.TemporaryDirectory(prefix="quadcosim_bench_") as folder:
+        folder = Path(folder)
+        build_system(folder)
+        archive = folder / ARCHIVE_NAME
+        n = steps_between(0.0, stop, h)
+        print(f"{EXPERIMENT}: {stop:g} s simulated, h = {h * 1e3:g} ms, {n} communication steps, six FMUs, "
+              f"noise off; medians of {args.repeat}")
+
+        cosim = median_of(args.repeat, lambda: cosimulation_loop(archive, stop, h)[0])
+        reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])
+        process = median_of(args.repeat, lambda: whole_process(archive, stop, folder / "out"))
+        print()
+        print(f"{'run':44s} {'wall [s]':>9s} {'x real time':>12s} {'/ reference':>12s}")
+        for label, wall in [("orchestrator, pythonfmu SSP (loop)", cosim),
+                            ("monolithic reference (loop)", reference),
+                            ("quadcosim run, whole process, pythonfmu", process)]:
+            print(f"{label:44s} {wall:9.3f} {stop / wall:12.1f} {wall / reference:12.1f}")
+        print("orchestrator, native SSP: not measured (no native build yet)")
+
+        total, spent = where_time_goes(archive, stop, h)
+        print()
+        print(f"where the time goes (one instrumented run, {total:.3f} s):")
+        by_component: dict[str, float] = defaultdict(float)
+        for (component, _), seconds in sorted(spent.items()):
+            by_component[component] += seconds
+        calls = {"reader": "get", "writer": "set", "stepper": "doStep"}
+        for component, seconds in by_component.items():
+            detail = ", ".join(f"{calls[k]} {100 * s / total:.1f}%" for (c, k), s in sorted(spent.items())
+                               if c == component)
+            print(f"  {component:12s} {100 * seconds / total:5.1f}%  ({detail})")
+        master = total - sum(spent.values())
+        print(f"  {'master':12s} {100 * master / total:5.1f}%  (outside FMU calls)")
+
+        print()
+        print("how cost grows (co-simulation loop, one run each):")
+        print(f"  {'h [ms]':>7s} {'steps':>7s} {'wall [s]':>9s} {'us/step':>8s} {'max |x - x(0.5 ms)| [m]':>26s}")
+        runs = {step: cosimulation_loop(archive, stop, step) for step in (0.01, 0.005, 0.002, 0.001, 0.0005)}
+        finest = runs[0.0005][1]
+        common = np.arange(0.0, stop + 1e-9, 0.01)
+        for step, (wall, result) in runs.items():
+            steps = steps_between(0.0, stop, step)
+            pick = lambda r, name: np.interp(common, r.time, r[name])
+            deviation = max(np.abs(pick(result, f"plant.{a}") - pick(finest, f"plant.{a}")).max() for a in "xy")
+            print(f"  {step * 1e3:7g} {steps:7d} {wall:9.3f} {1e6 * wall / steps:8.1f} {deviation:26.2e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,18 @@
+"""The benchmark runs and prints its figures (it is never a timed assertion)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_cosim.py"
+
+
+def test_benchmark_runs_briefly_and_prints_its_figures():
+    process = subprocess.run([sys.executable, str(BENCH), "--stop-time", "0.2", "--repeat", "1"],
+                             capture_output=True, text=True, timeout=600)
+    assert process.returncode == 0, process.stderr
+    out = process.stdout
+    for heading in ("orchestrator, pythonfmu SSP (loop)", "monolithic reference (loop)",
+                    "quadcosim run, whole process", "where the time goes", "master", "how cost grows"):
+        assert heading in out
+    assert "     0.5" in out  # the finest step of the sweep
