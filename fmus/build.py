@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-import shutil
+import hashlib
+import re
 import tempfile
 import zipfile
 from pathlib import Path
@@ -12,8 +13,19 @@ from pythonfmu import FmuBuilder
 from fmus import COMPONENTS, shim
 
 HERE = Path(__file__).resolve().parent
-#: Modules every FMU carries in its resources, as the package ``fmus``.
+#: Modules every FMU carries in its resources, as a private copy of the package ``fmus``.
 SUPPORT_MODULES = ("__init__.py", "model.py", "slave.py")
+_FMUS_IMPORT = re.compile(r"^(\s*from\s+)fmus(?=[\s.])", re.MULTILINE)
+
+
+def vendored_package() -> str:
+    """The name of the FMUs' private copy of ``fmus``, unique to its sources.
+
+    An FMU loaded into a Python process that already imported another ``fmus``
+    (another version of quadcosim, or an unrelated package) still runs its own code.
+    """
+    digest = hashlib.sha1(b"".join((HERE / name).read_bytes() for name in SUPPORT_MODULES))
+    return f"quadcosim_fmus_{digest.hexdigest()[:12]}"
 
 
 def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BINARY) -> dict[str, Path]:
@@ -29,16 +41,20 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
     """Build one FMU from a pythonfmu slave module that imports ``fmus``.
 
     The FMU holds the module and the shared modules `SUPPORT_MODULES` under
-    ``resources/``, and for linux64 the status shim as its binary, with
-    pythonfmu's library beside it.
+    ``resources/``, both importing the package as `vendored_package`, and for
+    linux64 the status shim as its binary, with pythonfmu's library beside it.
     """
     fmu.parent.mkdir(parents=True, exist_ok=True)
+    package = vendored_package()
+    vendor = lambda text: _FMUS_IMPORT.sub(rf"\g<1>{package}", text)
     with tempfile.TemporaryDirectory(prefix="quadcosim_") as staging:
-        support = Path(staging) / "fmus"
+        support = Path(staging) / package
         support.mkdir()
         for name in SUPPORT_MODULES:
-            shutil.copy2(HERE / name, support / name)
-        FmuBuilder.build_FMU(source, dest=fmu, project_files=[support],
+            (support / name).write_text(vendor((HERE / name).read_text()))
+        script = Path(staging) / source.name
+        script.write_text(vendor(source.read_text()))
+        FmuBuilder.build_FMU(script, dest=fmu, project_files=[support],
                              canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     _install_shim(fmu, shim_binary)
     return fmu

@@ -463,3 +463,23 @@ def test_a_python_host_exits_cleanly_after_using_the_fmus(fmu_paths, tmp_path):
         process = subprocess.run([sys.executable, str(script), str(fmu_paths["plant"]), mode],
                                  capture_output=True, text=True, timeout=120)
         assert process.returncode == 0, (mode, process.returncode, process.stderr[-500:])
+
+
+def test_fmus_run_their_own_code_beside_another_fmus_package(fmu_paths, tmp_path):
+    """The FMUs carry a private copy of the package; a host's unrelated ``fmus`` does not shadow it."""
+    script = tmp_path / "host.py"
+    script.write_text(
+        "import sys, types\n"
+        "sys.modules['fmus'] = types.ModuleType('fmus')  # an unrelated package of that name\n"
+        "from orchestrator.component import Component\n"
+        "c = Component(sys.argv[1], 'plant')\n"
+        "c.setup(0.0, parameters={'noise_variance': 0.0})\n"
+        "c.exit_initialization()\n"
+        "c.set({'Fx': 2.0})\n"
+        "c.step(0.0, 1.0)\n"
+        "print(c.get(['x'])[0])\n"
+        "c.close()\n")
+    process = subprocess.run([sys.executable, str(script), str(fmu_paths["plant"])], capture_output=True,
+                             text=True, timeout=120)
+    assert process.returncode == 0, process.stderr[-800:]
+    assert float(process.stdout) == pytest.approx(0.5 * (2.0 / 2.0) * 1.0**2, rel=1e-9)  # x = F t^2 / (2 m)
