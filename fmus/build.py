@@ -64,6 +64,7 @@ def _install_shim(fmu: Path, shim_binary: Path) -> None:
     """Make the shim the linux64 binary; pythonfmu's library moves beside it.
 
     Only linux64 is shimmed, so the other platforms' binaries are left out.
+    The resources get the `shim.PYTHON_RUNTIME` of the building interpreter.
     """
     with zipfile.ZipFile(fmu) as archive:
         entries = {info.filename: archive.read(info) for info in archive.infolist()}
@@ -74,4 +75,5 @@ def _install_shim(fmu: Path, shim_binary: Path) -> None:
             if name not in binaries:
                 archive.writestr(name, data)
         archive.writestr(f"binaries/linux64/{shim.INNER_NAME}", entries[binary])
+        archive.writestr(f"resources/{shim.PYTHON_RUNTIME}", shim.python_runtime())
         archive.write(shim_binary, binary)

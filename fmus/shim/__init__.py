@@ -7,7 +7,9 @@ from the source with the system C compiler.
 from __future__ import annotations
 
 import os
+import site
 import subprocess
+import sysconfig
 from pathlib import Path
 
 import fmpy
@@ -16,6 +18,21 @@ SOURCE = Path(__file__).resolve().parent / "status_shim.c"
 BINARY = SOURCE.parent / "linux64" / "status_shim.so"
 #: Name under which the FMU carries pythonfmu's own library, beside the shim.
 INNER_NAME = "pythonfmu-export.so"
+#: Resource telling the shim which Python to load in a host that is not a Python process.
+PYTHON_RUNTIME = "python-runtime.txt"
+
+
+def python_runtime() -> str:
+    """The text of `PYTHON_RUNTIME` for the running interpreter.
+
+    Line 1: the path of its shared libpython (empty if it has none).  Line 2: a
+    statement putting its site-packages on ``sys.path``, where numpy and scipy are.
+    """
+    library = ""
+    if sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        library = os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME"))
+    folders = [p for p in [*site.getsitepackages(), site.getusersitepackages()] if os.path.isdir(p)]
+    return f"{library}\nimport sys; sys.path.extend(p for p in {folders!r} if p not in sys.path)\n"
 
 
 def compile_shim(out: Path = BINARY, compiler: str | None = None) -> Path:

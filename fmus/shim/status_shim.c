@@ -15,15 +15,25 @@
  * finalizePythonInterpreter from an exit handler registered after the
  * library is loaded (so it runs first) leaves that pointer empty, and the
  * late destructor then has nothing to free.
+ *
+ * In a host that is not a Python process, pythonfmu's library cannot load:
+ * it expects the Python C-API to be there already.  The shim then loads the
+ * libpython named on the first line of resources/PYTHON_RUNTIME (written at
+ * build time) into the global scope, initialises the interpreter and runs
+ * the second line, which puts the builder's site-packages on sys.path.  The
+ * interpreter is never finalised, so no FMU's Python objects are torn down
+ * under another FMU that still uses them.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
 
 #define INNER_NAME "pythonfmu-export.so"
+#define PYTHON_RUNTIME "python-runtime.txt"
 
 #define FMI2_API(X)                                                            \
     X(fmi2SetDebugLogging) X(fmi2Instantiate) X(fmi2FreeInstance)              \
@@ -55,6 +65,69 @@ static void (*inner_finalize)(void);
 
 static void finalize_inner(void) {
     if (inner_finalize) inner_finalize();
+}
+
+/* The folder of a file: URI, percent-decoded, into out. */
+static void uri_to_path(const char *uri, char *out, size_t size) {
+    size_t n = 0;
+    if (strncmp(uri, "file://", 7) == 0) uri += 7;
+    else if (strncmp(uri, "file:", 5) == 0) uri += 5;
+    for (; *uri && n + 1 < size; uri++) {
+        unsigned int byte;
+        if (uri[0] == '%' && sscanf(uri + 1, "%2x", &byte) == 1) {
+            out[n++] = (char)byte;
+            uri += 2;
+        } else {
+            out[n++] = *uri;
+        }
+    }
+    out[n] = '\0';
+}
+
+/* Make the Python C-API available in a host that does not have it; 0 and a reason on failure. */
+static int ensure_python(const char *resources, const char **reason) {
+    char path[4096], library[4096], *statement = NULL;
+    size_t capacity = 0;
+    FILE *file;
+    void *python;
+    int (*is_initialized)(void);
+    void (*initialize)(int);
+    int (*run)(const char *);
+    void *(*save_thread)(void);
+
+    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized")) return 1;
+    uri_to_path(resources, path, sizeof path - sizeof PYTHON_RUNTIME - 1);
+    strcat(path, "/" PYTHON_RUNTIME);
+    file = fopen(path, "r");
+    if (!file || !fgets(library, sizeof library, file)) {
+        if (file) fclose(file);
+        *reason = "the host has no Python C-API and resources/" PYTHON_RUNTIME " names no libpython";
+        return 0;
+    }
+    library[strcspn(library, "\n")] = '\0';
+    python = dlopen(library, RTLD_NOW | RTLD_GLOBAL);
+    if (!python) {
+        fclose(file);
+        *reason = dlerror();
+        return 0;
+    }
+    *(void **)&is_initialized = dlsym(python, "Py_IsInitialized");
+    *(void **)&initialize = dlsym(python, "Py_InitializeEx");
+    *(void **)&run = dlsym(python, "PyRun_SimpleString");
+    *(void **)&save_thread = dlsym(python, "PyEval_SaveThread");
+    if (!is_initialized || !initialize || !run || !save_thread) {
+        fclose(file);
+        *reason = "the libpython named in resources/" PYTHON_RUNTIME " lacks the C-API";
+        return 0;
+    }
+    if (!is_initialized()) {
+        initialize(0);
+        if (getline(&statement, &capacity, file) > 0) run(statement);
+        free(statement);
+        save_thread();  /* release the GIL: pythonfmu takes it per call */
+    }
+    fclose(file);
+    return 1;
 }
 
 static int load_inner(void) {
@@ -98,10 +171,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String resources, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     Shim *s;
-    if (!load_inner()) {
+    const char *reason = NULL;
+    if (!ensure_python(resources, &reason) || !load_inner()) {
         if (functions && functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal",
-                              "cannot load " INNER_NAME " beside the FMU binary: %s", dlerror());
+                              "cannot load " INNER_NAME " beside the FMU binary: %s", reason ? reason : dlerror());
         return NULL;
     }
     s = calloc(1, sizeof *s);
