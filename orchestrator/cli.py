@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from fmus import COMPONENTS
 from orchestrator import experiments
 from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.master import SimulationError
@@ -48,7 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "build":
-            print(experiments.build_system(args.out))
+            archive = experiments.build_system(args.out)
+            for name in COMPONENTS:
+                print(args.out / f"{name}.fmu")
+            print(archive)
         elif args.command == "list":
             for name, description in experiments.experiments().items():
                 print(f"{name:20s} {description}")
