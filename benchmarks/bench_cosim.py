@@ -2,11 +2,12 @@
 
     python benchmarks/bench_cosim.py [--stop-time 40] [--repeat 3]
 
-Prints, for the orchestrator with the pythonfmu SSP and for the monolithic
-reference: the median wall time of the loop (loading excluded), the real-time
-factor and the ratio to the reference; the whole-process time of
-``quadcosim run``; where the co-simulation's time goes; and how the cost grows
-with the number of steps, with each step size's deviation from the finest.
+Prints, for the orchestrator with the pythonfmu SSP, with the native SSP and
+for the monolithic reference: the median wall time of the loop (loading
+excluded), the real-time factor and the ratio to the reference; the
+whole-process time of ``quadcosim run``; where the co-simulation's time goes;
+and how the cost grows with the number of steps, with each step size's
+deviation from the finest.
 """
 
 from __future__ import annotations
@@ -24,8 +25,9 @@ from pathlib import Path
 import numpy as np
 
 import ssp
+from fmus.native import BAKED
 from orchestrator.component import Component
-from orchestrator.experiments import ARCHIVE_NAME, build_system
+from orchestrator.experiments import ARCHIVE_NAME, build_native_system, build_system
 from orchestrator.loading import load
 from orchestrator.master import CoSimulation, group_parameters, steps_between
 from orchestrator.reference import simulate_reference
@@ -111,30 +113,38 @@ def main() -> None:
         print(f"{EXPERIMENT}: {stop:g} s simulated, h = {h * 1e3:g} ms, {n} communication steps, six FMUs, "
               f"noise off; medians of {args.repeat}")
 
+        values = read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values
+        baked = {k: v for k, v in values.items() if k.partition(".")[2] in BAKED[k.partition(".")[0]]}
+        native = build_native_system(folder / "native", h, baked)
+
         cosim = median_of(args.repeat, lambda: cosimulation_loop(archive, stop, h)[0])
+        native_loop = median_of(args.repeat, lambda: cosimulation_loop(native, stop, h)[0])
         reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])
         process = median_of(args.repeat, lambda: whole_process(archive, stop, folder / "out"))
+        native_process = median_of(args.repeat, lambda: whole_process(native, stop, folder / "out"))
         print()
         print(f"{'run':44s} {'wall [s]':>9s} {'x real time':>12s} {'/ reference':>12s}")
         for label, wall in [("orchestrator, pythonfmu SSP (loop)", cosim),
+                            ("orchestrator, native SSP (loop)", native_loop),
                             ("monolithic reference (loop)", reference),
-                            ("quadcosim run, whole process, pythonfmu", process)]:
+                            ("quadcosim run, whole process, pythonfmu", process),
+                            ("quadcosim run, whole process, native", native_process)]:
             print(f"{label:44s} {wall:9.3f} {stop / wall:12.1f} {wall / reference:12.1f}")
-        print("orchestrator, native SSP: not measured (no native build yet)")
 
-        total, spent = where_time_goes(archive, stop, h)
-        print()
-        print(f"where the time goes (one instrumented run, {total:.3f} s):")
-        by_component: dict[str, float] = defaultdict(float)
-        for (component, _), seconds in sorted(spent.items()):
-            by_component[component] += seconds
-        calls = {"reader": "get", "writer": "set", "stepper": "doStep"}
-        for component, seconds in by_component.items():
-            detail = ", ".join(f"{calls[k]} {100 * s / total:.1f}%" for (c, k), s in sorted(spent.items())
-                               if c == component)
-            print(f"  {component:12s} {100 * seconds / total:5.1f}%  ({detail})")
-        master = total - sum(spent.values())
-        print(f"  {'master':12s} {100 * master / total:5.1f}%  (outside FMU calls)")
+        for label, system in (("pythonfmu", archive), ("native", native)):
+            total, spent = where_time_goes(system, stop, h)
+            print()
+            print(f"where the time goes, {label} SSP (one instrumented run, {total:.3f} s):")
+            by_component: dict[str, float] = defaultdict(float)
+            for (component, _), seconds in sorted(spent.items()):
+                by_component[component] += seconds
+            calls = {"reader": "get", "writer": "set", "stepper": "doStep"}
+            for component, seconds in by_component.items():
+                detail = ", ".join(f"{calls[k]} {100 * s / total:.1f}%" for (c, k), s in sorted(spent.items())
+                                   if c == component)
+                print(f"  {component:12s} {100 * seconds / total:5.1f}%  ({detail})")
+            master = total - sum(spent.values())
+            print(f"  {'master':12s} {100 * master / total:5.1f}%  (outside FMU calls)")
 
         print()
         print("how cost grows (co-simulation loop, one run each):")

@@ -20,6 +20,7 @@ Conventions fixed here
 
 from __future__ import annotations
 
+import importlib
 import math
 from typing import NamedTuple
 
@@ -64,8 +65,7 @@ class ParameterError(ValueError):
 
     def __init__(self, name: str, value: float, rule: str) -> None:
         super().__init__(f"parameter {name} = {value!r} is refused: {rule}")
-        self.name = name
-        self.value = value
+        self.name, self.value, self.rule = name, value, rule
 
 
 def require(name: str, value: float, rule: str) -> None:
@@ -270,8 +270,10 @@ def controller_gains(kxp: float, kyp: float, kzp: float, kxd: float, kyd: float,
     φ̇_r printed in eq. 10 is read as ψ̇_r).
     """
     f = 1.0 if acc_feedforward else 0.0
-    K_xi = np.zeros((4, N_STATES))
-    K_r = np.zeros((4, len(CONTROLLER_REFERENCE_NAMES)))
+    # Symbolic gains (sympy) give the expressions that the native build compiles.
+    dtype = float if isinstance(kxp, (int, float)) else object
+    K_xi = np.zeros((4, N_STATES), dtype=dtype)
+    K_r = np.zeros((4, len(CONTROLLER_REFERENCE_NAMES)), dtype=dtype)
     x, y, z, vx, vy, vz, phi, theta, psi = range(9)
     xr, yr, zr, vxr, vyr, vzr, axr, ayr, azr, psir = range(10)
     # eq. (9)
@@ -314,12 +316,13 @@ def desired_trajectory(t: float | np.ndarray, mode: int, point: np.ndarray, cent
 
     ``TRAJECTORY_POINT``: X_d = point.  ``TRAJECTORY_CIRCLE``:
     X_d = centre + (R cos ωt, R sin ωt, c t); with c ≠ 0 a spiral (Fig. 4).
+    A sympy symbol t gives the expressions that the native build compiles.
     """
-    scalar = np.isscalar(t)
-    zero = 0.0 if scalar else np.zeros(np.shape(t))
+    many = isinstance(t, np.ndarray)
+    zero = np.zeros(t.shape) if many else 0.0
     if mode == TRAJECTORY_POINT:
         return np.array([point[0] + zero, point[1] + zero, point[2] + zero] + [zero] * 6)
-    trig = math if scalar else np
+    trig = np if many else math if isinstance(t, (int, float)) else importlib.import_module("sympy")
     c, s = trig.cos(omega * t), trig.sin(omega * t)
     R, w = radius, omega
     return np.array([

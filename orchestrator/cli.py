@@ -24,8 +24,14 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     build = commands.add_parser("build", help="build the six FMUs and quadcopter.ssp")
-    build.add_argument("--out", type=Path, default=experiments.DEFAULT_BUILD,
-                       help=f"output folder (default {experiments.DEFAULT_BUILD})")
+    build.add_argument("--out", type=Path, help=f"output folder (default {experiments.DEFAULT_BUILD}, "
+                       f"or {experiments.DEFAULT_NATIVE_BUILD} with --native)")
+    build.add_argument("--native", action="store_true",
+                       help="build C FMUs that need no Python, and quadcopter-native.ssp")
+    build.add_argument("--step", type=float, default=1e-3,
+                       help="with --native: the communication step the FMUs are built for [s] (default 0.001)")
+    build.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
+                       help="with --native: build with this parameter value; may be repeated")
 
     commands.add_parser("list", help="list the experiments")
 
@@ -49,9 +55,15 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "build":
-            archive = experiments.build_system(args.out)
+            if args.native:
+                archive = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
+                                                          args.step, dict(args.set))
+            elif args.set or args.step != 1e-3:
+                raise ConfigurationError("--step and --set apply to native builds only: add --native")
+            else:
+                archive = experiments.build_system(args.out or experiments.DEFAULT_BUILD)
             for name in COMPONENTS:
-                print(args.out / f"{name}.fmu")
+                print(archive.parent / f"{name}.fmu")
             print(archive)
         elif args.command == "list":
             for name, description in experiments.experiments().items():

@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 import ssp
-from fmus import shim
+from fmus import COMPONENTS, shim
 from fmus.build import HERE as FMU_SOURCES
 from fmus.build import build_fmus
+from fmus.model import ParameterError
+from fmus.native import build_native_fmus
 from orchestrator import figures
+from orchestrator.errors import ConfigurationError
 from orchestrator.master import DIVERGENCE_BOUND, SimulationError, simulate
 from orchestrator.reference import default_parameters
 from orchestrator.result import Result
@@ -21,6 +25,8 @@ from orchestrator.structure import read_ssv, write_archive
 SSD = ssp.DIR / "SystemStructure.ssd"
 DEFAULT_BUILD = Path("build/fmus")
 ARCHIVE_NAME = "quadcopter.ssp"
+DEFAULT_NATIVE_BUILD = Path("build/native")
+NATIVE_ARCHIVE_NAME = "quadcopter-native.ssp"
 
 
 def experiments() -> dict[str, str]:
@@ -33,6 +39,45 @@ def build_system(out: Path | str = DEFAULT_BUILD) -> Path:
     out = Path(out)
     fmus = build_fmus(out)
     return write_archive(SSD, fmus, sorted(ssp.DIR.glob("*.ssv")), out / ARCHIVE_NAME)
+
+
+def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e-3,
+                        overrides: Mapping[str, object] | None = None) -> Path:
+    """Build the six native FMUs for communication step ``step`` and ``out/quadcopter-native.ssp``.
+
+    ``overrides`` (``{"component.parameter": value}``, strings allowed) set the
+    parameters at build time; those compiled into matrices are then fixed.
+    The archive's SSD states ``step`` as its communication step.
+    """
+    out = Path(out)
+    if not (math.isfinite(step) and step > 0):
+        raise ConfigurationError(f"step size {step!r} is refused: it must be > 0")
+    by_component: dict[str, dict[str, object]] = {}
+    for key, value in (overrides or {}).items():
+        component, _, name = key.partition(".")
+        if component not in COMPONENTS:
+            raise ConfigurationError(f"unknown component {component!r} in {key!r}; the components are "
+                                     f"{', '.join(COMPONENTS)}")
+        by_component.setdefault(component, {})[name] = _number(key, value)
+    try:
+        fmus = build_native_fmus(out, step, by_component)
+    except (ParameterError, KeyError) as error:
+        raise ConfigurationError(error.args[0] if isinstance(error, KeyError) else str(error)) from None
+    ssd = out / "SystemStructure.ssd"
+    ssd.write_text(SSD.read_text().replace('stepSize="0.001"', f'stepSize="{step!r}"')
+                   .replace('baseStepSize="0.001"', f'baseStepSize="{step!r}"'))
+    archive = write_archive(ssd, fmus, sorted(ssp.DIR.glob("*.ssv")), out / NATIVE_ARCHIVE_NAME)
+    ssd.unlink()
+    return archive
+
+
+def _number(key: str, value: object) -> float:
+    if isinstance(value, str) and value.lower() in ("true", "false"):
+        return float(value.lower() == "true")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"parameter {key} = {value!r} is not a number") from None
 
 
 def ensure_built(out: Path | str = DEFAULT_BUILD) -> Path:

@@ -12,21 +12,17 @@ and the FMUs share one set of defaults.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping
 
 import numpy as np
 from pythonfmu import Fmi2Causality
 
-from fmus import COMPONENTS, model
+from fmus import COMPONENTS, model, slave_class
 
 
 def default_parameters(component: str) -> dict[str, float]:
     """The parameters of one component and their default values, by name."""
-    module = importlib.import_module(f"fmus.{COMPONENTS[component]}")
-    slave_class = next(v for v in vars(module).values()
-                       if isinstance(v, type) and v.__module__ == module.__name__)
-    slave = slave_class(instance_name=component)
+    slave = slave_class(component)(instance_name=component)
     return {v.name: v.getter() for v in slave.vars.values()
             if v.causality == Fmi2Causality.parameter}
 

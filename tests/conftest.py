@@ -1,4 +1,9 @@
-"""Shared fixtures: the FMUs are built once per test session."""
+"""Shared fixtures: the FMUs are built once per test session.
+
+`open_fmu` runs a test over both builds of each component: the pythonfmu FMU,
+and the native FMU built for the test's communication step (and with the
+test's values of the parameters that the native build compiles in).
+"""
 
 from __future__ import annotations
 
@@ -8,8 +13,11 @@ from pathlib import Path
 import pytest
 
 from fmus import COMPONENTS
+from fmus.native import BAKED, build_native_fmu
 from orchestrator.component import Component
 from orchestrator.experiments import ARCHIVE_NAME, build_system
+
+BUILDS = ("pythonfmu", "native")
 
 
 @pytest.fixture(scope="session")
@@ -30,16 +38,41 @@ def archive(build_dir: Path) -> Path:
     return build_dir / ARCHIVE_NAME
 
 
-class Opener:
-    """Opens components that are closed at the end of the test."""
+class NativeBuilds:
+    """Native FMUs built on demand, one per (component, step, compiled-in parameters)."""
 
-    def __init__(self, paths: Mapping[str, Path]) -> None:
-        self.paths, self.opened = paths, []
+    def __init__(self, folder: Path) -> None:
+        self.folder, self.built = folder, {}
+
+    def __call__(self, component: str, step: float, parameters: Mapping[str, object]) -> Path:
+        key = (component, step, tuple(sorted(parameters.items())))
+        if key not in self.built:
+            fmu = self.folder / f"{len(self.built)}" / f"{component}.fmu"
+            self.built[key] = build_native_fmu(component, fmu, step, parameters)
+        return self.built[key]
+
+
+@pytest.fixture(scope="session")
+def native_builds(tmp_path_factory: pytest.TempPathFactory) -> NativeBuilds:
+    return NativeBuilds(tmp_path_factory.mktemp("native"))
+
+
+class Opener:
+    """Opens components of one build; they are closed at the end of the test."""
+
+    def __init__(self, build: str, paths: Mapping[str, Path], native: NativeBuilds) -> None:
+        self.build, self.paths, self.native, self.opened = build, paths, native, []
 
     def __call__(self, component: str, parameters: Mapping[str, float] | None = None,
                  inputs: Mapping[str, float] | None = None, name: str | None = None,
-                 start_time: float = 0.0, initialize: bool = True) -> Component:
-        c = Component(self.paths[component], name or component)
+                 start_time: float = 0.0, initialize: bool = True, step: float = 1e-3) -> Component:
+        """Instantiate, set up and (unless told not to) initialise; ``step`` is the step the test uses."""
+        parameters = dict(parameters or {})
+        fmu = self.paths[component]
+        if self.build == "native":
+            compiled = {k: parameters.pop(k) for k in list(parameters) if k in BAKED[component]}
+            fmu = self.native(component, step, compiled)
+        c = Component(fmu, name or component)
         self.opened.append(c)
         c.setup(start_time, parameters=parameters)
         if inputs:
@@ -49,9 +82,10 @@ class Opener:
         return c
 
 
-@pytest.fixture
-def open_fmu(fmu_paths: dict[str, Path]) -> Iterator[Opener]:
-    opener = Opener(fmu_paths)
+@pytest.fixture(params=BUILDS)
+def open_fmu(request: pytest.FixtureRequest, fmu_paths: dict[str, Path],
+             native_builds: NativeBuilds) -> Iterator[Opener]:
+    opener = Opener(request.param, fmu_paths, native_builds)
     yield opener
     for c in opener.opened:
         c.close()

@@ -12,7 +12,8 @@ def test_benchmark_runs_briefly_and_prints_its_figures():
                              capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr
     out = process.stdout
-    for heading in ("orchestrator, pythonfmu SSP (loop)", "monolithic reference (loop)",
-                    "quadcosim run, whole process", "where the time goes", "master", "how cost grows"):
+    for heading in ("orchestrator, pythonfmu SSP (loop)", "orchestrator, native SSP (loop)",
+                    "monolithic reference (loop)", "quadcosim run, whole process, native",
+                    "where the time goes, native SSP", "master", "how cost grows"):
         assert heading in out
     assert "     0.5" in out  # the finest step of the sweep

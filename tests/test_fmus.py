@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -14,6 +15,8 @@ from fmpy.validation import validate_fmu
 
 from fmus import COMPONENTS, model, shim
 from fmus.build import build_fmus
+from fmus.model import ParameterError
+from fmus.native import BAKED
 from orchestrator.component import Component, ComponentError
 
 STATES = list(model.STATE_NAMES)
@@ -57,7 +60,7 @@ def continuous_plant_response(segments, h, x0=None):
     [0, 0, -0.1, 0.3, 0, 0, 0],       # pitch- and yaw-rate steps
 ])
 def test_plant_step_responses_match_python_control(open_fmu, u):
-    plant = open_fmu("plant", QUIET)
+    plant = open_fmu("plant", QUIET, step=0.01)
     names = list(model.INPUT_NAMES + model.FORCE_NAMES)
     h, n = 0.01, 200
     got = run(plant, lambda t: dict(zip(names, u)), h, n, STATES)
@@ -66,7 +69,7 @@ def test_plant_step_responses_match_python_control(open_fmu, u):
 
 
 def test_plant_force_pulse_matches_python_control(open_fmu):
-    plant = open_fmu("plant", QUIET)
+    plant = open_fmu("plant", QUIET, step=0.005)
     h = 0.005
     pulse = lambda t: {"Fx": 3.0, "Fy": 1.0, "Fz": 0.0} if 0.5 - 1e-9 <= t < 1.5 - 1e-9 else \
         {"Fx": 0.0, "Fy": 0.0, "Fz": 0.0}
@@ -115,7 +118,7 @@ def identified_gain(estimator):
 
 
 def test_estimator_gain_and_poles_match_control_lqe(open_fmu):
-    estimator = open_fmu("estimator", {"W_force": 500.0, "V_attitude": 5.0})
+    estimator = open_fmu("estimator", {"W_force": 500.0, "V_attitude": 5.0}, step=1e-9)
     aug = model.augmented_model(**PLANT)
     W = np.diag([1000.0] * 15 + [500.0] * 3)
     V = np.diag([10.0] * 3 + [5.0] * 3)
@@ -155,7 +158,7 @@ def mass_spring_damper_step(t, M, D, K, F):
 @pytest.mark.parametrize("K", [0.0, 0.9])
 def test_admittance_force_step_is_a_mass_spring_damper(open_fmu, K):
     ad = open_fmu("admittance", {"Kx": K, "Ky": K, "Kz": K},
-                  inputs={"xd": 1.0, "yd": -2.0, "zd": 0.5})
+                  inputs={"xd": 1.0, "yd": -2.0, "zd": 0.5}, step=0.01)
     F = {"Fx": 3.0, "Fy": 1.0, "Fz": 0.5}
     h, n = 0.01, 1000
     got = run(ad, lambda t: F, h, n, ["xr", "yr", "zr"])
@@ -197,7 +200,7 @@ def test_admittance_per_axis_switches(open_fmu, mode, expected):
 
 def test_admittance_dwell_switch_is_the_ecc_2013_rule(open_fmu):
     h = 0.01
-    ad = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL, "dwell": 0.3, "threshold": 0.3})
+    ad = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL, "dwell": 0.3, "threshold": 0.3}, step=h)
     push = lambda t: {"Fx": 0.25, "Fy": 0.25} if t < 1.0 - 1e-9 else {"Fx": 0.0, "Fy": 0.0}
     applied = run(ad, push, h, 200, ["Fx_applied"])[:, 0]
     t = h * np.arange(201)
@@ -207,13 +210,13 @@ def test_admittance_dwell_switch_is_the_ecc_2013_rule(open_fmu):
     # below the threshold from t = 1 s: off once more than 0.3 s have passed
     assert not on[t > 1.31 + 1e-9].any()
     # short pulses never switch it on
-    ad2 = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL}, name="a2")
+    ad2 = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL}, name="a2", step=h)
     blip = lambda t: {"Fx": 1.0} if (t % 0.5) < 0.2 else {"Fx": 0.0}
     assert not run(ad2, blip, h, 200, ["Fx_applied"]).any()
 
 
 def test_admittance_bypass_passes_the_desired_trajectory(open_fmu):
-    ad = open_fmu("admittance", {"bypass": True})
+    ad = open_fmu("admittance", {"bypass": True}, step=0.01)
     values = dict(zip(model.DESIRED_NAMES, np.arange(1.0, 10.0))) | {"Fx": 5.0}
     ad.set(values)
     ad.step(0.0, 0.01)
@@ -253,7 +256,7 @@ def test_controller_outputs_are_the_report_equations(open_fmu, feedforward):
 
 
 def test_controller_gains_are_tunable_between_steps(open_fmu):
-    ctrl = open_fmu("controller")
+    ctrl = open_fmu("controller", step=0.01)
     ctrl.set({"z": 1.0})
     before = ctrl.get(["T"])[0]
     ctrl.step(0.0, 0.01)
@@ -267,7 +270,7 @@ def test_trajectory_point_and_spiral(open_fmu):
     point = open_fmu("trajectory", {"px": -3.0, "py": 3.0, "pz": 10.0, "yaw": 0.2})
     assert point.get(list(model.DESIRED_NAMES) + ["psid"]) == [-3, 3, 10, 0, 0, 0, 0, 0, 0, 0.2]
     spiral = open_fmu("trajectory", {"mode": 1, "climb": 2.0, "radius": 1.5, "omega": 0.5, "cx": 1.0},
-                      name="s")
+                      name="s", step=0.1)
     got = run(spiral, lambda t: None, 0.1, 100, model.DESIRED_NAMES)
     t = 0.1 * np.arange(101)
     R, w = 1.5, 0.5
@@ -292,15 +295,16 @@ def test_human_push_edges(open_fmu):
 # -- instances and state -----------------------------------------------------------------
 
 def test_two_instances_stay_independent(open_fmu):
-    a = open_fmu("plant", QUIET, name="a")
-    b = open_fmu("plant", {**QUIET, "m": 4.0}, name="b")
+    a = open_fmu("plant", QUIET, name="a", step=0.01)
+    b = open_fmu("plant", {**QUIET, "x0": 1.0}, name="b", step=0.01)
     a.set({"T": -1.0})
     b.set({"Fx": 1.0})
     for k in range(100):
         a.step(k * 0.01, 0.01)
         b.step(k * 0.01, 0.01)
-    assert a.get(["x"]) == [0.0] and a.get(["z"])[0] == pytest.approx(0.5 / 2.0, rel=1e-9)
-    assert b.get(["z"]) == [0.0] and b.get(["x"])[0] == pytest.approx(0.5 / 4.0, rel=1e-9)
+    # z = -T t^2 / (2 m) and x = x0 + F t^2 / (2 m) at t = 1 s
+    assert a.get(["x"]) == [0.0] and a.get(["z"])[0] == pytest.approx(0.25, rel=1e-9)
+    assert b.get(["z"]) == [0.0] and b.get(["x"])[0] == pytest.approx(1.25, rel=1e-9)
 
 
 @pytest.mark.parametrize("component, parameters, inputs", [
@@ -309,7 +313,7 @@ def test_two_instances_stay_independent(open_fmu):
     ("admittance", {"switch_mode": model.SWITCH_DWELL, "dwell": 0.05}, {"Fx": 1.0, "xd": 0.3}),
 ])
 def test_saved_state_reproduces_a_step_exactly(open_fmu, component, parameters, inputs):
-    c = open_fmu(component, parameters)
+    c = open_fmu(component, parameters, step=0.01)
     outputs = [v.name for v in c.variables.values() if v.causality == "output"]
     c.set(inputs)
     for k in range(10):
@@ -349,6 +353,11 @@ BAD_PARAMETERS = [
 
 @pytest.mark.parametrize("component, name, value", BAD_PARAMETERS)
 def test_bad_parameters_are_refused_with_their_name_and_value(open_fmu, component, name, value):
+    if open_fmu.build == "native" and name in BAKED[component]:
+        # compiled into the native FMU's matrices: refused when it is built
+        with pytest.raises(ParameterError, match=re.escape(f"parameter {component}.{name} = {value!r}")):
+            open_fmu(component, {name: value})
+        return
     c = open_fmu(component, {name: value}, initialize=False)
     with pytest.raises(ComponentError, match="fmi2ExitInitializationMode") as error:
         c.exit_initialization()
@@ -362,7 +371,7 @@ def test_bad_parameters_are_refused_with_their_name_and_value(open_fmu, componen
 ])
 @pytest.mark.parametrize("value", [float("nan"), float("inf")])
 def test_non_finite_inputs_are_refused(open_fmu, component, name, value):
-    c = open_fmu(component)
+    c = open_fmu(component, step=0.01)
     c.step(0.0, 0.01)
     c.set({name: value})
     with pytest.raises(ComponentError, match="fmi2DoStep") as error:
@@ -423,7 +432,7 @@ def test_declared_feed_through_matches_behaviour(open_fmu):
 
 
 def test_serialized_state_restores_a_step(open_fmu):
-    plant = open_fmu("plant", {"seed": 5})
+    plant = open_fmu("plant", {"seed": 5}, step=0.01)
     plant.set({"Fx": 1.0})
     plant.step(0.0, 0.01)
     blob = plant.fmu.serializeFMUstate(plant.get_state())

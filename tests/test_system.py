@@ -12,6 +12,8 @@ from lxml import etree
 
 import ssp
 from fmus import model
+from fmus.native import BAKED
+from orchestrator import experiments
 from orchestrator.master import simulate
 from orchestrator.reference import parameters_with, simulate_reference
 from orchestrator.structure import NS, SCHEMA_DIR, read_ssd, read_ssv
@@ -90,7 +92,22 @@ def test_each_ssv_holds_its_experiment_of_parameters_md(name, stop, values):
         assert pset.values[key] == value, key
 
 
-def test_archive_holds_the_ssd_fmus_and_ssvs(archive, tmp_path):
+@pytest.fixture(scope="session")
+def native_archives(tmp_path_factory):
+    """For each experiment, the native system built with its compiled-in parameters."""
+    archives = {}
+    for name in EXPERIMENTS:
+        values = read_ssv(ssp.DIR / f"{name}.ssv").values
+        baked = {k: v for k, v in values.items() if k.partition(".")[2] in BAKED[k.partition(".")[0]]}
+        archives[name] = experiments.build_native_system(tmp_path_factory.mktemp(name), overrides=baked)
+    return archives
+
+
+@pytest.mark.parametrize("build", ["pythonfmu", "native"])
+def test_archive_holds_the_ssd_fmus_and_ssvs(archive, native_archives, tmp_path, build):
+    if build == "native":
+        archive = native_archives["fig7-force-k09"]
+        assert archive.name == "quadcopter-native.ssp"
     with zipfile.ZipFile(archive) as zf:
         names = set(zf.namelist())
         zf.extractall(tmp_path)
@@ -245,3 +262,22 @@ def test_cosimulation_converges_to_the_continuous_loop_like_h(archive):
     ratios = [errors[h] / h for h in errors]
     assert max(ratios) / min(ratios) < 1.5, errors
     assert 7 < errors[0.01] / errors[0.001] < 14, errors
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_native_loop_equals_the_pythonfmu_loop(quiet_runs, native_archives, name):
+    """With the noise off: the native plant draws its noise from its own generator, not numpy's."""
+    cosim, _ = quiet_runs[name]
+    native = simulate(native_archives[name], name, overrides=QUIET, progress=False)
+    assert native.names == cosim.names
+    for signal in cosim.names:
+        np.testing.assert_allclose(native[signal], cosim[signal], atol=1e-9, rtol=0, err_msg=signal)
+
+
+def test_native_system_built_for_another_step_runs_at_that_step(tmp_path):
+    archive = experiments.build_native_system(tmp_path, step=0.002)
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path / "unpacked")
+    assert read_ssd(tmp_path / "unpacked" / "SystemStructure.ssd").step_size == 0.002
+    r = simulate(archive, "fig7-force-k09", stop_time=1.0, progress=False)
+    np.testing.assert_array_equal(r.time, 0.002 * np.arange(501))

@@ -1,0 +1,386 @@
+"""Native FMUs: C source FMUs generated from the model, compiled with ``cc``, needing no Python.
+
+Each component's Python slave (the pythonfmu source) is configured with the
+build's parameters and started, so its model description, its variables and
+the matrices it computed with `fmus.model` (the exact discretisation for the
+build's step, the Kalman gain, the admittance maps) are those of the pythonfmu
+FMU.  This module writes them out as C data, with a few lines of C per
+component saying which vectors the matrices multiply; the controller's gain
+expressions and the trajectory's formulas are printed from `fmus.model` by
+sympy.  ``runtime.c`` is the FMI plumbing common to all.
+
+Parameters compiled into matrices (`BAKED`) are fixed at build time; the
+native FMU refuses any other value and names the rebuild command.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+import zipfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree.ElementTree import SubElement, tostring
+
+import fmpy
+import numpy as np
+import sympy
+from pythonfmu import Boolean, Fmi2Causality, Integer
+
+from fmus import COMPONENTS, model, slave_class
+from fmus.model import ParameterError
+from fmus.slave import QuadcosimSlave
+
+HERE = Path(__file__).resolve().parent
+RUNTIME = ("runtime.c", "runtime.h")
+FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+
+_VEHICLE = ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")
+#: The parameters each native FMU compiles into its matrices.
+BAKED = {
+    "plant": _VEHICLE,
+    "estimator": (*_VEHICLE, "W_state", "W_force", "V_position", "V_attitude"),
+    "admittance": tuple(f"{k}{axis}" for k in "MDK" for axis in "xyz"),
+    "controller": (),
+    "trajectory": (),
+    "human": (),
+}
+_RULES = {"finite": "FINITE", "> 0": "POSITIVE", ">= 0": "NON_NEGATIVE"}
+
+
+def configured_slave(component: str, parameters: Mapping[str, object], step: float) -> QuadcosimSlave:
+    """The component's Python slave with ``parameters`` applied, validated and started.
+
+    Raises `fmus.model.ParameterError` for an inadmissible value and `KeyError`
+    for a name that is not a parameter of the component.
+    """
+    slave = slave_class(component)(instance_name=component)
+    by_name = {v.name: v for v in slave.vars.values() if v.causality == Fmi2Causality.parameter}
+    for name, value in parameters.items():
+        if name not in by_name:
+            raise KeyError(f"component {component} has no parameter {name!r}")
+        by_name[name].setter(value)
+    slave.setup_experiment(0.0)
+    try:
+        slave.validate()
+    except ParameterError as error:
+        raise ParameterError(f"{component}.{error.name}", error.value, error.rule) from None
+    slave.start()
+    return slave
+
+
+# -- C text ------------------------------------------------------------------------------
+
+def _number(x: float) -> str:
+    return repr(float(x))
+
+
+def _array(name: str, values: np.ndarray) -> str:
+    flat = ", ".join(_number(x) for x in np.asarray(values, dtype=float).ravel())
+    return f"static const double {name}[{np.size(values)}] = {{{flat}}};\n"
+
+
+class _Names:
+    """C expressions for a slave's variables: ``V(name)`` is ``s->v[<value reference>]``."""
+
+    def __init__(self, slave: QuadcosimSlave) -> None:
+        self.vr = {v.name: vr for vr, v in slave.vars.items()}
+
+    def __call__(self, name: str) -> str:
+        return f"s->v[{self.vr[name]}]"
+
+    def symbols(self, names: tuple[str, ...]) -> list[sympy.Symbol]:
+        return [sympy.Symbol(f"P{self.vr[n]}") for n in names]
+
+    @staticmethod
+    def ccode(expression: object) -> str:
+        text = sympy.ccode(sympy.sympify(expression), standard="C99")
+        return re.sub(r"\bP(\d+)\b", r"s->v[\1]", text).replace("TIME", "s->time")
+
+
+def _gather(target: str, parts: list[tuple[str, int]]) -> str:
+    """C lines copying ``parts`` (C array expression, length) one after another into ``target``."""
+    lines, offset = [], 0
+    for source, length in parts:
+        lines.append(f"    for (i = 0; i < {length}; i++) {target}[{offset} + i] = {source}[i];")
+        offset += length
+    return "\n".join(lines)
+
+
+def _values(V: _Names, names: tuple[str, ...], array: str) -> str:
+    return "\n".join(f"    {array}[{i}] = {V(n)};" for i, n in enumerate(names))
+
+
+def _linear_block(slave: QuadcosimSlave, step: float, inputs: tuple[str, ...], n: int) -> str:
+    """x⁺ = [Φ Γ] (x, u) for the slave's `ZohCache`, as C data and an advance function."""
+    V = _Names(slave)
+    S = slave._meta.zoh(step)
+    return (_array("STEP", S) + f"""
+void model_advance(State *s, double h) {{
+    double z[{S.shape[1]}], next[{n}];
+    int i;
+    (void)h;
+    for (i = 0; i < {n}; i++) z[i] = s->x[i];
+{_values(V, inputs, "(z + " + str(n) + ")")}
+    matvec({n}, {S.shape[1]}, STEP, z, next);
+    for (i = 0; i < {n}; i++) s->x[i] = next[i];
+}}
+""")
+
+
+def _plant(slave: QuadcosimSlave, step: float) -> str:
+    V = _Names(slave)
+    starts = "\n".join(f"    s->x[{i}] = {V(name + '0')};" for i, name in enumerate(model.STATE_NAMES))
+    measured = "\n".join(f"    out[{model.N_STATES + r}] = s->x[{row}] + v[{r}];"
+                         for r, row in enumerate(model.MEASURED_STATES))
+    noise = f"{V('noise_variance')}, {V('noise_sample_time')}"
+    return _linear_block(slave, step, model.INPUT_NAMES + model.FORCE_NAMES, model.N_STATES) + f"""
+void model_start(State *s) {{
+{starts}
+    noise_start(s, {V('noise_variance')}, {V('noise_sample_time')}, {V('seed')});
+}}
+
+void model_outputs(State *s, double *out) {{
+    const double *v = noise_at(s, s->time, {noise});
+    int i;
+    for (i = 0; i < {model.N_STATES}; i++) out[i] = s->x[i];
+{measured}
+}}
+"""
+
+
+def _estimator(slave: QuadcosimSlave, step: float) -> str:
+    return _linear_block(slave, step, model.INPUT_NAMES + model.MEASUREMENT_NAMES, model.N_AUGMENTED) + f"""
+void model_start(State *s) {{
+    int i;
+    for (i = 0; i < {model.N_AUGMENTED}; i++) s->x[i] = 0.0;
+}}
+
+void model_outputs(State *s, double *out) {{
+    int i;
+    for (i = 0; i < {model.N_AUGMENTED}; i++) out[i] = s->x[i];
+}}
+"""
+
+
+def _admittance(slave: QuadcosimSlave, step: float) -> str:
+    """Eq. (15) with the switch of `model.switch_force` and `model.DwellSwitch`."""
+    V = _Names(slave)
+    S = slave._meta.zoh(step)
+    desired = model.DESIRED_NAMES
+    force = ", ".join(V(n) for n in model.FORCE_NAMES)
+    return (_array("STEP", S) + _array("OUT", slave._meta.output_map) + f"""
+static void applied_force(const State *s, double a[3]) {{
+    const double F[3] = {{{force}}};
+    const double threshold = {V('threshold')};
+    const int mode = (int){V('switch_mode')};
+    int i;
+    for (i = 0; i < 3; i++) {{
+        int pass = mode == {model.SWITCH_POSITIVE} ? F[i] > threshold
+                 : mode == {model.SWITCH_ABSOLUTE} ? fabs(F[i]) > threshold : s->switch_on;
+        a[i] = pass ? F[i] : 0.0;
+    }}
+}}
+
+/* z = (X_r, v_r, X_d, Xd', Xd'', F_applied) */
+static void signals(const State *s, double z[18], double a[3]) {{
+    int i;
+    applied_force(s, a);
+    for (i = 0; i < 6; i++) z[i] = s->x[i];
+{_values(V, desired, "(z + 6)")}
+    for (i = 0; i < 3; i++) z[15 + i] = a[i];
+}}
+
+void model_start(State *s) {{
+{chr(10).join(f"    s->x[{i}] = {V(n)};" for i, n in enumerate(desired[:6]))}
+    s->switch_on = 0;
+    s->elapsed = 0.0;
+}}
+
+void model_outputs(State *s, double *out) {{
+    double z[18], a[3];
+    int i;
+    if ({V('bypass')} != 0.0) {{
+{_values(V, desired, "out")}
+        for (i = 9; i < 12; i++) out[i] = 0.0;
+        return;
+    }}
+    signals(s, z, a);
+    matvec(9, 18, OUT, z, out);
+    for (i = 0; i < 3; i++) out[9 + i] = a[i];
+}}
+
+void model_advance(State *s, double h) {{
+    double z[18], a[3], next[6];
+    int i;
+    if ({V('bypass')} != 0.0) return;
+    signals(s, z, a);
+    matvec(6, 18, STEP, z, next);
+    for (i = 0; i < 6; i++) s->x[i] = next[i];
+    if ((int){V('switch_mode')} == {model.SWITCH_DWELL}) {{
+        const double F[3] = {{{force}}};
+        int above = sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]) > {V('threshold')};
+        if (above == s->switch_on) {{
+            s->elapsed = 0.0;
+        }} else {{
+            s->elapsed += h;
+            if (s->elapsed > {V('dwell')}) {{
+                s->switch_on = above;
+                s->elapsed = 0.0;
+            }}
+        }}
+    }}
+}}
+""")
+
+
+def _controller(slave: QuadcosimSlave, step: float) -> str:
+    """Eq. (24), with the entries of K_ξ and K_r printed from `model.controller_gains`."""
+    V = _Names(slave)
+    gains = ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi", "m", "g")
+    inputs = model.STATE_NAMES + model.CONTROLLER_REFERENCE_NAMES
+
+    def entries(feedforward: bool) -> str:
+        K = np.hstack(model.controller_gains(*V.symbols(gains), acc_feedforward=feedforward))
+        return "\n".join(f"        K[{i * K.shape[1] + j}] = {V.ccode(K[i, j])};"
+                         for i in range(K.shape[0]) for j in range(K.shape[1]) if K[i, j] != 0)
+    return f"""
+void model_start(State *s) {{ (void)s; }}
+
+void model_advance(State *s, double h) {{ (void)s; (void)h; }}
+
+void model_outputs(State *s, double *out) {{
+    double K[{4 * len(inputs)}] = {{0.0}}, z[{len(inputs)}];
+    if ({V('acc_feedforward')} != 0.0) {{
+{entries(True)}
+    }} else {{
+{entries(False)}
+    }}
+{_values(V, inputs, "z")}
+    matvec(4, {len(inputs)}, K, z, out);
+}}
+"""
+
+
+def _trajectory(slave: QuadcosimSlave, step: float) -> str:
+    """`model.desired_trajectory`, printed for both modes."""
+    V = _Names(slave)
+
+    def formulas(mode: int) -> str:
+        d = model.desired_trajectory(sympy.Symbol("TIME"), mode, V.symbols(("px", "py", "pz")),
+                                     V.symbols(("cx", "cy", "cz")), *V.symbols(("radius", "omega", "climb")))
+        return "\n".join(f"        out[{i}] = {V.ccode(e)};" for i, e in enumerate(d))
+    return f"""
+void model_start(State *s) {{ (void)s; }}
+
+void model_advance(State *s, double h) {{ (void)s; (void)h; }}
+
+void model_outputs(State *s, double *out) {{
+    if ((int){V('mode')} == {model.TRAJECTORY_POINT}) {{
+{formulas(model.TRAJECTORY_POINT)}
+    }} else {{
+{formulas(model.TRAJECTORY_CIRCLE)}
+    }}
+    out[9] = {V('yaw')};
+}}
+"""
+
+
+def _human(slave: QuadcosimSlave, step: float) -> str:
+    """`model.push`: the amplitude for t_start ≤ t < t_end, edges within `model.EDGE_TOLERANCE`."""
+    V = _Names(slave)
+    tol = _number(model.EDGE_TOLERANCE)
+    return f"""
+void model_start(State *s) {{ (void)s; }}
+
+void model_advance(State *s, double h) {{ (void)s; (void)h; }}
+
+void model_outputs(State *s, double *out) {{
+    int on = s->time >= {V('t_start')} - {tol} && s->time < {V('t_end')} - {tol};
+    out[0] = on ? {V('amplitude_x')} : 0.0;
+    out[1] = on ? {V('amplitude_y')} : 0.0;
+    out[2] = on ? {V('amplitude_z')} : 0.0;
+}}
+"""
+
+
+_GENERATORS: dict[str, Callable[[QuadcosimSlave, float], str]] = {
+    "plant": _plant, "estimator": _estimator, "admittance": _admittance,
+    "controller": _controller, "trajectory": _trajectory, "human": _human,
+}
+_N_STATES = {"plant": model.N_STATES, "estimator": model.N_AUGMENTED, "admittance": 6}
+
+
+def _variables_table(component: str, slave: QuadcosimSlave) -> str:
+    rows = []
+    for vr, v in slave.vars.items():
+        kind = "INTEGER" if isinstance(v, Integer) else "BOOLEAN" if isinstance(v, Boolean) else "REAL"
+        causality = {Fmi2Causality.parameter: "PARAMETER", Fmi2Causality.input: "INPUT"}.get(v.causality,
+                                                                                              "OUTPUT")
+        start = 0.0 if causality == "OUTPUT" else float(v.getter())
+        choices = slave._meta.choices.get(v.name, ())
+        rows.append(f'    {{"{v.name}", {kind}, {causality}, {_RULES[slave._meta.rules.get(v.name, "finite")]}, '
+                    f'{int(v.name in BAKED[component] and causality == "PARAMETER")}, {_number(start)}, '
+                    f'{len(choices)}, "{choices}", {slave._meta.output_slots.get(vr, 0)}}},')
+    return "const Variable VARIABLES[N_VARIABLES] = {\n" + "\n".join(rows) + "\n};\n"
+
+
+def _model_description(slave: QuadcosimSlave, step: float) -> bytes:
+    root = slave.to_xml()
+    root.set("generationTool", "quadcosim native build")
+    cosim = root.find("CoSimulation")
+    cosim.set("needsExecutionTool", "false")
+    cosim.set("canHandleVariableCommunicationStepSize", "false")
+    cosim.set("canNotUseMemoryManagementFunctions", "true")
+    cosim.set("canGetAndSetFMUstate", "true")
+    cosim.set("canSerializeFMUstate", "true")
+    files = SubElement(cosim, "SourceFiles")
+    for name in ("runtime.c", "model.c"):
+        SubElement(files, "File", name=name)
+    root.find("DefaultExperiment").set("stepSize", repr(step))
+    return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
+
+
+def build_native_fmu(component: str, fmu: Path, step: float = 1e-3,
+                     parameters: Mapping[str, object] | None = None, compiler: str = "cc") -> Path:
+    """Generate, compile and pack the native FMU of one component with communication step ``step``."""
+    slave = configured_slave(component, parameters or {}, step)
+    n_outputs = len(slave._meta.output_slots)
+    header = (f"#define N_VARIABLES {len(slave.vars)}\n#define N_OUTPUTS {n_outputs}\n"
+              f"#define N_STATES {_N_STATES.get(component, 0)}\n#define STEP_SIZE {_number(step)}\n")
+    source = ("/* Generated by quadcosim (fmus/native) from the Python model; do not edit. */\n"
+              "#include <math.h>\n#include \"runtime.h\"\n\n"
+              + _variables_table(component, slave) + _GENERATORS[component](slave, step))
+    identifier = slave.modelName
+    fmu.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="quadcosim_native_") as staging:
+        root = Path(staging)
+        sources, binaries = root / "sources", root / "binaries" / "linux64"
+        sources.mkdir()
+        binaries.mkdir(parents=True)
+        for name in RUNTIME:
+            shutil.copy2(HERE / name, sources / name)
+        for name in FMI_HEADERS:
+            shutil.copy2(Path(fmpy.__file__).parent / "c-code" / name, sources / name)
+        (sources / "model.h").write_text("/* Generated by quadcosim; do not edit. */\n" + header)
+        (sources / "model.c").write_text(source)
+        (root / "modelDescription.xml").write_bytes(_model_description(slave, step))
+        subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-shared", "-fPIC", f"-I{sources}",
+                        str(sources / "runtime.c"), str(sources / "model.c"), "-o",
+                        str(binaries / f"{identifier}.so"), "-lm"], check=True)
+        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
+            for path in sorted(root.rglob("*")):
+                if path.is_file():
+                    zf.write(path, path.relative_to(root).as_posix())
+    return fmu
+
+
+def build_native_fmus(out: Path | str, step: float = 1e-3,
+                      parameters: Mapping[str, Mapping[str, object]] | None = None) -> dict[str, Path]:
+    """Build every component natively into ``out/<name>.fmu``; ``parameters`` by component."""
+    parameters = parameters or {}
+    return {name: build_native_fmu(name, Path(out) / f"{name}.fmu", step, parameters.get(name, {}))
+            for name in COMPONENTS}

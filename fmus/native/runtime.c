@@ -1,0 +1,396 @@
+/*
+ * quadcosim native FMUs: FMI 2.0 co-simulation functions over the generated
+ * model (see runtime.h).  Behaviour follows the pythonfmu FMUs: refusals of
+ * bad parameters, of non-finite inputs and of any step but the built one
+ * return fmi2Error with a message naming the variable and its value.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "runtime.h"
+
+#define EDGE_TOLERANCE 1e-9
+#define STATE_MAGIC 0x71636f73696d3031ULL
+
+typedef struct {
+    State s;
+    char name[256];
+    const fmi2CallbackFunctions *callbacks;
+} Instance;
+
+/* Python's repr of a float, so that messages read as the pythonfmu FMUs' do. */
+static void repr(double x, char *buf, size_t size) {
+    int digits, exponent;
+    if (isnan(x)) { snprintf(buf, size, "nan"); return; }
+    if (isinf(x)) { snprintf(buf, size, x > 0 ? "inf" : "-inf"); return; }
+    for (digits = 1; digits < 17; digits++) {
+        snprintf(buf, size, "%.*e", digits - 1, x);
+        if (strtod(buf, NULL) == x) break;
+    }
+    snprintf(buf, size, "%.*e", digits - 1, x);
+    exponent = atoi(strchr(buf, 'e') + 1);
+    if (exponent >= -4 && exponent < 16) {
+        int decimals = digits - 1 - exponent;
+        snprintf(buf, size, "%.*f", decimals > 0 ? decimals : 0, x);
+        if (!strchr(buf, '.')) strncat(buf, ".0", size - strlen(buf) - 1);
+    }
+}
+
+static fmi2Status refuse(Instance *c, const char *format, ...) {
+    char message[1024];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(message, sizeof message, format, args);
+    va_end(args);
+    if (c->callbacks && c->callbacks->logger)
+        c->callbacks->logger(c->callbacks->componentEnvironment, c->name, fmi2Error, "logStatusError", "%s",
+                             message);
+    return fmi2Error;
+}
+
+void matvec(int rows, int cols, const double *M, const double *z, double *out) {
+    int i, j;
+    for (i = 0; i < rows; i++) {
+        double sum = 0.0;
+        for (j = 0; j < cols; j++) sum += M[i * cols + j] * z[j];
+        out[i] = sum;
+    }
+}
+
+/* splitmix64 and the Box-Muller transform: reproducible for a seed, not numpy's stream. */
+static double uniform(State *s) {
+    uint64_t z = (s->rng += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    return ((double)(z >> 11) + 0.5) / 9007199254740992.0;
+}
+
+static void draw(State *s, double variance) {
+    int i;
+    for (i = 0; i < 6; i += 2) {
+        double r = sqrt(-2.0 * log(uniform(s))), a = 6.283185307179586 * uniform(s);
+        s->noise[i] = sqrt(variance) * r * cos(a);
+        s->noise[i + 1] = sqrt(variance) * r * sin(a);
+    }
+    if (variance == 0.0) memset(s->noise, 0, sizeof s->noise);
+}
+
+void noise_start(State *s, double variance, double sample_time, double seed) {
+    (void)sample_time;
+    s->rng = (uint64_t)(int64_t)seed;
+    s->noise_index = 0;
+    draw(s, variance);
+}
+
+const double *noise_at(State *s, double t, double variance, double sample_time) {
+    long k = (long)floor((t - s->start_time) / sample_time + EDGE_TOLERANCE);
+    while (s->noise_index < k) {
+        s->noise_index++;
+        draw(s, variance);
+    }
+    return s->noise;
+}
+
+/* The first inadmissible parameter, refused; fmi2OK if all are admissible. */
+static fmi2Status validate(Instance *c) {
+    int vr;
+    char value[64];
+    for (vr = 0; vr < N_VARIABLES; vr++) {
+        const Variable *v = &VARIABLES[vr];
+        double x = c->s.v[vr];
+        const char *rule = NULL;
+        if (v->causality != PARAMETER || v->baked) continue;
+        if (v->type == INTEGER && v->choices > 0 && (x < 0 || x >= v->choices)) {
+            return refuse(c, "parameter %s = %d is refused: it must be one of %s", v->name, (int)x,
+                          v->choices_text);
+        }
+        if (v->type != REAL) continue;
+        if (!isfinite(x)) rule = "it must be finite";
+        else if (v->rule == POSITIVE && !(x > 0)) rule = "it must be > 0";
+        else if (v->rule == NON_NEGATIVE && !(x >= 0)) rule = "it must be >= 0";
+        if (rule) {
+            repr(x, value, sizeof value);
+            return refuse(c, "parameter %s = %s is refused: %s", v->name, value, rule);
+        }
+    }
+    return fmi2OK;
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
+    (void)c; (void)on; (void)n; (void)categories;
+    return fmi2OK;
+}
+
+static void reset(Instance *c) {
+    int vr;
+    memset(&c->s, 0, sizeof c->s);
+    for (vr = 0; vr < N_VARIABLES; vr++) c->s.v[vr] = VARIABLES[vr].start;
+}
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
+                              const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean logging) {
+    Instance *c;
+    (void)guid; (void)resources; (void)visible; (void)logging;
+    if (type != fmi2CoSimulation) return NULL;
+    c = calloc(1, sizeof *c);
+    if (!c) return NULL;
+    snprintf(c->name, sizeof c->name, "%s", name ? name : "");
+    c->callbacks = callbacks;
+    reset(c);
+    return c;
+}
+
+void fmi2FreeInstance(fmi2Component c) { free(c); }
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
+                               fmi2Boolean stopDefined, fmi2Real stop) {
+    Instance *i = c;
+    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
+    i->s.time = i->s.start_time = start;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Instance *i = c;
+    if (validate(i) != fmi2OK) return fmi2Error;
+    model_start(&i->s);
+    i->s.initialized = 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    reset(c);
+    return fmi2OK;
+}
+
+static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, double *values) {
+    double out[N_OUTPUTS > 0 ? N_OUTPUTS : 1];
+    size_t k;
+    int computed = 0;
+    for (k = 0; k < n; k++) {
+        if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
+        if (VARIABLES[vr[k]].causality == OUTPUT && !computed) {
+            if (c->s.initialized) {
+                model_outputs(&c->s, out);
+            } else {
+                /* before initialisation ends, outputs follow the values set so far */
+                State trial = c->s;
+                if (validate(c) != fmi2OK) return fmi2Error;
+                model_start(&trial);
+                model_outputs(&trial, out);
+            }
+            computed = 1;
+        }
+        values[k] = VARIABLES[vr[k]].causality == OUTPUT ? out[VARIABLES[vr[k]].output] : c->s.v[vr[k]];
+    }
+    return fmi2OK;
+}
+
+static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, const double *values) {
+    size_t k;
+    char value[64], baked[64];
+    for (k = 0; k < n; k++) {
+        const Variable *v;
+        if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
+        v = &VARIABLES[vr[k]];
+        if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
+        if (v->baked && values[k] != v->start) {
+            repr(values[k], value, sizeof value);
+            repr(v->start, baked, sizeof baked);
+            return refuse(c, "parameter %s = %s is refused: this native FMU was built with %s = %s; rebuild "
+                          "it with quadcosim build --native --set %s.%s=VALUE", v->name, value, v->name,
+                          baked, c->name, v->name);
+        }
+        c->s.v[vr[k]] = values[k];
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real values[]) {
+    return get(c, vr, n, values);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real values[]) {
+    return set(c, vr, n, values);
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer values[]) {
+    size_t k;
+    for (k = 0; k < n; k++) {
+        double x;
+        if (get(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+        values[k] = (fmi2Integer)x;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer values[]) {
+    size_t k;
+    for (k = 0; k < n; k++) {
+        double x = values[k];
+        if (set(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean values[]) {
+    size_t k;
+    for (k = 0; k < n; k++) {
+        double x;
+        if (get(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+        values[k] = x != 0.0;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean values[]) {
+    size_t k;
+    for (k = 0; k < n; k++) {
+        double x = values[k] ? 1.0 : 0.0;
+        if (set(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String values[]) {
+    (void)vr; (void)values;
+    return n ? refuse(c, "this FMU has no String variables") : fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String values[]) {
+    (void)vr; (void)values;
+    return n ? refuse(c, "this FMU has no String variables") : fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+    Instance *i = c;
+    char value[64], built[64], at[64];
+    int vr;
+    (void)noSetPrior;
+    if (!i->s.initialized) return refuse(i, "cannot step: initialisation did not complete");
+    repr(h, value, sizeof value);
+    if (!(h > 0) || !isfinite(h)) return refuse(i, "communication step size %s is refused: it must be > 0", value);
+    if (fabs(h - STEP_SIZE) > 1e-9 * STEP_SIZE) {
+        repr(STEP_SIZE, built, sizeof built);
+        return refuse(i, "communication step size %s is refused: this native FMU was built for %s s "
+                      "(quadcosim build --native --step)", value, built);
+    }
+    for (vr = 0; vr < N_VARIABLES; vr++) {
+        if (VARIABLES[vr].causality == INPUT && !isfinite(i->s.v[vr])) {
+            repr(i->s.v[vr], value, sizeof value);
+            repr(t, at, sizeof at);
+            return refuse(i, "input %s = %s at t = %s is refused: it must be finite", VARIABLES[vr].name, value, at);
+        }
+    }
+    model_advance(&i->s, h);
+    i->s.time = t + h;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { return refuse(c, "fmi2CancelStep is not supported"); }
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    State *copy = *state ? (State *)*state : malloc(sizeof *copy);
+    if (!copy) return refuse(c, "out of memory");
+    *copy = ((Instance *)c)->s;
+    *state = copy;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    if (!state) return refuse(c, "no FMU state");
+    ((Instance *)c)->s = *(State *)state;
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)c;
+    free(*state);
+    *state = NULL;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    (void)c; (void)state;
+    *size = sizeof(uint64_t) + sizeof(State);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    uint64_t magic = STATE_MAGIC;
+    if (size < sizeof magic + sizeof(State)) return refuse(c, "serialisation buffer too small");
+    memcpy(bytes, &magic, sizeof magic);
+    memcpy(bytes + sizeof magic, state, sizeof(State));
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+    uint64_t magic;
+    State *copy;
+    if (size != sizeof magic + sizeof(State)) return refuse(c, "serialised state has the wrong size");
+    memcpy(&magic, bytes, sizeof magic);
+    if (magic != STATE_MAGIC) return refuse(c, "serialised state is not from this FMU");
+    copy = malloc(sizeof *copy);
+    if (!copy) return refuse(c, "out of memory");
+    memcpy(copy, bytes + sizeof magic, sizeof *copy);
+    *state = copy;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
+                                        fmi2Real dz[]) {
+    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
+    return refuse(c, "fmi2GetDirectionalDerivative is not supported");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real values[]) {
+    (void)vr; (void)n; (void)order; (void)values;
+    return refuse(c, "fmi2SetRealInputDerivatives is not supported");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                        const fmi2Integer order[], fmi2Real values[]) {
+    (void)vr; (void)n; (void)order; (void)values;
+    return refuse(c, "fmi2GetRealOutputDerivatives is not supported");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s; (void)value;
+    return refuse(c, "fmi2GetStatus is not supported");
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    if (s != fmi2LastSuccessfulTime) return refuse(c, "fmi2GetRealStatus supports fmi2LastSuccessfulTime only");
+    *value = ((Instance *)c)->s.time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)s; (void)value;
+    return refuse(c, "fmi2GetIntegerStatus is not supported");
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    (void)s; (void)value;
+    return refuse(c, "fmi2GetBooleanStatus is not supported");
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)s; (void)value;
+    return refuse(c, "fmi2GetStringStatus is not supported");
+}
