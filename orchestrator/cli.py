@@ -42,12 +42,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
                      help="change a parameter; may be repeated")
     run.add_argument("--system", type=Path, help="an .ssp or SSD to run instead of the built quadcopter.ssp")
+    run.add_argument("--native", action="store_true",
+                     help="run native FMUs, built for this experiment, its step and its --set values")
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
 
     paper = commands.add_parser("paper", help="run all experiments: Figs. 3-8 and a summary table")
     paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    paper.add_argument("--native", action="store_true", help="run native FMUs, built for each experiment")
     return parser
 
 
@@ -72,12 +75,14 @@ def main(argv: list[str] | None = None) -> int:
             overrides = dict(args.set)
             if len(overrides) != len(args.set):
                 raise ConfigurationError("a parameter is set twice with --set")
+            if args.native and args.system:
+                raise ConfigurationError("--native builds its own system: give --native or --system, not both")
             _, written = experiments.run_experiment(args.experiment, args.out, args.system, args.stop_time,
-                                                    args.step, overrides, bound=args.bound)
+                                                    args.step, overrides, bound=args.bound, native=args.native)
             for path in written:
                 print(path)
         elif args.command == "paper":
-            print(experiments.paper(args.out))
+            print(experiments.paper(args.out, native=args.native))
             print(f"figures, CSVs and summary.txt in {args.out}")
     except SimulationError as error:
         print(f"quadcosim: error: {error} (the points computed so far are written, marked incomplete)",

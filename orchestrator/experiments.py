@@ -13,7 +13,7 @@ from fmus import COMPONENTS, shim
 from fmus.build import HERE as FMU_SOURCES
 from fmus.build import build_fmus
 from fmus.model import ParameterError
-from fmus.native import build_native_fmus
+from fmus.native import BAKED, build_native_fmus
 from orchestrator import figures
 from orchestrator.errors import ConfigurationError
 from orchestrator.master import DIVERGENCE_BOUND, SimulationError, simulate
@@ -89,19 +89,45 @@ def ensure_built(out: Path | str = DEFAULT_BUILD) -> Path:
     return archive
 
 
+def native_system_for(experiment: str | Path, step: float = 1e-3,
+                      overrides: Mapping[str, object] | None = None) -> Path:
+    """A native system whose compiled-in parameters are the experiment's (and ``overrides``').
+
+    Built into ``build/native/<experiment>/`` unless the one there already has them.
+    """
+    path = Path(experiment)
+    ssv = path if path.suffix == ".ssv" else ssp.DIR / f"{path.name}.ssv"
+    if not ssv.is_file():
+        raise ConfigurationError(f"unknown experiment {str(experiment)!r}; the experiments are "
+                                 f"{', '.join(experiments())}")
+    values = {**read_ssv(ssv).values, **(overrides or {})}
+    baked = {k: values[k] for k in sorted(values) if k.partition(".")[2] in BAKED.get(k.partition(".")[0], ())}
+    out = DEFAULT_NATIVE_BUILD / path.stem
+    stamp, archive = out / "built-with.txt", out / NATIVE_ARCHIVE_NAME
+    wanted = f"step {step!r}\n" + "".join(f"{k} {v!r}\n" for k, v in baked.items())
+    sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*"), SSD]
+    if not (archive.is_file() and stamp.is_file() and stamp.read_text() == wanted
+            and archive.stat().st_mtime >= max(p.stat().st_mtime for p in sources)):
+        build_native_system(out, step, baked)
+        stamp.write_text(wanted)
+    return archive
+
+
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
                    stop_time: float | None = None, step_size: float | None = None,
                    overrides: Mapping[str, object] | None = None, progress: bool | None = None,
-                   bound: float = DIVERGENCE_BOUND) -> tuple[Result, list[Path]]:
+                   bound: float = DIVERGENCE_BOUND, native: bool = False) -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.csv`` and ``out/<name>.png``.
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
-    (by default the archive in `DEFAULT_BUILD`, built if needed).  If the run stops
-    early, the points computed are still written before the error is raised.
+    (by default the archive in `DEFAULT_BUILD`, built if needed, or with ``native``
+    the `native_system_for` the experiment).  If the run stops early, the points
+    computed are still written before the error is raised.
     """
     name = Path(experiment).stem
     out = Path(out)
-    system = ensure_built() if system is None else system
+    if system is None:
+        system = native_system_for(experiment, step_size or 1e-3, overrides) if native else ensure_built()
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
                           progress=progress, bound=bound)
@@ -127,13 +153,16 @@ def figure(result: Result, name: str, out: Path) -> Path:
     return figures.interaction_figure(result, title, out)
 
 
-def paper(out: Path | str = Path("results"), progress: bool | None = None) -> str:
-    """Run all five experiments, write their figures, Fig. 5 and the summary; return the summary."""
+def paper(out: Path | str = Path("results"), progress: bool | None = None, native: bool = False) -> str:
+    """Run all five experiments, write their figures, Fig. 5 and the summary; return the summary.
+
+    With ``native``, each experiment runs with native FMUs built for it.
+    """
     out = Path(out)
-    system = ensure_built()
+    system = None if native else ensure_built()
     rows = []
     for name in experiments():
-        result, _ = run_experiment(name, out, system, progress=progress)
+        result, _ = run_experiment(name, out, system, progress=progress, native=native)
         rows.append(figures.summarize(name, result, push_start(result)))
     figures.poles_figure(default_parameters("estimator"), out / "fig5-estimator-poles.png")
     table = figures.format_table(rows)

@@ -14,6 +14,7 @@ from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
 
 from fmus import COMPONENTS
+from orchestrator.cli import main
 from orchestrator.component import Component, ComponentError
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
@@ -116,3 +117,16 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
     inputs = {"x": 0.3, "vy": -0.2, "theta": 0.01, "xr": 1.0, "azr": 0.5, "psir": 0.1}
     np.testing.assert_array_equal(run_both(rebuilt, "controller", inputs, 5, 1e-3),
                                   run_both(original, "controller", inputs, 5, 1e-3))
+
+
+def test_run_native_builds_for_the_experiment_and_matches_pythonfmu(archive, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    quiet = ["--set", "plant.noise_variance=0", "--stop-time", "3"]
+    # fig6 needs K = 0, which the native admittance compiles in: --native builds it so
+    assert main(["run", "fig6-force-k0", "--native", *quiet, "--out", "native"]) == 0
+    assert (tmp_path / "build" / "native" / "fig6-force-k0" / "quadcopter-native.ssp").is_file()
+    assert main(["run", "fig6-force-k0", "--system", str(archive), *quiet, "--out", "python"]) == 0
+    native = np.genfromtxt(tmp_path / "native" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")
+    python = np.genfromtxt(tmp_path / "python" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")
+    for name in ("plant.x", "plant.y", "estimator.Fx", "admittance.xr"):
+        np.testing.assert_allclose(native[name], python[name], atol=1e-9, rtol=0)
