@@ -11,7 +11,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from fmus import COMPONENTS
+from fmus import COMPONENTS, shim
 from orchestrator.component import Component
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
@@ -43,6 +43,8 @@ def run_in_c(host: Path, fmu: Path, folder: Path, steps: int, h: float, inputs: 
 @pytest.mark.parametrize("component", list(COMPONENTS))
 def test_fmu_runs_in_a_c_host_with_the_same_numbers_as_under_fmpy(host, fmu_paths, native_builds, tmp_path,
                                                                   component, build):
+    if build == "pythonfmu" and shim.shared_libpython() is None:
+        pytest.skip("this Python has no shared libpython for a C host to load")
     fmu = fmu_paths[component] if build == "pythonfmu" else native_builds(component, 1e-3, {})
     md = fmpy.read_model_description(str(fmu))
     inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(md.modelVariables) if v.causality == "input"}
@@ -65,6 +67,8 @@ def test_fmu_runs_in_a_c_host_with_the_same_numbers_as_under_fmpy(host, fmu_path
 
 
 def test_refusal_in_a_c_host_is_fmi2_error(host, fmu_paths, tmp_path):
+    if shim.shared_libpython() is None:
+        pytest.skip("this Python has no shared libpython for a C host to load")
     md = fmpy.read_model_description(str(fmu_paths["plant"]))
     m = next(v.valueReference for v in md.modelVariables if v.name == "m")
     process = run_in_c(host, fmu_paths["plant"], tmp_path / "fmu", 10, 1e-3, {m: -1.0}, [])

@@ -22,15 +22,25 @@ INNER_NAME = "pythonfmu-export.so"
 PYTHON_RUNTIME = "python-runtime.txt"
 
 
+def shared_libpython() -> str | None:
+    """The running interpreter's shared libpython, if it has one.
+
+    Some builds (Debian's, for one) link the interpreter statically but still
+    ship the shared library; it is looked for where such builds put it.
+    """
+    get = sysconfig.get_config_var
+    name = get("INSTSONAME") if get("Py_ENABLE_SHARED") else f"libpython{get('LDVERSION')}.so.1.0"
+    folders = [get("LIBDIR"), os.path.join(get("LIBDIR") or "", get("MULTIARCH") or ""), get("LIBPL")]
+    return next((os.path.join(f, name) for f in folders if f and os.path.isfile(os.path.join(f, name))), None)
+
+
 def python_runtime() -> str:
     """The text of `PYTHON_RUNTIME` for the running interpreter.
 
     Line 1: the path of its shared libpython (empty if it has none).  Line 2: a
     statement putting its site-packages on ``sys.path``, where numpy and scipy are.
     """
-    library = ""
-    if sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        library = os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME"))
+    library = shared_libpython() or ""
     folders = [p for p in [*site.getsitepackages(), site.getusersitepackages()] if os.path.isdir(p)]
     return f"{library}\nimport sys; sys.path.extend(p for p in {folders!r} if p not in sys.path)\n"
 
