@@ -166,7 +166,7 @@ class CoSimulation:
         for name, c in self.components.items():
             c.setup(start_time, stop_time, parameters.get(name, {}))
         values = np.zeros(len(self.columns))
-        order, depends = self._order(initial=True)
+        order, _ = self._order(initial=True)
         sources = self._sources()
         for name in order:
             c = self.components[name]

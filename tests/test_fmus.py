@@ -289,7 +289,7 @@ def test_human_push_edges(open_fmu):
     np.testing.assert_array_equal(got[:, 0], np.where(on, 3.0, 0.0))
     np.testing.assert_array_equal(got[:, 1], np.where(on, 1.0, 0.0))
     assert got[1000, 0] == 3.0 and got[999, 0] == 0.0 and got[6000, 0] == 0.0 and got[5999, 0] == 3.0
-    assert not open_fmu("human", name="h2").get(model.FORCE_NAMES) != [0, 0, 0]
+    assert open_fmu("human", name="h2").get(model.FORCE_NAMES) == [0.0, 0.0, 0.0]  # the default: no push
 
 
 # -- instances and state -----------------------------------------------------------------
