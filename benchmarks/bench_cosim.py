@@ -13,6 +13,7 @@ deviation from the finest.
 from __future__ import annotations
 
 import argparse
+import shutil
 import statistics
 import subprocess
 import sys
@@ -113,25 +114,28 @@ def main() -> None:
         print(f"{EXPERIMENT}: {stop:g} s simulated, h = {h * 1e3:g} ms, {n} communication steps, six FMUs, "
               f"noise off; medians of {args.repeat}")
 
-        values = read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values
-        baked = {k: v for k, v in values.items() if k.partition(".")[2] in BAKED[k.partition(".")[0]]}
-        native = build_native_system(folder / "native", h, baked)
+        systems = {"pythonfmu": archive}
+        if shutil.which("cc"):
+            values = read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values
+            baked = {k: v for k, v in values.items() if k.partition(".")[2] in BAKED[k.partition(".")[0]]}
+            systems["native"] = build_native_system(folder / "native", h, baked)
 
-        cosim = median_of(args.repeat, lambda: cosimulation_loop(archive, stop, h)[0])
-        native_loop = median_of(args.repeat, lambda: cosimulation_loop(native, stop, h)[0])
         reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])
-        process = median_of(args.repeat, lambda: whole_process(archive, stop, folder / "out"))
-        native_process = median_of(args.repeat, lambda: whole_process(native, stop, folder / "out"))
+        rows = [(f"orchestrator, {label} SSP (loop)", median_of(args.repeat,
+                                                                 lambda s=s: cosimulation_loop(s, stop, h)[0]))
+                for label, s in systems.items()]
+        rows.append(("monolithic reference (loop)", reference))
+        rows += [(f"quadcosim run, whole process, {label}",
+                  median_of(args.repeat, lambda s=s: whole_process(s, stop, folder / "out")))
+                 for label, s in systems.items()]
         print()
         print(f"{'run':44s} {'wall [s]':>9s} {'x real time':>12s} {'/ reference':>12s}")
-        for label, wall in [("orchestrator, pythonfmu SSP (loop)", cosim),
-                            ("orchestrator, native SSP (loop)", native_loop),
-                            ("monolithic reference (loop)", reference),
-                            ("quadcosim run, whole process, pythonfmu", process),
-                            ("quadcosim run, whole process, native", native_process)]:
+        for label, wall in rows:
             print(f"{label:44s} {wall:9.3f} {stop / wall:12.1f} {wall / reference:12.1f}")
+        if "native" not in systems:
+            print("orchestrator, native SSP: not measured (no C compiler)")
 
-        for label, system in (("pythonfmu", archive), ("native", native)):
+        for label, system in systems.items():
             total, spent = where_time_goes(system, stop, h)
             print()
             print(f"where the time goes, {label} SSP (one instrumented run, {total:.3f} s):")

@@ -7,6 +7,7 @@ test's values of the parameters that the native build compiles in).
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -70,6 +71,8 @@ class Opener:
         parameters = dict(parameters or {})
         fmu = self.paths[component]
         if self.build == "native":
+            if shutil.which("cc") is None:
+                pytest.skip("no C compiler for the native build")
             compiled = {k: parameters.pop(k) for k in list(parameters) if k in BAKED[component]}
             fmu = self.native(component, step, compiled)
         c = Component(fmu, name or component)

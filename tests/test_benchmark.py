@@ -1,5 +1,6 @@
 """The benchmark runs and prints its figures (it is never a timed assertion)."""
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -12,8 +13,11 @@ def test_benchmark_runs_briefly_and_prints_its_figures():
                              capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr
     out = process.stdout
-    for heading in ("orchestrator, pythonfmu SSP (loop)", "orchestrator, native SSP (loop)",
-                    "monolithic reference (loop)", "quadcosim run, whole process, native",
-                    "where the time goes, native SSP", "master", "how cost grows"):
+    headings = ["orchestrator, pythonfmu SSP (loop)", "monolithic reference (loop)",
+                "quadcosim run, whole process, pythonfmu", "where the time goes, pythonfmu SSP", "master",
+                "how cost grows"]
+    if shutil.which("cc"):
+        headings += ["orchestrator, native SSP (loop)", "where the time goes, native SSP"]
+    for heading in headings:
         assert heading in out
     assert "     0.5" in out  # the finest step of the sweep

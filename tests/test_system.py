@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import zipfile
 from pathlib import Path
 
@@ -95,6 +96,8 @@ def test_each_ssv_holds_its_experiment_of_parameters_md(name, stop, values):
 @pytest.fixture(scope="session")
 def native_archives(tmp_path_factory):
     """For each experiment, the native system built with its compiled-in parameters."""
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler for the native build")
     archives = {}
     for name in EXPERIMENTS:
         values = read_ssv(ssp.DIR / f"{name}.ssv").values
@@ -104,9 +107,9 @@ def native_archives(tmp_path_factory):
 
 
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
-def test_archive_holds_the_ssd_fmus_and_ssvs(archive, native_archives, tmp_path, build):
+def test_archive_holds_the_ssd_fmus_and_ssvs(archive, request, tmp_path, build):
     if build == "native":
-        archive = native_archives["fig7-force-k09"]
+        archive = request.getfixturevalue("native_archives")["fig7-force-k09"]
         assert archive.name == "quadcopter-native.ssp"
     with zipfile.ZipFile(archive) as zf:
         names = set(zf.namelist())
@@ -274,6 +277,7 @@ def test_native_loop_equals_the_pythonfmu_loop(quiet_runs, native_archives, name
         np.testing.assert_allclose(native[signal], cosim[signal], atol=1e-9, rtol=0, err_msg=signal)
 
 
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
 def test_native_system_built_for_another_step_runs_at_that_step(tmp_path):
     archive = experiments.build_native_system(tmp_path, step=0.002)
     with zipfile.ZipFile(archive) as zf:
