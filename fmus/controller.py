@@ -7,8 +7,6 @@ import numpy as np
 from fmus import model
 from fmus.slave import QuadcosimSlave
 
-_GAINS = ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")
-
 
 class Controller(QuadcosimSlave):
     """Backstepping-like near-hover controller, u = K_ξ ξ̂ + K_r r (eq. 24).
@@ -28,7 +26,7 @@ class Controller(QuadcosimSlave):
                      kzp="Position gain on z, eq. (9)", kxd="Velocity gain on x, eq. (13)",
                      kyd="Velocity gain on y", kzd="Velocity gain on z, eq. (9)",
                      kphi="Roll gain", ktheta="Pitch gain, eq. (14)", kpsi="Yaw gain, eq. (10)")
-        for name in _GAINS:
+        for name in model.GAIN_NAMES:
             self.parameter(name, defaults[name], units[name], texts[name], tunable=True)
         self.parameter("m", 2.0, "kg", "Vehicle mass m used by eq. (9)", "> 0", tunable=True)
         self.parameter("g", 9.81, "m/s2", "Gravitational acceleration g used by eq. (13)", "> 0",
@@ -52,7 +50,8 @@ class Controller(QuadcosimSlave):
                  "Pitch rate command q_cmd, eq. (14)", "Yaw rate command r_cmd, eq. (10)")
         for row, (name, unit, text) in enumerate(zip(model.INPUT_NAMES, model.INPUT_UNITS, texts)):
             depends = tuple(n for n, used in zip(inputs, pattern[row]) if used)
-            self.output(name, unit, text, depends=depends, initial_depends=(*_GAINS, "m", "g", "acc_feedforward"))
+            self.output(name, unit, text, depends=depends,
+                        initial_depends=(*model.GAIN_NAMES, "m", "g", "acc_feedforward"))
         self.gains_for = None
         self.gains = np.zeros((4, len(inputs)))
         self.default_run(stop_time=20.0)
@@ -60,7 +59,7 @@ class Controller(QuadcosimSlave):
     def outputs(self) -> np.ndarray:
         """u = K_ξ ξ̂ + K_r r, eq. (24)."""
         if self.gains_for != self.parameter_changes:
-            values = [getattr(self, n) for n in _GAINS]
+            values = [getattr(self, n) for n in model.GAIN_NAMES]
             self.gains = np.hstack(model.controller_gains(*values, self.m, self.g, self.acc_feedforward))
             self.gains_for = self.parameter_changes
         return self.gains @ self.xi_r

@@ -46,16 +46,9 @@ class Estimator(QuadcosimSlave):
             self.output(name, "N", f"Estimate of the external force {name}")
         self.default_run(stop_time=20.0)
 
-    def covariances(self) -> tuple[np.ndarray, np.ndarray]:
-        """W (18×18) and V (6×6) from the covariance parameters."""
-        W = np.diag([self.W_state] * model.N_STATES + [self.W_force] * 3)
-        V = np.diag([self.V_position] * 3 + [self.V_attitude] * 3)
-        return W, V
-
     def start(self) -> None:
-        augmented = model.augmented_model(self.m, self.Ix, self.Iy, self.Iz, self.T1, self.T2, self.g)
-        self._meta.L = model.kalman_gain(augmented.A, augmented.C, *self.covariances())
-        system = model.estimator_system(augmented, self._meta.L)
+        system = model.kalman_filter(*(getattr(self, n)
+                                       for n in model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS))
         self._meta.zoh = model.ZohCache(system.A, system.B)
         self.xi_hat = np.zeros(model.N_AUGMENTED)
 

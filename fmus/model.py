@@ -43,6 +43,12 @@ TRAJECTORY_UNITS = ("m",) * 3 + ("m/s",) * 3 + ("m/s2",) * 3
 
 N_STATES = 15
 N_AUGMENTED = 18
+#: Parameters of the vehicle model, in the order `plant_matrices` takes them.
+VEHICLE_PARAMETERS = ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")
+#: The filter's diagonal covariances, in the order `kalman_filter` takes them after the vehicle's.
+COVARIANCE_PARAMETERS = ("W_state", "W_force", "V_position", "V_attitude")
+#: The controller's gains, in the order `controller_gains` takes them.
+GAIN_NAMES = ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")
 #: Rows of ξ that y = Cξ measures: position and attitude (Section II).
 MEASURED_STATES = (0, 1, 2, 6, 7, 8)
 
@@ -169,6 +175,19 @@ def estimator_system(model: StateSpace, L: np.ndarray) -> StateSpace:
     A = model.A - L @ model.C
     B = np.hstack([model.B, L])
     return StateSpace(A, B, np.eye(N_AUGMENTED), np.zeros((N_AUGMENTED, B.shape[1])))
+
+
+def kalman_filter(m: float, Ix: float, Iy: float, Iz: float, T1: float, T2: float, g: float,
+                  W_state: float, W_force: float, V_position: float, V_attitude: float) -> StateSpace:
+    """The filter of eq. (23) for the vehicle parameters and diagonal covariances.
+
+    W = diag(W_state on the 15 vehicle states, W_force on the 3 force states) and
+    V = diag(V_position on x, y, z, V_attitude on φ, θ, ψ); the gain is `kalman_gain`.
+    """
+    augmented = augmented_model(m, Ix, Iy, Iz, T1, T2, g)
+    W = np.diag([W_state] * N_STATES + [W_force] * 3)
+    V = np.diag([V_position] * 3 + [V_attitude] * 3)
+    return estimator_system(augmented, kalman_gain(augmented.A, augmented.C, W, V))
 
 
 # --------------------------------------------------------------------------

@@ -82,11 +82,8 @@ def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
 
 def estimator_poles(p: Mapping[str, float]) -> np.ndarray:
     """eig(Ak − L Ck) of eq. (23), for the estimator's parameters."""
-    augmented = model.augmented_model(*(p[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")))
-    W = np.diag([p["W_state"]] * model.N_STATES + [p["W_force"]] * 3)
-    V = np.diag([p["V_position"]] * 3 + [p["V_attitude"]] * 3)
-    L = model.kalman_gain(augmented.A, augmented.C, W, V)
-    return np.linalg.eigvals(model.estimator_system(augmented, L).A)
+    filter_ = model.kalman_filter(*(p[n] for n in model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS))
+    return np.linalg.eigvals(filter_.A)
 
 
 def _save(fig: plt.Figure, out: Path) -> Path:

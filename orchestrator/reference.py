@@ -72,13 +72,10 @@ def loop_matrices(P: Mapping[str, Mapping[str, float]], step_size: float) -> tup
     pl, es, ad, co = P["plant"], P["estimator"], P["admittance"], P["controller"]
     z = {name: np.eye(_N_Z)[rows] for name, rows in _Z.items()}
 
-    plant = model.plant_matrices(*(pl[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")))
-    augmented = model.augmented_model(*(es[n] for n in ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")))
-    W = np.diag([es["W_state"]] * model.N_STATES + [es["W_force"]] * 3)
-    V = np.diag([es["V_position"]] * 3 + [es["V_attitude"]] * 3)
-    estimator = model.estimator_system(augmented, model.kalman_gain(augmented.A, augmented.C, W, V))
+    plant = model.plant_matrices(*(pl[n] for n in model.VEHICLE_PARAMETERS))
+    estimator = model.kalman_filter(*(es[n] for n in model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS))
     admittance = model.admittance_system(_axes(ad, "M"), _axes(ad, "D"), _axes(ad, "K"))
-    gains = [co[n] for n in ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")]
+    gains = [co[n] for n in model.GAIN_NAMES]
     K = np.hstack(model.controller_gains(*gains, co["m"], co["g"], bool(co["acc_feedforward"])))
 
     y = plant.C @ z["xi"] + z["noise"]

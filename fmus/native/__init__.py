@@ -38,11 +38,10 @@ HERE = Path(__file__).resolve().parent
 RUNTIME = ("runtime.c", "runtime.h")
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 
-_VEHICLE = ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")
 #: The parameters each native FMU compiles into its matrices.
 BAKED = {
-    "plant": _VEHICLE,
-    "estimator": (*_VEHICLE, "W_state", "W_force", "V_position", "V_attitude"),
+    "plant": model.VEHICLE_PARAMETERS,
+    "estimator": model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS,
     "admittance": tuple(f"{k}{axis}" for k in "MDK" for axis in "xyz"),
     "controller": (),
     "trajectory": (),
@@ -240,7 +239,7 @@ void model_advance(State *s, double h) {{
 def _controller(slave: QuadcosimSlave, step: float) -> str:
     """Eq. (24), with the entries of K_ξ and K_r printed from `model.controller_gains`."""
     V = _Names(slave)
-    gains = ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi", "m", "g")
+    gains = (*model.GAIN_NAMES, "m", "g")
     inputs = model.STATE_NAMES + model.CONTROLLER_REFERENCE_NAMES
 
     def entries(feedforward: bool) -> str:
