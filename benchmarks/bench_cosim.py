@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 import ssp
-from fmus.native import BAKED
+from fmus.native import compiled_in
 from orchestrator.component import Component
 from orchestrator.experiments import ARCHIVE_NAME, build_native_system, build_system
 from orchestrator.loading import load
@@ -116,8 +116,7 @@ def main() -> None:
 
         systems = {"pythonfmu": archive}
         if shutil.which("cc"):
-            values = read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values
-            baked = {k: v for k, v in values.items() if k.partition(".")[2] in BAKED[k.partition(".")[0]]}
+            baked = compiled_in(read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values)
             systems["native"] = build_native_system(folder / "native", h, baked)
 
         reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])

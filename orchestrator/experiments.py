@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -13,10 +12,10 @@ from fmus import COMPONENTS, shim
 from fmus.build import HERE as FMU_SOURCES
 from fmus.build import build_fmus
 from fmus.model import ParameterError
-from fmus.native import BAKED, build_native_fmus
+from fmus.native import build_native_fmus, compiled_in
 from orchestrator import figures
 from orchestrator.errors import ConfigurationError
-from orchestrator.master import DIVERGENCE_BOUND, SimulationError, simulate
+from orchestrator.master import DIVERGENCE_BOUND, SimulationError, check_step_size, simulate, split_parameter
 from orchestrator.reference import default_parameters
 from orchestrator.result import Result
 from orchestrator.structure import read_ssv, write_archive
@@ -50,14 +49,10 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
     The archive's SSD states ``step`` as its communication step.
     """
     out = Path(out)
-    if not (math.isfinite(step) and step > 0):
-        raise ConfigurationError(f"step size {step!r} is refused: it must be > 0")
+    check_step_size(step)
     by_component: dict[str, dict[str, object]] = {}
     for key, value in (overrides or {}).items():
-        component, _, name = key.partition(".")
-        if component not in COMPONENTS:
-            raise ConfigurationError(f"unknown component {component!r} in {key!r}; the components are "
-                                     f"{', '.join(COMPONENTS)}")
+        component, name = split_parameter(key, COMPONENTS)
         by_component.setdefault(component, {})[name] = _number(key, value)
     try:
         fmus = build_native_fmus(out, step, by_component)
@@ -80,11 +75,14 @@ def _number(key: str, value: object) -> float:
         raise ConfigurationError(f"parameter {key} = {value!r} is not a number") from None
 
 
+def _up_to_date(archive: Path, sources: list[Path]) -> bool:
+    return archive.is_file() and archive.stat().st_mtime >= max(p.stat().st_mtime for p in sources)
+
+
 def ensure_built(out: Path | str = DEFAULT_BUILD) -> Path:
     """The archive in ``out``, built first if it is missing or older than its sources."""
     archive = Path(out) / ARCHIVE_NAME
-    sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
-    if not archive.is_file() or archive.stat().st_mtime < max(p.stat().st_mtime for p in sources):
+    if not _up_to_date(archive, [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]):
         build_system(out)
     return archive
 
@@ -100,14 +98,12 @@ def native_system_for(experiment: str | Path, step: float = 1e-3,
     if not ssv.is_file():
         raise ConfigurationError(f"unknown experiment {str(experiment)!r}; the experiments are "
                                  f"{', '.join(experiments())}")
-    values = {**read_ssv(ssv).values, **(overrides or {})}
-    baked = {k: values[k] for k in sorted(values) if k.partition(".")[2] in BAKED.get(k.partition(".")[0], ())}
+    baked = compiled_in({**read_ssv(ssv).values, **(overrides or {})})
     out = DEFAULT_NATIVE_BUILD / path.stem
     stamp, archive = out / "built-with.txt", out / NATIVE_ARCHIVE_NAME
     wanted = f"step {step!r}\n" + "".join(f"{k} {v!r}\n" for k, v in baked.items())
     sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*"), SSD]
-    if not (archive.is_file() and stamp.is_file() and stamp.read_text() == wanted
-            and archive.stat().st_mtime >= max(p.stat().st_mtime for p in sources)):
+    if not (_up_to_date(archive, sources) and stamp.is_file() and stamp.read_text() == wanted):
         build_native_system(out, step, baked)
         stamp.write_text(wanted)
     return archive

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -243,6 +243,21 @@ def _progress_bar(n_steps: int, progress: bool | None):  # noqa: ANN202 - tqdm i
     return tqdm(total=n_steps, unit="step", unit_scale=True, leave=False, file=sys.stderr)
 
 
+def split_parameter(key: str, components: Iterable[str]) -> tuple[str, str]:
+    """``"component.parameter"`` as (component, parameter); refuses a component not in ``components``."""
+    component, _, name = key.partition(".")
+    if component not in components:
+        raise ConfigurationError(f"unknown component {component!r} in {key!r}; the components are "
+                                 f"{', '.join(components)}")
+    return component, name
+
+
+def check_step_size(step_size: float) -> None:
+    """Refuse a communication step that is not finite and > 0."""
+    if not (math.isfinite(step_size) and step_size > 0):
+        raise ConfigurationError(f"step size {step_size!r} is refused: it must be > 0")
+
+
 def group_parameters(cosim: CoSimulation, values: Mapping[str, object]) -> dict[str, dict[str, object]]:
     """Split ``{"component.parameter": value}`` by component, checking names and converting types.
 
@@ -250,10 +265,7 @@ def group_parameters(cosim: CoSimulation, values: Mapping[str, object]) -> dict[
     """
     grouped: dict[str, dict[str, object]] = {}
     for key, value in values.items():
-        component, _, name = key.partition(".")
-        if component not in cosim.components:
-            raise ConfigurationError(f"unknown component {component!r} in {key!r}; the components are "
-                                     f"{', '.join(cosim.components)}")
+        component, name = split_parameter(key, cosim.components)
         variable = cosim.components[component].variables.get(name)
         if variable is None or variable.causality != "parameter":
             raise ConfigurationError(f"component {component} has no parameter {name!r}")
@@ -281,8 +293,7 @@ def _convert(key: str, kind: str, value: object) -> float | int | bool:
 
 def steps_between(start_time: float, stop_time: float, step_size: float) -> int:
     """The number of steps h from t0 to the stop time; refuses h ≤ 0 and stop ≤ start."""
-    if not (math.isfinite(step_size) and step_size > 0):
-        raise ConfigurationError(f"step size {step_size!r} is refused: it must be > 0")
+    check_step_size(step_size)
     if not (math.isfinite(stop_time) and stop_time > start_time):
         raise ConfigurationError(f"stop time {stop_time!r} is refused: it must be after the start "
                                  f"time {start_time!r}")

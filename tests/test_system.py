@@ -13,7 +13,7 @@ from lxml import etree
 
 import ssp
 from fmus import model
-from fmus.native import BAKED
+from fmus.native import compiled_in
 from orchestrator import experiments
 from orchestrator.master import simulate
 from orchestrator.reference import parameters_with, simulate_reference
@@ -100,8 +100,7 @@ def native_archives(tmp_path_factory):
         pytest.skip("no C compiler for the native build")
     archives = {}
     for name in EXPERIMENTS:
-        values = read_ssv(ssp.DIR / f"{name}.ssv").values
-        baked = {k: v for k, v in values.items() if k.partition(".")[2] in BAKED[k.partition(".")[0]]}
+        baked = compiled_in(read_ssv(ssp.DIR / f"{name}.ssv").values)
         archives[name] = experiments.build_native_system(tmp_path_factory.mktemp(name), overrides=baked)
     return archives
 

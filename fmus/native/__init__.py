@@ -50,6 +50,12 @@ BAKED = {
 _RULES = {"finite": "FINITE", "> 0": "POSITIVE", ">= 0": "NON_NEGATIVE"}
 
 
+def compiled_in(values: Mapping[str, object]) -> dict[str, object]:
+    """The ``{"component.parameter": value}`` entries that a native build compiles in, sorted by name."""
+    return {key: values[key] for key in sorted(values)
+            if key.partition(".")[2] in BAKED.get(key.partition(".")[0], ())}
+
+
 def configured_slave(component: str, parameters: Mapping[str, object], step: float) -> QuadcosimSlave:
     """The component's Python slave with ``parameters`` applied, validated and started.
 
