@@ -240,9 +240,9 @@ class QuadcosimSlave(Fmi2Slave):
         return True
 
     def _step_problem(self, t: float, h: float) -> str | None:
-        if not (self.initialized and h > 0 and math.isfinite(h)):
-            if not self.initialized:
-                return "cannot step: initialisation did not complete"
+        if not self.initialized:
+            return "cannot step: initialisation did not complete"
+        if not (math.isfinite(h) and h > 0):
             return f"communication step size {h!r} is refused: it must be > 0"
         for attribute, names in self._meta.input_arrays:
             values = getattr(self, attribute)
