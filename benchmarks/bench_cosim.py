@@ -27,19 +27,20 @@ import numpy as np
 
 import ssp
 from fmus.native import compiled_in
-from orchestrator.component import Component
 from orchestrator.experiments import ARCHIVE_NAME, build_native_system, build_system
 from orchestrator.loading import load
 from orchestrator.master import CoSimulation, group_parameters, steps_between
 from orchestrator.reference import simulate_reference
+from orchestrator.result import Result
 from orchestrator.structure import read_ssv
 
 EXPERIMENT = "fig8-circle-force"
 QUIET = {"plant.noise_variance": 0.0}
 
 
-def cosimulation_loop(archive: Path, stop_time: float, step: float) -> tuple[float, dict[str, np.ndarray]]:
-    """Wall time of `CoSimulation.run` alone, and the result."""
+def cosimulation_loop(archive: Path, stop_time: float, step: float,
+                      timed: bool = False) -> tuple[float, Result, dict[tuple[str, str], float]]:
+    """Wall time of `CoSimulation.run` alone, the result and, if ``timed``, the seconds per FMI call."""
     with load(archive, EXPERIMENT) as loaded:
         cosim = CoSimulation(loaded.structure)
         try:
@@ -47,8 +48,8 @@ def cosimulation_loop(archive: Path, stop_time: float, step: float) -> tuple[flo
             n = steps_between(0.0, stop_time, step)
             cosim.initialize(0.0, n * step, group_parameters(cosim, values))
             start = time.perf_counter()
-            result = cosim.run(0.0, step, n, progress=False)
-            return time.perf_counter() - start, result
+            result = cosim.run(0.0, step, n, progress=False, timed=timed)
+            return time.perf_counter() - start, result, cosim.call_seconds
         finally:
             cosim.close()
 
@@ -66,33 +67,6 @@ def whole_process(archive: Path, stop_time: float, out: Path) -> float:
                     "--stop-time", str(stop_time), "--set", "plant.noise_variance=0", "--out", str(out)],
                    check=True, capture_output=True)
     return time.perf_counter() - start
-
-
-def where_time_goes(archive: Path, stop_time: float, step: float) -> tuple[float, dict[tuple[str, str], float]]:
-    """One co-simulation with every FMI call timed, by (component, call)."""
-    spent: dict[tuple[str, str], float] = defaultdict(float)
-    originals = {kind: getattr(Component, kind) for kind in ("reader", "writer", "stepper")}
-
-    def timed(kind: str, make: Callable) -> Callable:
-        def factory(self: Component, *args: object) -> Callable:
-            call = make(self, *args)
-
-            def measured(*call_args: object) -> object:
-                start = time.perf_counter()
-                out = call(*call_args)
-                spent[(self.name, kind)] += time.perf_counter() - start
-                return out
-            return measured
-        return factory
-
-    try:
-        for kind, make in originals.items():
-            setattr(Component, kind, timed(kind, make))
-        total, _ = cosimulation_loop(archive, stop_time, step)
-    finally:
-        for kind, make in originals.items():
-            setattr(Component, kind, make)
-    return total, spent
 
 
 def median_of(repeat: int, run: Callable[[], float]) -> float:
@@ -135,16 +109,16 @@ def main() -> None:
             print("orchestrator, native SSP: not measured (no C compiler)")
 
         for label, system in systems.items():
-            total, spent = where_time_goes(system, stop, h)
+            total, _, spent = cosimulation_loop(system, stop, h, timed=True)
             print()
             print(f"where the time goes, {label} SSP (one instrumented run, {total:.3f} s):")
             by_component: dict[str, float] = defaultdict(float)
             for (component, _), seconds in sorted(spent.items()):
                 by_component[component] += seconds
-            calls = {"reader": "get", "writer": "set", "stepper": "doStep"}
+            calls = {"fmi2GetReal": "get", "fmi2SetReal": "set", "fmi2DoStep": "doStep"}
             for component, seconds in by_component.items():
                 detail = ", ".join(f"{calls[k]} {100 * s / total:.1f}%" for (c, k), s in sorted(spent.items())
-                                   if c == component)
+                                   if c == component and s > 0)
                 print(f"  {component:12s} {100 * seconds / total:5.1f}%  ({detail})")
             master = total - sum(spent.values())
             print(f"  {'master':12s} {100 * master / total:5.1f}%  (outside FMU calls)")
@@ -152,7 +126,7 @@ def main() -> None:
         print()
         print("how cost grows (co-simulation loop, one run each):")
         print(f"  {'h [ms]':>7s} {'steps':>7s} {'wall [s]':>9s} {'us/step':>8s} {'max |x - x(0.5 ms)| [m]':>26s}")
-        runs = {step: cosimulation_loop(archive, stop, step) for step in (0.01, 0.005, 0.002, 0.001, 0.0005)}
+        runs = {step: cosimulation_loop(archive, stop, step)[:2] for step in (0.01, 0.005, 0.002, 0.001, 0.0005)}
         finest = runs[0.0005][1]
         common = np.arange(0.0, stop + 1e-9, 0.01)
         for step, (wall, result) in runs.items():

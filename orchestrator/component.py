@@ -8,14 +8,14 @@ the time and the FMI status.
 
 from __future__ import annotations
 
+import ctypes
 import itertools
 import shutil
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from ctypes import byref
 from pathlib import Path
 
 import fmpy
-import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
@@ -23,10 +23,6 @@ from fmpy.fmi2 import (
     defaultCallbacks,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
-    fmi2Real,
-    fmi2True,
-    fmi2ValueReference,
-    fmi2Warning,
 )
 from fmpy.logging import addLoggerProxy
 
@@ -114,59 +110,20 @@ class Component:
         errors = [m for s, m in self.messages[first_message:] if s >= 3]
         return ComponentError(self.name, call, status, self.time, errors[0] if errors else "")
 
-    # -- prepared calls for the master's inner loop ---------------------------
-    def _prepared(self, call: str, *arguments: object) -> Callable[[], None]:
-        """The FMI function ``call`` bound to this instance and ``arguments``.
+    # -- what the master's compiled loop calls -------------------------------
+    @property
+    def instance(self) -> int:
+        """The address of the fmi2Component."""
+        return self.fmu.component
 
-        It calls the ctypes function directly, without fmpy's per-call wrapper;
-        a status worse than fmi2Warning raises `ComponentError`.
-        """
-        function, component = self.fmu._functions[call], self.fmu.component
+    def addresses(self, functions: Iterable[str]) -> tuple[int, ...]:
+        """The addresses of the FMI ``functions`` in the FMU's binary."""
+        return tuple(ctypes.cast(self.fmu._functions[f], ctypes.c_void_p).value for f in functions)
 
-        def invoke() -> None:
-            first = len(self.messages)
-            status = function(component, *arguments)
-            if status > fmi2Warning:
-                raise self._failure(call, status, first)
-        return invoke
-
-    def _real_buffer(self, names: Sequence[str]) -> tuple[tuple, np.ndarray]:
-        n = len(names)
-        refs = (fmi2ValueReference * n)(*[self.variable(v).valueReference for v in names])
-        buffer = (fmi2Real * n)()
-        return (refs, n, buffer), (np.ctypeslib.as_array(buffer) if n else np.zeros(0))
-
-    def reader(self, names: Sequence[str]) -> Callable[[], np.ndarray]:
-        """A function that gets the Reals ``names`` into one reused array."""
-        arguments, view = self._real_buffer(names)
-        get = self._prepared("fmi2GetReal", *arguments)
-
-        def read() -> np.ndarray:
-            get()
-            return view
-        return read
-
-    def writer(self, names: Sequence[str]) -> Callable[[np.ndarray], None]:
-        """A function that sets the Reals ``names`` from an array."""
-        arguments, view = self._real_buffer(names)
-        set_real = self._prepared("fmi2SetReal", *arguments)
-
-        def write(values: np.ndarray) -> None:
-            view[:] = values
-            set_real()
-        return write
-
-    def stepper(self) -> Callable[[float, float], None]:
-        """A function that calls fmi2DoStep(t, h)."""
-        function, component = self.fmu._functions["fmi2DoStep"], self.fmu.component
-
-        def step(t: float, h: float) -> None:
-            self.time = t
-            first = len(self.messages)
-            status = function(component, t, h, fmi2True)
-            if status > fmi2Warning:
-                raise self._failure("fmi2DoStep", status, first)
-        return step
+    def failure(self, call: str, status: int, time: float, first_message: int) -> ComponentError:
+        """The error for ``call`` at ``time``, with the first error logged since message ``first_message``."""
+        self.time = time
+        return self._failure(call, status, first_message)
 
     # -- variables --------------------------------------------------------
     def variable(self, name: str) -> fmpy.model_description.ScalarVariable:

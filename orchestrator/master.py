@@ -12,14 +12,16 @@ At each communication point t_k = t0 + k·h it
 The co-simulated loop is then the monolithic loop discretised with a
 zero-order hold, with no output a step late.  A cycle of feed-through (an
 algebraic loop) is refused before the run, naming the components in it.
+
+Python plans the loop; the loop itself runs compiled (`orchestrator.stepping`),
+calling each FMU's fmi2GetReal, fmi2SetReal and fmi2DoStep directly.
 """
 
 from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -28,10 +30,13 @@ from orchestrator.component import Component, LogSink
 from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.loading import load
 from orchestrator.result import Result
+from orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, Loop, Member
 from orchestrator.structure import StructureError, SystemStructure
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
+#: Communication points per call of the compiled loop, between progress updates.
+_CHUNK = 1000
 
 
 class SimulationError(UserError, RuntimeError):
@@ -40,22 +45,6 @@ class SimulationError(UserError, RuntimeError):
     def __init__(self, message: str, result: Result) -> None:
         super().__init__(message)
         self.result = result
-
-
-@dataclass
-class _Plan:
-    """Prepared calls of one component for the inner loop."""
-
-    component: Component
-    read_state: Callable[[], np.ndarray]
-    state_columns: np.ndarray
-    set_feed_inputs: Callable[[np.ndarray], None]
-    feed_input_sources: np.ndarray
-    read_feed: Callable[[], np.ndarray]
-    feed_columns: np.ndarray
-    set_inputs: Callable[[np.ndarray], None]
-    input_sources: np.ndarray
-    step: Callable[[float, float], None]
 
 
 def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> list[str]:
@@ -130,10 +119,11 @@ class CoSimulation:
         what = "initial outputs" if initial else "feed-through outputs"
         return _topological(list(self.components), edges, what), depends
 
-    def _plan(self) -> list[_Plan]:
+    def _plan(self) -> tuple[list[str], Loop]:
+        """The compiled loop's members, in feed-through order, and their names."""
         order, depends = self._order(initial=False)
         sources = self._sources()
-        plans = []
+        members = []
         for name in order:
             c = self.components[name]
             outputs = [v.name for v in c.description.modelVariables if v.causality == "output"]
@@ -142,19 +132,12 @@ class CoSimulation:
             feed_inputs = sorted(set().union(set(), *depends[name].values()) & set(sources[name]))
             # inputs that feed an output were set in step 2 already
             inputs = sorted(set(sources[name]) - set(feed_inputs))
-            plans.append(_Plan(
-                component=c,
-                read_state=c.reader(state),
-                state_columns=np.array([self.column[f"{name}.{o}"] for o in state], dtype=int),
-                set_feed_inputs=c.writer(feed_inputs),
-                feed_input_sources=np.array([sources[name][i] for i in feed_inputs], dtype=int),
-                read_feed=c.reader(feed),
-                feed_columns=np.array([self.column[f"{name}.{o}"] for o in feed], dtype=int),
-                set_inputs=c.writer(inputs),
-                input_sources=np.array([sources[name][i] for i in inputs], dtype=int),
-                step=c.stepper(),
-            ))
-        return plans
+            # where each output goes, and where each input comes from
+            column = {**{o: self.column[f"{name}.{o}"] for o in outputs}, **sources[name]}
+            phase = [([c.variable(v).valueReference for v in names], [column[v] for v in names])
+                     for names in (state, feed_inputs, feed, inputs)]
+            members.append(Member(c.instance, c.addresses(CALLS), *phase))
+        return order, Loop(members, len(self.columns))
 
     # -- initialisation ---------------------------------------------------------
     def initialize(self, start_time: float, stop_time: float,
@@ -183,50 +166,46 @@ class CoSimulation:
 
     # -- the run ------------------------------------------------------------------
     def run(self, start_time: float, step_size: float, n_steps: int,
-            bound: float = DIVERGENCE_BOUND, progress: bool | None = None) -> Result:
-        """Step the initialised system ``n_steps`` times and record every output at every point."""
-        plans = self._plan()
-        readers = [p for p in plans if p.state_columns.size]
-        feeders = [p for p in plans if p.feed_columns.size]
-        writers = [p for p in plans if p.input_sources.size]
+            bound: float = DIVERGENCE_BOUND, progress: bool | None = None,
+            timed: bool = False) -> Result:
+        """Step the initialised system ``n_steps`` times and record every output at every point.
+
+        With ``timed``, `call_seconds` then holds the wall time spent in each
+        component's FMI calls, by (component, call).
+        """
+        order, loop = self._plan()
         record = np.full((n_steps + 1, len(self.columns)), np.nan)
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
         bar = _progress_bar(n_steps, progress)
-        done = 0
+        k = 0
         try:
-            for k in range(n_steps + 1):
-                t = time[k]
-                for p in readers:
-                    values[p.state_columns] = p.read_state()
-                for p in feeders:
-                    p.set_feed_inputs(values[p.feed_input_sources])
-                    values[p.feed_columns] = p.read_feed()
-                record[k] = values
-                done = k + 1
-                self._check_bounds(values, t, bound)
-                if k == n_steps:
-                    break
-                for p in writers:
-                    p.set_inputs(values[p.input_sources])
-                for p in plans:
-                    p.step(t, step_size)
-                if bar is not None and k % 1000 == 999:
-                    bar.update(1000)
+            while k <= n_steps:
+                end = min(k + _CHUNK - 1, n_steps)
+                first = {name: len(c.messages) for name, c in self.components.items()}
+                outcome, stop = loop.run(values, record, k, end, n_steps, start_time, step_size, bound, timed)
+                if outcome == FMI_FAILED:
+                    name = order[stop.member]
+                    raise self.components[name].failure(CALLS[stop.call], stop.status, float(time[stop.point]),
+                                                        first[name])
+                if outcome == DIVERGED:
+                    i = stop.column
+                    raise ConfigurationError(f"divergence: {self.columns[i]} = {float(values[i])!r} at "
+                                             f"t = {time[stop.point]:.6g} s is not finite or exceeds the "
+                                             f"bound {bound:g}")
+                if bar is not None:
+                    bar.update(end - k + 1)
+                k = end + 1
         except UserError as error:
+            done = stop.points
             partial = Result(self.columns, time[:done], record[:done], error=str(error))
             raise SimulationError(str(error), partial) from None
         finally:
             if bar is not None:
                 bar.close()
+            self.call_seconds = {(name, call): float(loop.seconds[j, i])
+                                 for j, name in enumerate(order) for i, call in enumerate(CALLS)}
         return Result(self.columns, time, record)
-
-    def _check_bounds(self, values: np.ndarray, t: float, bound: float) -> None:
-        bad = ~(np.abs(values) <= bound)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise ConfigurationError(f"divergence: {self.columns[i]} = {float(values[i])!r} at t = {t:.6g} s "
-                                     f"is not finite or exceeds the bound {bound:g}")
 
     def close(self) -> None:
         for c in self.components.values():

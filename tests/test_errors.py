@@ -196,16 +196,20 @@ def test_bad_step_and_stop_time_in_the_api(archive):
 
 # -- an FMU that fails mid-run, swapped in for the human ----------------------------------------
 
-def test_fmu_error_mid_run_names_component_time_status_and_keeps_results(fmu_paths, tmp_path):
+# 1.0 s is the first point of the compiled loop's second chunk of 1000 points.
+@pytest.mark.parametrize("fail_time", [0.5, 1.0])
+def test_fmu_error_mid_run_names_component_time_status_and_keeps_results(fmu_paths, tmp_path, fail_time):
     faulty = build_fmu(HERE / "fmus_for_tests" / "faulty_human.py", tmp_path / "faulty" / "human.fmu")
     ssd = make_system(tmp_path / "system", fmu_paths, replace={"human": faulty})
     messages = []
     with pytest.raises(SimulationError) as error:
-        simulate(ssd, stop_time=1.0, log=lambda c, s, m: messages.append((c, m)))
+        simulate(ssd, stop_time=fail_time + 0.5, overrides={"human.fail_time": fail_time},
+                 log=lambda c, s, m: messages.append((c, m)))
     text = str(error.value)
-    assert "component human: fmi2DoStep at t = 0.5 s returned fmi2Error: simulated failure" in text
-    assert ("human", "simulated failure at t = 0.5") in messages
+    assert f"component human: fmi2DoStep at t = {fail_time:g} s returned fmi2Error: simulated failure" in text
+    assert ("human", f"simulated failure at t = {fail_time!r}") in messages
     result = error.value.result
     assert not result.complete and result.error == text
-    np.testing.assert_array_equal(result.time, 1e-3 * np.arange(501))  # t = 0 … 0.5 s were computed
+    # t = 0 … fail_time were computed
+    np.testing.assert_array_equal(result.time, 1e-3 * np.arange(round(fail_time / 1e-3) + 1))
     assert np.isfinite(result.data).all()
