@@ -9,7 +9,11 @@ what a complete, self-describing FMU needs and pythonfmu does not write:
 * validation of every parameter when initialisation ends, and of every input
   before a step, with a log message naming the variable and its value;
 * a deep copy of the whole instance in `fmi2GetFMUstate` and its restore, so a
-  master can roll a step back and redo it bit for bit.
+  master can roll a step back and redo it bit for bit;
+* the Python half of the binary's fast path (``shim/status_shim.c``): Real
+  inputs and outputs pass through two buffers shared with the binary, so a
+  communication step costs one or two calls into Python instead of one per
+  FMI call.
 
 A subclass declares its variables in ``__init__`` with `parameter`, `inputs`
 and `output`, computes what depends on the parameters in `start`, and
@@ -21,6 +25,8 @@ from __future__ import annotations
 import copy
 import math
 import pickle
+import sys
+import threading
 from collections.abc import Callable, Sequence
 from types import SimpleNamespace
 from typing import Any
@@ -72,6 +78,8 @@ class QuadcosimSlave(Fmi2Slave):
         self.stale = True
         #: Counts parameter changes, so that what depends on tunable parameters can be cached.
         self.parameter_changes = 0
+        # The FMU's binary takes the instance from here as pythonfmu creates it (see `_shim_exchange`).
+        sys.__dict__.setdefault("_quadcosim_new_slaves", {})[threading.get_ident()] = self
 
     # -- declarations -----------------------------------------------------
     def parameter(self, name: str, start: float, unit: str, description: str,
@@ -157,6 +165,8 @@ class QuadcosimSlave(Fmi2Slave):
             self.stale = True
 
     def get_real(self, vrs: list[int]) -> list[float]:
+        if not vrs:  # the binary's way to have pythonfmu pass on the log messages
+            return []
         # Before initialisation ends, outputs follow the parameters and inputs set so far.
         if not self.initialized and self.stale:
             try:
@@ -246,11 +256,54 @@ class QuadcosimSlave(Fmi2Slave):
             return f"communication step size {h!r} is refused: it must be > 0"
         for attribute, names in self._meta.input_arrays:
             values = getattr(self, attribute)
-            # a finite sum is the common case, and cheap to check
-            if not (math.isfinite(values.sum()) or np.all(np.isfinite(values))):
+            # a finite sum is the common case, and cheapest to check on a list
+            if not (math.isfinite(sum(values.tolist())) or np.all(np.isfinite(values))):
                 i = int(np.flatnonzero(~np.isfinite(values))[0])
                 return f"input {names[i]} = {float(values[i])!r} at t = {t!r} is refused: it must be finite"
         return None
+
+    # -- the binary's fast path (shim/status_shim.c) ---------------------------
+    FLUSH, SYNC, OUTPUTS, STEP = range(4)
+    REFUSED, LOGGED, INITIALIZED, OUTPUTS_STALE = 1, 2, 4, 8
+
+    def _shim_layout(self) -> bytes:
+        """uint32: the number of Real inputs and outputs, then their value references in buffer order."""
+        inputs, outputs = list(self._meta.input_slots), list(self._meta.output_slots)
+        return np.array([len(inputs), len(outputs), *inputs, *outputs], dtype=np.uint32).tobytes()
+
+    def _shim_attach(self, inputs: memoryview, outputs: memoryview) -> None:
+        """Keep the binary's buffers; inputs lie in them array after array, as declared."""
+        meta = self._meta
+        meta.shim_inputs, meta.shim_outputs = np.frombuffer(inputs), np.frombuffer(outputs)
+        meta.shim_slices, start = [], 0
+        for attribute, names in meta.input_arrays:
+            meta.shim_slices.append((attribute, slice(start, start + len(names))))
+            start += len(names)
+        # Outputs are refreshed after a step only if some depend on no input; the others
+        # would be read only after new inputs anyway.
+        meta.shim_eager = any(not depends for depends in meta.depends.values())
+
+    def _shim_exchange(self, what: int, t: float, h: float, pending: bool) -> int:
+        """One call from the binary: take the pending inputs, then `FLUSH`, `SYNC`, `OUTPUTS` or `STEP`.
+
+        `SYNC` copies the inputs out to the buffer.  The answer's bits are
+        `REFUSED` (the step was), `LOGGED` (messages wait), `INITIALIZED` and
+        `OUTPUTS_STALE` (the output buffer was not refreshed).
+        """
+        meta = self._meta
+        if pending:
+            for attribute, part in meta.shim_slices:
+                getattr(self, attribute)[:] = meta.shim_inputs[part]
+        answer = self.OUTPUTS_STALE
+        if what == self.SYNC:
+            for attribute, part in meta.shim_slices:
+                meta.shim_inputs[part] = getattr(self, attribute)
+        elif what == self.STEP and not self.do_step(t, h):
+            answer |= self.REFUSED
+        elif what == self.OUTPUTS or (what == self.STEP and meta.shim_eager):
+            meta.shim_outputs[:] = self.outputs()
+            answer = 0
+        return answer | (self.LOGGED if self.log_queue else 0) | (self.INITIALIZED if self.initialized else 0)
 
     # -- deep state save and restore ------------------------------------------
     _NOT_STATE = frozenset({"vars", "log_queue", "_meta"})

@@ -17,7 +17,7 @@ import numpy as np
 
 from orchestrator import _stepping
 
-_LIBRARY = ctypes.CDLL(_stepping.__file__)
+_LIBRARY = ctypes.PyDLL(_stepping.__file__)
 
 #: The FMI functions of a member, in the order of ``_stepping.c``'s CALL_* values.
 CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")

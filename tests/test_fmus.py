@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from fmus import COMPONENTS, model, shim
+from fmus import COMPONENTS, model, shim, slave_class
 from fmus.build import build_fmus
 from fmus.model import ParameterError
 from fmus.native import BAKED
@@ -331,6 +331,53 @@ def test_saved_state_reproduces_a_step_exactly(open_fmu, component, parameters, 
     assert first == second
     c.set_state(saved)  # a state can be restored more than once
     assert c.get(outputs) == first[0]
+
+
+@pytest.mark.parametrize("component", list(COMPONENTS))
+def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, component):
+    """Random interleavings of set, get, step, tune and state restore, through the FMU's
+    binary (which buffers Real inputs and outputs once stepping) and on the Python class
+    called directly: every value read is the same, bit for bit."""
+    rng = np.random.default_rng(11)
+    truth = slave_class(component)(instance_name="truth")
+    truth.setup_experiment(0.0)
+    truth.enter_initialization_mode()
+    truth.exit_initialization_mode()
+    fmu = Component(fmu_paths[component], "fast")
+    fmu.setup(0.0)
+    fmu.exit_initialization()
+    by_kind = {kind: [v for v in fmu.variables.values() if v.causality == kind] for kind in ("input", "output")}
+    tunable = [v for v in fmu.variables.values() if v.variability == "tunable" and v.type == "Real"]
+    readable = by_kind["input"] + by_kind["output"]
+    pick = lambda pool: [pool[i].valueReference for i in rng.choice(len(pool), rng.integers(1, len(pool) + 1),
+                                                                      replace=False)]
+    t, h, saved = 0.0, 0.01, None
+    for _ in range(400):
+        action = rng.choice(["set", "get", "get", "step", "save", "restore", "tune"])
+        if action == "set" and by_kind["input"]:
+            refs = pick(by_kind["input"])
+            values = list(rng.normal(0.0, 0.5, len(refs)))
+            fmu.fmu.setReal(refs, values)
+            truth.set_real(refs, values)
+        elif action == "get":
+            refs = pick(readable)
+            assert fmu.fmu.getReal(refs) == truth.get_real(refs), (component, refs, t)
+        elif action == "step":
+            fmu.step(t, h)
+            assert truth.do_step(t, h)
+            t += h
+        elif action == "save":
+            saved = (fmu.get_state(), truth._get_fmu_state(), t)
+        elif action == "restore" and saved:
+            fmu.set_state(saved[0])
+            truth._set_fmu_state(saved[1])
+            t = saved[2]
+        elif action == "tune" and tunable:
+            refs = pick(tunable)[:1]
+            value = [float(rng.uniform(0.1, 2.0))]
+            fmu.fmu.setReal(refs, value)
+            truth.set_real(refs, value)
+    fmu.close()
 
 
 # -- refusals ------------------------------------------------------------------------------

@@ -23,6 +23,18 @@
  * the second line, which puts the builder's site-packages on sys.path.  The
  * interpreter is never finalised, so no FMU's Python objects are torn down
  * under another FMU that still uses them.
+ *
+ * Fast path.  Each call through pythonfmu crosses into Python once, with
+ * per-call conversions.  Once initialisation has ended, the shim keeps the
+ * FMU's Real inputs and outputs in two C buffers that the Python instance
+ * shares (`QuadcosimSlave._shim_*` in fmus/slave.py):
+ *   - fmi2SetReal of inputs only writes the input buffer;
+ *   - fmi2DoStep is one Python call that takes the inputs, steps and, for an
+ *     FMU with outputs that depend on no input, refreshes the output buffer;
+ *   - fmi2GetReal of outputs reads the output buffer, after one Python call
+ *     to refresh it if inputs were set since.
+ * Every other call first hands pending inputs to Python, then is forwarded.
+ * An instance that does not offer the buffers is forwarded throughout.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -54,11 +66,50 @@ static struct {
 #undef MEMBER
 } inner;
 
+/* The Python C-API functions the fast path uses, looked up at run time. */
+typedef void PyObject;
+static struct {
+    int (*gil_ensure)(void);
+    void (*gil_release)(int);
+    PyObject *(*sys_get)(const char *);
+    unsigned long (*thread_ident)(void);
+    PyObject *none;
+    PyObject *(*call_method)(PyObject *, const char *, const char *, ...);
+    PyObject *(*call_function)(PyObject *, const char *, ...);
+    PyObject *(*get_attribute)(PyObject *, const char *);
+    char *(*bytes_data)(PyObject *);
+    long (*bytes_size)(PyObject *);
+    PyObject *(*memory_view)(char *, long, int);
+    long (*as_long)(PyObject *);
+    void (*decref)(PyObject *);
+    void (*print_error)(void);
+} py;
+
+/* sys attribute where QuadcosimSlave.__init__ files each new instance under its thread's ident */
+#define NEW_SLAVES "_quadcosim_new_slaves"
+#define PYBUF_WRITE 0x200
+/* What `QuadcosimSlave._shim_exchange` is asked to do. */
+enum { EXCHANGE_FLUSH = 0, EXCHANGE_SYNC = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_STEP = 3 };
+/* Bits of its answer. */
+enum { ANSWER_REFUSED = 1, ANSWER_LOGGED = 2, ANSWER_INITIALIZED = 4, ANSWER_OUTPUTS_STALE = 8 };
+
+typedef struct {
+    PyObject *slave;    /* the Python instance; NULL: every call is forwarded */
+    PyObject *exchange; /* its bound method _shim_exchange */
+    int *slot;          /* by value reference: input i as i + 1, output i as -(i + 1), else 0 */
+    size_t n_slots;
+    double *inputs, *outputs;
+    int stepping;       /* initialisation has ended: the buffers are in use */
+    int pending;        /* inputs were set since Python last took them */
+    int outputs_valid;  /* the output buffer holds the current outputs */
+} Fast;
+
 typedef struct {
     fmi2Component component;
     const fmi2CallbackFunctions *host;
     fmi2CallbackFunctions callbacks;
     int error_logged;
+    Fast fast;
 } Shim;
 
 static void (*inner_finalize)(void);
@@ -164,6 +215,151 @@ static fmi2Status settle(Shim *s, fmi2Status status) {
     return status;
 }
 
+static int load_python_api(void) {
+    static int loaded = 0;
+    if (loaded) return loaded > 0;
+#define FIND(member, symbol) *(void **)&py.member = dlsym(RTLD_DEFAULT, symbol); if (!py.member) loaded = -1;
+    FIND(gil_ensure, "PyGILState_Ensure") FIND(gil_release, "PyGILState_Release")
+    FIND(sys_get, "PySys_GetObject") FIND(thread_ident, "PyThread_get_thread_ident") FIND(none, "_Py_NoneStruct")
+    FIND(call_method, "PyObject_CallMethod") FIND(call_function, "PyObject_CallFunction")
+    FIND(get_attribute, "PyObject_GetAttrString") FIND(bytes_data, "PyBytes_AsString")
+    FIND(bytes_size, "PyBytes_Size") FIND(memory_view, "PyMemoryView_FromMemory")
+    FIND(as_long, "PyLong_AsLong") FIND(decref, "Py_DecRef")
+    FIND(print_error, "PyErr_Print")
+#undef FIND
+    if (!loaded) loaded = 1;
+    return loaded > 0;
+}
+
+static void fast_detach(Fast *f) {
+    if (f->slave) {
+        int gil = py.gil_ensure();
+        if (f->exchange) py.decref(f->exchange);
+        py.decref(f->slave);
+        py.gil_release(gil);
+    }
+    free(f->slot);
+    free(f->inputs);
+    free(f->outputs);
+    memset(f, 0, sizeof *f);
+}
+
+/* The instance last created in this thread, removed from NEW_SLAVES; a new reference or NULL. */
+static PyObject *take_new_slave(void) {
+    PyObject *slaves = py.sys_get(NEW_SLAVES), *slave;
+    if (!slaves) return NULL;
+    slave = py.call_method(slaves, "pop", "(kO)", py.thread_ident(), py.none);
+    if (slave == py.none) {
+        py.decref(slave);
+        return NULL;
+    }
+    return slave;
+}
+
+/* Before pythonfmu creates an instance: no earlier one may be taken for it. */
+static void fast_expect(void) {
+    PyObject *stale;
+    int gil;
+    if (!load_python_api()) return;
+    gil = py.gil_ensure();
+    stale = take_new_slave();
+    if (stale) py.decref(stale);
+    py.gil_release(gil);
+}
+
+/* Take the instance pythonfmu just created and share the value buffers with it. */
+static void fast_attach(Fast *f) {
+    PyObject *slave, *layout = NULL, *inputs = NULL, *outputs = NULL, *done = NULL;
+    const unsigned int *refs;
+    size_t n_in, n_out, i;
+    int gil, failed = 0;
+    if (!load_python_api()) return;
+    gil = py.gil_ensure();
+    slave = take_new_slave();
+    if (!slave) goto out;
+    f->slave = slave;
+    layout = py.call_method(slave, "_shim_layout", NULL);
+    if (!layout) goto fail;
+    refs = (const unsigned int *)py.bytes_data(layout);
+    if (!refs || py.bytes_size(layout) < 8) goto fail;
+    n_in = refs[0];
+    n_out = refs[1];
+    if ((size_t)py.bytes_size(layout) != (2 + n_in + n_out) * sizeof *refs) goto fail;
+    for (i = 2; i < 2 + n_in + n_out; i++)
+        if (refs[i] + 1 > f->n_slots) f->n_slots = refs[i] + 1;
+    f->slot = calloc(f->n_slots ? f->n_slots : 1, sizeof *f->slot);
+    f->inputs = calloc(n_in ? n_in : 1, sizeof *f->inputs);
+    f->outputs = calloc(n_out ? n_out : 1, sizeof *f->outputs);
+    if (!f->slot || !f->inputs || !f->outputs) goto fail;
+    for (i = 0; i < n_in; i++) f->slot[refs[2 + i]] = (int)i + 1;
+    for (i = 0; i < n_out; i++) f->slot[refs[2 + n_in + i]] = -(int)i - 1;
+    inputs = py.memory_view((char *)f->inputs, (long)(n_in * sizeof(double)), PYBUF_WRITE);
+    outputs = py.memory_view((char *)f->outputs, (long)(n_out * sizeof(double)), PYBUF_WRITE);
+    if (!inputs || !outputs) goto fail;
+    done = py.call_method(slave, "_shim_attach", "(OO)", inputs, outputs);
+    if (!done) goto fail;
+    f->exchange = py.get_attribute(slave, "_shim_exchange");
+    if (!f->exchange) goto fail;
+    goto out;
+fail:
+    py.print_error();
+    failed = 1;
+out:
+    if (done) py.decref(done);
+    if (inputs) py.decref(inputs);
+    if (outputs) py.decref(outputs);
+    if (layout) py.decref(layout);
+    py.gil_release(gil);
+    if (failed) fast_detach(f);
+}
+
+/* One call of _shim_exchange; its answer bits, or -1 after a Python exception. */
+static int fast_exchange(Shim *s, int what, double t, double h) {
+    Fast *f = &s->fast;
+    PyObject *answer;
+    long bits;
+    int gil = py.gil_ensure();
+    answer = py.call_function(f->exchange, "(iddi)", what, t, h, f->pending);
+    f->pending = 0;
+    if (!answer) {
+        py.print_error();
+        py.gil_release(gil);
+        return -1;
+    }
+    bits = py.as_long(answer);
+    py.decref(answer);
+    py.gil_release(gil);
+    /* pythonfmu passes the messages Python logged on to the host at the end of each of its calls */
+    if (bits & ANSWER_LOGGED) inner.fmi2GetReal(s->component, NULL, 0, NULL);
+    return (int)bits;
+}
+
+/* Before a call that is forwarded: Python gets the pending inputs, and the outputs must be read afresh. */
+static int fast_leave(Shim *s) {
+    if (!s->fast.stepping) return 0;
+    s->fast.outputs_valid = 0;
+    return s->fast.pending ? fast_exchange(s, EXCHANGE_FLUSH, 0.0, 0.0) : 0;
+}
+
+/* Start (or stop) using the buffers, as Python's own state says. */
+static void fast_sync(Shim *s) {
+    int bits;
+    s->fast.stepping = 0;
+    if (!s->fast.slave) return;
+    bits = fast_exchange(s, EXCHANGE_SYNC, 0.0, 0.0);
+    s->fast.stepping = bits >= 0 && (bits & ANSWER_INITIALIZED);
+    s->fast.outputs_valid = 0;
+}
+
+/* Whether every reference is an input (sign 1) or every one an output (sign -1). */
+static int all_slots(const Fast *f, const fmi2ValueReference vr[], size_t n, int sign) {
+    size_t i;
+    if (!f->stepping) return 0;
+    for (i = 0; i < n; i++)
+        if (vr[i] >= f->n_slots || f->slot[vr[i]] * sign <= 0) return 0;
+    return 1;
+}
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -184,29 +380,37 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (functions) s->callbacks = *functions;
     s->callbacks.logger = log_through;
     s->callbacks.componentEnvironment = s;
+    fast_expect();
     s->component = inner.fmi2Instantiate(instanceName, fmuType, guid, resources, &s->callbacks,
                                          visible, loggingOn);
     if (!s->component) {
         free(s);
         return NULL;
     }
+    fast_attach(&s->fast);
     return s;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
     Shim *s = (Shim *)c;
     if (!s) return;
+    fast_detach(&s->fast);
     inner.fmi2FreeInstance(s->component);
     free(s);
 }
 
-#define FORWARD(name, params, args)                                             \
-    fmi2Status name params {                                                   \
+/* fn: forward the FMI call `name` to pythonfmu, after handing it any pending inputs. */
+#define FORWARD_AS(fn, name, params, args)                                      \
+    fn params {                                                                \
         Shim *s = (Shim *)c;                                                   \
         if (!s) return fmi2Error;                                              \
         s->error_logged = 0;                                                   \
+        if (fast_leave(s) < 0) return fmi2Fatal;                               \
         return settle(s, inner.name args);                                     \
     }
+#define FORWARD(name, params, args) FORWARD_AS(fmi2Status name, name, params, args)
+/* For the calls the fast path handles, the forwarding function is `forward_<name>`. */
+#define FORWARD_STATIC(name, params, args) FORWARD_AS(static fmi2Status forward_##name, name, params, args)
 
 FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]),
         (s->component, on, n, categories))
@@ -214,10 +418,10 @@ FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real 
                               fmi2Boolean stopDefined, fmi2Real stop),
         (s->component, tolDefined, tol, start, stopDefined, stop))
 FORWARD(fmi2EnterInitializationMode, (fmi2Component c), (s->component))
-FORWARD(fmi2ExitInitializationMode, (fmi2Component c), (s->component))
-FORWARD(fmi2Terminate, (fmi2Component c), (s->component))
-FORWARD(fmi2Reset, (fmi2Component c), (s->component))
-FORWARD(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
+FORWARD_STATIC(fmi2ExitInitializationMode, (fmi2Component c), (s->component))
+FORWARD_STATIC(fmi2Terminate, (fmi2Component c), (s->component))
+FORWARD_STATIC(fmi2Reset, (fmi2Component c), (s->component))
+FORWARD_STATIC(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
         (s->component, vr, n, v))
 FORWARD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
         (s->component, vr, n, v))
@@ -225,7 +429,7 @@ FORWARD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t 
         (s->component, vr, n, v))
 FORWARD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]),
+FORWARD_STATIC(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]),
         (s->component, vr, n, v))
 FORWARD(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),
         (s->component, vr, n, v))
@@ -234,7 +438,7 @@ FORWARD(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t 
 FORWARD(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),
         (s->component, vr, n, v))
 FORWARD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *state), (s->component, state))
-FORWARD(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate state), (s->component, state))
+FORWARD_STATIC(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate state), (s->component, state))
 FORWARD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *state), (s->component, state))
 FORWARD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate state, size_t *size),
         (s->component, state, size))
@@ -252,7 +456,7 @@ FORWARD(fmi2SetRealInputDerivatives, (fmi2Component c, const fmi2ValueReference 
 FORWARD(fmi2GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], fmi2Real v[]),
         (s->component, vr, n, order, v))
-FORWARD(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior),
+FORWARD_STATIC(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior),
         (s->component, t, h, noSetPrior))
 FORWARD(fmi2CancelStep, (fmi2Component c), (s->component))
 FORWARD(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (s->component, k, v))
@@ -260,3 +464,72 @@ FORWARD(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v
 FORWARD(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (s->component, k, v))
 FORWARD(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (s->component, k, v))
 FORWARD(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (s->component, k, v))
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    fmi2Status status = forward_fmi2ExitInitializationMode(c);
+    if (c && status <= fmi2Warning) fast_sync((Shim *)c);
+    return status;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    fmi2Status status = forward_fmi2Terminate(c);
+    if (c) ((Shim *)c)->fast.stepping = 0;
+    return status;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    fmi2Status status;
+    if (c) ((Shim *)c)->fast.pending = 0; /* the inputs are reset too */
+    fast_expect();
+    status = forward_fmi2Reset(c);
+    if (c) { /* pythonfmu made a new Python instance */
+        fast_detach(&((Shim *)c)->fast);
+        fast_attach(&((Shim *)c)->fast);
+    }
+    return status;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    fmi2Status status;
+    if (c) ((Shim *)c)->fast.pending = 0; /* the state sets the inputs */
+    status = forward_fmi2SetFMUstate(c, state);
+    if (c && ((Shim *)c)->fast.stepping) fast_sync((Shim *)c);
+    return status;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
+    Shim *s = (Shim *)c;
+    size_t i;
+    if (!s || !all_slots(&s->fast, vr, n, 1)) return forward_fmi2SetReal(c, vr, n, v);
+    for (i = 0; i < n; i++) s->fast.inputs[s->fast.slot[vr[i]] - 1] = v[i];
+    s->fast.pending = 1;
+    s->fast.outputs_valid = 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+    Shim *s = (Shim *)c;
+    size_t i;
+    if (!s || !all_slots(&s->fast, vr, n, -1)) return forward_fmi2GetReal(c, vr, n, v);
+    s->error_logged = 0;
+    if (!s->fast.outputs_valid) {
+        int bits = fast_exchange(s, EXCHANGE_OUTPUTS, 0.0, 0.0);
+        if (bits < 0) return fmi2Fatal;
+        s->fast.outputs_valid = 1;
+    }
+    for (i = 0; i < n; i++) v[i] = s->fast.outputs[-s->fast.slot[vr[i]] - 1];
+    return settle(s, fmi2OK);
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+    Shim *s = (Shim *)c;
+    int bits;
+    if (!s || !s->fast.stepping) return forward_fmi2DoStep(c, t, h, noSetPrior);
+    s->error_logged = 0;
+    s->fast.outputs_valid = 0;
+    bits = fast_exchange(s, EXCHANGE_STEP, t, h);
+    if (bits < 0) return fmi2Fatal;
+    /* Python refreshed the outputs, unless it refused the step or they depend on inputs */
+    s->fast.outputs_valid = !(bits & (ANSWER_REFUSED | ANSWER_OUTPUTS_STALE));
+    return settle(s, (bits & ANSWER_REFUSED) ? fmi2Discard : fmi2OK);
+}
