@@ -66,6 +66,7 @@ class Admittance(QuadcosimSlave):
         system = model.admittance_system(self.diagonal("M"), self.diagonal("D"), self.diagonal("K"))
         self._meta.output_map = np.hstack([system.C, system.D])
         self._meta.zoh = model.ZohCache(system.A, system.B)
+        self._meta.operand = np.empty(18)
         self.xi_ad = self.u_ad[0:6].copy()
         self.switch = model.DwellSwitch()
 
@@ -77,20 +78,22 @@ class Admittance(QuadcosimSlave):
             return np.zeros(3)
         return model.switch_force(self.u_ad[9:12], self.threshold, self.switch_mode, self.switch.on)
 
+    def operand(self, applied: np.ndarray) -> np.ndarray:
+        """(ξ_ad, X_d, Ẋ_d, Ẍ_d, F̃): what the maps of eq. (15) act on, in one reused array."""
+        w = self._meta.operand
+        w[:6], w[6:15], w[15:] = self.xi_ad, self.u_ad[0:9], applied
+        return w
+
     def outputs(self) -> np.ndarray:
         """(X_r, v_r, a_r) and the switched force; a_r is fed through from the current inputs."""
-        out = np.empty(12)
         if self.bypass:
-            out[:9], out[9:] = self.u_ad[0:9], 0.0
-            return out
+            return np.concatenate((self.u_ad[0:9], np.zeros(3)))
         applied = self.applied_force()
-        out[:9] = self._meta.output_map @ np.concatenate((self.xi_ad, self.u_ad[0:9], applied))
-        out[9:] = applied
-        return out
+        return np.concatenate((self._meta.output_map @ self.operand(applied), applied))
 
     def advance(self, t: float, h: float) -> None:
         if self.bypass:
             return
-        self.xi_ad = self._meta.zoh(h) @ np.concatenate((self.xi_ad, self.u_ad[0:9], self.applied_force()))
+        self.xi_ad = self._meta.zoh(h) @ self.operand(self.applied_force())
         if self.switch_mode == model.SWITCH_DWELL:
             self.switch.advance(self.u_ad[9:12], self.threshold, self.dwell, h)

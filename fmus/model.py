@@ -229,12 +229,13 @@ def switch_force(F_hat: np.ndarray, threshold: float, mode: int, on: bool) -> np
     (the authors' code).  ``SWITCH_ABSOLUTE``: where |F̂i| > threshold.
     ``SWITCH_DWELL``: the whole vector passes while ``on`` (see `DwellSwitch`).
     """
-    # F̂ · mask + 0 is np.where(mask, F̂, 0) at a third of the cost (+0 turns -0.0 into 0.0)
+    # Python floats: three elements cost less than one numpy operation on them
+    F = F_hat.tolist()
     if mode == SWITCH_POSITIVE:
-        return F_hat * (F_hat > threshold) + 0.0
+        return np.array([f if f > threshold else 0.0 for f in F])
     if mode == SWITCH_ABSOLUTE:
-        return F_hat * (np.abs(F_hat) > threshold) + 0.0
-    return F_hat.copy() if on else np.zeros(3)
+        return np.array([f if abs(f) > threshold else 0.0 for f in F])
+    return np.array(F) if on else np.zeros(3)
 
 
 class DwellSwitch:

@@ -12,7 +12,6 @@ from fmus import COMPONENTS, shim
 from fmus.build import HERE as FMU_SOURCES
 from fmus.build import build_fmus
 from fmus.model import ParameterError
-from fmus.native import build_native_fmus, compiled_in
 from orchestrator import figures
 from orchestrator.errors import ConfigurationError
 from orchestrator.master import DIVERGENCE_BOUND, SimulationError, check_step_size, simulate, split_parameter
@@ -48,6 +47,8 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
     parameters at build time; those compiled into matrices are then fixed.
     The archive's SSD states ``step`` as its communication step.
     """
+    from fmus import native  # imports sympy, which costs start-up time that only native builds need
+
     out = Path(out)
     check_step_size(step)
     by_component: dict[str, dict[str, object]] = {}
@@ -55,7 +56,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
         component, name = split_parameter(key, COMPONENTS)
         by_component.setdefault(component, {})[name] = _number(key, value)
     try:
-        fmus = build_native_fmus(out, step, by_component)
+        fmus = native.build_native_fmus(out, step, by_component)
     except (ParameterError, KeyError) as error:
         raise ConfigurationError(error.args[0] if isinstance(error, KeyError) else str(error)) from None
     ssd = out / "SystemStructure.ssd"
@@ -93,12 +94,14 @@ def native_system_for(experiment: str | Path, step: float = 1e-3,
 
     Built into ``build/native/<experiment>/`` unless the one there already has them.
     """
+    from fmus import native  # as in build_native_system
+
     path = Path(experiment)
     ssv = path if path.suffix == ".ssv" else ssp.DIR / f"{path.name}.ssv"
     if not ssv.is_file():
         raise ConfigurationError(f"unknown experiment {str(experiment)!r}; the experiments are "
                                  f"{', '.join(experiments())}")
-    baked = compiled_in({**read_ssv(ssv).values, **(overrides or {})})
+    baked = native.compiled_in({**read_ssv(ssv).values, **(overrides or {})})
     out = DEFAULT_NATIVE_BUILD / path.stem
     stamp, archive = out / "built-with.txt", out / NATIVE_ARCHIVE_NAME
     wanted = f"step {step!r}\n" + "".join(f"{k} {v!r}\n" for k, v in baked.items())

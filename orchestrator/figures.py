@@ -59,7 +59,9 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
-    return _save(fig, out)
+    # fixed margins: tight_layout would cost a third of the drawing time of these long lines
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.075, top=0.93, wspace=0.2, hspace=0.28)
+    return _save(fig, out, tight=False)
 
 
 def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
@@ -86,9 +88,10 @@ def estimator_poles(p: Mapping[str, float]) -> np.ndarray:
     return np.linalg.eigvals(filter_.A)
 
 
-def _save(fig: plt.Figure, out: Path) -> Path:
+def _save(fig: plt.Figure, out: Path, tight: bool = True) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out

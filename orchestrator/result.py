@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import ctypes
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from orchestrator import _csv
 
 
 class Result:
@@ -61,5 +65,30 @@ class Result:
             if not self.complete:
                 f.write(f"# incomplete run: {self.error}\n")
             f.write(",".join(["time"] + self.names) + "\n")
-            np.savetxt(f, np.column_stack([self.time, self.data]), delimiter=",", fmt="%.17g")
+        with path.open("ab") as f:
+            table = np.column_stack([self.time, self.data])
+            for first in range(0, len(table), _CSV_BLOCK):
+                f.write(format_csv(table[first:first + _CSV_BLOCK]))
         return path
+
+
+#: Rows formatted per call of the C formatter, which bounds the memory it needs.
+_CSV_BLOCK = 8192
+_format_csv = ctypes.CDLL(_csv.__file__).quadcosim_format_csv
+_format_csv.restype = ctypes.c_int64
+_format_csv.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p]
+_MAX_FIELD = 26  # as in _csv.c
+
+
+def format_csv(table: np.ndarray) -> memoryview:
+    """CSV lines of a 2-D table, each value as ``"%.17g"`` (it reads back exactly), ``nan`` for NaN.
+
+    Formatted in C by as many threads as this process may use cores.
+    """
+    table = np.ascontiguousarray(table, dtype=float)
+    rows, columns = table.shape
+    text = np.empty(rows * columns * _MAX_FIELD, dtype=np.uint8)
+    length = _format_csv(table.ctypes.data, rows, columns, len(os.sched_getaffinity(0)), text.ctypes.data)
+    if length < 0:
+        raise MemoryError(f"formatting {rows} rows of CSV")
+    return memoryview(text)[:length]

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 
 from orchestrator.master import simulate
+from orchestrator.result import Result, format_csv
 
 
 @pytest.fixture(scope="module")
@@ -31,6 +34,28 @@ def test_csv_round_trip(short_run, tmp_path):
     data = np.genfromtxt(path, delimiter=",", names=True, deletechars="")
     np.testing.assert_array_equal(data["plant.y"], short_run["plant.y"])
     np.testing.assert_array_equal(data["time"], short_run.time)
+
+
+def test_csv_text_is_what_numpy_writes_with_the_same_format():
+    """The C formatter against np.savetxt(fmt="%.17g"): extremes, signed zeros, NaN, infinities."""
+    rng = np.random.default_rng(5)
+    table = rng.normal(size=(3000, 9)) * 10.0 ** rng.integers(-320, 308, size=(3000, 9))
+    table[0] = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -2.2250738585072014e-308, 1.7976931348623157e308]
+    table[1] = [0.1, 1 / 3, 1e16, 1e17, 123456789012345678.0, 1e-5, -1.5, 2.0**-1074, 1.0]
+    written = io.BytesIO()
+    np.savetxt(written, table, delimiter=",", fmt="%.17g")
+    assert bytes(format_csv(table)) == written.getvalue()
+    assert bytes(format_csv(table[:0])) == b""
+
+
+def test_csv_of_many_blocks_reads_back_exactly(tmp_path):
+    rng = np.random.default_rng(6)
+    n = 20_001  # more than two blocks of the formatter
+    result = Result(["a", "b"], np.arange(n) * 1e-3, rng.normal(size=(n, 2)), error="stopped")
+    lines = result.write_csv(tmp_path / "r.csv").read_text().splitlines()
+    assert lines[:2] == ["# incomplete run: stopped", "time,a,b"] and len(lines) == n + 2
+    back = np.loadtxt(tmp_path / "r.csv", delimiter=",", skiprows=2)
+    np.testing.assert_array_equal(back, np.column_stack([result.time, result.data]))
 
 
 def test_overrides_reach_the_fmus(archive, short_run):
