@@ -5,9 +5,10 @@
 Prints, for the orchestrator with the pythonfmu SSP, with the native SSP and
 for the monolithic reference: the median wall time of the loop (loading
 excluded), the real-time factor and the ratio to the reference; the
-whole-process time of ``quadcosim run``; where the co-simulation's time goes;
-and how the cost grows with the number of steps, with each step size's
-deviation from the finest.
+whole-process time of ``quadcosim run``; where the co-simulation's time goes,
+from the compiled loop's own clock around each FMI call; and how the cost
+grows with the number of steps, with each step size's deviation from the
+finest.
 """
 
 from __future__ import annotations

@@ -17,6 +17,8 @@ import numpy as np
 
 from orchestrator import _stepping
 
+# PyDLL keeps the GIL during the run: pythonfmu FMUs take it at every FMI call, which is
+# then cheap, and the log callbacks need it too.
 _LIBRARY = ctypes.PyDLL(_stepping.__file__)
 
 #: The FMI functions of a member, in the order of ``_stepping.c``'s CALL_* values.

@@ -1,5 +1,10 @@
 """The FMI status shim that is the binary of every pythonfmu FMU (see ``status_shim.c``).
 
+It returns fmi2Error where the Python side refused a call, loads Python in
+hosts that lack it, and once stepping passes Real inputs and outputs through
+buffers it shares with the Python instance, so a step costs one or two calls
+into Python.
+
 ``python -m fmus.shim`` recompiles the committed ``linux64/status_shim.so``
 from the source with the system C compiler.
 """
