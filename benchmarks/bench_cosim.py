@@ -63,10 +63,12 @@ def reference_loop(stop_time: float, step: float) -> tuple[float, dict[str, np.n
 
 
 def whole_process(archive: Path, stop_time: float, out: Path) -> float:
+    """Wall time of ``quadcosim run``, started in ``out`` so that the installed package is imported."""
+    out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", EXPERIMENT, "--system", str(archive),
                     "--stop-time", str(stop_time), "--set", "plant.noise_variance=0", "--out", str(out)],
-                   check=True, capture_output=True)
+                   check=True, capture_output=True, cwd=out)
     return time.perf_counter() - start
 
 

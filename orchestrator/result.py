@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator import _csv
+from orchestrator.compiled import library
 
 
 class Result:
@@ -74,7 +74,7 @@ class Result:
 
 #: Rows formatted per call of the C formatter, which bounds the memory it needs.
 _CSV_BLOCK = 8192
-_format_csv = ctypes.CDLL(_csv.__file__).quadcosim_format_csv
+_format_csv = library("_csv").quadcosim_format_csv
 _format_csv.restype = ctypes.c_int64
 _format_csv.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p]
 _MAX_FIELD = 26  # as in _csv.c

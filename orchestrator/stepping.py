@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from orchestrator import _stepping
+from orchestrator.compiled import library
 
-# PyDLL keeps the GIL during the run: pythonfmu FMUs take it at every FMI call, which is
-# then cheap, and the log callbacks need it too.
-_LIBRARY = ctypes.PyDLL(_stepping.__file__)
+# The run keeps the GIL: pythonfmu FMUs take it at every FMI call, which is then cheap,
+# and the log callbacks need it too.
+_LIBRARY = library("_stepping", keep_gil=True)
 
 #: The FMI functions of a member, in the order of ``_stepping.c``'s CALL_* values.
 CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
