@@ -72,7 +72,7 @@ class QuadcosimSlave(Fmi2Slave):
         # fixed parameters, so it is not part of the FMU state.
         self._meta = SimpleNamespace(units={}, depends={}, initial_depends={}, rules={}, choices={},
                                      input_arrays=[], input_slots={}, output_slots={},
-                                     get_plans={}, set_plans={})
+                                     get_plans={}, set_plans={}, inputs_finite=False)
         self.time = 0.0
         self.initialized = False
         self.stale = True
@@ -254,6 +254,8 @@ class QuadcosimSlave(Fmi2Slave):
             return "cannot step: initialisation did not complete"
         if not (math.isfinite(h) and h > 0):
             return f"communication step size {h!r} is refused: it must be > 0"
+        if self._meta.inputs_finite:  # checked by the binary (see `_shim_exchange`)
+            return None
         for attribute, names in self._meta.input_arrays:
             values = getattr(self, attribute)
             # a finite sum is the common case, and cheapest to check on a list
@@ -264,6 +266,7 @@ class QuadcosimSlave(Fmi2Slave):
 
     # -- the binary's fast path (shim/status_shim.c) ---------------------------
     FLUSH, SYNC, OUTPUTS, STEP = range(4)
+    PENDING, INPUTS_FINITE = 1, 2
     REFUSED, LOGGED, INITIALIZED, OUTPUTS_STALE = 1, 2, 4, 8
 
     def _shim_layout(self) -> bytes:
@@ -277,30 +280,40 @@ class QuadcosimSlave(Fmi2Slave):
         meta.shim_inputs, meta.shim_outputs = np.frombuffer(inputs), np.frombuffer(outputs)
         meta.shim_slices, start = [], 0
         for attribute, names in meta.input_arrays:
-            meta.shim_slices.append((attribute, slice(start, start + len(names))))
+            meta.shim_slices.append((attribute, meta.shim_inputs[start:start + len(names)]))
             start += len(names)
         # Outputs are refreshed after a step only if some depend on no input; the others
         # would be read only after new inputs anyway.
         meta.shim_eager = any(not depends for depends in meta.depends.values())
 
-    def _shim_exchange(self, what: int, t: float, h: float, pending: bool) -> int:
-        """One call from the binary: take the pending inputs, then `FLUSH`, `SYNC`, `OUTPUTS` or `STEP`.
+    def _shim_exchange(self, what: int, t: float, h: float, flags: int) -> int:
+        """One call from the binary: `FLUSH`, `SYNC`, `OUTPUTS` or `STEP`.
 
-        `SYNC` copies the inputs out to the buffer.  The answer's bits are
-        `REFUSED` (the step was), `LOGGED` (messages wait), `INITIALIZED` and
-        `OUTPUTS_STALE` (the output buffer was not refreshed).
+        ``flags`` say that inputs were set in the buffer since the last call
+        (`PENDING`: they are taken first) and that they are all finite
+        (`INPUTS_FINITE`: a step need not check them).  `SYNC` copies the
+        inputs out to the buffer.  The answer's bits are `REFUSED` (the step
+        was), `LOGGED` (messages wait), `INITIALIZED` and `OUTPUTS_STALE` (the
+        output buffer was not refreshed).
         """
         meta = self._meta
-        if pending:
+        if flags & self.PENDING:
             for attribute, part in meta.shim_slices:
-                getattr(self, attribute)[:] = meta.shim_inputs[part]
+                getattr(self, attribute)[:] = part
         answer = self.OUTPUTS_STALE
         if what == self.SYNC:
             for attribute, part in meta.shim_slices:
-                meta.shim_inputs[part] = getattr(self, attribute)
-        elif what == self.STEP and not self.do_step(t, h):
-            answer |= self.REFUSED
-        elif what == self.OUTPUTS or (what == self.STEP and meta.shim_eager):
+                part[:] = getattr(self, attribute)
+        elif what == self.STEP:
+            meta.inputs_finite = bool(flags & self.INPUTS_FINITE)
+            stepped = self.do_step(t, h)
+            meta.inputs_finite = False
+            if not stepped:
+                answer |= self.REFUSED
+            elif meta.shim_eager:
+                meta.shim_outputs[:] = self.outputs()
+                answer = 0
+        elif what == self.OUTPUTS:
             meta.shim_outputs[:] = self.outputs()
             answer = 0
         return answer | (self.LOGGED if self.log_queue else 0) | (self.INITIALIZED if self.initialized else 0)

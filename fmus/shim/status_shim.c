@@ -38,6 +38,7 @@
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -90,6 +91,8 @@ static struct {
 #define PYBUF_WRITE 0x200
 /* What `QuadcosimSlave._shim_exchange` is asked to do. */
 enum { EXCHANGE_FLUSH = 0, EXCHANGE_SYNC = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_STEP = 3 };
+/* Bits of what it is told: inputs were set since it last took them; they are all finite. */
+enum { FLAG_PENDING = 1, FLAG_INPUTS_FINITE = 2 };
 /* Bits of its answer. */
 enum { ANSWER_REFUSED = 1, ANSWER_LOGGED = 2, ANSWER_INITIALIZED = 4, ANSWER_OUTPUTS_STALE = 8 };
 
@@ -98,6 +101,7 @@ typedef struct {
     PyObject *exchange; /* its bound method _shim_exchange */
     int *slot;          /* by value reference: input i as i + 1, output i as -(i + 1), else 0 */
     size_t n_slots;
+    size_t n_inputs;
     double *inputs, *outputs;
     int stepping;       /* initialisation has ended: the buffers are in use */
     int pending;        /* inputs were set since Python last took them */
@@ -291,6 +295,7 @@ static void fast_attach(Fast *f) {
     f->inputs = calloc(n_in ? n_in : 1, sizeof *f->inputs);
     f->outputs = calloc(n_out ? n_out : 1, sizeof *f->outputs);
     if (!f->slot || !f->inputs || !f->outputs) goto fail;
+    f->n_inputs = n_in;
     for (i = 0; i < n_in; i++) f->slot[refs[2 + i]] = (int)i + 1;
     for (i = 0; i < n_out; i++) f->slot[refs[2 + n_in + i]] = -(int)i - 1;
     inputs = py.memory_view((char *)f->inputs, (long)(n_in * sizeof(double)), PYBUF_WRITE);
@@ -319,7 +324,11 @@ static int fast_exchange(Shim *s, int what, double t, double h) {
     PyObject *answer;
     long bits;
     int gil = py.gil_ensure();
-    answer = py.call_function(f->exchange, "(iddi)", what, t, h, f->pending);
+    int flags = f->pending ? FLAG_PENDING : 0;
+    size_t i;
+    for (i = 0; i < f->n_inputs && isfinite(f->inputs[i]); i++) continue;
+    if (i == f->n_inputs) flags |= FLAG_INPUTS_FINITE;
+    answer = py.call_function(f->exchange, "(iddi)", what, t, h, flags);
     f->pending = 0;
     if (!answer) {
         py.print_error();
