@@ -59,10 +59,7 @@ class Plant(QuadcosimSlave):
 
     def outputs(self) -> np.ndarray:
         """ξ, then y = C ξ + v (eq. 18)."""
-        out = np.empty(model.N_STATES + 6)
-        out[:model.N_STATES] = self.xi
-        out[model.N_STATES:] = self.xi[_MEASURED] + self.noise.at(self.time)
-        return out
+        return np.concatenate((self.xi, self.xi[_MEASURED] + self.noise.at(self.time)))
 
     def advance(self, t: float, h: float) -> None:
         self.xi = self._meta.zoh(h) @ np.concatenate((self.xi, self.u))

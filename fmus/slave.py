@@ -11,7 +11,7 @@ what a complete, self-describing FMU needs and pythonfmu does not write:
 * a deep copy of the whole instance in `fmi2GetFMUstate` and its restore, so a
   master can roll a step back and redo it bit for bit;
 * the Python half of the binary's fast path (``shim/status_shim.c``): Real
-  inputs and outputs pass through two buffers shared with the binary, so a
+  inputs and outputs live in two buffers shared with the binary, so a
   communication step costs one or two calls into Python instead of one per
   FMI call.
 
@@ -265,8 +265,8 @@ class QuadcosimSlave(Fmi2Slave):
         return None
 
     # -- the binary's fast path (shim/status_shim.c) ---------------------------
-    FLUSH, SYNC, OUTPUTS, STEP = range(4)
-    PENDING, INPUTS_FINITE = 1, 2
+    STATUS, OUTPUTS, STEP = 1, 2, 3
+    INPUTS_FINITE = 2
     REFUSED, LOGGED, INITIALIZED, OUTPUTS_STALE = 1, 2, 4, 8
 
     def _shim_layout(self) -> bytes:
@@ -275,36 +275,30 @@ class QuadcosimSlave(Fmi2Slave):
         return np.array([len(inputs), len(outputs), *inputs, *outputs], dtype=np.uint32).tobytes()
 
     def _shim_attach(self, inputs: memoryview, outputs: memoryview) -> None:
-        """Keep the binary's buffers; inputs lie in them array after array, as declared."""
+        """Keep the binary's buffers; the input arrays become views of ``inputs``, as declared."""
         meta = self._meta
-        meta.shim_inputs, meta.shim_outputs = np.frombuffer(inputs), np.frombuffer(outputs)
-        meta.shim_slices, start = [], 0
+        buffer, start = np.frombuffer(inputs), 0
         for attribute, names in meta.input_arrays:
-            meta.shim_slices.append((attribute, meta.shim_inputs[start:start + len(names)]))
+            view = buffer[start:start + len(names)]
+            view[:] = getattr(self, attribute)
+            setattr(self, attribute, view)
             start += len(names)
+        meta.shim_outputs = np.frombuffer(outputs)
         # Outputs are refreshed after a step only if some depend on no input; the others
         # would be read only after new inputs anyway.
         meta.shim_eager = any(not depends for depends in meta.depends.values())
 
     def _shim_exchange(self, what: int, t: float, h: float, flags: int) -> int:
-        """One call from the binary: `FLUSH`, `SYNC`, `OUTPUTS` or `STEP`.
+        """One call from the binary: `STATUS`, `OUTPUTS` or `STEP`.
 
-        ``flags`` say that inputs were set in the buffer since the last call
-        (`PENDING`: they are taken first) and that they are all finite
-        (`INPUTS_FINITE`: a step need not check them).  `SYNC` copies the
-        inputs out to the buffer.  The answer's bits are `REFUSED` (the step
+        ``flags`` may say that the inputs are all finite (`INPUTS_FINITE`: a
+        step need not check them).  The answer's bits are `REFUSED` (the step
         was), `LOGGED` (messages wait), `INITIALIZED` and `OUTPUTS_STALE` (the
         output buffer was not refreshed).
         """
         meta = self._meta
-        if flags & self.PENDING:
-            for attribute, part in meta.shim_slices:
-                getattr(self, attribute)[:] = part
         answer = self.OUTPUTS_STALE
-        if what == self.SYNC:
-            for attribute, part in meta.shim_slices:
-                part[:] = getattr(self, attribute)
-        elif what == self.STEP:
+        if what == self.STEP:
             meta.inputs_finite = bool(flags & self.INPUTS_FINITE)
             stepped = self.do_step(t, h)
             meta.inputs_finite = False
@@ -326,8 +320,12 @@ class QuadcosimSlave(Fmi2Slave):
                 if key not in self._NOT_STATE}
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        inputs = {attribute for attribute, _ in self._meta.input_arrays}
         for key, value in state.items():
-            setattr(self, key, copy.deepcopy(value))
+            if key in inputs:  # in place: the binary may share the array (see `_shim_attach`)
+                getattr(self, key)[:] = value
+            else:
+                setattr(self, key, copy.deepcopy(value))
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -133,8 +134,11 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     except SimulationError as error:
         error.result.write_csv(out / f"{name}.csv")
         raise
-    written = [result.write_csv(out / f"{name}.csv"), figure(result, name, out / f"{name}.png")]
-    return result, written
+    # The CSV is formatted in C without the GIL, so the figure is drawn meanwhile.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        csv = pool.submit(result.write_csv, out / f"{name}.csv")
+        png = figure(result, name, out / f"{name}.png")
+        return result, [csv.result(), png]
 
 
 def push_start(result: Result) -> float | None:

@@ -25,16 +25,17 @@
  * under another FMU that still uses them.
  *
  * Fast path.  Each call through pythonfmu crosses into Python once, with
- * per-call conversions.  Once initialisation has ended, the shim keeps the
- * FMU's Real inputs and outputs in two C buffers that the Python instance
- * shares (`QuadcosimSlave._shim_*` in fmus/slave.py):
+ * per-call conversions.  The shim keeps the FMU's Real inputs and outputs in
+ * two C buffers that the Python instance shares (`QuadcosimSlave._shim_*` in
+ * fmus/slave.py): its input arrays are views of the input buffer.  Once
+ * initialisation has ended,
  *   - fmi2SetReal of inputs only writes the input buffer;
- *   - fmi2DoStep is one Python call that takes the inputs, steps and, for an
- *     FMU with outputs that depend on no input, refreshes the output buffer;
+ *   - fmi2DoStep is one Python call that steps and, for an FMU with outputs
+ *     that depend on no input, refreshes the output buffer;
  *   - fmi2GetReal of outputs reads the output buffer, after one Python call
  *     to refresh it if inputs were set since.
- * Every other call first hands pending inputs to Python, then is forwarded.
- * An instance that does not offer the buffers is forwarded throughout.
+ * Every other call is forwarded.  An instance that does not offer the
+ * buffers is forwarded throughout.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -90,9 +91,9 @@ static struct {
 #define NEW_SLAVES "_quadcosim_new_slaves"
 #define PYBUF_WRITE 0x200
 /* What `QuadcosimSlave._shim_exchange` is asked to do. */
-enum { EXCHANGE_FLUSH = 0, EXCHANGE_SYNC = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_STEP = 3 };
-/* Bits of what it is told: inputs were set since it last took them; they are all finite. */
-enum { FLAG_PENDING = 1, FLAG_INPUTS_FINITE = 2 };
+enum { EXCHANGE_STATUS = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_STEP = 3 };
+/* What it is told: the inputs are all finite. */
+enum { FLAG_INPUTS_FINITE = 2 };
 /* Bits of its answer. */
 enum { ANSWER_REFUSED = 1, ANSWER_LOGGED = 2, ANSWER_INITIALIZED = 4, ANSWER_OUTPUTS_STALE = 8 };
 
@@ -104,7 +105,6 @@ typedef struct {
     size_t n_inputs;
     double *inputs, *outputs;
     int stepping;       /* initialisation has ended: the buffers are in use */
-    int pending;        /* inputs were set since Python last took them */
     int outputs_valid;  /* the output buffer holds the current outputs */
 } Fast;
 
@@ -324,12 +324,11 @@ static int fast_exchange(Shim *s, int what, double t, double h) {
     PyObject *answer;
     long bits;
     int gil = py.gil_ensure();
-    int flags = f->pending ? FLAG_PENDING : 0;
+    int flags = 0;
     size_t i;
     for (i = 0; i < f->n_inputs && isfinite(f->inputs[i]); i++) continue;
     if (i == f->n_inputs) flags |= FLAG_INPUTS_FINITE;
     answer = py.call_function(f->exchange, "(iddi)", what, t, h, flags);
-    f->pending = 0;
     if (!answer) {
         py.print_error();
         py.gil_release(gil);
@@ -343,11 +342,9 @@ static int fast_exchange(Shim *s, int what, double t, double h) {
     return (int)bits;
 }
 
-/* Before a call that is forwarded: Python gets the pending inputs, and the outputs must be read afresh. */
-static int fast_leave(Shim *s) {
-    if (!s->fast.stepping) return 0;
+/* Before a call that is forwarded: it may change what the outputs are. */
+static void fast_leave(Shim *s) {
     s->fast.outputs_valid = 0;
-    return s->fast.pending ? fast_exchange(s, EXCHANGE_FLUSH, 0.0, 0.0) : 0;
 }
 
 /* Start (or stop) using the buffers, as Python's own state says. */
@@ -355,7 +352,7 @@ static void fast_sync(Shim *s) {
     int bits;
     s->fast.stepping = 0;
     if (!s->fast.slave) return;
-    bits = fast_exchange(s, EXCHANGE_SYNC, 0.0, 0.0);
+    bits = fast_exchange(s, EXCHANGE_STATUS, 0.0, 0.0);
     s->fast.stepping = bits >= 0 && (bits & ANSWER_INITIALIZED);
     s->fast.outputs_valid = 0;
 }
@@ -408,13 +405,13 @@ void fmi2FreeInstance(fmi2Component c) {
     free(s);
 }
 
-/* fn: forward the FMI call `name` to pythonfmu, after handing it any pending inputs. */
+/* fn: forward the FMI call `name` to pythonfmu. */
 #define FORWARD_AS(fn, name, params, args)                                      \
     fn params {                                                                \
         Shim *s = (Shim *)c;                                                   \
         if (!s) return fmi2Error;                                              \
         s->error_logged = 0;                                                   \
-        if (fast_leave(s) < 0) return fmi2Fatal;                               \
+        fast_leave(s);                                                         \
         return settle(s, inner.name args);                                     \
     }
 #define FORWARD(name, params, args) FORWARD_AS(fmi2Status name, name, params, args)
@@ -488,7 +485,6 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 
 fmi2Status fmi2Reset(fmi2Component c) {
     fmi2Status status;
-    if (c) ((Shim *)c)->fast.pending = 0; /* the inputs are reset too */
     fast_expect();
     status = forward_fmi2Reset(c);
     if (c) { /* pythonfmu made a new Python instance */
@@ -500,7 +496,6 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     fmi2Status status;
-    if (c) ((Shim *)c)->fast.pending = 0; /* the state sets the inputs */
     status = forward_fmi2SetFMUstate(c, state);
     if (c && ((Shim *)c)->fast.stepping) fast_sync((Shim *)c);
     return status;
@@ -511,7 +506,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     size_t i;
     if (!s || !all_slots(&s->fast, vr, n, 1)) return forward_fmi2SetReal(c, vr, n, v);
     for (i = 0; i < n; i++) s->fast.inputs[s->fast.slot[vr[i]] - 1] = v[i];
-    s->fast.pending = 1;
     s->fast.outputs_valid = 0;
     return fmi2OK;
 }
