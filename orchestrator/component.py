@@ -12,7 +12,6 @@ import ctypes
 import itertools
 import shutil
 from collections.abc import Callable, Iterable, Mapping
-from ctypes import byref
 from pathlib import Path
 
 import fmpy
@@ -85,7 +84,7 @@ class Component:
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         self._callbacks.componentEnvironment = self._key
-        addLoggerProxy(byref(self._callbacks))
+        addLoggerProxy(ctypes.byref(self._callbacks))
         self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
                              instanceName=name)
