@@ -353,15 +353,16 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
                                                                       replace=False)]
     t, h, saved = 0.0, 0.01, None
     for _ in range(400):
-        action = rng.choice(["set", "get", "get", "step", "save", "restore", "tune"])
+        action = rng.choice(["set", "get", "get outputs", "get outputs", "step", "save", "restore", "tune"])
         if action == "set" and by_kind["input"]:
             refs = pick(by_kind["input"])
             values = list(rng.normal(0.0, 0.5, len(refs)))
             fmu.fmu.setReal(refs, values)
             truth.set_real(refs, values)
-        elif action == "get":
-            refs = pick(readable)
-            assert fmu.fmu.getReal(refs) == truth.get_real(refs), (component, refs, t)
+        elif action.startswith("get"):
+            # outputs alone are what the binary serves from its buffer
+            refs = pick(by_kind["output"] if action == "get outputs" else readable)
+            assert fmu.fmu.getReal(refs) == truth.get_real(refs), (component, action, refs, t)
         elif action == "step":
             fmu.step(t, h)
             assert truth.do_step(t, h)
