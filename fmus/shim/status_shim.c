@@ -400,8 +400,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c) {
     Shim *s = (Shim *)c;
     if (!s) return;
-    fast_detach(&s->fast);
     inner.fmi2FreeInstance(s->component);
+    fast_detach(&s->fast); /* after: the Python instance's input arrays are views of its buffer */
     free(s);
 }
 
