@@ -323,11 +323,13 @@ static int fast_exchange(Shim *s, int what, double t, double h) {
     Fast *f = &s->fast;
     PyObject *answer;
     long bits;
-    int gil = py.gil_ensure();
-    int flags = 0;
+    int gil, flags = 0;
     size_t i;
-    for (i = 0; i < f->n_inputs && isfinite(f->inputs[i]); i++) continue;
-    if (i == f->n_inputs) flags |= FLAG_INPUTS_FINITE;
+    if (what == EXCHANGE_STEP) { /* only a step checks its inputs */
+        for (i = 0; i < f->n_inputs && isfinite(f->inputs[i]); i++) continue;
+        if (i == f->n_inputs) flags |= FLAG_INPUTS_FINITE;
+    }
+    gil = py.gil_ensure();
     answer = py.call_function(f->exchange, "(iddi)", what, t, h, flags);
     if (!answer) {
         py.print_error();
@@ -348,7 +350,7 @@ static void fast_leave(Shim *s) {
 }
 
 /* Start (or stop) using the buffers, as Python's own state says. */
-static void fast_sync(Shim *s) {
+static void fast_follow_state(Shim *s) {
     int bits;
     s->fast.stepping = 0;
     if (!s->fast.slave) return;
@@ -473,7 +475,7 @@ FORWARD(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Strin
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     fmi2Status status = forward_fmi2ExitInitializationMode(c);
-    if (c && status <= fmi2Warning) fast_sync((Shim *)c);
+    if (c && status <= fmi2Warning) fast_follow_state((Shim *)c);
     return status;
 }
 
@@ -497,7 +499,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     fmi2Status status;
     status = forward_fmi2SetFMUstate(c, state);
-    if (c && ((Shim *)c)->fast.stepping) fast_sync((Shim *)c);
+    if (c && ((Shim *)c)->fast.stepping) fast_follow_state((Shim *)c);
     return status;
 }
 
