@@ -258,8 +258,7 @@ class QuadcosimSlave(Fmi2Slave):
             return None
         for attribute, names in self._meta.input_arrays:
             values = getattr(self, attribute)
-            # a finite sum is the common case, and cheapest to check on a list
-            if not (math.isfinite(sum(values.tolist())) or np.all(np.isfinite(values))):
+            if not np.all(np.isfinite(values)):
                 i = int(np.flatnonzero(~np.isfinite(values))[0])
                 return f"input {names[i]} = {float(values[i])!r} at t = {t!r} is refused: it must be finite"
         return None
