@@ -46,6 +46,9 @@ static void *format_part(void *argument) {
     return NULL;
 }
 
+/* The bytes per value that the text buffer of `quadcosim_format_csv` must allow. */
+__attribute__((visibility("default"))) int64_t quadcosim_csv_field_width(void) { return MAX_FIELD; }
+
 /*
  * Format `rows` rows of `columns` values from `data` (row-major) into `text`,
  * which holds at least rows * columns * MAX_FIELD bytes, with up to `threads`

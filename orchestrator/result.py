@@ -74,10 +74,12 @@ class Result:
 
 #: Rows formatted per call of the C formatter, which bounds the memory it needs.
 _CSV_BLOCK = 8192
-_format_csv = library("_csv").quadcosim_format_csv
+_CSV = library("_csv")
+_format_csv = _CSV.quadcosim_format_csv
 _format_csv.restype = ctypes.c_int64
 _format_csv.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p]
-_MAX_FIELD = 26  # as in _csv.c
+_CSV.quadcosim_csv_field_width.restype = ctypes.c_int64
+_FIELD_WIDTH = _CSV.quadcosim_csv_field_width()
 
 
 def format_csv(table: np.ndarray) -> memoryview:
@@ -87,7 +89,7 @@ def format_csv(table: np.ndarray) -> memoryview:
     """
     table = np.ascontiguousarray(table, dtype=float)
     rows, columns = table.shape
-    text = np.empty(rows * columns * _MAX_FIELD, dtype=np.uint8)
+    text = np.empty(rows * columns * _FIELD_WIDTH, dtype=np.uint8)
     length = _format_csv(table.ctypes.data, rows, columns, len(os.sched_getaffinity(0)), text.ctypes.data)
     if length < 0:
         raise MemoryError(f"formatting {rows} rows of CSV")
