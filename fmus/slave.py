@@ -186,6 +186,8 @@ class QuadcosimSlave(Fmi2Slave):
         return self.outputs()[plan].tolist()
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
+        if not vrs:  # FMI allows setting no variables
+            return
         key = tuple(vrs)
         plan = self._meta.set_plans.get(key)
         if plan is None:

@@ -381,6 +381,20 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
     fmu.close()
 
 
+@pytest.mark.parametrize("component", list(COMPONENTS))
+def test_setting_and_getting_no_variables_is_allowed(fmu_paths, component):
+    """FMI 2.0 allows nvr = 0; pythonfmu's library passes it to Python, which must not fail."""
+    fmu = Component(fmu_paths[component], "empty")
+    fmu.setup(0.0)
+    for stage in ("initialisation", "stepping"):
+        fmu.fmu.setReal([], [])
+        assert fmu.fmu.getReal([]) == [], stage
+        if stage == "initialisation":
+            fmu.exit_initialization()
+    fmu.step(0.0, 0.01)
+    fmu.close()
+
+
 # -- refusals ------------------------------------------------------------------------------
 
 BAD_PARAMETERS = [
