@@ -75,8 +75,7 @@ class CoSimulation:
         except BaseException:
             self.close()
             raise
-        self.columns = [f"{c}.{v.name}" for c, comp in self.components.items()
-                        for v in comp.description.modelVariables if v.causality == "output"]
+        self.columns = [f"{c}.{o}" for c, comp in self.components.items() for o in comp.names("output")]
         self.column = {name: i for i, name in enumerate(self.columns)}
 
     def _check_connectors(self) -> None:
@@ -104,7 +103,7 @@ class CoSimulation:
     def _dependencies(component: Component, initial: bool) -> dict[str, set[str]]:
         md = component.description
         unknowns = md.initialUnknowns if initial else md.outputs
-        inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+        inputs = set(component.names("input"))
         # An absent dependency list means "depends on all inputs" (FMI 2.0, 2.2.8).
         return {u.variable.name: ({d.name for d in u.dependencies} & inputs if u.dependencies is not None
                                   else set(inputs)) for u in unknowns}
@@ -126,10 +125,10 @@ class CoSimulation:
         members = []
         for name in order:
             c = self.components[name]
-            outputs = [v.name for v in c.description.modelVariables if v.causality == "output"]
+            outputs = c.names("output")
             state = [o for o in outputs if not depends[name][o]]
             feed = [o for o in outputs if depends[name][o]]
-            feed_inputs = sorted(set().union(set(), *depends[name].values()) & set(sources[name]))
+            feed_inputs = sorted(set().union(*depends[name].values()) & set(sources[name]))
             # inputs that feed an output were set in step 2 already
             inputs = sorted(set(sources[name]) - set(feed_inputs))
             # where each output goes, and where each input comes from
@@ -155,7 +154,7 @@ class CoSimulation:
             c = self.components[name]
             if sources[name]:
                 c.set(dict(zip(sources[name], values[list(sources[name].values())])))
-            outputs = [v.name for v in c.description.modelVariables if v.causality == "output"]
+            outputs = c.names("output")
             values[[self.column[f"{name}.{o}"] for o in outputs]] = c.get(outputs)
         for name in order:
             c = self.components[name]
