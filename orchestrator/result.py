@@ -61,11 +61,10 @@ class Result:
         """Write ``time`` and every signal; an incomplete run starts with a ``#`` line saying why."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        with path.open("w") as f:
-            if not self.complete:
-                f.write(f"# incomplete run: {self.error}\n")
-            f.write(",".join(["time"] + self.names) + "\n")
-        with path.open("ab") as f:
+        header = "" if self.complete else f"# incomplete run: {self.error}\n"
+        header += ",".join(["time"] + self.names) + "\n"
+        with path.open("wb") as f:
+            f.write(header.encode())
             table = np.column_stack([self.time, self.data])
             for first in range(0, len(table), _CSV_BLOCK):
                 f.write(format_csv(table[first:first + _CSV_BLOCK]))
