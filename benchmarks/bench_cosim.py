@@ -28,7 +28,7 @@ import numpy as np
 
 import ssp
 from fmus.native import compiled_in
-from orchestrator.experiments import ARCHIVE_NAME, build_native_system, build_system
+from orchestrator.experiments import build_native_system, build_system
 from orchestrator.loading import load
 from orchestrator.master import CoSimulation, group_parameters, steps_between
 from orchestrator.reference import simulate_reference
@@ -85,16 +85,17 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory(prefix="quadcosim_bench_") as folder:
         folder = Path(folder)
-        build_system(folder)
-        archive = folder / ARCHIVE_NAME
+        built = build_system(folder)
+        archive = built["linear"]
         n = steps_between(0.0, stop, h)
         print(f"{EXPERIMENT}: {stop:g} s simulated, h = {h * 1e3:g} ms, {n} communication steps, six FMUs, "
               f"noise off; medians of {args.repeat}")
 
-        systems = {"pythonfmu": archive}
+        systems = {"pythonfmu": archive, "pythonfmu nonlinear": built["nonlinear"]}
         if shutil.which("cc"):
             baked = compiled_in(read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values)
-            systems["native"] = build_native_system(folder / "native", h, baked)
+            native = build_native_system(folder / "native", h, baked)
+            systems.update({"native": native["linear"], "native nonlinear": native["nonlinear"]})
 
         reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])
         rows = [(f"orchestrator, {label} SSP (loop)", median_of(args.repeat,

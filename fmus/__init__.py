@@ -15,9 +15,13 @@ COMPONENTS = {
     "trajectory": "trajectory",
     "human": "human",
 }
+#: Every FMU quadcosim builds, by name, and its module: the components' and the nonlinear vehicle.
+FMUS = {**COMPONENTS, "plant_nonlinear": "plant_nonlinear"}
+#: The vehicles that can run as the instance ``plant``, by the CLI's ``--plant`` name: their FMU.
+PLANTS = {"linear": "plant", "nonlinear": "plant_nonlinear"}
 
 
-def slave_class(component: str) -> type:
-    """The pythonfmu slave class of a component."""
-    module = importlib.import_module(f"fmus.{COMPONENTS[component]}")
+def slave_class(fmu: str) -> type:
+    """The pythonfmu slave class of an FMU of `FMUS`."""
+    module = importlib.import_module(f"fmus.{FMUS[fmu]}")
     return next(v for v in vars(module).values() if isinstance(v, type) and v.__module__ == module.__name__)

@@ -11,10 +11,14 @@ from fmus.slave import QuadcosimSlave
 class Admittance(QuadcosimSlave):
     """Mass-spring-damper admittance that bends the desired trajectory under a push.
 
-    M (Ẍ_d − Ẍ_r) + D (Ẋ_d − Ẋ_r) + K (X_d − X_r) = −F̃ (eq. 15, sign per
-    ``parameters.md``: the reference yields towards the push), where F̃ is the
-    estimated force after the switch of Section V-C.  The reference starts on
-    the desired trajectory: X_r(t0) = X_d(t0), Ẋ_r(t0) = Ẋ_d(t0).
+    By default eq. (16) as the authors ran it: M Ẍ_r + D Ẋ_r + K (X_r − X_d) = F̃,
+    with the sign of ``parameters.md`` (the reference yields towards the push)
+    and F̃ the estimated force after the switch of Section V-C.  The reference
+    starts at rest at (xr0, yr0, zr0), the vehicle's initial position.
+
+    With ``track_desired_motion``, eq. (15) with the derivatives of X_d:
+    M (Ẍ_r − Ẍ_d) + D (Ẋ_r − Ẋ_d) + K (X_r − X_d) = F̃, and the reference starts
+    on the desired trajectory, X_r(t0) = X_d(t0), Ẋ_r(t0) = Ẋ_d(t0).
     """
 
     description = "Admittance controller, eqs. (15), (16) and (25)-(28) of the report"
@@ -35,6 +39,12 @@ class Admittance(QuadcosimSlave):
                                choices=model.SWITCH_MODES)
         self.parameter("dwell", 0.3, "s", "Dwell time of switch rule 2", ">= 0", tunable=True)
         self.boolean_parameter("bypass", False, "Pass the desired trajectory straight through (Figs. 3, 4)")
+        self.boolean_parameter("track_desired_motion", False,
+                               "Eq. (15) with the desired velocity and acceleration, starting on X_d; "
+                               "off: eq. (16) with Xd' = Xd'' = 0, as the authors ran it")
+        for axis in "xyz":
+            self.parameter(f"{axis}r0", 0.0, "m", f"Initial reference {axis}_r(t0) without track_desired_motion: "
+                           "the vehicle's initial position")
 
         self.inputs("u_ad", model.DESIRED_NAMES + model.FORCE_NAMES, model.TRAJECTORY_UNITS + ("N",) * 3,
                     tuple(f"Desired trajectory {n[:-1]}" for n in model.DESIRED_NAMES)
@@ -60,18 +70,21 @@ class Admittance(QuadcosimSlave):
     def _parameters_of(axis: int, *others: str) -> tuple[str, ...]:
         """The parameters an initial output along ``axis`` depends on."""
         name = "xyz"[axis]
-        return (f"M{name}", f"D{name}", f"K{name}", "threshold", "switch_mode", *others)
+        return (f"M{name}", f"D{name}", f"K{name}", f"{name}r0", "threshold", "switch_mode",
+                "track_desired_motion", *others)
 
     def start(self) -> None:
-        system = model.admittance_system(self.diagonal("M"), self.diagonal("D"), self.diagonal("K"))
+        system = model.admittance_system(self.per_axis("M{}"), self.per_axis("D{}"), self.per_axis("K{}"),
+                                         self.track_desired_motion)
         self._meta.output_map = np.hstack([system.C, system.D])
         self._meta.zoh = model.ZohCache(system.A, system.B)
         self._meta.operand = np.empty(18)
-        self.xi_ad = self.u_ad[0:6].copy()
+        self.xi_ad = model.initial_reference(self.u_ad[0:6], self.per_axis("{}r0"), self.track_desired_motion)
         self.switch = model.DwellSwitch()
 
-    def diagonal(self, prefix: str) -> np.ndarray:
-        return np.array([getattr(self, prefix + axis) for axis in "xyz"])
+    def per_axis(self, pattern: str) -> np.ndarray:
+        """The parameters named ``pattern.format(axis)`` for x, y, z."""
+        return np.array([getattr(self, pattern.format(axis)) for axis in "xyz"])
 
     def applied_force(self) -> np.ndarray:
         if self.bypass:

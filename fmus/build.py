@@ -1,4 +1,4 @@
-"""Build the six FMUs from the sources in this folder with pythonfmu."""
+"""Build the FMUs from the sources in this folder with pythonfmu."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from fmus import COMPONENTS, shim
+from fmus import FMUS, shim
 
 HERE = Path(__file__).resolve().parent
 #: Modules every FMU carries in its resources, as a private copy of the package ``fmus``.
-SUPPORT_MODULES = ("__init__.py", "model.py", "slave.py")
+SUPPORT_MODULES = ("__init__.py", "model.py", "slave.py", "plant.py")
 _FMUS_IMPORT = re.compile(r"^(\s*from\s+)fmus(?=[\s.])", re.MULTILINE)
 
 
@@ -29,12 +29,12 @@ def vendored_package() -> str:
 
 
 def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BINARY) -> dict[str, Path]:
-    """Build every component of `COMPONENTS` into ``out/<name>.fmu``.
+    """Build every FMU of `FMUS` into ``out/<name>.fmu``.
 
-    Returns the path of each FMU by instance name.
+    Returns the path of each FMU by name.
     """
     return {name: build_fmu(HERE / f"{module}.py", Path(out) / f"{name}.fmu", shim_binary)
-            for name, module in COMPONENTS.items()}
+            for name, module in FMUS.items()}
 
 
 def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
@@ -52,6 +52,11 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
         support.mkdir()
         for name in SUPPORT_MODULES:
             (support / name).write_text(vendor((HERE / name).read_text()))
+        # Import every module with the package: a process caches it from the first FMU it loads (or
+        # builds), whose resources may be gone when a later FMU imports from it.
+        modules = ", ".join(Path(name).stem for name in SUPPORT_MODULES if name != "__init__.py")
+        with open(support / "__init__.py", "a") as init:
+            init.write(f"\nfrom . import {modules}  # noqa: E402\n")
         script = Path(staging) / source.name
         script.write_text(vendor(source.read_text()))
         FmuBuilder.build_FMU(script, dest=fmu, project_files=[support],

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -191,35 +192,150 @@ def kalman_filter(m: float, Ix: float, Iy: float, Iz: float, T1: float, T2: floa
 
 
 # --------------------------------------------------------------------------
+# Nonlinear vehicle: the rigid body whose linearisation is eqs. (1)-(6)
+# --------------------------------------------------------------------------
+
+#: Variants of `nonlinear_derivative`.
+NONLINEAR_RIGID_BODY = 0  # a rigid body whose Jacobian at hover is `plant_matrices`
+NONLINEAR_AUTHORS = 1  # the authors' "full model", quirks included
+NONLINEAR_VARIANTS = (NONLINEAR_RIGID_BODY, NONLINEAR_AUTHORS)
+#: Parameters of the nonlinear vehicle beyond `VEHICLE_PARAMETERS`, in the order `nonlinear_derivative` takes them.
+NONLINEAR_PARAMETERS = ("Ir", "Omega_r", "l")
+
+
+def nonlinear_derivative(xi: list, u: list, m: float, Ix: float, Iy: float, Iz: float, T1: float, T2: float,
+                         g: float, Ir: float, Omega_r: float, l: float, variant: int,
+                         trig: object = math) -> list:
+    """ξ̇ = f(ξ, u) of the nonlinear vehicle, as a list of 15.
+
+    ξ and u are ordered as in `plant_matrices` (u = (T, p_cmd, q_cmd, r_cmd,
+    Fx, Fy, Fz)); ``trig`` is `math` for floats or `sympy` for symbols (the
+    native build prints the expressions).  z points down; the thrust
+    m g + T acts along the body's −z axis, and R = R_z(ψ) R_y(θ) R_x(φ)
+    (ZYX Euler angles) turns it into the world frame:
+
+        m Ẍ = m g e_z − (m g + T) R e_z + F.
+
+    ``NONLINEAR_RIGID_BODY``: (p, q, r) are the body rates ω, the Euler angles
+    follow Θ̇ = W(Θ)⁻¹ ω, Euler's equations I ω̇ = τ − ω × I ω + Ir Ω_r (q, −p, 0)
+    hold with the rotor's gyroscopic term, and the torque lag of eq. (6) is the
+    linear plant's, τ̇ = I/(T1·T2)(ω_cmd − ω) − τ/T1.  At hover (ξ = 0, u = 0)
+    with Ir·Ω_r = 0 its Jacobian is exactly (A, B) of `plant_matrices`.
+
+    ``NONLINEAR_AUTHORS``: the authors' full model.  (p, q, r) hold the
+    Euler-angle rates Θ̇ themselves, the torque is algebraic,
+    τ = (I/T2)(ω_cmd − Θ̇) (T1 unused), the arm l scales the roll and pitch
+    torques, and Euler's equations act on Θ̇.  The τ slots of ξ are not states
+    here: their derivative is 0 (see `authors_torque`).
+    """
+    x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, tau_phi, tau_theta, tau_psi = xi
+    T, p_cmd, q_cmd, r_cmd, Fx, Fy, Fz = u
+    sf, cf = trig.sin(phi), trig.cos(phi)
+    st, ct = trig.sin(theta), trig.cos(theta)
+    sp, cp = trig.sin(psi), trig.cos(psi)
+    thrust = g + T / m  # per unit mass
+    accelerations = [-thrust * (cf * st * cp + sf * sp) + Fx / m,
+                     -thrust * (cf * st * sp - sf * cp) + Fy / m,
+                     g - thrust * cf * ct + Fz / m]
+    gyro = Ir * Omega_r
+    if variant == NONLINEAR_AUTHORS:
+        tau_phi, tau_theta, tau_psi = authors_torque(xi, u, Ix, Iy, Iz, T2)
+        euler_rates = [p, q, r]
+        rates = [((Iy - Iz) * q * r + gyro * q + l * tau_phi) / Ix,
+                 ((Iz - Ix) * p * r - gyro * p + l * tau_theta) / Iy,
+                 ((Ix - Iy) * p * q + tau_psi) / Iz]
+        torques = [0 * p] * 3
+    else:
+        turn = sf * q + cf * r
+        euler_rates = [p + turn * st / ct, cf * q - sf * r, turn / ct]
+        rates = [((Iy - Iz) * q * r + gyro * q + tau_phi) / Ix,
+                 ((Iz - Ix) * p * r - gyro * p + tau_theta) / Iy,
+                 ((Ix - Iy) * p * q + tau_psi) / Iz]
+        lag = 1.0 / (T1 * T2)
+        torques = [Ix * lag * (p_cmd - p) - tau_phi / T1,
+                   Iy * lag * (q_cmd - q) - tau_theta / T1,
+                   Iz * lag * (r_cmd - r) - tau_psi / T1]
+    return [vx, vy, vz, *accelerations, *euler_rates, *rates, *torques]
+
+
+def authors_torque(xi: list, u: list, Ix: float, Iy: float, Iz: float, T2: float) -> list:
+    """The authors' algebraic torque τ = (I/T2)(ω_cmd − Θ̇) (``full-model``).
+
+    The nonlinear FMU reports it in the τ slots at the end of each step, with
+    the rate commands held over that step.
+    """
+    return [Ix / T2 * (u[1] - xi[9]), Iy / T2 * (u[2] - xi[10]), Iz / T2 * (u[3] - xi[11])]
+
+
+def rk4(derivative: Callable[[list], list], x: list, h: float, substeps: int) -> list:
+    """x(t + h) by ``substeps`` classical Runge-Kutta steps of ẋ = derivative(x), on lists of floats."""
+    dt = h / substeps
+    for _ in range(substeps):
+        k1 = derivative(x)
+        k2 = derivative([a + 0.5 * dt * b for a, b in zip(x, k1)])
+        k3 = derivative([a + 0.5 * dt * b for a, b in zip(x, k2)])
+        k4 = derivative([a + dt * b for a, b in zip(x, k3)])
+        x = [a + dt / 6.0 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+    return x
+
+
+#: The most substeps `substeps_for` gives a communication step, so that every step ends.
+MAX_SUBSTEPS = 1000
+
+
+def substeps_for(h: float, max_substep: float) -> int:
+    """The number of equal substeps of at most ``max_substep`` that cover a step h, capped at `MAX_SUBSTEPS`."""
+    ratio = h / max_substep - 1e-9
+    return MAX_SUBSTEPS if ratio >= MAX_SUBSTEPS else max(1, math.ceil(ratio))
+
+
+# --------------------------------------------------------------------------
 # Admittance controller, eqs. (15), (16), (25)-(28)
 # --------------------------------------------------------------------------
 
-def admittance_system(M: np.ndarray, D: np.ndarray, K: np.ndarray) -> StateSpace:
+def admittance_system(M: np.ndarray, D: np.ndarray, K: np.ndarray,
+                      track_desired_motion: bool = False) -> StateSpace:
     """Admittance controller, eqs. (15), (16) and (25)-(28).
 
     State ξ_ad = (X_r, v_r); input u_ad = (X_d, Ẋ_d, Ẍ_d, F); output
     (X_r, v_r, a_r) with a_r = v̇_r a direct feed-through.  ``M``, ``D``, ``K``
     are the diagonals (3,) of the apparent inertia, damping and stiffness.
+    The sign is that of ``parameters.md``: the reference yields in the
+    direction of F.
 
-    The dynamics are eq. (15) solved for the reference acceleration, with the
-    sign of ``parameters.md`` (the reference yields in the direction of F):
+    By default this is eq. (16) as the authors ran it, with Ẋ_d = Ẍ_d = 0
+    (Sec. III-B): X_d enters only through the stiffness,
 
-        Ẍ_r = Ẍ_d + M⁻¹ [ D (Ẋ_d − Ẋ_r) + K (X_d − X_r) + F ].
+        Ẍ_r = M⁻¹ [ F − D Ẋ_r + K (X_d − X_r) ],
 
-    With Ẋ_d = Ẍ_d = 0, as the report sets during interaction, this is exactly
-    eq. (16), i.e. A_ad of eq. (26) and B_ad of eq. (27) with +M⁻¹.  Keeping the
-    derivatives lets a moving X_d (the circle of Fig. 8) be followed exactly
-    when no force acts.
+    i.e. A_ad of eq. (26) and B_ad of eq. (27) with +M⁻¹.  A moving X_d is then
+    followed through the spring alone, lagging and shrunk (Fig. 8).  With
+    ``track_desired_motion``, eq. (15) keeps the derivatives of X_d,
+
+        Ẍ_r = Ẍ_d + M⁻¹ [ D (Ẋ_d − Ẋ_r) + K (X_d − X_r) + F ],
+
+    so that X_d is followed exactly when no force acts.
     """
     Minv = np.diag(1.0 / np.asarray(M, dtype=float))
     Dm = np.diag(np.asarray(D, dtype=float))
     Km = np.diag(np.asarray(K, dtype=float))
     I3, Z3 = np.eye(3), np.zeros((3, 3))
     A = np.block([[Z3, I3], [-Minv @ Km, -Minv @ Dm]])
-    B = np.block([[Z3, Z3, Z3, Z3], [Minv @ Km, Minv @ Dm, I3, Minv]])
+    if track_desired_motion:
+        B = np.block([[Z3, Z3, Z3, Z3], [Minv @ Km, Minv @ Dm, I3, Minv]])
+    else:
+        B = np.block([[Z3, Z3, Z3, Z3], [Minv @ Km, Z3, Z3, Minv]])
     C = np.vstack([np.eye(6), A[3:6]])
     Dfeed = np.vstack([np.zeros((6, 12)), B[3:6]])
     return StateSpace(A, B, C, Dfeed)
+
+
+def initial_reference(desired: np.ndarray, start: np.ndarray, track_desired_motion: bool) -> np.ndarray:
+    """ξ_ad(t0) = (X_r, v_r) at the start: on the desired trajectory (X_d, Ẋ_d) with
+    ``track_desired_motion``, else at rest at ``start`` (the vehicle's initial position)."""
+    if track_desired_motion:
+        return np.array(desired[0:6], dtype=float)
+    return np.concatenate([np.asarray(start, dtype=float), np.zeros(3)])
 
 
 def switch_force(F_hat: np.ndarray, threshold: float, mode: int, on: bool) -> np.ndarray:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from fmus import COMPONENTS
+from fmus import FMUS, PLANTS
 from orchestrator import experiments
 from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.master import SimulationError
@@ -23,7 +23,8 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="quadcosim", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    build = commands.add_parser("build", help="build the six FMUs and quadcopter.ssp")
+    build = commands.add_parser("build", help="build the FMUs and an archive per vehicle (quadcopter.ssp, "
+                                "quadcopter-nonlinear.ssp)")
     build.add_argument("--out", type=Path, help=f"output folder (default {experiments.DEFAULT_BUILD}, "
                        f"or {experiments.DEFAULT_NATIVE_BUILD} with --native)")
     build.add_argument("--native", action="store_true",
@@ -44,6 +45,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--system", type=Path, help="an .ssp or SSD to run instead of the built quadcopter.ssp")
     run.add_argument("--native", action="store_true",
                      help="run native FMUs, built for this experiment, its step and its --set values")
+    run.add_argument("--plant", choices=list(PLANTS), default="linear",
+                     help="the vehicle: the linear near-hover model or the nonlinear rigid body (default linear)")
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -51,6 +54,8 @@ def _parser() -> argparse.ArgumentParser:
     paper = commands.add_parser("paper", help="run all experiments: Figs. 3-8 and a summary table")
     paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     paper.add_argument("--native", action="store_true", help="run native FMUs, built for each experiment")
+    paper.add_argument("--plant", choices=list(PLANTS), default="linear",
+                       help="the vehicle the figures show; the summary compares it with the other (default linear)")
     return parser
 
 
@@ -59,15 +64,17 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "build":
             if args.native:
-                archive = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
-                                                          args.step, dict(args.set))
+                archives = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
+                                                           args.step, dict(args.set))
             elif args.set or args.step != 1e-3:
                 raise ConfigurationError("--step and --set apply to native builds only: add --native")
             else:
-                archive = experiments.build_system(args.out or experiments.DEFAULT_BUILD)
-            for name in COMPONENTS:
-                print(archive.parent / f"{name}.fmu")
-            print(archive)
+                archives = experiments.build_system(args.out or experiments.DEFAULT_BUILD)
+            folder = next(iter(archives.values())).parent
+            for name in FMUS:
+                print(folder / f"{name}.fmu")
+            for archive in archives.values():
+                print(archive)
         elif args.command == "list":
             for name, description in experiments.experiments().items():
                 print(f"{name:20s} {description}")
@@ -75,14 +82,16 @@ def main(argv: list[str] | None = None) -> int:
             overrides = dict(args.set)
             if len(overrides) != len(args.set):
                 raise ConfigurationError("a parameter is set twice with --set")
-            if args.native and args.system:
-                raise ConfigurationError("--native builds its own system: give --native or --system, not both")
+            if args.system and (args.native or args.plant != "linear"):
+                raise ConfigurationError("--native and --plant choose a built system: give them or --system, "
+                                         "not both")
             _, written = experiments.run_experiment(args.experiment, args.out, args.system, args.stop_time,
-                                                    args.step, overrides, bound=args.bound, native=args.native)
+                                                    args.step, overrides, bound=args.bound, native=args.native,
+                                                    plant=args.plant)
             for path in written:
                 print(path)
         elif args.command == "paper":
-            print(experiments.paper(args.out, native=args.native))
+            print(experiments.paper(args.out, native=args.native, plant=args.plant))
             print(f"figures, CSVs and summary.txt in {args.out}")
     except SimulationError as error:
         print(f"quadcosim: error: {error} (the points computed so far are written, marked incomplete)",

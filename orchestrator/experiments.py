@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -9,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 import ssp
-from fmus import COMPONENTS, shim
+from fmus import COMPONENTS, PLANTS, shim, slave_class
 from fmus.build import HERE as FMU_SOURCES
 from fmus.build import build_fmus
 from fmus.model import ParameterError
@@ -18,14 +19,19 @@ from orchestrator.errors import ConfigurationError
 from orchestrator.master import DIVERGENCE_BOUND, SimulationError, check_step_size, simulate, split_parameter
 from orchestrator.reference import default_parameters
 from orchestrator.result import Result
-from orchestrator.structure import read_ssv, write_archive
+from orchestrator.structure import read_ssv, write_archive, write_ssd
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
 DEFAULT_BUILD = Path("build/fmus")
-ARCHIVE_NAME = "quadcopter.ssp"
 DEFAULT_NATIVE_BUILD = Path("build/native")
+ARCHIVE_NAME = "quadcopter.ssp"
 NATIVE_ARCHIVE_NAME = "quadcopter-native.ssp"
+
+
+def archive_name(plant: str = "linear", native: bool = False) -> str:
+    """The archive of one vehicle of `PLANTS`: ``quadcopter[-nonlinear][-native].ssp``."""
+    return "quadcopter" + ("" if plant == "linear" else f"-{plant}") + ("-native" if native else "") + ".ssp"
 
 
 def experiments() -> dict[str, str]:
@@ -33,20 +39,33 @@ def experiments() -> dict[str, str]:
     return {p.stem: read_ssv(p).description for p in sorted(ssp.DIR.glob("*.ssv"))}
 
 
-def build_system(out: Path | str = DEFAULT_BUILD) -> Path:
-    """Build the six FMUs into ``out`` and the archive ``out/quadcopter.ssp``."""
+def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool, step: float | None = None) -> dict[str, Path]:
+    """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``."""
+    archives = {}
+    for plant, fmu in PLANTS.items():
+        ssd = write_ssd(SSD, out / "SystemStructure.ssd", step,
+                        {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)})
+        members = {**{name: fmus[name] for name in COMPONENTS if name != "plant"}, fmu: fmus[fmu]}
+        archives[plant] = write_archive(ssd, members, sorted(ssp.DIR.glob("*.ssv")),
+                                        out / archive_name(plant, native))
+        ssd.unlink()
+    return archives
+
+
+def build_system(out: Path | str = DEFAULT_BUILD) -> dict[str, Path]:
+    """Build the FMUs of `FMUS` into ``out`` and an archive per vehicle; return the archives by vehicle."""
     out = Path(out)
-    fmus = build_fmus(out)
-    return write_archive(SSD, fmus, sorted(ssp.DIR.glob("*.ssv")), out / ARCHIVE_NAME)
+    return _write_archives(out, build_fmus(out), native=False)
 
 
 def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e-3,
-                        overrides: Mapping[str, object] | None = None) -> Path:
-    """Build the six native FMUs for communication step ``step`` and ``out/quadcopter-native.ssp``.
+                        overrides: Mapping[str, object] | None = None) -> dict[str, Path]:
+    """Build the native FMUs for communication step ``step`` and an archive per vehicle.
 
     ``overrides`` (``{"component.parameter": value}``, strings allowed) set the
-    parameters at build time; those compiled into matrices are then fixed.
-    The archive's SSD states ``step`` as its communication step.
+    parameters at build time; those compiled into matrices are then fixed, in
+    whichever vehicle is the plant.  The archives' SSD states ``step`` as
+    their communication step.  Returns the archives by vehicle.
     """
     from fmus import native  # imports sympy, which costs start-up time that only native builds need
 
@@ -56,16 +75,12 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
     for key, value in (overrides or {}).items():
         component, name = split_parameter(key, COMPONENTS)
         by_component.setdefault(component, {})[name] = _number(key, value)
+    by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
-        fmus = native.build_native_fmus(out, step, by_component)
+        fmus = native.build_native_fmus(out, step, by_fmu)
     except (ParameterError, KeyError) as error:
         raise ConfigurationError(error.args[0] if isinstance(error, KeyError) else str(error)) from None
-    ssd = out / "SystemStructure.ssd"
-    ssd.write_text(SSD.read_text().replace('stepSize="0.001"', f'stepSize="{step!r}"')
-                   .replace('baseStepSize="0.001"', f'baseStepSize="{step!r}"'))
-    archive = write_archive(ssd, fmus, sorted(ssp.DIR.glob("*.ssv")), out / NATIVE_ARCHIVE_NAME)
-    ssd.unlink()
-    return archive
+    return _write_archives(out, fmus, native=True, step=step)
 
 
 def _number(key: str, value: object) -> float:
@@ -81,19 +96,20 @@ def _up_to_date(archive: Path, sources: list[Path]) -> bool:
     return archive.is_file() and archive.stat().st_mtime >= max(p.stat().st_mtime for p in sources)
 
 
-def ensure_built(out: Path | str = DEFAULT_BUILD) -> Path:
-    """The archive in ``out``, built first if it is missing or older than its sources."""
-    archive = Path(out) / ARCHIVE_NAME
+def ensure_built(out: Path | str = DEFAULT_BUILD, plant: str = "linear") -> Path:
+    """The archive of vehicle ``plant`` in ``out``, built first if it is missing or older than its sources."""
+    archive = Path(out) / archive_name(plant)
     if not _up_to_date(archive, [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]):
         build_system(out)
     return archive
 
 
 def native_system_for(experiment: str | Path, step: float = 1e-3,
-                      overrides: Mapping[str, object] | None = None) -> Path:
+                      overrides: Mapping[str, object] | None = None, plant: str = "linear") -> Path:
     """A native system whose compiled-in parameters are the experiment's (and ``overrides``').
 
-    Built into ``build/native/<experiment>/`` unless the one there already has them.
+    Built into ``build/native/<experiment>/<digest of what is compiled in>/``
+    unless the one there already has them.
     """
     from fmus import native  # as in build_native_system
 
@@ -103,9 +119,9 @@ def native_system_for(experiment: str | Path, step: float = 1e-3,
         raise ConfigurationError(f"unknown experiment {str(experiment)!r}; the experiments are "
                                  f"{', '.join(experiments())}")
     baked = native.compiled_in({**read_ssv(ssv).values, **(overrides or {})})
-    out = DEFAULT_NATIVE_BUILD / path.stem
-    stamp, archive = out / "built-with.txt", out / NATIVE_ARCHIVE_NAME
     wanted = f"step {step!r}\n" + "".join(f"{k} {v!r}\n" for k, v in baked.items())
+    out = DEFAULT_NATIVE_BUILD / path.stem / hashlib.sha1(wanted.encode()).hexdigest()[:10]
+    stamp, archive = out / "built-with.txt", out / archive_name(plant, native=True)
     sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*"), SSD]
     if not (_up_to_date(archive, sources) and stamp.is_file() and stamp.read_text() == wanted):
         build_native_system(out, step, baked)
@@ -116,18 +132,21 @@ def native_system_for(experiment: str | Path, step: float = 1e-3,
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
                    stop_time: float | None = None, step_size: float | None = None,
                    overrides: Mapping[str, object] | None = None, progress: bool | None = None,
-                   bound: float = DIVERGENCE_BOUND, native: bool = False) -> tuple[Result, list[Path]]:
+                   bound: float = DIVERGENCE_BOUND, native: bool = False, plant: str = "linear",
+                   name: str | None = None) -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.csv`` and ``out/<name>.png``.
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
-    (by default the archive in `DEFAULT_BUILD`, built if needed, or with ``native``
-    the `native_system_for` the experiment).  If the run stops early, the points
+    (by default the archive of vehicle ``plant`` in `DEFAULT_BUILD`, built if
+    needed, or with ``native`` the `native_system_for` the experiment).
+    ``name`` defaults to the experiment's.  If the run stops early, the points
     computed are still written before the error is raised.
     """
-    name = Path(experiment).stem
+    name = name or Path(experiment).stem
     out = Path(out)
     if system is None:
-        system = native_system_for(experiment, step_size or 1e-3, overrides) if native else ensure_built()
+        system = (native_system_for(experiment, step_size or 1e-3, overrides, plant) if native
+                  else ensure_built(plant=plant))
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
                           progress=progress, bound=bound)
@@ -137,7 +156,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     # The CSV is formatted in C without the GIL, so the figure is drawn meanwhile.
     with ThreadPoolExecutor(max_workers=1) as pool:
         csv = pool.submit(result.write_csv, out / f"{name}.csv")
-        png = figure(result, name, out / f"{name}.png")
+        png = figure(result, title_of(experiment, overrides), out / f"{name}.png")
         return result, [csv.result(), png]
 
 
@@ -148,26 +167,79 @@ def push_start(result: Result) -> float | None:
     return float(result.time[pushing[0]]) if pushing.size else None
 
 
-def figure(result: Result, name: str, out: Path) -> Path:
+def figure(result: Result, title: str, out: Path) -> Path:
     """The report-style figure for a run: interaction plots if the human pushes, else the 3-D path."""
-    title = experiments().get(name, name)
     if push_start(result) is None:
         return figures.path_figure(result, title, out)
     return figures.interaction_figure(result, title, out)
 
 
-def paper(out: Path | str = Path("results"), progress: bool | None = None, native: bool = False) -> str:
+def title_of(experiment: str | Path, overrides: Mapping[str, object] | None = None) -> str:
+    """An experiment's description, with the values that ``overrides`` changed."""
+    stem = Path(experiment).stem
+    title = experiments().get(stem, stem)
+    if overrides:
+        title += " [" + ", ".join(f"{key} = {value}" for key, value in overrides.items()) + "]"
+    return title
+
+
+#: The experiment whose moving X_d shows the two forms of the admittance.
+CIRCLE = "fig8-circle-force"
+#: What `paper` overlays of the two vehicles.
+OVERLAID = ("fig7-force-k09", CIRCLE)
+
+
+def paper(out: Path | str = Path("results"), progress: bool | None = None, native: bool = False,
+          plant: str = "linear") -> str:
     """Run all five experiments, write their figures, Fig. 5 and the summary; return the summary.
 
-    With ``native``, each experiment runs with native FMUs built for it.
+    With ``native``, each experiment runs with native FMUs built for it; ``plant``
+    is the vehicle of `PLANTS` the figures show.  Beyond the report's figures,
+    Fig. 8 runs again with ``admittance.track_desired_motion`` (eq. 15), and
+    every experiment with the other vehicle, for the comparisons of the summary.
     """
     out = Path(out)
-    system = None if native else ensure_built()
-    rows = []
+
+    def system(vehicle: str) -> Path | None:
+        return None if native else ensure_built(plant=vehicle)
+
+    runs, rows, stopped = {}, [], []
     for name in experiments():
-        result, _ = run_experiment(name, out, system, progress=progress, native=native)
-        rows.append(figures.summarize(name, result, push_start(result)))
+        try:
+            runs[name], _ = run_experiment(name, out, system(plant), progress=progress, native=native, plant=plant)
+        except SimulationError as error:  # its CSV is written, marked incomplete; the others still run
+            runs[name] = error.result
+            stopped.append(f"{name} stopped early: {error}")
+            figure(error.result, title_of(name) + " (incomplete run)", out / f"{name}.png")
+        rows.append(figures.summarize(name, runs[name], push_start(runs[name])))
     figures.poles_figure(default_parameters("estimator"), out / "fig5-estimator-poles.png")
-    table = figures.format_table(rows)
-    (out / "summary.txt").write_text(table + "\n")
-    return table
+
+    tracking_set = {"admittance.track_desired_motion": True}
+    tracking, _ = run_experiment(CIRCLE, out, system(plant), overrides=tracking_set, progress=progress,
+                                 native=native, plant=plant, name=f"{CIRCLE}-tracking")
+    forms = {"eq. (16), as published": runs[CIRCLE], "eq. (15), track_desired_motion": tracking}
+    figures.forms_figure(forms, out / f"{CIRCLE}-forms.png")
+
+    other = next(p for p in PLANTS if p != plant)
+    compared = []
+    for name in experiments():
+        vehicle = (native_system_for(name, plant=other) if native else system(other))
+        try:
+            result, ended = simulate(vehicle, name, progress=progress), None
+        except SimulationError as error:  # a vehicle outside the linear regime may diverge: that is a finding
+            result, ended = error.result, str(error)
+        compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}, ended))
+        if name in OVERLAID:
+            figures.vehicles_figure({plant: runs[name], other: result}, experiments()[name],
+                                    out / f"{name}-{plant}-{other}.png")
+
+    summary = "\n\n".join([
+        "\n".join([figures.format_table(figures.SUMMARY_COLUMNS, rows), *stopped]),
+        "Fig. 8 with the two forms of the admittance, before and after the push:\n"
+        + figures.format_table(figures.CIRCLE_COLUMNS,
+                               [figures.circle_summary(form, r, push_start(r)) for form, r in forms.items()]),
+        f"The {plant} vehicle against the {other} one (|difference| over the run, peak tilt of each):\n"
+        + figures.format_table(figures.vehicle_columns(plant, other), compared),
+    ])
+    (out / "summary.txt").write_text(summary + "\n")
+    return summary

@@ -117,8 +117,96 @@ def summarize(name: str, result: Result, push_start: float | None) -> tuple[str,
     return (name, final, f"({peak_x:.2f}, {peak_y:.2f})", f"{force[k]:.2f}", f"{t[k]:.2f}", delay)
 
 
-def format_table(rows: list[tuple[str, ...]]) -> str:
-    """A plain-text table with `SUMMARY_COLUMNS`."""
-    widths = [max(len(r[i]) for r in [SUMMARY_COLUMNS, *rows]) for i in range(len(SUMMARY_COLUMNS))]
+CIRCLE_COLUMNS = ("admittance", "|X_r| / radius before the push", "X_r lags X_d by [deg]",
+                  "peak distance X - X_d after the push starts [m]", "final distance [m]")
+
+
+def circle_summary(form: str, result: Result, push_start: float | None) -> tuple[str, ...]:
+    """What a form of the admittance does to a circle: the reference's amplitude and lag before the push,
+    and the vehicle's distance from X_d after it.
+
+    "Before the push" is its last 10 s, past the reference's start-up transient; the amplitude is the
+    mean distance of X_r from the circle's centre over the radius, the lag the mean angle from X_r to X_d.
+    """
+    t = result.time
+    start = push_start if push_start is not None else t[-1]
+    before, after = (t >= start - 10.0) & (t < start), t >= start
+    xd, yd = result["trajectory.xd"], result["trajectory.yd"]
+    cx, cy = xd[before].mean(), yd[before].mean()
+    radius = np.hypot(xd - cx, yd - cy)[before].mean()
+    reference = (result["admittance.xr"] - cx) + 1j * (result["admittance.yr"] - cy)
+    desired = (xd - cx) + 1j * (yd - cy)
+    ratio = np.abs(reference[before]).mean() / radius
+    lag = np.degrees(np.angle(desired[before] / reference[before]).mean())
+    distance = np.hypot(result["plant.x"] - xd, result["plant.y"] - yd)
+    return (form, f"{ratio:.3f}", f"{lag:.1f}", f"{distance[after].max():.2f}", f"{distance[-1]:.3f}")
+
+
+def tilt(result: Result) -> np.ndarray:
+    """The angle between the body's z axis and the vertical, arccos(cos φ cos θ), in degrees."""
+    return np.degrees(np.arccos(np.clip(np.cos(result["plant.phi"]) * np.cos(result["plant.theta"]), -1, 1)))
+
+
+def vehicle_columns(first: str, second: str) -> tuple[str, ...]:
+    return ("experiment", "max |dx| [m]", "max |dy| [m]", "max |dz| [m]",
+            f"peak tilt, {first} [deg]", f"peak tilt, {second} [deg]", f"{second} run")
+
+
+def compare_vehicles(name: str, runs: Mapping[str, Result], stopped: str | None = None) -> tuple[str, ...]:
+    """One row of `vehicle_columns`: how far apart two runs of an experiment are, and their peak tilts.
+
+    ``stopped`` is why the second run ended early, if it did; the differences cover the points both have.
+    """
+    first, second = runs.values()
+    n = min(len(first.time), len(second.time))
+    differences = [np.abs(first[f"plant.{axis}"][:n] - second[f"plant.{axis}"][:n]).max() for axis in "xyz"]
+    return (name, *(f"{d:.2e}" for d in differences), *(f"{tilt(r).max():.2f}" for r in (first, second)),
+            stopped or "complete")
+
+
+def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
+    """Fig. 8 side by side for each form of the admittance: the x-y paths and x(t)."""
+    fig, axes = plt.subplots(2, len(forms), figsize=(5.5 * len(forms), 8), squeeze=False)
+    for column, (form, result) in enumerate(forms.items()):
+        path, history = axes[0, column], axes[1, column]
+        path.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="X_d desired")
+        path.plot(result["admittance.xr"], result["admittance.yr"], "--", label="X_r reference")
+        path.plot(result["plant.x"], result["plant.y"], label="vehicle")
+        path.set_aspect("equal", adjustable="datalim")
+        path.set_xlabel("x [m]")
+        path.set_ylabel("y [m]")
+        path.set_title(form, fontsize=9)
+        history.plot(result.time, result["trajectory.xd"], ":", color="gray", label="x_d")
+        history.plot(result.time, result["admittance.xr"], "--", label="x_r")
+        history.plot(result.time, result["plant.x"], label="x")
+        history.set_xlabel("t [s]")
+        history.set_ylabel("x [m]")
+        for ax in (path, history):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+    fig.suptitle("Fig. 8 with each form of the admittance", fontsize=10)
+    return _save(fig, out)
+
+
+def vehicles_figure(runs: Mapping[str, Result], title: str, out: Path) -> Path:
+    """One experiment with each vehicle overlaid: x, y and the tilt against time."""
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    for (vehicle, result), style in zip(runs.items(), ("-", "--")):
+        for ax, axis in zip(axes[:2], "xy"):
+            ax.plot(result.time, result[f"plant.{axis}"], style, label=f"{vehicle} vehicle")
+            ax.set_ylabel(f"{axis} [m]")
+        axes[2].plot(result.time, tilt(result), style, label=f"{vehicle} vehicle")
+    axes[2].set_ylabel("tilt [deg]")
+    for ax in axes:
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, out)
+
+
+def format_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
+    """A plain-text table with a header of ``columns``."""
+    widths = [max(len(r[i]) for r in [columns, *rows]) for i in range(len(columns))]
     line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths))
-    return "\n".join([line(SUMMARY_COLUMNS), "  ".join("-" * w for w in widths), *map(line, rows)])
+    return "\n".join([line(columns), "  ".join("-" * w for w in widths), *map(line, rows)])

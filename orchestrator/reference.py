@@ -74,7 +74,8 @@ def loop_matrices(P: Mapping[str, Mapping[str, float]], step_size: float) -> tup
 
     plant = model.plant_matrices(*(pl[n] for n in model.VEHICLE_PARAMETERS))
     estimator = model.kalman_filter(*(es[n] for n in model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS))
-    admittance = model.admittance_system(_axes(ad, "M"), _axes(ad, "D"), _axes(ad, "K"))
+    admittance = model.admittance_system(_axes(ad, "M"), _axes(ad, "D"), _axes(ad, "K"),
+                                         bool(ad["track_desired_motion"]))
     gains = [co[n] for n in model.GAIN_NAMES]
     K = np.hstack(model.controller_gains(*gains, co["m"], co["g"], bool(co["acc_feedforward"])))
 
@@ -122,7 +123,8 @@ def simulate_reference(stop_time: float, step_size: float,
 
     X = np.zeros(_N_STATE)
     X[_Z["xi"]] = [pl[f"{name}0"] for name in model.STATE_NAMES]
-    X[_Z["xi_ad"]] = desired[0:6, 0]  # the reference starts on the desired trajectory
+    X[_Z["xi_ad"]] = model.initial_reference(desired[0:6, 0], [ad[f"{axis}r0"] for axis in "xyz"],
+                                             bool(ad["track_desired_motion"]))
     switch = model.DwellSwitch()
     no_force = np.zeros(3)
     Z = np.empty((n_steps + 1, _N_Z))

@@ -200,6 +200,28 @@ def extract_archive(archive: Path | str, destination: Path | str) -> Path:
     return destination / "SystemStructure.ssd"
 
 
+def write_ssd(ssd: Path, out: Path, step: float | None = None,
+              sources: dict[str, tuple[str, str]] | None = None) -> Path:
+    """Write a copy of an SSD with another communication step and other component sources.
+
+    ``step`` replaces the step of the OMSimulator and OSP annotations;
+    ``sources`` maps a component's name to its new ``(source, description)``.
+    """
+    tree = etree.parse(str(ssd))
+    root = tree.getroot()
+    if step is not None:
+        for element, attribute in (("ssd:System/ssd:Annotations//oms:FixedStepMaster", "stepSize"),
+                                   ("ssd:DefaultExperiment//osp:FixedStepAlgorithm", "baseStepSize")):
+            for node in root.findall(element, NS):
+                node.set(attribute, repr(step))
+    for name, (source, description) in (sources or {}).items():
+        component = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{name}']", NS)
+        component.set("source", source)
+        component.set("description", description)
+    tree.write(str(out), xml_declaration=True, encoding="UTF-8")
+    return out
+
+
 def write_archive(ssd: Path, fmus: dict[str, Path], parameter_sets: list[Path], out: Path) -> Path:
     """Write an ``.ssp``: the SSD at the root, the FMUs and SSVs under ``resources/``."""
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from fmus import COMPONENTS
+from fmus import FMUS
 from fmus.native import BAKED, build_native_fmu
 from orchestrator.component import Component
 from orchestrator.experiments import ARCHIVE_NAME, build_system
@@ -23,7 +23,7 @@ BUILDS = ("pythonfmu", "native")
 
 @pytest.fixture(scope="session")
 def build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The six FMUs and quadcopter.ssp, built once."""
+    """The FMUs and an archive per vehicle, built once."""
     out = tmp_path_factory.mktemp("build")
     build_system(out)
     return out
@@ -31,7 +31,7 @@ def build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="session")
 def fmu_paths(build_dir: Path) -> dict[str, Path]:
-    return {name: build_dir / f"{name}.fmu" for name in COMPONENTS}
+    return {name: build_dir / f"{name}.fmu" for name in FMUS}
 
 
 @pytest.fixture(scope="session")

@@ -11,7 +11,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from fmus import COMPONENTS, shim
+from fmus import FMUS, shim
 from orchestrator.component import Component
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
@@ -40,7 +40,7 @@ def run_in_c(host: Path, fmu: Path, folder: Path, steps: int, h: float, inputs: 
 
 
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_fmu_runs_in_a_c_host_with_the_same_numbers_as_under_fmpy(host, fmu_paths, native_builds, tmp_path,
                                                                   component, build):
     if build == "pythonfmu" and shim.shared_libpython() is None:

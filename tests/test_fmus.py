@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from fmus import COMPONENTS, model, shim, slave_class
+from fmus import FMUS, model, shim, slave_class
 from fmus.build import build_fmus
 from fmus.model import ParameterError
 from fmus.native import BAKED
@@ -155,9 +155,12 @@ def mass_spring_damper_step(t, M, D, K, F):
     return F / K * (1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t)))
 
 
+@pytest.mark.parametrize("track", [False, True])
 @pytest.mark.parametrize("K", [0.0, 0.9])
-def test_admittance_force_step_is_a_mass_spring_damper(open_fmu, K):
-    ad = open_fmu("admittance", {"Kx": K, "Ky": K, "Kz": K},
+def test_admittance_force_step_is_a_mass_spring_damper(open_fmu, K, track):
+    # the reference starts at rest on X_d: at (xr0, yr0, zr0) by default, on X_d itself when tracking it
+    start = {"xr0": 1.0, "yr0": -2.0, "zr0": 0.5} if not track else {}
+    ad = open_fmu("admittance", {"Kx": K, "Ky": K, "Kz": K, "track_desired_motion": track, **start},
                   inputs={"xd": 1.0, "yd": -2.0, "zd": 0.5}, step=0.01)
     F = {"Fx": 3.0, "Fy": 1.0, "Fz": 0.5}
     h, n = 0.01, 1000
@@ -171,14 +174,18 @@ def test_admittance_force_step_is_a_mass_spring_damper(open_fmu, K):
 def test_admittance_acceleration_is_fed_through(open_fmu):
     ad = open_fmu("admittance", {"Kx": 0.9})
     ad.set({"xd": 1.0, "vxd": 0.5, "axd": 0.2, "Fx": 2.0})
-    # eq. (15): a_r = a_d + (D (v_d - v_r) + K (x_d - x_r) + F) / M with x_r = v_r = 0
-    assert ad.get(["axr"])[0] == pytest.approx(0.2 + (0.9 * 0.5 + 0.9 * 1.0 + 2.0) / 2.0, rel=1e-12)
+    # eq. (16): a_r = (F - D v_r + K (x_d - x_r)) / M with x_r = v_r = 0; X_d's derivatives do not enter
+    assert ad.get(["axr"])[0] == pytest.approx((0.9 * 1.0 + 2.0) / 2.0, rel=1e-12)
+    tracking = open_fmu("admittance", {"Kx": 0.9, "track_desired_motion": True}, name="tracking")
+    tracking.set({"xd": 1.0, "vxd": 0.5, "axd": 0.2, "Fx": 2.0})
+    # eq. (15): a_r = a_d + (D (v_d - v_r) + K (x_d - x_r) + F) / M; x_r = v_r = 0, the X_d at initialisation
+    assert tracking.get(["axr"])[0] == pytest.approx(0.2 + (0.9 * 0.5 + 0.9 * 1.0 + 2.0) / 2.0, rel=1e-12)
 
 
-def test_admittance_follows_a_moving_desired_trajectory_without_force(open_fmu):
+def test_admittance_tracking_desired_motion_follows_it_without_force(open_fmu):
     desired = lambda t: {"xd": math.cos(t), "yd": math.sin(t), "vxd": -math.sin(t),
                          "vyd": math.cos(t), "axd": -math.cos(t), "ayd": -math.sin(t)}
-    ad = open_fmu("admittance", inputs=desired(0.0))
+    ad = open_fmu("admittance", {"track_desired_motion": True}, inputs=desired(0.0))
     h, n = 0.001, 2000
     got = run(ad, desired, h, n, ["xr", "yr"])
     t = h * np.arange(n + 1)
@@ -333,7 +340,7 @@ def test_saved_state_reproduces_a_step_exactly(open_fmu, component, parameters, 
     assert c.get(outputs) == first[0]
 
 
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, component):
     """Random interleavings of set, get, step, tune and state restore, through the FMU's
     binary (which buffers Real inputs and outputs once stepping) and on the Python class
@@ -381,7 +388,7 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
     fmu.close()
 
 
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_setting_and_getting_no_variables_is_allowed(fmu_paths, component):
     """FMI 2.0 allows nvr = 0; pythonfmu's library passes it to Python, which must not fail."""
     fmu = Component(fmu_paths[component], "empty")
@@ -450,12 +457,12 @@ def test_non_positive_step_is_refused(open_fmu, h):
 
 # -- model descriptions --------------------------------------------------------------------
 
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_fmpy_validate_finds_no_problem(fmu_paths, component):
     assert validate_fmu(str(fmu_paths[component])) == []
 
 
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_model_description_is_complete(open_fmu, component):
     c = open_fmu(component, initialize=False)
     md = c.description

@@ -13,7 +13,7 @@ import pytest
 from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
 
-from fmus import COMPONENTS
+from fmus import FMUS
 from orchestrator.cli import main
 from orchestrator.component import Component, ComponentError
 
@@ -26,7 +26,7 @@ def extract(fmu: Path, folder: Path) -> Path:
     return folder
 
 
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_native_fmu_validates_and_needs_only_libc_and_libm(native_builds, tmp_path, component):
     fmu = native_builds(component, 1e-3, {})
     assert validate_fmu(str(fmu)) == []
@@ -41,7 +41,7 @@ def test_native_fmu_validates_and_needs_only_libc_and_libm(native_builds, tmp_pa
     assert {name.split(".so")[0] for name in libraries} <= {"linux-vdso", "libc", "libm", "/lib64/ld-linux-x86-64"}
 
 
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_native_fmu_has_the_interface_of_the_pythonfmu_fmu(native_builds, fmu_paths, component):
     def interface(fmu: Path) -> tuple:
         md = fmpy.read_model_description(str(fmu))
@@ -56,7 +56,7 @@ def test_native_fmu_has_the_interface_of_the_pythonfmu_fmu(native_builds, fmu_pa
 def run_both(fmu: Path, component: str, inputs: dict[str, float], steps: int, h: float) -> np.ndarray:
     with Component(fmu, component) as c:
         outputs = [v.name for v in c.variables.values() if v.causality == "output"]
-        c.setup(0.0, parameters={"noise_variance": 0.0} if component == "plant" else {})
+        c.setup(0.0, parameters={"noise_variance": 0.0} if component.startswith("plant") else {})
         c.set(inputs)
         c.exit_initialization()
         rows = [c.get(outputs)]
@@ -66,7 +66,7 @@ def run_both(fmu: Path, component: str, inputs: dict[str, float], steps: int, h:
     return np.array(rows)
 
 
-@pytest.mark.parametrize("component", list(COMPONENTS))
+@pytest.mark.parametrize("component", list(FMUS))
 def test_native_outputs_equal_pythonfmu_outputs(native_builds, fmu_paths, component):
     md = fmpy.read_model_description(str(fmu_paths[component]))
     rng = np.random.default_rng(4)
@@ -124,7 +124,7 @@ def test_run_native_builds_for_the_experiment_and_matches_pythonfmu(archive, tmp
     quiet = ["--set", "plant.noise_variance=0", "--stop-time", "3"]
     # fig6 needs K = 0, which the native admittance compiles in: --native builds it so
     assert main(["run", "fig6-force-k0", "--native", *quiet, "--out", "native"]) == 0
-    assert (tmp_path / "build" / "native" / "fig6-force-k0" / "quadcopter-native.ssp").is_file()
+    assert len(list((tmp_path / "build" / "native" / "fig6-force-k0").glob("*/quadcopter-native.ssp"))) == 1
     assert main(["run", "fig6-force-k0", "--system", str(archive), *quiet, "--out", "python"]) == 0
     native = np.genfromtxt(tmp_path / "native" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")
     python = np.genfromtxt(tmp_path / "python" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")

@@ -101,7 +101,7 @@ def native_archives(tmp_path_factory):
     archives = {}
     for name in EXPERIMENTS:
         baked = compiled_in(read_ssv(ssp.DIR / f"{name}.ssv").values)
-        archives[name] = experiments.build_native_system(tmp_path_factory.mktemp(name), overrides=baked)
+        archives[name] = experiments.build_native_system(tmp_path_factory.mktemp(name), overrides=baked)["linear"]
     return archives
 
 
@@ -158,10 +158,14 @@ def test_time_is_start_plus_k_h(quiet_runs):
     np.testing.assert_array_equal(cosim.time, 0.0 + 1e-3 * np.arange(20001))
 
 
-def test_initial_outputs_propagate_through_connections_before_t0(quiet_runs):
+def test_initial_outputs_propagate_through_connections_before_t0(archive, quiet_runs):
+    tracking = simulate(archive, "fig8-circle-force", stop_time=0.01, progress=False,
+                        overrides={**QUIET, "admittance.track_desired_motion": True})
+    # tracking X_d, the admittance starts on it, read through its connection at initialisation
+    assert tracking["admittance.xr"][0] == 1.0 and tracking["admittance.vyr"][0] == 1.0
     circle, _ = quiet_runs["fig8-circle-force"]
-    # the admittance starts on the desired trajectory, read through its connection at initialisation
-    assert circle["admittance.xr"][0] == 1.0 and circle["admittance.vyr"][0] == 1.0
+    # by default it starts at rest where the vehicle starts, the origin
+    assert circle["admittance.xr"][0] == 0.0 and circle["admittance.vyr"][0] == 0.0
     regulation, _ = quiet_runs["fig3-regulation"]
     assert regulation["admittance.zr"][0] == 10.0
     # and the controller's first command already acts on it: eq. (9), T = -m kzp (z_r - z)
@@ -193,15 +197,83 @@ def test_fig3_reaches_the_goal(quiet_runs):
     np.testing.assert_allclose(final, [-3, 3, 10], atol=0.01)
 
 
-def test_fig8_returns_to_the_circle_after_the_push(quiet_runs):
+def test_fig8_returns_to_its_circle_after_the_push(quiet_runs):
     r, _ = quiet_runs["fig8-circle-force"]
     t = r.time
-    distance = np.hypot(r["plant.x"] - r["trajectory.xd"], r["plant.y"] - r["trajectory.yd"])
-    before, during, late = distance[(t > 10) & (t < 20)], distance[(t >= 20) & (t < 30)], distance[t >= 37]
+    pset = read_ssv(ssp.DIR / "fig8-circle-force.ssv")
+    unpushed = simulate_reference(pset.stop_time, 1e-3, {**pset.values, **QUIET, "human.amplitude_x": 0.0,
+                                                          "human.amplitude_y": 0.0})
+    distance = np.hypot(r["plant.x"] - unpushed["plant.x"], r["plant.y"] - unpushed["plant.y"])
+    during, late = distance[(t >= 20) & (t < 30)], distance[t >= 37]
+    assert distance[t < 20].max() < 1e-9  # nothing differs before the push
     assert during.max() > 1.0  # the push bends the path
-    assert late.max() < 0.15 * during.max()  # and it comes back to the circle
+    assert late.max() < 0.15 * during.max()  # and it comes back to the circle it flew
     assert late.max() < distance[(t >= 30) & (t < 33)].max()  # still converging
-    assert before.max() < 0.1
+
+
+def circle_before_push(r):
+    """Over 10 s <= t < 20 s: |X_r| / |X_d| and the largest distance |X_r - X_d|."""
+    t = r.time
+    before = (t >= 10) & (t < 20)
+    radius = np.hypot(r["admittance.xr"], r["admittance.yr"])[before] / np.hypot(r["trajectory.xd"],
+                                                                                  r["trajectory.yd"])[before]
+    error = np.hypot(r["admittance.xr"] - r["trajectory.xd"], r["admittance.yr"] - r["trajectory.yd"])[before]
+    return radius, error.max()
+
+
+def test_fig8_reference_follows_the_circle_shrunk_and_lagging_as_published(quiet_runs):
+    r, _ = quiet_runs["fig8-circle-force"]
+    radius, _ = circle_before_push(r)
+    assert 0.55 <= radius.min() and radius.max() <= 0.75
+    # X_r starts at the vehicle's initial position, not on the circle
+    assert r["admittance.xr"][0] == r["plant.x"][0] == 0.0
+
+
+def test_fig8_tracking_desired_motion_follows_the_circle(archive):
+    r = simulate(archive, "fig8-circle-force", stop_time=20.0, progress=False,
+                 overrides={**QUIET, "admittance.track_desired_motion": True})
+    _, error = circle_before_push(r)
+    assert error < 0.01
+
+
+def test_fig8_default_admittance_is_eq_16_closed_with_python_control(quiet_runs):
+    """Before the push the switch passes nothing, so the loop is linear: python-control closes it.
+
+    The admittance is written here from eq. (16) alone, Ẍ_r = M⁻¹(F − D Ẋ_r + K (X_d − X_r)), and
+    each block is sampled with a zero-order hold as the co-simulation steps it; X_d is the circle.
+    """
+    r, _ = quiet_runs["fig8-circle-force"]
+    p = parameters_with(read_ssv(ssp.DIR / "fig8-circle-force.ssv").values)
+    h, M, D, K = 1e-3, 2.0, p["admittance"]["Dx"], p["admittance"]["Kx"]
+    assert (p["admittance"]["Mx"], p["admittance"]["Ky"]) == (M, K)
+    pl, es, co = p["plant"], p["estimator"], p["controller"]
+    vehicle = [pl[n] for n in model.VEHICLE_PARAMETERS]
+    plant = model.plant_matrices(*vehicle)
+    estimator = model.kalman_filter(*(es[n] for n in model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS))
+    K_xi, K_r = model.controller_gains(*(co[n] for n in model.GAIN_NAMES), co["m"], co["g"], False)
+    I3, Z3 = np.eye(3), np.zeros((3, 3))
+    # (X_r, v_r) driven by X_d; outputs (X_r, v_r, a_r)
+    A_ad = np.block([[Z3, I3], [-K / M * I3, -D / M * I3]])
+    B_ad = np.vstack([Z3, K / M * I3])
+    C_ad = np.vstack([np.eye(6), A_ad[3:]])
+    D_ad = np.vstack([np.zeros((6, 3)), B_ad[3:]])
+    u, y, xh, ref = ([f"{k}{i}" for i in range(n)] for k, n in (("u", 4), ("y", 6), ("xh", 18), ("r", 9)))
+    blocks = [
+        control.ss(plant.A, plant.B[:, :4], np.vstack([plant.C, np.eye(15)[:2]]), 0,
+                   inputs=u, outputs=y + ["x", "y"], name="plant"),
+        control.ss(estimator.A, estimator.B, estimator.C, 0, inputs=u + y, outputs=xh, name="estimator"),
+        control.ss(A_ad, B_ad, C_ad, D_ad, inputs=["xd", "yd", "zd"], outputs=ref, name="admittance"),
+    ]
+    sampled = [control.sample_system(b, h, method="zoh") for b in blocks]
+    controller = control.ss([], [], [], np.hstack([K_xi, K_r[:, :9]]), dt=h, inputs=xh[:15] + ref,
+                            outputs=u, name="controller")
+    loop = control.interconnect([*sampled, controller], inputs=["xd", "yd", "zd"], outputs=["x", "y", "r0", "r1"],
+                                check_unused=False)
+    t = r.time[r.time < 20.0]
+    desired = np.vstack([r["trajectory.xd"], r["trajectory.yd"], r["trajectory.zd"]])[:, :len(t)]
+    response = control.forced_response(loop, t, desired)
+    for i, signal in enumerate(["plant.x", "plant.y", "admittance.xr", "admittance.yr"]):
+        np.testing.assert_allclose(r[signal][:len(t)], response.outputs[i], atol=1e-9, rtol=0, err_msg=signal)
 
 
 # -- convergence to the continuous-time loop ---------------------------------------------------
@@ -278,7 +350,7 @@ def test_native_loop_equals_the_pythonfmu_loop(quiet_runs, native_archives, name
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
 def test_native_system_built_for_another_step_runs_at_that_step(tmp_path):
-    archive = experiments.build_native_system(tmp_path, step=0.002)
+    archive = experiments.build_native_system(tmp_path, step=0.002)["linear"]
     with zipfile.ZipFile(archive) as zf:
         zf.extractall(tmp_path / "unpacked")
     assert read_ssd(tmp_path / "unpacked" / "SystemStructure.ssd").step_size == 0.002

@@ -30,7 +30,7 @@ import numpy as np
 import sympy
 from pythonfmu import Boolean, Fmi2Causality, Integer
 
-from fmus import COMPONENTS, model, slave_class
+from fmus import FMUS, model, slave_class
 from fmus.model import ParameterError
 from fmus.slave import QuadcosimSlave
 
@@ -41,8 +41,9 @@ FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: The parameters each native FMU compiles into its matrices.
 BAKED = {
     "plant": model.VEHICLE_PARAMETERS,
+    "plant_nonlinear": (),
     "estimator": model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS,
-    "admittance": tuple(f"{k}{axis}" for k in "MDK" for axis in "xyz"),
+    "admittance": tuple(f"{k}{axis}" for k in "MDK" for axis in "xyz") + ("track_desired_motion",),
     "controller": (),
     "trajectory": (),
     "human": (),
@@ -136,13 +137,14 @@ void model_advance(State *s, double h) {{
 """)
 
 
-def _plant(slave: QuadcosimSlave, step: float) -> str:
+def _plant_interface(slave: QuadcosimSlave) -> str:
+    """The start and the outputs that both vehicles share: ξ, then y = C ξ + v (eq. 18)."""
     V = _Names(slave)
     starts = "\n".join(f"    s->x[{i}] = {V(name + '0')};" for i, name in enumerate(model.STATE_NAMES))
     measured = "\n".join(f"    out[{model.N_STATES + r}] = s->x[{row}] + v[{r}];"
                          for r, row in enumerate(model.MEASURED_STATES))
     noise = f"{V('noise_variance')}, {V('noise_sample_time')}"
-    return _linear_block(slave, step, model.INPUT_NAMES + model.FORCE_NAMES, model.N_STATES) + f"""
+    return f"""
 void model_start(State *s) {{
 {starts}
     noise_start(s, {V('noise_variance')}, {V('noise_sample_time')}, {V('seed')});
@@ -155,6 +157,71 @@ void model_outputs(State *s, double *out) {{
 {measured}
 }}
 """
+
+
+def _plant(slave: QuadcosimSlave, step: float) -> str:
+    return (_linear_block(slave, step, model.INPUT_NAMES + model.FORCE_NAMES, model.N_STATES)
+            + _plant_interface(slave))
+
+
+def _plant_nonlinear(slave: QuadcosimSlave, step: float) -> str:
+    """`model.nonlinear_derivative` printed for each variant, integrated as `model.rk4` does."""
+    V = _Names(slave)
+    n = model.N_STATES
+    names = model.VEHICLE_PARAMETERS + model.NONLINEAR_PARAMETERS
+    xi, u = list(sympy.symbols(f"X0:{n}")), list(sympy.symbols("U0:7"))
+
+    def ccode(expression: object, state: str = "x") -> str:
+        """C for an expression of ξ (``X<i>``, read from ``state``), u (``U<i>``) and the parameters."""
+        text = re.sub(r"\bX(\d+)\b", state + r"[\1]", V.ccode(expression))
+        return re.sub(r"\bU(\d+)\b", r"u[\1]", text)
+
+    def derivative(variant: int) -> str:
+        f = model.nonlinear_derivative(xi, u, *V.symbols(names), variant, trig=sympy)
+        shared, values = sympy.cse(f, symbols=sympy.numbered_symbols("w"))
+        lines = [f"    const double {w} = {ccode(e)};" for w, e in shared]
+        lines += [f"    dx[{i}] = {ccode(e)};" for i, e in enumerate(values)]
+        body = "\n".join(lines)
+        return f"""
+static void derivative_{variant}(const State *s, const double *x, const double *u, double *dx) {{
+    (void)s; (void)x; (void)u;
+{body}
+}}
+"""
+    inputs = model.INPUT_NAMES + model.FORCE_NAMES
+    torque = model.authors_torque(xi, u, *V.symbols(("Ix", "Iy", "Iz", "T2")))
+    torque_lines = "\n".join(f"        s->x[{12 + i}] = {ccode(e, 's->x')};" for i, e in enumerate(torque))
+    rigid, authors = model.NONLINEAR_RIGID_BODY, model.NONLINEAR_AUTHORS
+    return derivative(rigid) + derivative(authors) + f"""
+static void derivative(const State *s, const double *x, const double *u, double *dx) {{
+    if ((int){V('variant')} == {authors}) derivative_{authors}(s, x, u, dx);
+    else derivative_{rigid}(s, x, u, dx);
+}}
+
+/* model.rk4 over model.substeps_for(h, max_substep) substeps, with the inputs held */
+void model_advance(State *s, double h) {{
+    double u[7], k1[{n}], k2[{n}], k3[{n}], k4[{n}], y[{n}];
+    double substeps = ceil(h / {V('max_substep')} - 1e-9), dt;
+    int i, j;
+    if (!(substeps >= 1.0)) substeps = 1.0;
+    if (substeps > {model.MAX_SUBSTEPS}) substeps = {model.MAX_SUBSTEPS};
+    dt = h / substeps;
+{_values(V, inputs, "u")}
+    for (j = 0; j < substeps; j++) {{
+        derivative(s, s->x, u, k1);
+        for (i = 0; i < {n}; i++) y[i] = s->x[i] + 0.5 * dt * k1[i];
+        derivative(s, y, u, k2);
+        for (i = 0; i < {n}; i++) y[i] = s->x[i] + 0.5 * dt * k2[i];
+        derivative(s, y, u, k3);
+        for (i = 0; i < {n}; i++) y[i] = s->x[i] + dt * k3[i];
+        derivative(s, y, u, k4);
+        for (i = 0; i < {n}; i++) s->x[i] = s->x[i] + dt / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }}
+    if ((int){V('variant')} == {authors}) {{
+{torque_lines}
+    }}
+}}
+""" + _plant_interface(slave)
 
 
 def _estimator(slave: QuadcosimSlave, step: float) -> str:
@@ -172,7 +239,7 @@ void model_outputs(State *s, double *out) {{
 
 
 def _admittance(slave: QuadcosimSlave, step: float) -> str:
-    """Eq. (15) with the switch of `model.switch_force` and `model.DwellSwitch`."""
+    """Eq. (16), or (15) with ``track_desired_motion``; the switch of `model.switch_force`, `model.DwellSwitch`."""
     V = _Names(slave)
     S = slave._meta.zoh(step)
     desired = model.DESIRED_NAMES
@@ -200,7 +267,12 @@ static void signals(const State *s, double z[18], double a[3]) {{
 }}
 
 void model_start(State *s) {{
-{chr(10).join(f"    s->x[{i}] = {V(n)};" for i, n in enumerate(desired[:6]))}
+    if ({V('track_desired_motion')} != 0.0) {{
+{chr(10).join(f"        s->x[{i}] = {V(n)};" for i, n in enumerate(desired[:6]))}
+    }} else {{
+{chr(10).join(f"        s->x[{i}] = {V(axis + 'r0')};" for i, axis in enumerate("xyz"))}
+        s->x[3] = s->x[4] = s->x[5] = 0.0;
+    }}
     s->switch_on = 0;
     s->elapsed = 0.0;
 }}
@@ -313,10 +385,11 @@ void model_outputs(State *s, double *out) {{
 
 
 _GENERATORS: dict[str, Callable[[QuadcosimSlave, float], str]] = {
-    "plant": _plant, "estimator": _estimator, "admittance": _admittance,
+    "plant": _plant, "plant_nonlinear": _plant_nonlinear, "estimator": _estimator, "admittance": _admittance,
     "controller": _controller, "trajectory": _trajectory, "human": _human,
 }
-_N_STATES = {"plant": model.N_STATES, "estimator": model.N_AUGMENTED, "admittance": 6}
+_N_STATES = {"plant": model.N_STATES, "plant_nonlinear": model.N_STATES, "estimator": model.N_AUGMENTED,
+             "admittance": 6}
 
 
 def _variables_table(component: str, slave: QuadcosimSlave) -> str:
@@ -385,7 +458,7 @@ def build_native_fmu(component: str, fmu: Path, step: float = 1e-3,
 
 def build_native_fmus(out: Path | str, step: float = 1e-3,
                       parameters: Mapping[str, Mapping[str, object]] | None = None) -> dict[str, Path]:
-    """Build every component natively into ``out/<name>.fmu``; ``parameters`` by component."""
+    """Build every FMU of `FMUS` natively into ``out/<name>.fmu``; ``parameters`` by FMU name."""
     parameters = parameters or {}
     return {name: build_native_fmu(name, Path(out) / f"{name}.fmu", step, parameters.get(name, {}))
-            for name in COMPONENTS}
+            for name in FMUS}
