@@ -106,9 +106,9 @@ def main() -> None:
                   median_of(args.repeat, lambda s=s: whole_process(s, stop, folder / "out")))
                  for label, s in systems.items()]
         print()
-        print(f"{'run':44s} {'wall [s]':>9s} {'x real time':>12s} {'/ reference':>12s}")
+        print(f"{'run':52s} {'wall [s]':>9s} {'x real time':>12s} {'/ reference':>12s}")
         for label, wall in rows:
-            print(f"{label:44s} {wall:9.3f} {stop / wall:12.1f} {wall / reference:12.1f}")
+            print(f"{label:52s} {wall:9.3f} {stop / wall:12.1f} {wall / reference:12.1f}")
         if "native" not in systems:
             print("orchestrator, native SSP: not measured (no C compiler)")
 
