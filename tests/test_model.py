@@ -64,16 +64,23 @@ def test_zoh_equals_python_control_sampling():
     np.testing.assert_allclose(Gamma, sampled.B, atol=1e-10)
 
 
-def test_admittance_is_eq_16_when_desired_derivatives_vanish():
+def test_admittance_is_eq_16_by_default_and_eq_15_when_tracking_desired_motion():
     M, D, K = np.array([2.0, 1.0, 3.0]), np.array([0.9, 0.5, 0.2]), np.array([0.9, 0.0, 1.5])
-    ad = model.admittance_system(M, D, K)
     rng = np.random.default_rng(2)
-    Xr, vr, Xd, F = (rng.normal(size=3) for _ in range(4))
-    u_ad = np.concatenate([Xd, np.zeros(6), F])
-    derivative = ad.A @ np.concatenate([Xr, vr]) + ad.B @ u_ad
-    # eq. (16) with +M^-1 F (parameters.md)
-    v_dot = (-K * Xr - D * vr + K * Xd + F) / M
-    np.testing.assert_allclose(derivative, np.concatenate([vr, v_dot]), rtol=1e-12)
+    Xr, vr, Xd, vd, ad, F = (rng.normal(size=3) for _ in range(6))
+    u_ad = np.concatenate([Xd, vd, ad, F])
+    for track, v_dot in [
+        # eq. (16) with +M^-1 F (parameters.md): X_d's derivatives do not enter
+        (False, (-K * Xr - D * vr + K * Xd + F) / M),
+        # eq. (15): M (a_r - a_d) + D (v_r - v_d) + K (X_r - X_d) = F
+        (True, ad + (D * (vd - vr) + K * (Xd - Xr) + F) / M),
+    ]:
+        system = model.admittance_system(M, D, K, track)
+        derivative = system.A @ np.concatenate([Xr, vr]) + system.B @ u_ad
+        np.testing.assert_allclose(derivative, np.concatenate([vr, v_dot]), rtol=1e-12)
+        # the output a_r is that acceleration, fed through
+        outputs = system.C @ np.concatenate([Xr, vr]) + system.D @ u_ad
+        np.testing.assert_allclose(outputs, np.concatenate([Xr, vr, v_dot]), rtol=1e-12)
 
 
 def test_parameter_rules():
