@@ -53,6 +53,10 @@ class Plant(QuadcosimSlave):
     def start(self) -> None:
         system = model.plant_matrices(self.m, self.Ix, self.Iy, self.Iz, self.T1, self.T2, self.g)
         self._meta.zoh = model.ZohCache(system.A, system.B)
+        self.start_state()
+
+    def start_state(self) -> None:
+        """The initial state and the noise generator, as every vehicle starts them."""
         self.xi = np.array([getattr(self, f"{name}0") for name in model.STATE_NAMES])
         self.noise = model.MeasurementNoise(self.noise_variance, self.noise_sample_time,
                                             self.seed, self.time)

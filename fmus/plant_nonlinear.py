@@ -33,7 +33,7 @@ class PlantNonlinear(Plant):
                        "> 0")
 
     def start(self) -> None:
-        super().start()
+        self.start_state()
         self._meta.parameters = tuple(getattr(self, n) for n in
                                       model.VEHICLE_PARAMETERS + model.NONLINEAR_PARAMETERS + ("variant",))
 
