@@ -25,8 +25,6 @@ from orchestrator.structure import read_ssv, write_archive, write_ssd
 SSD = ssp.DIR / "SystemStructure.ssd"
 DEFAULT_BUILD = Path("build/fmus")
 DEFAULT_NATIVE_BUILD = Path("build/native")
-ARCHIVE_NAME = "quadcopter.ssp"
-NATIVE_ARCHIVE_NAME = "quadcopter-native.ssp"
 
 
 def archive_name(plant: str = "linear", native: bool = False) -> str:
@@ -41,13 +39,12 @@ def experiments() -> dict[str, str]:
 
 def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool, step: float | None = None) -> dict[str, Path]:
     """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``."""
-    archives = {}
+    archives, parameter_sets = {}, sorted(ssp.DIR.glob("*.ssv"))
     for plant, fmu in PLANTS.items():
         ssd = write_ssd(SSD, out / "SystemStructure.ssd", step,
                         {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)})
         members = {**{name: fmus[name] for name in COMPONENTS if name != "plant"}, fmu: fmus[fmu]}
-        archives[plant] = write_archive(ssd, members, sorted(ssp.DIR.glob("*.ssv")),
-                                        out / archive_name(plant, native))
+        archives[plant] = write_archive(ssd, members, parameter_sets, out / archive_name(plant, native))
         ssd.unlink()
     return archives
 
@@ -199,14 +196,14 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     every experiment with the other vehicle, for the comparisons of the summary.
     """
     out = Path(out)
-
-    def system(vehicle: str) -> Path | None:
-        return None if native else ensure_built(plant=vehicle)
+    listed = experiments()
+    # native systems are built per experiment by run_experiment and native_system_for
+    system = {vehicle: None if native else ensure_built(plant=vehicle) for vehicle in PLANTS}
 
     runs, rows, stopped = {}, [], []
-    for name in experiments():
+    for name in listed:
         try:
-            runs[name], _ = run_experiment(name, out, system(plant), progress=progress, native=native, plant=plant)
+            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, native=native, plant=plant)
         except SimulationError as error:  # its CSV is written, marked incomplete; the others still run
             runs[name] = error.result
             stopped.append(f"{name} stopped early: {error}")
@@ -215,22 +212,22 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     figures.poles_figure(default_parameters("estimator"), out / "fig5-estimator-poles.png")
 
     tracking_set = {"admittance.track_desired_motion": True}
-    tracking, _ = run_experiment(CIRCLE, out, system(plant), overrides=tracking_set, progress=progress,
+    tracking, _ = run_experiment(CIRCLE, out, system[plant], overrides=tracking_set, progress=progress,
                                  native=native, plant=plant, name=f"{CIRCLE}-tracking")
     forms = {"eq. (16), as published": runs[CIRCLE], "eq. (15), track_desired_motion": tracking}
     figures.forms_figure(forms, out / f"{CIRCLE}-forms.png")
 
     other = next(p for p in PLANTS if p != plant)
     compared = []
-    for name in experiments():
-        vehicle = (native_system_for(name, plant=other) if native else system(other))
+    for name in listed:
+        vehicle = native_system_for(name, plant=other) if native else system[other]
         try:
             result, ended = simulate(vehicle, name, progress=progress), None
         except SimulationError as error:  # a vehicle outside the linear regime may diverge: that is a finding
             result, ended = error.result, str(error)
         compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}, ended))
         if name in OVERLAID:
-            figures.vehicles_figure({plant: runs[name], other: result}, experiments()[name],
+            figures.vehicles_figure({plant: runs[name], other: result}, listed[name],
                                     out / f"{name}-{plant}-{other}.png")
 
     summary = "\n\n".join([

@@ -16,7 +16,7 @@ import pytest
 from fmus import FMUS
 from fmus.native import BAKED, build_native_fmu
 from orchestrator.component import Component
-from orchestrator.experiments import ARCHIVE_NAME, build_system
+from orchestrator.experiments import archive_name, build_system
 
 BUILDS = ("pythonfmu", "native")
 
@@ -36,7 +36,7 @@ def fmu_paths(build_dir: Path) -> dict[str, Path]:
 
 @pytest.fixture(scope="session")
 def archive(build_dir: Path) -> Path:
-    return build_dir / ARCHIVE_NAME
+    return build_dir / archive_name()
 
 
 class NativeBuilds:
