@@ -2,9 +2,11 @@
 
     python benchmarks/bench_cosim.py [--stop-time 40] [--repeat 3]
 
-Prints, for the orchestrator with the pythonfmu SSP, with the native SSP and
-for the monolithic reference: the median wall time of the loop (loading
-excluded), the real-time factor and the ratio to the reference; the
+Prints, for the orchestrator with the pythonfmu SSP and with the native SSP,
+each with the compiled master loop and the plain-Python one, and for the
+monolithic reference: the median wall time of the loop (loading excluded),
+the real-time factor and the ratio to the reference; the Python loop's cost
+against the compiled one's; the
 whole-process time of ``quadcosim run``; where the co-simulation's time goes,
 from the compiled loop's own clock around each FMI call; and how the cost
 grows with the number of steps, with each step size's deviation from the
@@ -33,14 +35,15 @@ from orchestrator.loading import load
 from orchestrator.master import CoSimulation, group_parameters, steps_between
 from orchestrator.reference import simulate_reference
 from orchestrator.result import Result
+from orchestrator.stepping import DEFAULT_LOOP, LOOPS
 from orchestrator.structure import read_ssv
 
 EXPERIMENT = "fig8-circle-force"
 QUIET = {"plant.noise_variance": 0.0}
 
 
-def cosimulation_loop(archive: Path, stop_time: float, step: float,
-                      timed: bool = False) -> tuple[float, Result, dict[tuple[str, str], float]]:
+def cosimulation_loop(archive: Path, stop_time: float, step: float, timed: bool = False,
+                      loop: str | None = None) -> tuple[float, Result, dict[tuple[str, str], float]]:
     """Wall time of `CoSimulation.run` alone, the result and, if ``timed``, the seconds per FMI call."""
     with load(archive, EXPERIMENT) as loaded:
         cosim = CoSimulation(loaded.structure)
@@ -49,7 +52,7 @@ def cosimulation_loop(archive: Path, stop_time: float, step: float,
             n = steps_between(0.0, stop_time, step)
             cosim.initialize(0.0, n * step, group_parameters(cosim, values))
             start = time.perf_counter()
-            result = cosim.run(0.0, step, n, progress=False, timed=timed)
+            result = cosim.run(0.0, step, n, progress=False, timed=timed, loop=loop)
             return time.perf_counter() - start, result, cosim.call_seconds
         finally:
             cosim.close()
@@ -98,9 +101,11 @@ def main() -> None:
             systems.update({"native": native["linear"], "native nonlinear": native["nonlinear"]})
 
         reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])
-        rows = [(f"orchestrator, {label} SSP (loop)", median_of(args.repeat,
-                                                                 lambda s=s: cosimulation_loop(s, stop, h)[0]))
-                for label, s in systems.items()]
+        loops = [loop for loop in LOOPS if loop != "compiled" or DEFAULT_LOOP == "compiled"]
+        loop_wall = {(label, loop): median_of(args.repeat, lambda s=s, loop=loop: cosimulation_loop(s, stop, h,
+                                                                                                     loop=loop)[0])
+                     for label, s in systems.items() for loop in loops}
+        rows = [(f"orchestrator, {label} SSP, {loop} loop", wall) for (label, loop), wall in loop_wall.items()]
         rows.append(("monolithic reference (loop)", reference))
         rows += [(f"quadcosim run, whole process, {label}",
                   median_of(args.repeat, lambda s=s: whole_process(s, stop, folder / "out")))
@@ -111,11 +116,18 @@ def main() -> None:
             print(f"{label:52s} {wall:9.3f} {stop / wall:12.1f} {wall / reference:12.1f}")
         if "native" not in systems:
             print("orchestrator, native SSP: not measured (no C compiler)")
+        if "compiled" in loops:
+            print()
+            print("the plain-Python master loop against the compiled one (wall time ratio):")
+            for label in systems:
+                print(f"  {label:20s} {loop_wall[label, 'python'] / loop_wall[label, 'compiled']:5.2f}x")
+        else:
+            print("compiled master loop: not measured (not built)")
 
         for label, system in systems.items():
             total, _, spent = cosimulation_loop(system, stop, h, timed=True)
             print()
-            print(f"where the time goes, {label} SSP (one instrumented run, {total:.3f} s):")
+            print(f"where the time goes, {label} SSP, {DEFAULT_LOOP} loop (one instrumented run, {total:.3f} s):")
             by_component: dict[str, float] = defaultdict(float)
             for (component, _), seconds in sorted(spent.items()):
                 by_component[component] += seconds

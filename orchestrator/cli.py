@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from importlib import metadata
 from pathlib import Path
 
 from fmus import FMUS, PLANTS
-from orchestrator import experiments
+from orchestrator import experiments, result, stepping
+from orchestrator.compiled import WITHOUT_THEM
 from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.master import SimulationError
 
@@ -19,8 +21,22 @@ def _assignment(text: str) -> tuple[str, str]:
     return name.strip(), value.strip()
 
 
+def _version() -> str:
+    """The version, and which master loop and CSV writer this installation runs."""
+    try:
+        number = metadata.version("quadcosim")
+    except metadata.PackageNotFoundError:  # a source tree that is not installed
+        number = "(not installed)"
+    csv = "compiled" if result.COMPILED_CSV else "python"
+    text = f"quadcosim {number} (master loop: {stepping.DEFAULT_LOOP}, CSV writer: {csv})"
+    return text if stepping.DEFAULT_LOOP == "compiled" else f"{text}; no C compiler was found at install: " \
+        + WITHOUT_THEM
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="quadcosim", description=__doc__)
+    parser = argparse.ArgumentParser(prog="quadcosim", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=_version())
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     build = commands.add_parser("build", help="build the FMUs and an archive per vehicle (quadcopter.ssp, "

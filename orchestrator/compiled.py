@@ -1,7 +1,9 @@
-"""The orchestrator's C parts (``_stepping.c``, ``_csv.c``), loaded with ctypes.
+"""The orchestrator's optional C parts (``_stepping.c``, ``_csv.c``), loaded with ctypes.
 
 pip compiles each into an extension module that carries no Python functions;
-its C functions are called through ctypes.
+its C functions are called through ctypes.  Both are optional: where pip
+found no C compiler they are absent, and the master and the CSV writer use
+their plain-Python versions, with the same results.
 """
 
 from __future__ import annotations
@@ -9,15 +11,18 @@ from __future__ import annotations
 import ctypes
 import importlib
 
+#: What the C extensions add, for the messages that say they are missing.
+WITHOUT_THEM = ("the plain-Python master loop takes about 1.6x the compiled loop's time with pythonfmu FMUs and "
+                "4.6x with native FMUs; reinstall with a C compiler to get the compiled loop")
 
-def library(module: str, keep_gil: bool = False) -> ctypes.CDLL:
-    """The library of the extension module ``orchestrator.<module>``.
+
+def library(module: str, keep_gil: bool = False) -> ctypes.CDLL | None:
+    """The library of the extension module ``orchestrator.<module>``, or None if it was not built.
 
     With ``keep_gil`` its functions are called holding the GIL (`ctypes.PyDLL`).
     """
     try:
         extension = importlib.import_module(f"orchestrator.{module}")
-    except ImportError:  # a source tree that pip has not built
-        raise ImportError(f"orchestrator.{module} is not compiled: install quadcosim with pip "
-                          "(pip install . or pip install -e .), which builds it") from None
+    except ImportError:  # installed without a C compiler, or a source tree pip has not built
+        return None
     return (ctypes.PyDLL if keep_gil else ctypes.CDLL)(extension.__file__)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import shutil
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -68,6 +69,9 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
 
     out = Path(out)
     check_step_size(step)
+    if shutil.which(native.COMPILER) is None:
+        raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
+                                 "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
     by_component: dict[str, dict[str, object]] = {}
     for key, value in (overrides or {}).items():
         component, name = split_parameter(key, COMPONENTS)

@@ -13,8 +13,10 @@ The co-simulated loop is then the monolithic loop discretised with a
 zero-order hold, with no output a step late.  A cycle of feed-through (an
 algebraic loop) is refused before the run, naming the components in it.
 
-Python plans the loop; the loop itself runs compiled (`orchestrator.stepping`),
-calling each FMU's fmi2GetReal, fmi2SetReal and fmi2DoStep directly.
+Python plans the loop; the loop itself (`orchestrator.stepping`) runs compiled,
+calling each FMU's fmi2GetReal, fmi2SetReal and fmi2DoStep directly, or, where
+quadcosim was installed without a C compiler, in plain Python with the same
+calls and results.
 """
 
 from __future__ import annotations
@@ -30,12 +32,12 @@ from orchestrator.component import Component, LogSink
 from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.loading import load
 from orchestrator.result import Result
-from orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, Loop, Member
+from orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
 from orchestrator.structure import StructureError, SystemStructure
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
-#: Communication points per call of the compiled loop, between progress updates.
+#: Communication points per call of the loop, between progress updates.
 _CHUNK = 1000
 
 
@@ -118,8 +120,8 @@ class CoSimulation:
         what = "initial outputs" if initial else "feed-through outputs"
         return _topological(list(self.components), edges, what), depends
 
-    def _plan(self) -> tuple[list[str], Loop]:
-        """The compiled loop's members, in feed-through order, and their names."""
+    def _plan(self, loop: str | None) -> tuple[list[str], CompiledLoop | PythonLoop]:
+        """The loop (see `make_loop`) over the members in feed-through order, and their names."""
         order, depends = self._order(initial=False)
         sources = self._sources()
         members = []
@@ -136,7 +138,7 @@ class CoSimulation:
             phase = [([c.variable(v).valueReference for v in names], [column[v] for v in names])
                      for names in (state, feed_inputs, feed, inputs)]
             members.append(Member(c.instance, c.addresses(CALLS), *phase))
-        return order, Loop(members, len(self.columns))
+        return order, make_loop(members, len(self.columns), loop)
 
     # -- initialisation ---------------------------------------------------------
     def initialize(self, start_time: float, stop_time: float,
@@ -166,13 +168,14 @@ class CoSimulation:
     # -- the run ------------------------------------------------------------------
     def run(self, start_time: float, step_size: float, n_steps: int,
             bound: float = DIVERGENCE_BOUND, progress: bool | None = None,
-            timed: bool = False) -> Result:
+            timed: bool = False, loop: str | None = None) -> Result:
         """Step the initialised system ``n_steps`` times and record every output at every point.
 
-        With ``timed``, `call_seconds` then holds the wall time spent in each
+        ``loop`` is one of `orchestrator.stepping.LOOPS`, by default the
+        compiled one where it was built.  With ``timed``, `call_seconds` then holds the wall time spent in each
         component's FMI calls, by (component, call).
         """
-        order, loop = self._plan()
+        order, plan = self._plan(loop)
         record = np.full((n_steps + 1, len(self.columns)), np.nan)
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
@@ -182,7 +185,7 @@ class CoSimulation:
             while k <= n_steps:
                 end = min(k + _CHUNK - 1, n_steps)
                 first = {name: len(c.messages) for name, c in self.components.items()}
-                outcome, stop = loop.run(values, record, k, end, n_steps, start_time, step_size, bound, timed)
+                outcome, stop = plan.run(values, record, k, end, n_steps, start_time, step_size, bound, timed)
                 if outcome == FMI_FAILED:
                     name = order[stop.member]
                     raise self.components[name].failure(CALLS[stop.call], stop.status, float(time[stop.point]),
@@ -202,7 +205,7 @@ class CoSimulation:
         finally:
             if bar is not None:
                 bar.close()
-            self.call_seconds = {(name, call): float(loop.seconds[j, i])
+            self.call_seconds = {(name, call): float(plan.seconds[j, i])
                                  for j, name in enumerate(order) for i, call in enumerate(CALLS)}
         return Result(self.columns, time, record)
 
@@ -282,7 +285,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
              step_size: float | None = None, overrides: Mapping[str, object] | None = None,
              start_time: float | None = None, bound: float = DIVERGENCE_BOUND,
              progress: bool | None = None, log: LogSink | None = None,
-             fmu_dir: Path | str | None = None) -> Result:
+             fmu_dir: Path | str | None = None, loop: str | None = None) -> Result:
     """Co-simulate an SSP system.
 
     Parameters
@@ -297,6 +300,9 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
         by default they are printed to stderr, prefixed with the component
     fmu_dir : for an SSD outside an archive, the folder holding the FMUs
         (by default the SSD's component sources are read relative to it)
+    loop : the master's inner loop, ``"compiled"`` or ``"python"`` (by
+        default the compiled one, where quadcosim was installed with a C
+        compiler); both give the same results
 
     Returns
     -------
@@ -322,7 +328,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
             values = dict(pset.values) if pset else {}
             values.update(overrides or {})
             cosim.initialize(start, start + n_steps * h, group_parameters(cosim, values))
-            return cosim.run(start, h, n_steps, bound, progress)
+            return cosim.run(start, h, n_steps, bound, progress, loop=loop)
         finally:
             cosim.close()
 

@@ -71,23 +71,33 @@ class Result:
         return path
 
 
-#: Rows formatted per call of the C formatter, which bounds the memory it needs.
+#: Rows formatted per call of the formatter, which bounds the memory it needs.
 _CSV_BLOCK = 8192
 _CSV = library("_csv")
-_format_csv = _CSV.quadcosim_format_csv
-_format_csv.restype = ctypes.c_int64
-_format_csv.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p]
-_CSV.quadcosim_csv_field_width.restype = ctypes.c_int64
-_FIELD_WIDTH = _CSV.quadcosim_csv_field_width()
+#: Whether the C formatter was built; without it, `format_csv` formats in Python.
+COMPILED_CSV = _CSV is not None
+if COMPILED_CSV:
+    _format_csv = _CSV.quadcosim_format_csv
+    _format_csv.restype = ctypes.c_int64
+    _format_csv.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p]
+    _CSV.quadcosim_csv_field_width.restype = ctypes.c_int64
+    _FIELD_WIDTH = _CSV.quadcosim_csv_field_width()
 
 
-def format_csv(table: np.ndarray) -> memoryview:
+def format_csv(table: np.ndarray, compiled: bool | None = None) -> bytes | memoryview:
     """CSV lines of a 2-D table, each value as ``"%.17g"`` (it reads back exactly), ``nan`` for NaN.
 
-    Formatted in C by as many threads as this process may use cores.
+    Formatted in C by as many threads as this process may use cores or, where
+    the C extension was not built (or ``compiled`` is false), by Python's
+    ``%`` formatting, to the same text.
     """
     table = np.ascontiguousarray(table, dtype=float)
     rows, columns = table.shape
+    if compiled is None:
+        compiled = COMPILED_CSV
+    if not compiled:
+        line = ",".join(["%.17g"] * columns) + "\n"
+        return "".join([line % row for row in map(tuple, table.tolist())]).encode()
     text = np.empty(rows * columns * _FIELD_WIDTH, dtype=np.uint8)
     length = _format_csv(table.ctypes.data, rows, columns, len(os.sched_getaffinity(0)), text.ctypes.data)
     if length < 0:

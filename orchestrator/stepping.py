@@ -1,25 +1,38 @@
-"""The master's compiled inner loop (``_stepping.c``) and the plan it runs.
+"""The master's inner loop and the plan it runs: compiled (``_stepping.c``), or in plain Python.
 
-Python decides what moves where; C does the moving.  A `Member` is one FMU's
-part of a communication point: the FMI functions to call and, for each of the
-four phases the master module describes, the value references and the columns
-of the signal vector they read from or write to.  `run` then advances the
-system over many points in one call, with no Python per FMI call.
+Python decides what moves where; the loop does the moving.  A `Member` is one
+FMU's part of a communication point: the FMI functions to call and, for each
+of the four phases the master module describes, the value references and the
+columns of the signal vector they read from or write to.
+
+Two loops run a plan, with the same calls in the same order, so their results
+are the same to the bit:
+
+- `CompiledLoop` advances the system over many points in one call of C, with
+  no Python per FMI call.  It needs the C extension, which pip builds where it
+  finds a C compiler.
+- `PythonLoop` makes the same calls through ctypes, one at a time.
 """
 
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from orchestrator.compiled import library
+from orchestrator.compiled import WITHOUT_THEM, library
+from orchestrator.errors import ConfigurationError
 
-# The run keeps the GIL: pythonfmu FMUs take it at every FMI call, which is then cheap,
+# Both loops keep the GIL: pythonfmu FMUs take it at every FMI call, which is then cheap,
 # and the log callbacks need it too.
 _LIBRARY = library("_stepping", keep_gil=True)
+#: The loops, by name; `DEFAULT_LOOP` is the compiled one where it was built.
+LOOPS = ("compiled", "python")
+DEFAULT_LOOP = "compiled" if _LIBRARY is not None else "python"
 
 #: The FMI functions of a member, in the order of ``_stepping.c``'s CALL_* values.
 CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
@@ -47,11 +60,12 @@ class Stop(ctypes.Structure):
                 ("call", ctypes.c_int64), ("status", ctypes.c_int64), ("column", ctypes.c_int64)]
 
 
-_run = _LIBRARY.quadcosim_run
-_run.restype = ctypes.c_int
-_run.argtypes = [ctypes.POINTER(_Member), ctypes.c_int64, _double_pointer, ctypes.c_int64, _double_pointer,
-                 ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double, ctypes.c_double,
-                 ctypes.c_double, _double_pointer, _double_pointer, ctypes.POINTER(Stop)]
+if _LIBRARY is not None:
+    _run = _LIBRARY.quadcosim_run
+    _run.restype = ctypes.c_int
+    _run.argtypes = [ctypes.POINTER(_Member), ctypes.c_int64, _double_pointer, ctypes.c_int64, _double_pointer,
+                     ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double, ctypes.c_double,
+                     ctypes.c_double, _double_pointer, _double_pointer, ctypes.POINTER(Stop)]
 
 Phase = tuple[Sequence[int], Sequence[int]]
 """Value references, and the signal column each value comes from or goes to."""
@@ -73,10 +87,12 @@ class Member:
     inputs: Phase
 
 
-class Loop:
-    """A plan of `Member` s, in feed-through order, over a signal vector of ``n_columns``."""
+class CompiledLoop:
+    """A plan of `Member` s, in feed-through order, over a signal vector of ``n_columns``, run in C."""
 
     def __init__(self, members: Sequence[Member], n_columns: int) -> None:
+        if _LIBRARY is None:
+            raise ConfigurationError("the compiled loop (orchestrator._stepping) was not built: " + WITHOUT_THEM)
         self.n_columns = n_columns
         self._keep: list[np.ndarray] = []  # the arrays the C structures point into
         self._members = (_Member * len(members))(*[self._member(m) for m in members])
@@ -109,3 +125,133 @@ class Loop:
                        record.ctypes.data_as(_double_pointer), k_begin, k_end, n_steps, t0, h, bound,
                        self._scratch.ctypes.data_as(_double_pointer), seconds, ctypes.byref(stop))
         return outcome, stop
+
+
+# fmi2GetReal and fmi2SetReal have the same C signature; the pointers are passed as addresses.
+_TRANSFER_FUNCTION = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                                       ctypes.c_void_p)
+_DO_STEP_FUNCTION = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
+                                      ctypes.c_int)
+_GET, _SET, _STEP = range(len(CALLS))
+
+
+class _PythonTransfer:
+    """One phase of one member, ready to call: its references, and a buffer for the values moved.
+
+    Outputs bound for consecutive columns are read straight into the signal
+    vector (`direct`), with no copy.
+    """
+
+    def __init__(self, phase: Phase) -> None:
+        self.refs = np.ascontiguousarray(phase[0], dtype=np.uintc)
+        self.columns = np.asarray(phase[1], dtype=np.intp)
+        self.buffer = np.zeros(len(self.refs))
+        self.n, self.refs_address, self.buffer_address = len(self.refs), self.refs.ctypes.data, self.buffer.ctypes.data
+        first = int(self.columns[0]) if self.n else 0
+        self.direct = bool(self.n) and np.array_equal(self.columns, np.arange(first, first + self.n))
+        self.offset = first * self.buffer.itemsize
+
+
+class _PythonMember(NamedTuple):
+    instance: int
+    functions: tuple[Callable[..., int], ...]  # in the order of CALLS
+    state: _PythonTransfer
+    feed_inputs: _PythonTransfer
+    feed: _PythonTransfer
+    inputs: _PythonTransfer
+
+
+def _timed(function: Callable[..., int], seconds: np.ndarray, member: int, call: int) -> Callable[..., int]:
+    """``function``, adding the wall time of each call to ``seconds[member, call]``."""
+    clock = time.perf_counter
+
+    def timed_call(*arguments: object) -> int:
+        started = clock()
+        status = function(*arguments)
+        seconds[member, call] += clock() - started
+        return status
+    return timed_call
+
+
+class PythonLoop:
+    """The loop of `CompiledLoop`, in plain Python: the same FMI calls, in the same order, through ctypes."""
+
+    def __init__(self, members: Sequence[Member], n_columns: int) -> None:
+        self.n_columns = n_columns
+        self._members = [_PythonMember(m.instance, (_TRANSFER_FUNCTION(m.functions[_GET]),
+                                                    _TRANSFER_FUNCTION(m.functions[_SET]),
+                                                    _DO_STEP_FUNCTION(m.functions[_STEP])),
+                                       *[_PythonTransfer(p) for p in (m.state, m.feed_inputs, m.feed, m.inputs)])
+                         for m in members]
+        self.seconds = np.zeros((len(members), len(CALLS)))
+
+    def run(self, values: np.ndarray, record: np.ndarray, k_begin: int, k_end: int, n_steps: int,
+            t0: float, h: float, bound: float, timed: bool = False) -> tuple[int, Stop]:
+        """As `CompiledLoop.run`."""
+        stop = Stop(point=k_begin, points=k_begin)
+        base = values.ctypes.data
+
+        def target(transfer: _PythonTransfer) -> int:
+            return base + transfer.offset if transfer.direct else transfer.buffer_address
+
+        def function(j: int, call: int) -> Callable[..., int]:
+            plain = self._members[j].functions[call]
+            return _timed(plain, self.seconds, j, call) if timed else plain
+
+        members = list(enumerate(self._members))
+        state = [(j, m.instance, function(j, _GET), m.state, target(m.state)) for j, m in members if m.state.n]
+        feed = [(j, m.instance, function(j, _GET), function(j, _SET), m.feed_inputs, m.feed, target(m.feed))
+                for j, m in members if m.feed.n]
+        inputs = [(j, m.instance, function(j, _SET), m.inputs) for j, m in members if m.inputs.n]
+        steps = [(j, m.instance, function(j, _STEP)) for j, m in members]
+
+        def failed(j: int, call: int, status: int) -> tuple[int, Stop]:
+            stop.member, stop.call, stop.status = j, call, status
+            return FMI_FAILED, stop
+
+        for k in range(k_begin, k_end + 1):
+            t = t0 + h * k
+            stop.point = k
+            for j, instance, get_real, transfer, address in state:
+                status = get_real(instance, transfer.refs_address, transfer.n, address)
+                if not transfer.direct:
+                    values[transfer.columns] = transfer.buffer
+                if status > 1:  # worse than fmi2Warning
+                    return failed(j, _GET, status)
+            for j, instance, get_real, set_real, feed_inputs, outputs, address in feed:
+                if feed_inputs.n:
+                    values.take(feed_inputs.columns, out=feed_inputs.buffer)
+                    status = set_real(instance, feed_inputs.refs_address, feed_inputs.n, feed_inputs.buffer_address)
+                    if status > 1:
+                        return failed(j, _SET, status)
+                status = get_real(instance, outputs.refs_address, outputs.n, address)
+                if not outputs.direct:
+                    values[outputs.columns] = outputs.buffer
+                if status > 1:
+                    return failed(j, _GET, status)
+            record[k] = values
+            stop.points = k + 1
+            within = np.abs(values) <= bound  # false for NaN too
+            if not within.all():
+                stop.column = int(np.argmin(within))
+                return DIVERGED, stop
+            if k == n_steps:
+                break
+            for j, instance, set_real, transfer in inputs:
+                values.take(transfer.columns, out=transfer.buffer)
+                status = set_real(instance, transfer.refs_address, transfer.n, transfer.buffer_address)
+                if status > 1:
+                    return failed(j, _SET, status)
+            for j, instance, do_step in steps:
+                status = do_step(instance, t, h, 1)
+                if status > 1:
+                    return failed(j, _STEP, status)
+        return DONE, stop
+
+
+def make_loop(members: Sequence[Member], n_columns: int, loop: str | None = None) -> CompiledLoop | PythonLoop:
+    """The loop named ``loop`` (one of `LOOPS`; by default `DEFAULT_LOOP`) over a plan."""
+    loop = loop or DEFAULT_LOOP
+    if loop not in LOOPS:
+        raise ConfigurationError(f"unknown loop {loop!r}; the loops are {', '.join(LOOPS)}")
+    return (CompiledLoop if loop == "compiled" else PythonLoop)(members, n_columns)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from orchestrator.master import simulate
-from orchestrator.result import Result, format_csv
+from orchestrator.result import COMPILED_CSV, Result, format_csv
 
 
 @pytest.fixture(scope="module")
@@ -36,16 +36,18 @@ def test_csv_round_trip(short_run, tmp_path):
     np.testing.assert_array_equal(data["time"], short_run.time)
 
 
-def test_csv_text_is_what_numpy_writes_with_the_same_format():
-    """The C formatter against np.savetxt(fmt="%.17g"): extremes, signed zeros, NaN, infinities."""
+@pytest.mark.parametrize("compiled", [
+    pytest.param(True, marks=pytest.mark.skipif(not COMPILED_CSV, reason="the C formatter was not built")), False])
+def test_csv_text_is_what_numpy_writes_with_the_same_format(compiled):
+    """Each formatter against np.savetxt(fmt="%.17g"): extremes, signed zeros, NaN, infinities."""
     rng = np.random.default_rng(5)
     table = rng.normal(size=(3000, 9)) * 10.0 ** rng.integers(-320, 308, size=(3000, 9))
     table[0] = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -2.2250738585072014e-308, 1.7976931348623157e308]
     table[1] = [0.1, 1 / 3, 1e16, 1e17, 123456789012345678.0, 1e-5, -1.5, 2.0**-1074, 1.0]
     written = io.BytesIO()
     np.savetxt(written, table, delimiter=",", fmt="%.17g")
-    assert bytes(format_csv(table)) == written.getvalue()
-    assert bytes(format_csv(table[:0])) == b""
+    assert bytes(format_csv(table, compiled)) == written.getvalue()
+    assert bytes(format_csv(table[:0], compiled)) == b""
 
 
 def test_csv_of_many_blocks_reads_back_exactly(tmp_path):

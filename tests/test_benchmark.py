@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from orchestrator.stepping import DEFAULT_LOOP
+
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_cosim.py"
 
 
@@ -13,11 +15,13 @@ def test_benchmark_runs_briefly_and_prints_its_figures():
                              capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr
     out = process.stdout
-    headings = ["orchestrator, pythonfmu SSP (loop)", "monolithic reference (loop)",
+    headings = ["orchestrator, pythonfmu SSP, python loop", "monolithic reference (loop)",
                 "quadcosim run, whole process, pythonfmu", "where the time goes, pythonfmu SSP", "master",
                 "how cost grows"]
     if shutil.which("cc"):
-        headings += ["orchestrator, native SSP (loop)", "where the time goes, native SSP"]
+        headings += ["orchestrator, native SSP, python loop", "where the time goes, native SSP"]
+    if DEFAULT_LOOP == "compiled":
+        headings += ["orchestrator, pythonfmu SSP, compiled loop", "the plain-Python master loop against"]
     for heading in headings:
         assert heading in out
     assert "     0.5" in out  # the finest step of the sweep

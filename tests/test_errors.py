@@ -16,9 +16,12 @@ from fmus.build import build_fmu
 from orchestrator.cli import main
 from orchestrator.errors import ConfigurationError
 from orchestrator.master import SimulationError, simulate
+from orchestrator.stepping import DEFAULT_LOOP, LOOPS
 from orchestrator.structure import StructureError, extract_archive
 
 HERE = Path(__file__).parent
+#: The master loops this installation has: both, or only the Python one where no compiler was found.
+LOOPS_BUILT = [loop for loop in LOOPS if loop != "compiled" or DEFAULT_LOOP == "compiled"]
 SSD_TEXT = (ssp.DIR / "SystemStructure.ssd").read_text()
 
 
@@ -87,6 +90,37 @@ def test_divergence_stops_the_run_and_keeps_what_was_computed(archive, tmp_path)
     assert lines[1].startswith("time,")
     last_time = float(lines[-1].split(",")[0])
     assert 1.0 < last_time < 12.0 and len(lines) - 2 == round(last_time / 1e-3) + 1
+
+
+@pytest.mark.parametrize("loop", LOOPS_BUILT)
+def test_divergence_in_either_loop_keeps_every_point_up_to_the_first_one_out_of_bounds(archive, loop):
+    with pytest.raises(SimulationError) as error:
+        simulate(archive, "fig6-force-k0", stop_time=12.0, overrides={"controller.kxp": -20}, progress=False,
+                 loop=loop)
+    result = error.value.result
+    assert "divergence: plant." in str(error.value)
+    assert np.abs(result.data[:-1]).max() <= 1e6 and np.abs(result.data[-1]).max() > 1e6
+    np.testing.assert_array_equal(result.time, 1e-3 * np.arange(len(result)))
+
+
+def test_unknown_loop_is_refused(archive):
+    with pytest.raises(ConfigurationError, match="unknown loop 'fast'; the loops are compiled, python"):
+        simulate(archive, "fig6-force-k0", stop_time=0.1, loop="fast")
+
+
+def test_version_says_which_loop_runs(capsys):
+    with pytest.raises(SystemExit) as leaving:
+        main(["--version"])
+    assert leaving.value.code == 0
+    assert f"master loop: {DEFAULT_LOOP}" in capsys.readouterr().out
+
+
+def test_native_build_without_a_compiler_says_so_in_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("PATH", str(tmp_path / "no-compiler-here"))
+    assert main(["build", "--native", "--out", str(tmp_path / "native")]) == 1
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and error[0].startswith("quadcosim: error: native FMUs are compiled with a C compiler")
+    assert "'cc' is not on PATH" in error[0] and "apt install gcc" in error[0]
 
 
 def test_run_writes_csv_and_figure_and_is_quiet(archive, tmp_path):
@@ -196,15 +230,16 @@ def test_bad_step_and_stop_time_in_the_api(archive):
 
 # -- an FMU that fails mid-run, swapped in for the human ----------------------------------------
 
-# 1.0 s is the first point of the compiled loop's second chunk of 1000 points.
+# 1.0 s is the first point of the loop's second chunk of 1000 points.
+@pytest.mark.parametrize("loop", LOOPS_BUILT)
 @pytest.mark.parametrize("fail_time", [0.5, 1.0])
-def test_fmu_error_mid_run_names_component_time_status_and_keeps_results(fmu_paths, tmp_path, fail_time):
+def test_fmu_error_mid_run_names_component_time_status_and_keeps_results(fmu_paths, tmp_path, fail_time, loop):
     faulty = build_fmu(HERE / "fmus_for_tests" / "faulty_human.py", tmp_path / "faulty" / "human.fmu")
     ssd = make_system(tmp_path / "system", fmu_paths, replace={"human": faulty})
     messages = []
     with pytest.raises(SimulationError) as error:
         simulate(ssd, stop_time=fail_time + 0.5, overrides={"human.fail_time": fail_time},
-                 log=lambda c, s, m: messages.append((c, m)))
+                 log=lambda c, s, m: messages.append((c, m)), loop=loop)
     text = str(error.value)
     assert f"component human: fmi2DoStep at t = {fail_time:g} s returned fmi2Error: simulated failure" in text
     assert ("human", f"simulated failure at t = {fail_time!r}") in messages

@@ -17,6 +17,7 @@ from fmus.native import compiled_in
 from orchestrator import experiments
 from orchestrator.master import simulate
 from orchestrator.reference import parameters_with, simulate_reference
+from orchestrator.stepping import DEFAULT_LOOP
 from orchestrator.structure import NS, SCHEMA_DIR, read_ssd, read_ssv
 
 EXPERIMENTS = ["fig3-regulation", "fig4-spiral", "fig6-force-k0", "fig7-force-k09", "fig8-circle-force"]
@@ -346,6 +347,17 @@ def test_native_loop_equals_the_pythonfmu_loop(quiet_runs, native_archives, name
     assert native.names == cosim.names
     for signal in cosim.names:
         np.testing.assert_allclose(native[signal], cosim[signal], atol=1e-9, rtol=0, err_msg=signal)
+
+
+@pytest.mark.skipif(DEFAULT_LOOP != "compiled", reason="the compiled loop was not built (no C compiler)")
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_differential_python_loop_equals_the_compiled_loop_bit_for_bit(archive, quiet_runs, name):
+    """The plain-Python master loop makes the compiled loop's calls in its order: the same doubles."""
+    compiled, _ = quiet_runs[name]
+    python = simulate(archive, name, overrides=QUIET, progress=False, loop="python")
+    assert python.names == compiled.names
+    np.testing.assert_array_equal(python.time, compiled.time)
+    np.testing.assert_array_equal(python.data, compiled.data)
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")

@@ -422,8 +422,12 @@ def _model_description(slave: QuadcosimSlave, step: float) -> bytes:
     return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
 
 
+#: The C compiler that builds the native FMUs (any compiler that takes cc's options will do).
+COMPILER = "cc"
+
+
 def build_native_fmu(component: str, fmu: Path, step: float = 1e-3,
-                     parameters: Mapping[str, object] | None = None, compiler: str = "cc") -> Path:
+                     parameters: Mapping[str, object] | None = None, compiler: str = COMPILER) -> Path:
     """Generate, compile and pack the native FMU of one component with communication step ``step``."""
     slave = configured_slave(component, parameters or {}, step)
     n_outputs = len(slave._meta.output_slots)
