@@ -81,12 +81,12 @@ def require(name: str, value: float, rule: str) -> None:
     ``rule`` is one of ``"finite"``, ``"> 0"``, ``">= 0"``.  Every rule
     implies finiteness.
     """
-    value = float(value)
-    if not math.isfinite(value):
+    number = float(value)
+    if not math.isfinite(number):
         raise ParameterError(name, value, "it must be finite")
-    if rule == "> 0" and not value > 0:
+    if rule == "> 0" and not number > 0:
         raise ParameterError(name, value, "it must be > 0")
-    if rule == ">= 0" and not value >= 0:
+    if rule == ">= 0" and not number >= 0:
         raise ParameterError(name, value, "it must be >= 0")
 
 
@@ -188,7 +188,16 @@ def kalman_filter(m: float, Ix: float, Iy: float, Iz: float, T1: float, T2: floa
     augmented = augmented_model(m, Ix, Iy, Iz, T1, T2, g)
     W = np.diag([W_state] * N_STATES + [W_force] * 3)
     V = np.diag([V_position] * 3 + [V_attitude] * 3)
-    return estimator_system(augmented, kalman_gain(augmented.A, augmented.C, W, V))
+    covariances = (W_state, W_force, V_position, V_attitude)
+    unsolvable = "the filter's Riccati equation has no finite stabilising solution for them"
+    try:
+        with np.errstate(over="raise", divide="raise", invalid="raise"):
+            L = kalman_gain(augmented.A, augmented.C, W, V)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError) as error:
+        raise ParameterError(", ".join(COVARIANCE_PARAMETERS), covariances, f"{unsolvable} ({error})") from None
+    if not np.all(np.isfinite(L)):
+        raise ParameterError(", ".join(COVARIANCE_PARAMETERS), covariances, unsolvable)
+    return estimator_system(augmented, L)
 
 
 # --------------------------------------------------------------------------
@@ -477,6 +486,10 @@ def push(t: float | np.ndarray, amplitude: np.ndarray, t_start: float, t_end: fl
     return np.multiply.outer(np.asarray(amplitude, dtype=float), on)
 
 
+#: The most noise samples one communication step may draw; a step that needs more is refused.
+MAX_NOISE_SAMPLES_PER_STEP = 1_000_000
+
+
 class MeasurementNoise:
     """Gaussian measurement noise v of eq. (18), held over each sample period.
 
@@ -493,17 +506,25 @@ class MeasurementNoise:
         self.index = 0
         self.value = self._draw()
 
-    def _draw(self) -> np.ndarray:
+    def _index(self, t: float) -> int:
+        return math.floor((t - self.start_time) / self.sample_time + EDGE_TOLERANCE)
+
+    def _draw(self, n: int = 1) -> np.ndarray:
+        """The last of the next ``n`` samples (numpy fills an array as it draws one sample after another)."""
         if self.std == 0.0:
             return np.zeros(6)
-        return self.std * self.rng.standard_normal(6)
+        return self.std * self.rng.standard_normal((n, 6))[-1]
+
+    def samples_until(self, t: float) -> int:
+        """How many new samples `at` (t) would draw."""
+        return max(0, self._index(t) - self.index)
 
     def at(self, t: float) -> np.ndarray:
         """The noise sample for time t (t must not decrease between calls)."""
-        k = math.floor((t - self.start_time) / self.sample_time + EDGE_TOLERANCE)
-        while self.index < k:
-            self.index += 1
-            self.value = self._draw()
+        n = self.samples_until(t)
+        if n:
+            self.index += n
+            self.value = self._draw(n)
         return self.value
 
     def samples(self, times: np.ndarray) -> np.ndarray:

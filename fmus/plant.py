@@ -31,7 +31,7 @@ class Plant(QuadcosimSlave):
         self.parameter("noise_variance", 0.001, "1",
                        "Variance of the Gaussian measurement noise on each channel (0: no noise)", ">= 0")
         self.parameter("noise_sample_time", 0.001, "s", "Period at which a new noise sample is drawn", "> 0")
-        self.integer_parameter("seed", 0, "Seed of the measurement noise generator")
+        self.integer_parameter("seed", 0, "Seed of the measurement noise generator", rule=">= 0")
         for name, unit in zip(model.STATE_NAMES, model.STATE_UNITS):
             self.parameter(f"{name}0", 0.0, unit, f"Initial value of the state {name}")
 
@@ -64,6 +64,14 @@ class Plant(QuadcosimSlave):
     def outputs(self) -> np.ndarray:
         """ξ, then y = C ξ + v (eq. 18)."""
         return np.concatenate((self.xi, self.xi[_MEASURED] + self.noise.at(self.time)))
+
+    def _step_problem(self, t: float, h: float) -> str | None:
+        problem = super()._step_problem(t, h)
+        if problem is None and self.noise.samples_until(t + h) > model.MAX_NOISE_SAMPLES_PER_STEP:
+            return (f"a step to t = {t + h!r} would draw {self.noise.samples_until(t + h)} noise samples, more than "
+                    f"{model.MAX_NOISE_SAMPLES_PER_STEP} in one step: noise_sample_time = {self.noise_sample_time!r} "
+                    "s is too short for this step, or the communication point jumped")
+        return problem
 
     def advance(self, t: float, h: float) -> None:
         self.xi = self._meta.zoh(h) @ np.concatenate((self.xi, self.u))

@@ -6,8 +6,10 @@ what a complete, self-describing FMU needs and pythonfmu does not write:
 * a unit on every Real, with the `UnitDefinitions` they use;
 * a ModelStructure that declares each output's true dependencies, in
   `Outputs` and `InitialUnknowns`;
-* validation of every parameter when initialisation ends, and of every input
-  before a step, with a log message naming the variable and its value;
+* validation of every parameter when initialisation ends and of every
+  tunable one set after it, and of every input before a step, with a log
+  message naming the variable and its value; a fixed parameter set after
+  initialisation is refused;
 * a deep copy of the whole instance in `fmi2GetFMUstate` and its restore, so a
   master can roll a step back and redo it bit for bit;
 * the Python half of the binary's fast path (``shim/status_shim.c``): Real
@@ -70,7 +72,7 @@ class QuadcosimSlave(Fmi2Slave):
         super().__init__(**kwargs)
         # Everything under _meta is fixed by the declarations or derived from
         # fixed parameters, so it is not part of the FMU state.
-        self._meta = SimpleNamespace(units={}, depends={}, initial_depends={}, rules={}, choices={},
+        self._meta = SimpleNamespace(units={}, depends={}, initial_depends={}, rules={}, choices={}, tunable=set(),
                                      input_arrays=[], input_slots={}, output_slots={},
                                      get_plans={}, set_plans={}, inputs_finite=False)
         self.time = 0.0
@@ -87,16 +89,21 @@ class QuadcosimSlave(Fmi2Slave):
         """Declare a Real parameter with its admissibility ``rule`` (see `require`)."""
         setattr(self, name, float(start))
         self._meta.rules[name] = rule
+        if tunable:
+            self._meta.tunable.add(name)
         self._register(Real, name, unit, description, Fmi2Causality.parameter,
                        Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
                        lambda: getattr(self, name), lambda v: self._set_parameter(name, float(v)))
 
     def integer_parameter(self, name: str, start: int, description: str,
-                          choices: Sequence[int] | None = None, tunable: bool = False) -> None:
-        """Declare an Integer parameter, optionally restricted to ``choices``."""
+                          choices: Sequence[int] | None = None, tunable: bool = False, rule: str = "finite") -> None:
+        """Declare an Integer parameter, restricted to ``choices`` or by ``rule`` (see `require`)."""
         setattr(self, name, int(start))
+        self._meta.rules[name] = rule
         if choices is not None:
             self._meta.choices[name] = tuple(choices)
+        if tunable:
+            self._meta.tunable.add(name)
         self._register(Integer, name, None, description, Fmi2Causality.parameter,
                        Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
                        lambda: getattr(self, name), lambda v: self._set_parameter(name, int(v)))
@@ -155,6 +162,16 @@ class QuadcosimSlave(Fmi2Slave):
 
     # -- values -----------------------------------------------------------
     def _set_parameter(self, name: str, value: Any) -> None:
+        if self.initialized:  # checked now: no later call would
+            if name not in self._meta.tunable:
+                self.refuse(f"parameter {name} = {value!r} is refused: {name} is fixed once initialisation has "
+                            "ended")
+                return
+            try:
+                self._check(name, value)
+            except ParameterError as error:
+                self.refuse(str(error))
+                return
         setattr(self, name, value)
         self.stale = True
         self.parameter_changes += 1
@@ -208,11 +225,14 @@ class QuadcosimSlave(Fmi2Slave):
 
     def validate(self) -> None:
         """Raise `ParameterError` for the first inadmissible parameter."""
-        for name, rule in self._meta.rules.items():
-            require(name, getattr(self, name), rule)
-        for name, choices in self._meta.choices.items():
-            if getattr(self, name) not in choices:
-                raise ParameterError(name, getattr(self, name), f"it must be one of {choices}")
+        for name in self._meta.rules:
+            self._check(name, getattr(self, name))
+
+    def _check(self, name: str, value: Any) -> None:
+        require(name, value, self._meta.rules[name])
+        choices = self._meta.choices.get(name)
+        if choices is not None and value not in choices:
+            raise ParameterError(name, value, f"it must be one of {choices}")
 
     def start(self) -> None:
         """Compute what depends on the parameters, and the initial state."""
@@ -235,6 +255,9 @@ class QuadcosimSlave(Fmi2Slave):
         self.time = float(start_time)
 
     def exit_initialization_mode(self) -> None:
+        if self.initialized:
+            self.refuse("fmi2ExitInitializationMode is refused: initialisation has already ended")
+            return
         try:
             self._start_checked()
         except ParameterError as error:
@@ -254,6 +277,8 @@ class QuadcosimSlave(Fmi2Slave):
     def _step_problem(self, t: float, h: float) -> str | None:
         if not self.initialized:
             return "cannot step: initialisation did not complete"
+        if not math.isfinite(t):
+            return f"communication point {t!r} is refused: it must be finite"
         if not (math.isfinite(h) and h > 0):
             return f"communication step size {h!r} is refused: it must be > 0"
         if self._meta.inputs_finite:  # checked by the binary (see `_shim_exchange`)

@@ -66,9 +66,11 @@ class Component:
     fmu : path of the ``.fmu`` file
     name : instance name
     log : where log messages go, besides `messages`
+    logging : the ``loggingOn`` the FMU is instantiated with; the FMUs of
+        quadcosim log their errors either way
     """
 
-    def __init__(self, fmu: Path | str, name: str, log: LogSink | None = None) -> None:
+    def __init__(self, fmu: Path | str, name: str, log: LogSink | None = None, logging: bool = True) -> None:
         self.name = name
         self.log = log
         self.messages: list[tuple[int, str]] = []
@@ -90,7 +92,7 @@ class Component:
                              instanceName=name)
         self.time: float | None = None
         self._call("fmi2Instantiate", lambda: self.fmu.instantiate(callbacks=self._callbacks,
-                                                                    loggingOn=True))
+                                                                    loggingOn=logging))
 
     def on_log(self, status: int, text: str) -> None:
         """Keep a message of this instance and pass it on to `log`."""

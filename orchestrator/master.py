@@ -264,12 +264,17 @@ def _convert(key: str, kind: str, value: object) -> float | int | bool:
             return bool(value)
         if kind == "Integer":
             number = float(value)
-            if number != int(number):
+            if not (math.isfinite(number) and number == int(number) and _INT32[0] <= number <= _INT32[1]):
                 raise ValueError
             return int(number)
         return float(value)
     except (TypeError, ValueError):
-        raise ConfigurationError(f"parameter {key} = {value!r} is not a valid {kind}") from None
+        what = f"an Integer from {_INT32[0]} to {_INT32[1]}" if kind == "Integer" else f"a valid {kind}"
+        raise ConfigurationError(f"parameter {key} = {value!r} is not {what}") from None
+
+
+#: The range of an FMI 2.0 Integer (a C int), which a host cannot pass beyond.
+_INT32 = (-2**31, 2**31 - 1)
 
 
 def steps_between(start_time: float, stop_time: float, step_size: float) -> int:

@@ -66,8 +66,12 @@ class Opener:
 
     def __call__(self, component: str, parameters: Mapping[str, float] | None = None,
                  inputs: Mapping[str, float] | None = None, name: str | None = None,
-                 start_time: float = 0.0, initialize: bool = True, step: float = 1e-3) -> Component:
-        """Instantiate, set up and (unless told not to) initialise; ``step`` is the step the test uses."""
+                 start_time: float = 0.0, initialize: bool = True, step: float = 1e-3,
+                 logging: bool = True) -> Component:
+        """Instantiate (with ``loggingOn`` = ``logging``), set up and (unless told not to) initialise.
+
+        ``step`` is the step the test uses.
+        """
         parameters = dict(parameters or {})
         fmu = self.paths[component]
         if self.build == "native":
@@ -75,7 +79,7 @@ class Opener:
                 pytest.skip("no C compiler for the native build")
             compiled = {k: parameters.pop(k) for k in list(parameters) if k in BAKED[component]}
             fmu = self.native(component, step, compiled)
-        c = Component(fmu, name or component)
+        c = Component(fmu, name or component, logging=logging)
         self.opened.append(c)
         c.setup(start_time, parameters=parameters)
         if inputs:

@@ -66,6 +66,16 @@ def test_unknown_component_and_parameter(archive, tmp_path):
                              cwd=tmp_path), "plant.seed = 'x'")
 
 
+@pytest.mark.parametrize("assignment, fragment", [
+    ("plant.seed=inf", "parameter plant.seed = 'inf' is not an Integer from -2147483648 to 2147483647"),
+    ("plant.seed=4294967296", "plant.seed = '4294967296' is not an Integer"),
+    ("trajectory.mode=0.5", "trajectory.mode = '0.5' is not an Integer"),
+])
+def test_integers_out_of_range_or_not_whole_are_refused(archive, tmp_path, assignment, fragment):
+    assert_clean_failure(cli("run", "fig6-force-k0", "--system", str(archive), "--set", assignment, cwd=tmp_path),
+                         fragment)
+
+
 def test_refused_parameter_shows_the_fmus_message(archive, tmp_path):
     process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "plant.m=-2", cwd=tmp_path)
     assert_clean_failure(process, "plant: parameter m = -2.0 is refused: it must be > 0", "fmi2Error")

@@ -455,6 +455,69 @@ def test_non_positive_step_is_refused(open_fmu, h):
         open_fmu("human").step(0.0, h)
 
 
+def _refused(c: Component, action: str) -> ComponentError:
+    calls = {"exit": c.exit_initialization, "step": lambda: c.step(0.0, 0.01), "zero step": lambda: c.step(0.0, 0.0),
+             "NaN time": lambda: c.step(float("nan"), 0.01), "jump": lambda: c.step(1e12, 0.01)}
+    with pytest.raises(ComponentError) as error:
+        calls[action]()
+    return error.value
+
+
+# What each call is refused with, in both builds, whatever the host's loggingOn: (component,
+# parameters, initialised, what is set after, the refused call, or None where the set is refused,
+# and the message).
+REFUSALS = {
+    "bad parameter": ("plant", {"noise_variance": -2.0}, False, {}, "exit", "parameter noise_variance = -2.0"),
+    "negative seed": ("plant", {"seed": -1}, False, {}, "exit", "parameter seed = -1 is refused: it must be >= 0"),
+    "NaN input": ("plant", {}, True, {"Fx": float("nan")}, "step", "input Fx = nan"),
+    "zero step": ("human", {}, True, {}, "zero step", "step size 0.0"),
+    "step before initialisation": ("human", {}, False, {}, "step", "initiali"),
+    "NaN communication point": ("human", {}, True, {}, "NaN time", "communication point nan"),
+    "second exitInitializationMode": ("human", {}, True, {}, "exit", "initialisation has already ended"),
+    "tunable parameter set bad after initialisation": ("controller", {}, True, {"kxp": float("nan")}, None,
+                                                       "parameter kxp = nan is refused: it must be finite"),
+    "tunable threshold set bad after initialisation": ("admittance", {}, True, {"threshold": -1.0}, None,
+                                                       "parameter threshold = -1.0 is refused: it must be >= 0"),
+    "fixed variance set after initialisation": ("plant", {}, True, {"noise_variance": -1.0}, None,
+                                                "noise_variance is fixed once initialisation has ended"),
+    "fixed parameter set after initialisation": ("plant", {}, True, {"m": -5.0}, None,
+                                                 "m is fixed once initialisation has ended"),
+    "noise sampled too often": ("plant", {"noise_sample_time": 1e-12}, True, {}, "step",
+                                "would draw 10000000000 noise samples, more than 1000000 in one step"),
+    "a jump to t = 1e12": ("plant", {}, True, {}, "jump", "would draw 1000000000000010 noise samples"),
+}
+
+
+@pytest.mark.parametrize("logging", [True, False], ids=["logging on", "logging off"])
+@pytest.mark.parametrize("case", list(REFUSALS))
+def test_refusals_are_fmi2error_with_a_message_whether_logging_is_on_or_off(open_fmu, case, logging):
+    component, parameters, initialize, later, action, fragment = REFUSALS[case]
+    c = open_fmu(component, parameters, initialize=initialize, step=0.01, logging=logging)
+    if action is None:  # the set itself is refused
+        with pytest.raises(ComponentError) as refused:
+            c.set(later)
+        error = refused.value
+    else:
+        c.set(later)
+        error = _refused(c, action)
+    assert error.status == 3, error  # fmi2Error: not fmi2Discard, which fmpy retries, nor fmi2Fatal
+    assert fragment in str(error)
+
+
+def test_covariances_without_a_riccati_solution_are_refused_not_fatal(open_fmu):
+    """V_position = 1e-300 makes scipy's solver fail: the FMU refuses the parameters with fmi2Error."""
+    expected = "parameter W_state, W_force, V_position, V_attitude = (1.0, 1.0, 1e-300, 1.0) is refused"
+    parameters = {"W_state": 1.0, "W_force": 1.0, "V_position": 1e-300, "V_attitude": 1.0}
+    if open_fmu.build == "native":  # compiled into the native FMU: refused when it is built
+        with pytest.raises(ParameterError, match=re.escape(expected)):
+            open_fmu("estimator", parameters)
+        return
+    c = open_fmu("estimator", parameters, initialize=False)
+    with pytest.raises(ComponentError) as error:
+        c.exit_initialization()
+    assert error.value.status == 3 and expected in str(error.value)
+
+
 # -- model descriptions --------------------------------------------------------------------
 
 @pytest.mark.parametrize("component", list(FMUS))

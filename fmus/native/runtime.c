@@ -63,8 +63,11 @@ void matvec(int rows, int cols, const double *M, const double *z, double *out) {
 }
 
 /* splitmix64 and the Box-Muller transform: reproducible for a seed, not numpy's stream. */
+#define SPLITMIX_GAMMA 0x9e3779b97f4a7c15ULL
+#define DRAWS_PER_SAMPLE 6 /* uniforms: three Box-Muller pairs */
+
 static double uniform(State *s) {
-    uint64_t z = (s->rng += 0x9e3779b97f4a7c15ULL);
+    uint64_t z = (s->rng += SPLITMIX_GAMMA);
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
     z ^= z >> 31;
@@ -82,42 +85,52 @@ static void draw(State *s, double variance) {
 }
 
 void noise_start(State *s, double variance, double sample_time, double seed) {
-    (void)sample_time;
     s->rng = (uint64_t)(int64_t)seed;
     s->noise_index = 0;
+    s->noise_sample_time = sample_time;
     draw(s, variance);
 }
 
+/* The index of the noise sample that covers time t. */
+static double noise_index_at(const State *s, double t) {
+    return floor((t - s->start_time) / s->noise_sample_time + EDGE_TOLERANCE);
+}
+
 const double *noise_at(State *s, double t, double variance, double sample_time) {
-    long k = (long)floor((t - s->start_time) / sample_time + EDGE_TOLERANCE);
-    while (s->noise_index < k) {
-        s->noise_index++;
+    int64_t k = (int64_t)noise_index_at(s, t); /* doStep refuses steps that draw too many samples */
+    (void)sample_time;
+    if (k > s->noise_index) {
+        /* splitmix64 advances by a constant per draw: skip the samples between, then draw */
+        s->rng += (uint64_t)(k - s->noise_index - 1) * DRAWS_PER_SAMPLE * SPLITMIX_GAMMA;
+        s->noise_index = k;
         draw(s, variance);
     }
     return s->noise;
 }
 
+/* Parameter v = x, refused unless admissible. */
+static fmi2Status check(Instance *c, const Variable *v, double x) {
+    const char *rule = NULL;
+    char value[64];
+    if (v->type == INTEGER && v->choices > 0 && (x < 0 || x >= v->choices)) {
+        return refuse(c, "parameter %s = %d is refused: it must be one of %s", v->name, (int)x, v->choices_text);
+    }
+    if (v->type == BOOLEAN) return fmi2OK;
+    if (!isfinite(x)) rule = "it must be finite";
+    else if (v->rule == POSITIVE && !(x > 0)) rule = "it must be > 0";
+    else if (v->rule == NON_NEGATIVE && !(x >= 0)) rule = "it must be >= 0";
+    if (!rule) return fmi2OK;
+    if (v->type == INTEGER) return refuse(c, "parameter %s = %d is refused: %s", v->name, (int)x, rule);
+    repr(x, value, sizeof value);
+    return refuse(c, "parameter %s = %s is refused: %s", v->name, value, rule);
+}
+
 /* The first inadmissible parameter, refused; fmi2OK if all are admissible. */
 static fmi2Status validate(Instance *c) {
     int vr;
-    char value[64];
     for (vr = 0; vr < N_VARIABLES; vr++) {
         const Variable *v = &VARIABLES[vr];
-        double x = c->s.v[vr];
-        const char *rule = NULL;
-        if (v->causality != PARAMETER || v->baked) continue;
-        if (v->type == INTEGER && v->choices > 0 && (x < 0 || x >= v->choices)) {
-            return refuse(c, "parameter %s = %d is refused: it must be one of %s", v->name, (int)x,
-                          v->choices_text);
-        }
-        if (v->type != REAL) continue;
-        if (!isfinite(x)) rule = "it must be finite";
-        else if (v->rule == POSITIVE && !(x > 0)) rule = "it must be > 0";
-        else if (v->rule == NON_NEGATIVE && !(x >= 0)) rule = "it must be >= 0";
-        if (rule) {
-            repr(x, value, sizeof value);
-            return refuse(c, "parameter %s = %s is refused: %s", v->name, value, rule);
-        }
+        if (v->causality == PARAMETER && !v->baked && check(c, v, c->s.v[vr]) != fmi2OK) return fmi2Error;
     }
     return fmi2OK;
 }
@@ -163,6 +176,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Instance *i = c;
+    if (i->s.initialized) return refuse(i, "fmi2ExitInitializationMode is refused: initialisation has already ended");
     if (validate(i) != fmi2OK) return fmi2Error;
     model_start(&i->s);
     i->s.initialized = 1;
@@ -207,6 +221,14 @@ static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, cons
         if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
         v = &VARIABLES[vr[k]];
         if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
+        if (v->causality == PARAMETER && c->s.initialized) { /* checked now: no later call would */
+            if (!v->tunable) {
+                repr(values[k], value, sizeof value);
+                return refuse(c, "parameter %s = %s is refused: %s is fixed once initialisation has ended",
+                              v->name, value, v->name);
+            }
+            if (check(c, v, values[k]) != fmi2OK) return fmi2Error;
+        }
         if (v->baked && values[k] != v->start) {
             repr(values[k], value, sizeof value);
             repr(v->start, baked, sizeof baked);
@@ -281,6 +303,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     int vr;
     (void)noSetPrior;
     if (!i->s.initialized) return refuse(i, "cannot step: initialisation did not complete");
+    repr(t, at, sizeof at);
+    if (!isfinite(t)) return refuse(i, "communication point %s is refused: it must be finite", at);
     repr(h, value, sizeof value);
     if (!(h > 0) || !isfinite(h)) return refuse(i, "communication step size %s is refused: it must be > 0", value);
     if (fabs(h - STEP_SIZE) > 1e-9 * STEP_SIZE) {
@@ -293,6 +317,16 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
             repr(i->s.v[vr], value, sizeof value);
             repr(t, at, sizeof at);
             return refuse(i, "input %s = %s at t = %s is refused: it must be finite", VARIABLES[vr].name, value, at);
+        }
+    }
+    if (i->s.noise_sample_time > 0) {
+        double samples = noise_index_at(&i->s, t + h) - (double)i->s.noise_index;
+        if (samples > MAX_NOISE_SAMPLES_PER_STEP) {
+            repr(t + h, at, sizeof at);
+            repr(i->s.noise_sample_time, value, sizeof value);
+            return refuse(i, "a step to t = %s would draw %.0f noise samples, more than %d in one step: "
+                          "noise_sample_time = %s s is too short for this step, or the communication point jumped",
+                          at, samples, MAX_NOISE_SAMPLES_PER_STEP, value);
         }
     }
     model_advance(&i->s, h);

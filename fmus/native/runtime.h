@@ -21,6 +21,7 @@ typedef struct {
     int causality;
     int rule;              /* for parameters: FINITE, POSITIVE or NON_NEGATIVE */
     int baked;             /* the value is compiled into the model's matrices */
+    int tunable;           /* a parameter that may change after initialisation */
     double start;
     int choices;           /* > 0: an Integer that must be in 0 .. choices - 1 */
     const char *choices_text;
@@ -35,7 +36,8 @@ typedef struct {
     int initialized;
     /* measurement noise, held over each sample period */
     uint64_t rng;
-    long noise_index;
+    int64_t noise_index;
+    double noise_sample_time; /* 0: this FMU draws no noise */
     double noise[6];
     /* the dwell switch of the admittance */
     int switch_on;

@@ -7,7 +7,12 @@
  * return fmi2Error instead.  This library is the FMU's binary: it loads
  * pythonfmu's library from the same folder (INNER_NAME), forwards every FMI
  * call to it, and returns fmi2Error from any call during which the Python
- * side logged a message with status fmi2Error.
+ * side logged a message with status fmi2Error.  That must not depend on the
+ * host's loggingOn: pythonfmu passes on no message when it is off, so the
+ * shim always instantiates pythonfmu with logging on, and passes on to the
+ * host every error, and the other messages only while the host has logging
+ * on (as the native FMUs do).  A refused step is fmi2Error, never
+ * fmi2Discard, which a host may retry forever.
  *
  * It also works around an exit-time use-after-free in pythonfmu's library:
  * its ELF destructor resets a static shared_ptr that the C++ runtime has
@@ -113,6 +118,7 @@ typedef struct {
     const fmi2CallbackFunctions *host;
     fmi2CallbackFunctions callbacks;
     int error_logged;
+    int host_logging; /* the host's loggingOn, as last set */
     Fast fast;
 } Shim;
 
@@ -210,7 +216,7 @@ static void log_through(fmi2ComponentEnvironment env, fmi2String name, fmi2Statu
                         fmi2String category, fmi2String message, ...) {
     Shim *s = (Shim *)env;
     if (status == fmi2Error) s->error_logged = 1;
-    if (s->host && s->host->logger)
+    if (s->host && s->host->logger && (s->host_logging || status >= fmi2Error))
         s->host->logger(s->host->componentEnvironment, name, status, category, "%s", message);
 }
 
@@ -385,12 +391,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     s = calloc(1, sizeof *s);
     if (!s) return NULL;
     s->host = functions;
+    s->host_logging = loggingOn;
     if (functions) s->callbacks = *functions;
     s->callbacks.logger = log_through;
     s->callbacks.componentEnvironment = s;
     fast_expect();
     s->component = inner.fmi2Instantiate(instanceName, fmuType, guid, resources, &s->callbacks,
-                                         visible, loggingOn);
+                                         visible, fmi2True);
     if (!s->component) {
         free(s);
         return NULL;
@@ -420,8 +427,14 @@ void fmi2FreeInstance(fmi2Component c) {
 /* For the calls the fast path handles, the forwarding function is `forward_<name>`. */
 #define FORWARD_STATIC(name, params, args) FORWARD_AS(static fmi2Status forward_##name, name, params, args)
 
-FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]),
-        (s->component, on, n, categories))
+/* Filtered here (see log_through): pythonfmu keeps logging on, for every category. */
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
+    (void)n;
+    (void)categories;
+    if (!c) return fmi2Error;
+    ((Shim *)c)->host_logging = on;
+    return fmi2OK;
+}
 FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
                               fmi2Boolean stopDefined, fmi2Real stop),
         (s->component, tolDefined, tol, start, stopDefined, stop))
@@ -536,5 +549,5 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     if (bits < 0) return fmi2Fatal;
     /* Python refreshed the outputs, unless it refused the step or they depend on inputs */
     s->fast.outputs_valid = !(bits & (ANSWER_REFUSED | ANSWER_OUTPUTS_STALE));
-    return settle(s, (bits & ANSWER_REFUSED) ? fmi2Discard : fmi2OK);
+    return settle(s, (bits & ANSWER_REFUSED) ? fmi2Error : fmi2OK);
 }
