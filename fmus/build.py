@@ -14,17 +14,18 @@ from fmus import FMUS, shim
 
 HERE = Path(__file__).resolve().parent
 #: Modules every FMU carries in its resources, as a private copy of the package ``fmus``.
-SUPPORT_MODULES = ("__init__.py", "model.py", "slave.py", "plant.py")
+SUPPORT_MODULES = ("__init__.py", "model.py", "state.py", "slave.py", "plant.py")
 _FMUS_IMPORT = re.compile(r"^(\s*from\s+)fmus(?=[\s.])", re.MULTILINE)
 
 
 def vendored_package() -> str:
-    """The name of the FMUs' private copy of ``fmus``, unique to its sources.
+    """The name of the FMUs' private copy of ``fmus``, unique to the sources of all FMUs.
 
     An FMU loaded into a Python process that already imported another ``fmus``
     (another version of quadcosim, or an unrelated package) still runs its own code.
     """
-    digest = hashlib.sha1(b"".join((HERE / name).read_bytes() for name in SUPPORT_MODULES))
+    modules = sorted({*SUPPORT_MODULES, *(f"{module}.py" for module in FMUS.values())})
+    digest = hashlib.sha1(b"".join((HERE / name).read_bytes() for name in modules))
     return f"quadcosim_fmus_{digest.hexdigest()[:12]}"
 
 

@@ -19,6 +19,7 @@ class Human(QuadcosimSlave):
             self.parameter(f"amplitude_{axis}", 0.0, "N", f"Push along {axis} while it lasts", tunable=True)
         self.parameter("t_start", 0.0, "s", "Time the push starts (inclusive)", tunable=True)
         self.parameter("t_end", 0.0, "s", "Time the push ends (exclusive)", tunable=True)
+        self.ordered("t_start", "t_end")
 
         params = ("amplitude_x", "amplitude_y", "amplitude_z", "t_start", "t_end")
         for name in model.FORCE_NAMES:

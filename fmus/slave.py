@@ -11,7 +11,8 @@ what a complete, self-describing FMU needs and pythonfmu does not write:
   message naming the variable and its value; a fixed parameter set after
   initialisation is refused;
 * a deep copy of the whole instance in `fmi2GetFMUstate` and its restore, so a
-  master can roll a step back and redo it bit for bit;
+  master can roll a step back and redo it bit for bit; a state restores only
+  into the FMU it came from, and serialises as plain data (``state.py``);
 * the Python half of the binary's fast path (``shim/status_shim.c``): Real
   inputs and outputs live in two buffers shared with the binary, so a
   communication step costs one or two calls into Python instead of one per
@@ -26,7 +27,6 @@ from __future__ import annotations
 
 import copy
 import math
-import pickle
 import sys
 import threading
 from collections.abc import Callable, Sequence
@@ -39,6 +39,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status, Fmi2Variability
 
+from fmus import state as fmu_state
 from fmus.model import ParameterError, require
 
 #: The units a quadcosim FMU may use (FMI 2.0 `BaseUnit` exponents).
@@ -73,6 +74,7 @@ class QuadcosimSlave(Fmi2Slave):
         # Everything under _meta is fixed by the declarations or derived from
         # fixed parameters, so it is not part of the FMU state.
         self._meta = SimpleNamespace(units={}, depends={}, initial_depends={}, rules={}, choices={}, tunable=set(),
+                                     ordered=[],
                                      input_arrays=[], input_slots={}, output_slots={},
                                      get_plans={}, set_plans={}, inputs_finite=False)
         self.time = 0.0
@@ -114,6 +116,10 @@ class QuadcosimSlave(Fmi2Slave):
         self._register(Boolean, name, None, description, Fmi2Causality.parameter,
                        Fmi2Variability.fixed,
                        lambda: getattr(self, name), lambda v: self._set_parameter(name, bool(v)))
+
+    def ordered(self, first: str, second: str) -> None:
+        """Require parameter ``first`` <= parameter ``second``, at initialisation and at every step."""
+        self._meta.ordered.append((first, second))
 
     def inputs(self, attribute: str, names: Sequence[str], units: Sequence[str],
                descriptions: Sequence[str]) -> None:
@@ -227,6 +233,15 @@ class QuadcosimSlave(Fmi2Slave):
         """Raise `ParameterError` for the first inadmissible parameter."""
         for name in self._meta.rules:
             self._check(name, getattr(self, name))
+        problem = self._order_problem()
+        if problem:
+            raise ParameterError(*problem)
+
+    def _order_problem(self) -> tuple[str, Any, str] | None:
+        for first, second in self._meta.ordered:
+            if not getattr(self, first) <= getattr(self, second):
+                return second, getattr(self, second), f"it must be >= {first} = {getattr(self, first)!r}"
+        return None
 
     def _check(self, name: str, value: Any) -> None:
         require(name, value, self._meta.rules[name])
@@ -281,6 +296,9 @@ class QuadcosimSlave(Fmi2Slave):
             return f"communication point {t!r} is refused: it must be finite"
         if not (math.isfinite(h) and h > 0):
             return f"communication step size {h!r} is refused: it must be > 0"
+        order = self._order_problem()  # tunable parameters may have changed since initialisation
+        if order:
+            return str(ParameterError(*order))
         if self._meta.inputs_finite:  # checked by the binary (see `_shim_exchange`)
             return None
         for attribute, names in self._meta.input_arrays:
@@ -339,27 +357,58 @@ class QuadcosimSlave(Fmi2Slave):
         return answer | (self.LOGGED if self.log_queue else 0) | (self.INITIALIZED if self.initialized else 0)
 
     # -- deep state save and restore ------------------------------------------
-    _NOT_STATE = frozenset({"vars", "log_queue", "_meta"})
+    # pythonfmu's identity of the instance, and what is fixed by the declarations, are not state.
+    _NOT_STATE = frozenset({"vars", "log_queue", "_meta", "instance_name", "resources", "guid", "author", "license",
+                            "version", "copyright", "modelName", "description", "default_experiment", "visible"})
+    _IDENTITY_KEY = "__fmu__"
+
+    @classmethod
+    def identity(cls) -> str:
+        """Names the FMU and, through its package's name, the digest of its sources (see fmus/build.py).
+
+        A state is restored only into the same.
+        """
+        return f"{cls.__name__} {__name__.rpartition('.')[0]}"
 
     def _get_fmu_state(self) -> dict[str, Any]:
-        return {key: copy.deepcopy(value) for key, value in self.__dict__.items()
-                if key not in self._NOT_STATE}
+        state = {key: copy.deepcopy(value) for key, value in self.__dict__.items() if key not in self._NOT_STATE}
+        state[self._IDENTITY_KEY] = self.identity()
+        return state
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        theirs = state.get(self._IDENTITY_KEY) if isinstance(state, dict) else None
+        if theirs != self.identity():
+            self.refuse(f"fmi2SetFMUstate is refused: the state is of FMU {theirs!r}, not of this one "
+                        f"({self.identity()})")
+            return
         inputs = {attribute for attribute, _ in self._meta.input_arrays}
         for key, value in state.items():
+            if key == self._IDENTITY_KEY:
+                continue
             if key in inputs:  # in place: the binary may share the array (see `_shim_attach`)
                 getattr(self, key)[:] = value
             else:
                 setattr(self, key, copy.deepcopy(value))
 
-    @staticmethod
-    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
-        return pickle.dumps(state)
+    def _shim_check_state(self, data: memoryview) -> int:
+        """1 (and a refusal) unless ``data`` is a serialised state of this FMU; called by the binary."""
+        try:
+            fmu_state.from_bytes(self.identity(), bytes(data))
+        except fmu_state.StateError as error:
+            self.refuse(f"fmi2DeSerializeFMUstate is refused: {error}")
+            return 1
+        return 0
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
-        return pickle.loads(state)
+    @classmethod
+    def _fmu_state_to_bytes(cls, state: dict[str, Any]) -> bytes:
+        return fmu_state.to_bytes(cls.identity(), state)
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, data: bytes) -> dict[str, Any]:
+        # the binary has checked the bytes (`_shim_check_state`)
+        state = fmu_state.from_bytes(cls.identity(), data)
+        state[cls._IDENTITY_KEY] = cls.identity()
+        return state
 
     # -- model description ------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pickle
 import re
 import shutil
 import subprocess
@@ -11,6 +12,7 @@ import sys
 import control
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from fmus import FMUS, model, shim, slave_class
@@ -354,7 +356,9 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
     fmu.setup(0.0)
     fmu.exit_initialization()
     by_kind = {kind: [v for v in fmu.variables.values() if v.causality == kind] for kind in ("input", "output")}
-    tunable = [v for v in fmu.variables.values() if v.variability == "tunable" and v.type == "Real"]
+    ordered = {name for pair in truth._meta.ordered for name in pair}  # tuning those at random breaks their order
+    tunable = [v for v in fmu.variables.values() if v.variability == "tunable" and v.type == "Real"
+               and v.name not in ordered]
     readable = by_kind["input"] + by_kind["output"]
     pick = lambda pool: [pool[i].valueReference for i in rng.choice(len(pool), rng.integers(1, len(pool) + 1),
                                                                       replace=False)]
@@ -484,6 +488,10 @@ REFUSALS = {
                                                  "m is fixed once initialisation has ended"),
     "noise sampled too often": ("plant", {"noise_sample_time": 1e-12}, True, {}, "step",
                                 "would draw 10000000000 noise samples, more than 1000000 in one step"),
+    "push ending before it starts": ("human", {"t_start": 5.0, "t_end": 4.0}, False, {}, "exit",
+                                     "parameter t_end = 4.0 is refused: it must be >= t_start = 5.0"),
+    "push made to end before it starts": ("human", {"t_start": 1.0, "t_end": 2.0}, True, {"t_end": 0.5}, "step",
+                                          "parameter t_end = 0.5 is refused: it must be >= t_start = 1.0"),
     "a jump to t = 1e12": ("plant", {}, True, {}, "jump", "would draw 1000000000000010 noise samples"),
 }
 
@@ -573,6 +581,51 @@ def test_serialized_state_restores_a_step(open_fmu):
     plant.set_state(plant.fmu.deSerializeFMUstate(blob))
     plant.step(0.01, 0.01)
     assert plant.get(["x", "meas_x"]) == after
+
+
+class _CreatesAFile:
+    """Unpickling this runs Path.touch: a state loader that unpickles would create the file."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def __reduce__(self):
+        return (type(self.path).touch, (self.path,))
+
+
+def _deserialize_refused(c: Component, data: bytes) -> ComponentError:
+    with pytest.raises(FMICallException) as error:
+        c.fmu.deSerializeFMUstate(data)
+    assert error.value.status == 3  # fmi2Error, not fmi2Fatal
+    return error.value
+
+
+def test_serialized_state_is_plain_data_that_cannot_run_code(open_fmu, tmp_path):
+    plant = open_fmu("plant", step=0.01)
+    target = tmp_path / "created-by-unpickling"
+    _deserialize_refused(plant, pickle.dumps(_CreatesAFile(target)))
+    assert not target.exists()
+    plant.step(0.0, 0.01)  # the instance is still usable
+
+
+@pytest.mark.parametrize("damage", ["other FMU", "truncated", "corrupt", "empty"])
+def test_serialized_state_of_another_fmu_or_damaged_is_refused(open_fmu, damage):
+    plant, human = open_fmu("plant", step=0.01), open_fmu("human", step=0.01)
+    mine = plant.fmu.serializeFMUstate(plant.get_state())
+    data = {"other FMU": human.fmu.serializeFMUstate(human.get_state()), "truncated": mine[:len(mine) // 2],
+            "corrupt": mine[:-40] + b"\xff" * 40, "empty": b""}[damage]
+    messages = [m for _, m in plant.messages]
+    _deserialize_refused(plant, data)
+    assert len(plant.messages) > len(messages)  # with a message saying why
+    plant.set_state(plant.fmu.deSerializeFMUstate(mine))  # its own is still taken
+
+
+def test_in_memory_state_of_another_fmu_is_refused(open_fmu):
+    plant, human = open_fmu("plant", step=0.01), open_fmu("human", step=0.01)
+    with pytest.raises(ComponentError, match="fmi2SetFMUstate") as error:
+        plant.set_state(human.get_state())
+    assert error.value.status == 3 and "state" in str(error.value)
+    plant.set_state(plant.get_state())
 
 
 def test_the_committed_shim_is_built_from_its_source(tmp_path):

@@ -13,6 +13,7 @@
 
 #include "fmi2Functions.h"
 #include "runtime.h"
+#include "saved_states.h"
 
 #define EDGE_TOLERANCE 1e-9
 #define STATE_MAGIC 0x71636f73696d3031ULL
@@ -21,7 +22,21 @@ typedef struct {
     State s;
     char name[256];
     const fmi2CallbackFunctions *callbacks;
+    SavedStates saved;
 } Instance;
+
+/* A serialised state: STATE_MAGIC, MODEL_DIGEST (this FMU's sources), the State's checksum, then the State. */
+#define HEADER_WORDS 3
+#define SERIALIZED_SIZE (HEADER_WORDS * sizeof(uint64_t) + sizeof(State))
+
+/* FNV-1a, to recognise a corrupted serialised state. */
+static uint64_t checksum(const void *data, size_t size) {
+    const unsigned char *byte = data;
+    uint64_t hash = 0xcbf29ce484222325ULL;
+    size_t k;
+    for (k = 0; k < size; k++) hash = (hash ^ byte[k]) * 0x100000001b3ULL;
+    return hash;
+}
 
 /* Python's repr of a float, so that messages read as the pythonfmu FMUs' do. */
 static void repr(double x, char *buf, size_t size) {
@@ -125,6 +140,21 @@ static fmi2Status check(Instance *c, const Variable *v, double x) {
     return refuse(c, "parameter %s = %s is refused: %s", v->name, value, rule);
 }
 
+/* The first pair of parameters out of order, refused; fmi2OK if none is. */
+static fmi2Status check_order(Instance *c) {
+    int k;
+    char first[64], second[64];
+    for (k = 0; k < N_ORDERED; k++) {
+        double a = c->s.v[ORDERED[k][0]], b = c->s.v[ORDERED[k][1]];
+        if (a <= b) continue;
+        repr(a, first, sizeof first);
+        repr(b, second, sizeof second);
+        return refuse(c, "parameter %s = %s is refused: it must be >= %s = %s", VARIABLES[ORDERED[k][1]].name, second,
+                      VARIABLES[ORDERED[k][0]].name, first);
+    }
+    return fmi2OK;
+}
+
 /* The first inadmissible parameter, refused; fmi2OK if all are admissible. */
 static fmi2Status validate(Instance *c) {
     int vr;
@@ -132,7 +162,7 @@ static fmi2Status validate(Instance *c) {
         const Variable *v = &VARIABLES[vr];
         if (v->causality == PARAMETER && !v->baked && check(c, v, c->s.v[vr]) != fmi2OK) return fmi2Error;
     }
-    return fmi2OK;
+    return check_order(c);
 }
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -162,7 +192,14 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     return c;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
+void fmi2FreeInstance(fmi2Component c) {
+    Instance *i = c;
+    size_t k;
+    if (!i) return;
+    for (k = 0; k < i->saved.n; k++) free(i->saved.items[k]);
+    free(i->saved.items);
+    free(i);
+}
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
                                fmi2Boolean stopDefined, fmi2Real stop) {
@@ -307,6 +344,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     if (!isfinite(t)) return refuse(i, "communication point %s is refused: it must be finite", at);
     repr(h, value, sizeof value);
     if (!(h > 0) || !isfinite(h)) return refuse(i, "communication step size %s is refused: it must be > 0", value);
+    if (check_order(i) != fmi2OK) return fmi2Error; /* tunable parameters may have changed since initialisation */
     if (fabs(h - STEP_SIZE) > 1e-9 * STEP_SIZE) {
         repr(STEP_SIZE, built, sizeof built);
         return refuse(i, "communication step size %s is refused: this native FMU was built for %s s "
@@ -336,50 +374,78 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
 
 fmi2Status fmi2CancelStep(fmi2Component c) { return refuse(c, "fmi2CancelStep is not supported"); }
 
+static fmi2Status refuse_state(Instance *c, const char *call) {
+    return refuse(c, "%s is refused: the FMU state was not made by this instance (or was freed)", call);
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    State *copy = *state ? (State *)*state : malloc(sizeof *copy);
-    if (!copy) return refuse(c, "out of memory");
-    *copy = ((Instance *)c)->s;
+    Instance *i = c;
+    State *copy = *state;
+    if (copy && !saved_has(&i->saved, copy)) return refuse_state(i, "fmi2GetFMUstate");
+    if (!copy) {
+        copy = malloc(sizeof *copy);
+        if (!copy || !saved_add(&i->saved, copy)) {
+            free(copy);
+            return refuse(i, "out of memory");
+        }
+    }
+    *copy = i->s;
     *state = copy;
     return fmi2OK;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    if (!state) return refuse(c, "no FMU state");
-    ((Instance *)c)->s = *(State *)state;
+    Instance *i = c;
+    if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SetFMUstate");
+    i->s = *(State *)state;
     return fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)c;
+    Instance *i = c;
+    if (!*state) return fmi2OK;
+    if (!saved_has(&i->saved, *state)) return refuse_state(i, "fmi2FreeFMUstate");
+    saved_remove(&i->saved, *state);
     free(*state);
     *state = NULL;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    (void)c; (void)state;
-    *size = sizeof(uint64_t) + sizeof(State);
+    if (!saved_has(&((Instance *)c)->saved, state)) return refuse_state(c, "fmi2SerializedFMUstateSize");
+    *size = SERIALIZED_SIZE;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    uint64_t magic = STATE_MAGIC;
-    if (size < sizeof magic + sizeof(State)) return refuse(c, "serialisation buffer too small");
-    memcpy(bytes, &magic, sizeof magic);
-    memcpy(bytes + sizeof magic, state, sizeof(State));
+    uint64_t header[HEADER_WORDS] = {STATE_MAGIC, MODEL_DIGEST, checksum(state, sizeof(State))};
+    if (!saved_has(&((Instance *)c)->saved, state)) return refuse_state(c, "fmi2SerializeFMUstate");
+    if (size < SERIALIZED_SIZE) return refuse(c, "serialisation buffer too small");
+    memcpy(bytes, header, sizeof header);
+    memcpy(bytes + sizeof header, state, sizeof(State));
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-    uint64_t magic;
+    Instance *i = c;
+    uint64_t header[HEADER_WORDS];
     State *copy;
-    if (size != sizeof magic + sizeof(State)) return refuse(c, "serialised state has the wrong size");
-    memcpy(&magic, bytes, sizeof magic);
-    if (magic != STATE_MAGIC) return refuse(c, "serialised state is not from this FMU");
+    if (size < sizeof header) return refuse(i, "the serialised state is truncated (%zu bytes)", size);
+    memcpy(header, bytes, sizeof header);
+    if (header[0] != STATE_MAGIC) return refuse(i, "the bytes are not a serialised quadcosim FMU state");
+    if (header[1] != MODEL_DIGEST)
+        return refuse(i, "the serialised state is of another FMU, or of another version of this one");
+    if (size != SERIALIZED_SIZE)
+        return refuse(i, "the serialised state has %zu bytes, not %zu: it is truncated or corrupt", size,
+                      (size_t)SERIALIZED_SIZE);
+    if (checksum(bytes + sizeof header, sizeof(State)) != header[2])
+        return refuse(i, "the serialised state is corrupt: its checksum does not match");
     copy = malloc(sizeof *copy);
-    if (!copy) return refuse(c, "out of memory");
-    memcpy(copy, bytes + sizeof magic, sizeof *copy);
+    if (!copy || !saved_add(&i->saved, copy)) {
+        free(copy);
+        return refuse(i, "out of memory");
+    }
+    memcpy(copy, bytes + sizeof header, sizeof *copy);
     *state = copy;
     return fmi2OK;
 }

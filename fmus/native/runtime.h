@@ -45,6 +45,9 @@ typedef struct {
 } State;
 
 extern const Variable VARIABLES[N_VARIABLES];
+/* Pairs of parameters (value references) that must be in order: the first <= the second. */
+extern const int N_ORDERED;
+extern const int ORDERED[][2];
 
 /* Generated: the initial state, the outputs in declaration order, one step. */
 void model_start(State *s);

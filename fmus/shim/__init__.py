@@ -21,6 +21,8 @@ import fmpy
 
 SOURCE = Path(__file__).resolve().parent / "status_shim.c"
 BINARY = SOURCE.parent / "linux64" / "status_shim.so"
+#: Where the C the shim shares with the native FMUs is (``saved_states.h``).
+NATIVE_SOURCES = SOURCE.parent.parent / "native"
 #: Name under which the FMU carries pythonfmu's own library, beside the shim.
 INNER_NAME = "pythonfmu-export.so"
 #: Resource telling the shim which Python to load in a host that is not a Python process.
@@ -55,5 +57,6 @@ def compile_shim(out: Path = BINARY, compiler: str | None = None) -> Path:
     headers = Path(fmpy.__file__).parent / "c-code"
     out.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([compiler or os.environ.get("CC", "cc"), "-std=c99", "-O2", "-Wall", "-shared",
-                    "-fPIC", f"-I{headers}", str(SOURCE), "-o", str(out), "-ldl"], check=True)
+                    "-fPIC", f"-I{headers}", f"-I{NATIVE_SOURCES}", str(SOURCE), "-o", str(out), "-ldl"],
+                   check=True)
     return out

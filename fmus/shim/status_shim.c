@@ -50,6 +50,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "saved_states.h"
 
 #define INNER_NAME "pythonfmu-export.so"
 #define PYTHON_RUNTIME "python-runtime.txt"
@@ -86,7 +87,7 @@ static struct {
     PyObject *(*get_attribute)(PyObject *, const char *);
     char *(*bytes_data)(PyObject *);
     long (*bytes_size)(PyObject *);
-    PyObject *(*memory_view)(char *, long, int);
+    PyObject *(*memory_view)(char *, long, int); /* PyMemoryView_FromMemory */
     long (*as_long)(PyObject *);
     void (*decref)(PyObject *);
     void (*print_error)(void);
@@ -94,6 +95,7 @@ static struct {
 
 /* sys attribute where QuadcosimSlave.__init__ files each new instance under its thread's ident */
 #define NEW_SLAVES "_quadcosim_new_slaves"
+#define PYBUF_READ 0x100
 #define PYBUF_WRITE 0x200
 /* What `QuadcosimSlave._shim_exchange` is asked to do. */
 enum { EXCHANGE_STATUS = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_STEP = 3 };
@@ -120,6 +122,8 @@ typedef struct {
     int error_logged;
     int host_logging; /* the host's loggingOn, as last set */
     Fast fast;
+    SavedStates saved; /* the FMU states pythonfmu made for this instance */
+    char name[256];
 } Shim;
 
 static void (*inner_finalize)(void);
@@ -392,6 +396,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!s) return NULL;
     s->host = functions;
     s->host_logging = loggingOn;
+    snprintf(s->name, sizeof s->name, "%s", instanceName ? instanceName : "");
     if (functions) s->callbacks = *functions;
     s->callbacks.logger = log_through;
     s->callbacks.componentEnvironment = s;
@@ -411,6 +416,7 @@ void fmi2FreeInstance(fmi2Component c) {
     if (!s) return;
     inner.fmi2FreeInstance(s->component);
     fast_detach(&s->fast); /* after: the Python instance's input arrays are views of its buffer */
+    free(s->saved.items);
     free(s);
 }
 
@@ -458,14 +464,14 @@ FORWARD(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t 
         (s->component, vr, n, v))
 FORWARD(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *state), (s->component, state))
+FORWARD_STATIC(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *state), (s->component, state))
 FORWARD_STATIC(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate state), (s->component, state))
-FORWARD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *state), (s->component, state))
-FORWARD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate state, size_t *size),
+FORWARD_STATIC(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *state), (s->component, state))
+FORWARD_STATIC(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate state, size_t *size),
         (s->component, state, size))
-FORWARD(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size),
+FORWARD_STATIC(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size),
         (s->component, state, bytes, size))
-FORWARD(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state),
+FORWARD_STATIC(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state),
         (s->component, bytes, size, state))
 FORWARD(fmi2GetDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
@@ -509,8 +515,81 @@ fmi2Status fmi2Reset(fmi2Component c) {
     return status;
 }
 
+/* States are checked against the instance's own (saved_states.h): pythonfmu would take any pointer for a
+   Python object. */
+static fmi2Status refuse_state(Shim *s, const char *call) {
+    char message[256];
+    snprintf(message, sizeof message, "%s is refused: the FMU state was not made by this instance (or was freed)",
+             call);
+    log_through(s, s->name, fmi2Error, "logStatusError", message);
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    Shim *s = (Shim *)c;
+    fmi2FMUstate given;
+    fmi2Status status;
+    if (!s) return fmi2Error;
+    given = *state;
+    if (given && !saved_has(&s->saved, given)) return refuse_state(s, "fmi2GetFMUstate");
+    status = forward_fmi2GetFMUstate(c, state);
+    if (status <= fmi2Warning && *state != given && !saved_add(&s->saved, *state)) return fmi2Error;
+    return status;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    Shim *s = (Shim *)c;
+    if (!s) return fmi2Error;
+    if (!*state) return fmi2OK;
+    if (!saved_has(&s->saved, *state)) return refuse_state(s, "fmi2FreeFMUstate");
+    saved_remove(&s->saved, *state);
+    return forward_fmi2FreeFMUstate(c, state);
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    if (!c) return fmi2Error;
+    if (!saved_has(&((Shim *)c)->saved, state)) return refuse_state((Shim *)c, "fmi2SerializedFMUstateSize");
+    return forward_fmi2SerializedFMUstateSize(c, state, size);
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    if (!c) return fmi2Error;
+    if (!saved_has(&((Shim *)c)->saved, state)) return refuse_state((Shim *)c, "fmi2SerializeFMUstate");
+    return forward_fmi2SerializeFMUstate(c, state, bytes, size);
+}
+
+/* Python checks the bytes first (`QuadcosimSlave._shim_check_state`): an exception while pythonfmu decodes
+   them would be fmi2Fatal. */
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+    Shim *s = (Shim *)c;
+    fmi2Status status;
+    if (!s) return fmi2Error;
+    if (s->fast.slave) {
+        PyObject *view, *answer = NULL;
+        long refused = 1;
+        int gil = py.gil_ensure();
+        view = py.memory_view((char *)bytes, (long)size, PYBUF_READ);
+        if (view) answer = py.call_method(s->fast.slave, "_shim_check_state", "(O)", view);
+        if (answer) {
+            refused = py.as_long(answer);
+            py.decref(answer);
+        } else {
+            py.print_error();
+        }
+        if (view) py.decref(view);
+        py.gil_release(gil);
+        inner.fmi2GetReal(s->component, NULL, 0, NULL); /* pass on what Python logged */
+        if (refused) return fmi2Error;
+    }
+    status = forward_fmi2DeSerializeFMUstate(c, bytes, size, state);
+    if (status <= fmi2Warning && !saved_add(&s->saved, *state)) return fmi2Error;
+    return status;
+}
+
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     fmi2Status status;
+    if (!c) return fmi2Error;
+    if (!saved_has(&((Shim *)c)->saved, state)) return refuse_state((Shim *)c, "fmi2SetFMUstate");
     status = forward_fmi2SetFMUstate(c, state);
     if (c && ((Shim *)c)->fast.stepping) fast_follow_state((Shim *)c);
     return status;
