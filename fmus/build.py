@@ -11,6 +11,7 @@ from pathlib import Path
 from pythonfmu import FmuBuilder
 
 from fmus import FMUS, shim
+from fmus.atomic import replacing
 
 HERE = Path(__file__).resolve().parent
 #: Modules every FMU carries in its resources, as a private copy of the package ``fmus``.
@@ -44,6 +45,7 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
     The FMU holds the module and the shared modules `SUPPORT_MODULES` under
     ``resources/``, both importing the package as `vendored_package`, and for
     linux64 the status shim as its binary, with pythonfmu's library beside it.
+    The file appears whole, or not at all (`replacing`).
     """
     fmu.parent.mkdir(parents=True, exist_ok=True)
     package = vendored_package()
@@ -60,19 +62,21 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
             init.write(f"\nfrom . import {modules}  # noqa: E402\n")
         script = Path(staging) / source.name
         script.write_text(vendor(source.read_text()))
-        FmuBuilder.build_FMU(script, dest=fmu, project_files=[support],
+        built = Path(staging) / "built" / fmu.name
+        FmuBuilder.build_FMU(script, dest=built, project_files=[support],
                              canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-    _install_shim(fmu, shim_binary)
+        with replacing(fmu) as temporary:
+            _install_shim(built, shim_binary, temporary)
     return fmu
 
 
-def _install_shim(fmu: Path, shim_binary: Path) -> None:
-    """Make the shim the linux64 binary; pythonfmu's library moves beside it.
+def _install_shim(built: Path, shim_binary: Path, fmu: Path) -> None:
+    """Write ``built`` to ``fmu`` with the shim as the linux64 binary; pythonfmu's library moves beside it.
 
     Only linux64 is shimmed, so the other platforms' binaries are left out.
     The resources get the `shim.PYTHON_RUNTIME` of the building interpreter.
     """
-    with zipfile.ZipFile(fmu) as archive:
+    with zipfile.ZipFile(built) as archive:
         entries = {info.filename: archive.read(info) for info in archive.infolist()}
     binaries = [n for n in entries if n.startswith("binaries/")]
     binary = next(n for n in binaries if n.startswith("binaries/linux64/"))

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from importlib import metadata
 from pathlib import Path
 
@@ -75,8 +77,18 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM outside a run: unwound like Ctrl-C, so that no file is left half written."""
+
+
+def _terminate(number: int, frame: object) -> None:
+    raise _Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         if args.command == "build":
             if args.native:
@@ -110,14 +122,20 @@ def main(argv: list[str] | None = None) -> int:
             print(experiments.paper(args.out, native=args.native, plant=args.plant))
             print(f"figures, CSVs and summary.txt in {args.out}")
     except SimulationError as error:
-        print(f"quadcosim: error: {error} (the points computed so far are written, marked incomplete)",
-              file=sys.stderr)
+        kept = "(the points computed so far are written, marked incomplete)"
+        if error.signal is not None:
+            print(f"quadcosim: {error} {kept}", file=sys.stderr)
+            return 128 + error.signal
+        print(f"quadcosim: error: {error} {kept}", file=sys.stderr)
         return 1
-    except UserError as error:
+    except (UserError, OSError) as error:  # OSError: a folder or file that cannot be written or read
         print(f"quadcosim: error: {error}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt as interrupt:
+        number = signal.SIGTERM if isinstance(interrupt, _Terminated) else signal.SIGINT
+        print(f"quadcosim: interrupted by {number.name}", file=sys.stderr)
+        return 128 + number
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import os
 import shutil
-from collections.abc import Mapping
+import sys
+from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -12,6 +14,7 @@ import numpy as np
 
 import ssp
 from fmus import COMPONENTS, PLANTS, shim, slave_class
+from fmus.atomic import locked, replacing
 from fmus.build import HERE as FMU_SOURCES
 from fmus.build import build_fmus
 from fmus.model import ParameterError
@@ -24,8 +27,14 @@ from orchestrator.structure import read_ssv, write_archive, write_ssd
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
+#: Where ``quadcosim build`` writes, unless told otherwise.
 DEFAULT_BUILD = Path("build/fmus")
 DEFAULT_NATIVE_BUILD = Path("build/native")
+
+
+def cache_folder() -> Path:
+    """Where ``run`` and ``paper`` keep the builds they need: ``$XDG_CACHE_HOME/quadcosim`` (~/.cache)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "quadcosim"
 
 
 def archive_name(plant: str = "linear", native: bool = False) -> str:
@@ -93,24 +102,48 @@ def _number(key: str, value: object) -> float:
         raise ConfigurationError(f"parameter {key} = {value!r} is not a number") from None
 
 
-def _up_to_date(archive: Path, sources: list[Path]) -> bool:
-    return archive.is_file() and archive.stat().st_mtime >= max(p.stat().st_mtime for p in sources)
+def _digest(paths: list[Path], *also: str) -> str:
+    """What a build is made from: the contents of ``paths``, and ``also``."""
+    digest = hashlib.sha1()
+    for path in sorted(paths):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    for text in also:
+        digest.update(text.encode() + b"\0")
+    return digest.hexdigest()
 
 
-def ensure_built(out: Path | str = DEFAULT_BUILD, plant: str = "linear") -> Path:
-    """The archive of vehicle ``plant`` in ``out``, built first if it is missing or older than its sources."""
-    archive = Path(out) / archive_name(plant)
-    if not _up_to_date(archive, [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]):
-        build_system(out)
-    return archive
+def _build_once(out: Path, wanted: str, products: list[Path], build: Callable[[], object]) -> None:
+    """Run ``build`` into ``out`` unless it was built there from ``wanted`` (its stamp says so).
+
+    One process builds at a time (`locked`), so runs started together share one build.
+    """
+    stamp = out / "built-with.txt"
+    with locked(out):
+        if stamp.is_file() and stamp.read_text() == wanted and all(p.is_file() for p in products):
+            return
+        stamp.unlink(missing_ok=True)
+        build()
+        with replacing(stamp) as temporary:
+            temporary.write_text(wanted)
+
+
+def ensure_built(out: Path | str | None = None, plant: str = "linear") -> Path:
+    """The archive of vehicle ``plant`` in ``out`` (by default in `cache_folder`), built if it is not
+    there or was built from other sources."""
+    out = Path(out) if out is not None else cache_folder() / "fmus"
+    archives = [out / archive_name(vehicle) for vehicle in PLANTS]
+    sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
+    wanted = _digest(sources, sys.version, shim.python_runtime())
+    _build_once(out, wanted, archives, lambda: build_system(out))
+    return out / archive_name(plant)
 
 
 def native_system_for(experiment: str | Path, step: float = 1e-3,
                       overrides: Mapping[str, object] | None = None, plant: str = "linear") -> Path:
     """A native system whose compiled-in parameters are the experiment's (and ``overrides``').
 
-    Built into ``build/native/<experiment>/<digest of what is compiled in>/``
-    unless the one there already has them.
+    Built into ``<cache_folder>/native/<experiment>/<digest of what it is built from>/``
+    unless the one there already is.
     """
     from fmus import native  # as in build_native_system
 
@@ -120,14 +153,12 @@ def native_system_for(experiment: str | Path, step: float = 1e-3,
         raise ConfigurationError(f"unknown experiment {str(experiment)!r}; the experiments are "
                                  f"{', '.join(experiments())}")
     baked = native.compiled_in({**read_ssv(ssv).values, **(overrides or {})})
-    wanted = f"step {step!r}\n" + "".join(f"{k} {v!r}\n" for k, v in baked.items())
-    out = DEFAULT_NATIVE_BUILD / path.stem / hashlib.sha1(wanted.encode()).hexdigest()[:10]
-    stamp, archive = out / "built-with.txt", out / archive_name(plant, native=True)
-    sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*"), SSD]
-    if not (_up_to_date(archive, sources) and stamp.is_file() and stamp.read_text() == wanted):
-        build_native_system(out, step, baked)
-        stamp.write_text(wanted)
-    return archive
+    sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), SSD]
+    wanted = _digest(sources, f"step {step!r}", *(f"{k} {v!r}" for k, v in baked.items()))
+    out = cache_folder() / "native" / path.stem / wanted[:10]
+    archives = [out / archive_name(vehicle, native=True) for vehicle in PLANTS]
+    _build_once(out, wanted, archives, lambda: build_native_system(out, step, baked))
+    return out / archive_name(plant, native=True)
 
 
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
@@ -138,7 +169,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     """Run one experiment and write ``out/<name>.csv`` and ``out/<name>.png``.
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
-    (by default the archive of vehicle ``plant`` in `DEFAULT_BUILD`, built if
+    (by default the archive of vehicle ``plant`` that `ensure_built` keeps, built if
     needed, or with ``native`` the `native_system_for` the experiment).
     ``name`` defaults to the experiment's.  If the run stops early, the points
     computed are still written before the error is raised.
@@ -153,6 +184,11 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
                           progress=progress, bound=bound)
     except SimulationError as error:
         error.result.write_csv(out / f"{name}.csv")
+        # the figure of what was computed replaces an earlier run's, which would not match the CSV
+        if len(error.result) > 1:
+            figure(error.result, f"{title_of(experiment, overrides)} (incomplete)", out / f"{name}.png")
+        else:
+            (out / f"{name}.png").unlink(missing_ok=True)
         raise
     # The CSV is formatted in C without the GIL, so the figure is drawn meanwhile.
     with ThreadPoolExecutor(max_workers=1) as pool:
@@ -208,10 +244,11 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     for name in listed:
         try:
             runs[name], _ = run_experiment(name, out, system[plant], progress=progress, native=native, plant=plant)
-        except SimulationError as error:  # its CSV is written, marked incomplete; the others still run
+        except SimulationError as error:  # its CSV and figure are written, marked incomplete
+            if error.signal is not None:  # interrupted: stop here
+                raise
             runs[name] = error.result
             stopped.append(f"{name} stopped early: {error}")
-            figure(error.result, title_of(name) + " (incomplete run)", out / f"{name}.png")
         rows.append(figures.summarize(name, runs[name], push_start(runs[name])))
     figures.poles_figure(default_parameters("estimator"), out / "fig5-estimator-poles.png")
 
@@ -228,6 +265,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
         try:
             result, ended = simulate(vehicle, name, progress=progress), None
         except SimulationError as error:  # a vehicle outside the linear regime may diverge: that is a finding
+            if error.signal is not None:
+                raise
             result, ended = error.result, str(error)
         compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}, ended))
         if name in OVERLAID:
@@ -242,5 +281,6 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
         f"The {plant} vehicle against the {other} one (|difference| over the run, peak tilt of each):\n"
         + figures.format_table(figures.vehicle_columns(plant, other), compared),
     ])
-    (out / "summary.txt").write_text(summary + "\n")
+    with replacing(out / "summary.txt") as temporary:
+        temporary.write_text(summary + "\n")
     return summary

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fmus import model  # noqa: E402
+from fmus.atomic import replacing
 from orchestrator.result import Result  # noqa: E402
 
 
@@ -89,11 +90,13 @@ def estimator_poles(p: Mapping[str, float]) -> np.ndarray:
 
 
 def _save(fig: plt.Figure, out: Path, tight: bool = True) -> Path:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if tight:
-        fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        if tight:
+            fig.tight_layout()
+        with replacing(out) as temporary:
+            fig.savefig(temporary, dpi=110)
+    finally:
+        plt.close(fig)
     return out
 
 

@@ -22,7 +22,9 @@ calls and results.
 from __future__ import annotations
 
 import math
+import signal
 import sys
+import threading
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -42,11 +44,49 @@ _CHUNK = 1000
 
 
 class SimulationError(UserError, RuntimeError):
-    """A run that stopped early.  ``result`` holds what was computed up to then."""
+    """A run that stopped early.  ``result`` holds what was computed up to then.
 
-    def __init__(self, message: str, result: Result) -> None:
+    ``signal`` is the number of the signal (SIGINT, SIGTERM) that interrupted it, if one did.
+    """
+
+    def __init__(self, message: str, result: Result, signal: int | None = None) -> None:
         super().__init__(message)
-        self.result = result
+        self.result, self.signal = result, signal
+
+
+class Interrupted(UserError):
+    """A run stopped by a signal (its number is ``signal``)."""
+
+    def __init__(self, message: str, number: int) -> None:
+        super().__init__(message)
+        self.signal = number
+
+
+class _Interrupts:
+    """While a run lasts, SIGINT and SIGTERM are noted, and the run stops between two chunks.
+
+    So no signal lands inside an FMU's code (a pythonfmu FMU would report it as
+    its own fmi2Fatal), and the points computed are kept.  A second signal
+    interrupts at once.  Outside the main thread, signals are left alone.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __enter__(self) -> _Interrupts:
+        self.received: int | None = None
+        self._previous = {}
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {number: signal.signal(number, self._note) for number in self.SIGNALS}
+        return self
+
+    def _note(self, number: int, frame: object) -> None:
+        if self.received is not None:
+            raise KeyboardInterrupt
+        self.received = number
+
+    def __exit__(self, *exc: object) -> None:
+        for number, handler in self._previous.items():
+            signal.signal(number, handler)
 
 
 def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> list[str]:
@@ -180,28 +220,32 @@ class CoSimulation:
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
         bar = _progress_bar(n_steps, progress)
-        k = 0
+        k, points = 0, 0
         try:
-            while k <= n_steps:
-                end = min(k + _CHUNK - 1, n_steps)
-                first = {name: len(c.messages) for name, c in self.components.items()}
-                outcome, stop = plan.run(values, record, k, end, n_steps, start_time, step_size, bound, timed)
-                if outcome == FMI_FAILED:
-                    name = order[stop.member]
-                    raise self.components[name].failure(CALLS[stop.call], stop.status, float(time[stop.point]),
-                                                        first[name])
-                if outcome == DIVERGED:
-                    i = stop.column
-                    raise ConfigurationError(f"divergence: {self.columns[i]} = {float(values[i])!r} at "
-                                             f"t = {time[stop.point]:.6g} s is not finite or exceeds the "
-                                             f"bound {bound:g}")
-                if bar is not None:
-                    bar.update(end - k + 1)
-                k = end + 1
+            with _Interrupts() as interrupts:
+                while k <= n_steps:
+                    end = min(k + _CHUNK - 1, n_steps)
+                    first = {name: len(c.messages) for name, c in self.components.items()}
+                    outcome, stop = plan.run(values, record, k, end, n_steps, start_time, step_size, bound, timed)
+                    points = stop.points
+                    if outcome == FMI_FAILED:
+                        name = order[stop.member]
+                        raise self.components[name].failure(CALLS[stop.call], stop.status,
+                                                            float(time[stop.point]), first[name])
+                    if outcome == DIVERGED:
+                        i = stop.column
+                        raise ConfigurationError(f"divergence: {self.columns[i]} = {float(values[i])!r} at "
+                                                 f"t = {time[stop.point]:.6g} s is not finite or exceeds the "
+                                                 f"bound {bound:g}")
+                    if bar is not None:
+                        bar.update(end - k + 1)
+                    k = end + 1
+                    if interrupts.received is not None and k <= n_steps:
+                        raise Interrupted(f"interrupted by {signal.Signals(interrupts.received).name} at "
+                                          f"t = {time[k - 1]:.6g} s", interrupts.received)
         except UserError as error:
-            done = stop.points
-            partial = Result(self.columns, time[:done], record[:done], error=str(error))
-            raise SimulationError(str(error), partial) from None
+            partial = Result(self.columns, time[:points], record[:points], error=str(error))
+            raise SimulationError(str(error), partial, getattr(error, "signal", None)) from None
         finally:
             if bar is not None:
                 bar.close()

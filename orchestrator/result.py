@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fmus.atomic import replacing
 from orchestrator.compiled import library
 
 
@@ -58,12 +59,15 @@ class Result:
         return frame
 
     def write_csv(self, path: Path | str) -> Path:
-        """Write ``time`` and every signal; an incomplete run starts with a ``#`` line saying why."""
+        """Write ``time`` and every signal; an incomplete run starts with a ``#`` line saying why.
+
+        The file appears whole or not at all: it is written under a temporary
+        name and renamed.
+        """
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         header = "" if self.complete else f"# incomplete run: {self.error}\n"
         header += ",".join(["time"] + self.names) + "\n"
-        with path.open("wb") as f:
+        with replacing(path) as temporary, temporary.open("wb") as f:
             f.write(header.encode())
             table = np.column_stack([self.time, self.data])
             for first in range(0, len(table), _CSV_BLOCK):

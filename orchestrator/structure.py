@@ -15,6 +15,7 @@ from pathlib import Path, PurePosixPath
 import fmpy
 from lxml import etree
 
+from fmus.atomic import replacing
 from orchestrator.errors import UserError
 
 SCHEMA_DIR = Path(fmpy.__file__).parent / "ssp" / "schema"
@@ -223,8 +224,8 @@ def write_ssd(ssd: Path, out: Path, step: float | None = None,
 
 
 def write_archive(ssd: Path, fmus: dict[str, Path], parameter_sets: list[Path], out: Path) -> Path:
-    """Write an ``.ssp``: the SSD at the root, the FMUs and SSVs under ``resources/``."""
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
+    """Write an ``.ssp``: the SSD at the root, the FMUs and SSVs under ``resources/``; whole or not at all."""
+    with replacing(out) as temporary, zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.write(ssd, "SystemStructure.ssd")
         for name, fmu in fmus.items():
             zf.write(fmu, f"resources/{name}.fmu")

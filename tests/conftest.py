@@ -7,6 +7,7 @@ test's values of the parameters that the native build compiles in).
 
 from __future__ import annotations
 
+import os
 import shutil
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -16,17 +17,37 @@ import pytest
 from fmus import FMUS
 from fmus.native import BAKED, build_native_fmu
 from orchestrator.component import Component
-from orchestrator.experiments import archive_name, build_system
+from orchestrator.experiments import archive_name, cache_folder, ensure_built
 
 BUILDS = ("pythonfmu", "native")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _session_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """The builds that runs make for themselves go to a cache of this session, not the user's."""
+    saved = os.environ.get("XDG_CACHE_HOME")
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("user-cache"))
+    yield
+    if saved is None:
+        os.environ.pop("XDG_CACHE_HOME")
+    else:
+        os.environ["XDG_CACHE_HOME"] = saved
+
+
 @pytest.fixture(scope="session")
 def build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The FMUs and an archive per vehicle, built once."""
+    """The FMUs and an archive per vehicle, built once (stamped as `ensure_built` stamps its builds)."""
     out = tmp_path_factory.mktemp("build")
-    build_system(out)
+    ensure_built(out)
     return out
+
+
+@pytest.fixture
+def cache(build_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A user cache for the test, already holding the session's build, so that a run finds it up to date."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    shutil.copytree(build_dir, cache_folder() / "fmus")
+    return cache_folder()
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import resource
 import shutil
+import signal
 import subprocess
 import sys
 import zipfile
@@ -13,6 +16,7 @@ import pytest
 
 import ssp
 from fmus.build import build_fmu
+from orchestrator import experiments
 from orchestrator.cli import main
 from orchestrator.errors import ConfigurationError
 from orchestrator.master import SimulationError, simulate
@@ -236,6 +240,125 @@ def test_bad_step_and_stop_time_in_the_api(archive):
         simulate(archive, "fig6-force-k0", step_size=0)
     with pytest.raises(ConfigurationError, match="stop time 0.0 is refused"):
         simulate(archive, "fig6-force-k0", stop_time=0.0)
+
+
+# -- results on disk: complete, or saying that they are not ----------------------------------------
+
+@pytest.fixture(scope="module")
+def signalling_human(tmp_path_factory) -> Path:
+    return build_fmu(HERE / "fmus_for_tests" / "signalling_human.py",
+                     tmp_path_factory.mktemp("signalling") / "human.fmu")
+
+
+def _fmus_of(archive: Path, folder: Path) -> dict[str, Path]:
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(folder)
+    return {path.stem: path for path in (folder / "resources").glob("*.fmu")}
+
+
+@pytest.mark.parametrize("build", ["pythonfmu", "native"])
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signalling_human, tmp_path, build,
+                                                              number):
+    if build == "native":
+        if shutil.which("cc") is None:
+            pytest.skip("no C compiler for the native build")
+        fmu_paths = _fmus_of(experiments.native_system_for("fig3-regulation"), tmp_path / "native")
+    ssd = make_system(tmp_path / "system", fmu_paths, replace={"human": signalling_human})
+    process = cli("run", str(ssp.DIR / "fig3-regulation.ssv"), "--system", str(ssd), "--set", "human.signal_time=1.2",
+                  "--set",
+                  f"human.signal={int(number)}", "--out", "out", cwd=tmp_path)
+    assert process.returncode == 128 + number
+    assert "Traceback" not in process.stderr and "fmi2Fatal" not in process.stderr
+    assert process.stderr.strip().splitlines()[-1].startswith(f"quadcosim: interrupted by {number.name} at t = ")
+    lines = (tmp_path / "out" / "fig3-regulation.csv").read_text().splitlines()
+    assert lines[0].startswith(f"# incomplete run: interrupted by {number.name}")
+    times = np.array([float(line.split(",")[0]) for line in lines[2:]])
+    np.testing.assert_allclose(times, 1e-3 * np.arange(len(times)), rtol=0, atol=1e-12)
+    assert 1.2 <= times[-1] < 3.0  # up to the end of the chunk the signal came in
+    assert not list((tmp_path / "out").glob(".*part*"))
+
+
+def test_two_runs_into_one_folder_each_leave_a_whole_csv(archive, tmp_path):
+    runs = [subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", "fig7-force-k09", "--system",
+                              str(archive), "--stop-time", stop, "--out", "out"], cwd=tmp_path,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE) for stop in ("3", "4")]
+    assert [run.wait(timeout=300) for run in runs] == [0, 0]
+    lines = (tmp_path / "out" / "fig7-force-k09.csv").read_text().splitlines()
+    assert len(lines) - 1 in (3001, 4001)  # one run's CSV, whole: not a splice of both
+    last = float(lines[-1].split(",")[0])
+    assert last == (len(lines) - 2) * 1e-3 or abs(last - (len(lines) - 2) * 1e-3) < 1e-9
+    assert not list((tmp_path / "out").glob(".*part*"))
+
+
+def test_first_runs_started_together_share_one_whole_build(tmp_path):
+    environment = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    runs = [subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", "fig7-force-k09", "--stop-time", "0.5",
+                              "--out", f"out{i}"], cwd=tmp_path, env=environment, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE) for i in range(2)]
+    assert [run.wait(timeout=600) for run in runs] == [0, 0], [run.stderr.read() for run in runs]
+    archives = list((tmp_path / "cache" / "quadcosim" / "fmus").glob("*.ssp"))
+    assert len(archives) == 2  # one per vehicle
+    for archive in archives:
+        with zipfile.ZipFile(archive) as zf:
+            assert zf.testzip() is None
+    assert not (tmp_path / "build").exists()  # nothing in the working folder
+
+
+def test_a_build_is_judged_by_what_it_was_built_from_not_by_file_times(build_dir, tmp_path):
+    out = tmp_path / "build"
+    shutil.copytree(build_dir, out)
+    archive = experiments.ensure_built(out)
+    os.utime(archive, (0, 0))  # older than every source
+    assert experiments.ensure_built(out).stat().st_mtime == 0  # not rebuilt: the same sources
+    (out / "built-with.txt").write_text("other sources\n")
+    assert experiments.ensure_built(out).stat().st_mtime > 0  # rebuilt
+
+
+def test_a_full_disk_leaves_no_cut_csv_and_no_empty_figure(archive, tmp_path):
+    """RLIMIT_FSIZE stands in for a full disk: writing beyond it fails with EFBIG."""
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "fig7-force-k09.csv").write_text("an earlier run's CSV\n")
+
+    def small_files() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
+
+    process = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", "fig7-force-k09", "--system",
+                              str(archive), "--stop-time", "5", "--out", "out"], cwd=tmp_path,
+                             capture_output=True, text=True, timeout=300, preexec_fn=small_files)
+    assert_clean_failure(process, "File too large")
+    assert (tmp_path / "out" / "fig7-force-k09.csv").read_text() == "an earlier run's CSV\n"
+    assert not (tmp_path / "out" / "fig7-force-k09.png").exists()
+    assert not list((tmp_path / "out").glob(".*part*"))
+
+
+def test_a_diverging_run_replaces_an_earlier_figure_with_its_own(archive, tmp_path):
+    out = tmp_path / "out"
+    assert cli("run", "fig6-force-k0", "--system", str(archive), "--stop-time", "2", "--out", "out",
+               cwd=tmp_path).returncode == 0
+    earlier = (out / "fig6-force-k0.png").read_bytes()
+    process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "controller.kxp=-20",
+                  "--stop-time", "12", "--out", "out", cwd=tmp_path)
+    assert_clean_failure(process, "divergence")
+    assert (out / "fig6-force-k0.png").read_bytes() != earlier
+
+
+@pytest.mark.parametrize("case", ["--out is a file", "--out is read-only", "the CSV is a folder"])
+def test_outputs_that_cannot_be_written_are_one_line_errors(archive, tmp_path, case):
+    out = tmp_path / "out"
+    if case == "--out is a file":
+        out.write_text("")
+    elif case == "--out is read-only":
+        out.mkdir()
+        out.chmod(0o500)
+        if os.access(out, os.W_OK):  # root writes anyway
+            pytest.skip("this user can write into a read-only folder")
+    else:
+        (out / "fig7-force-k09.csv").mkdir(parents=True)
+    process = cli("run", "fig7-force-k09", "--system", str(archive), "--stop-time", "0.5", "--out", "out",
+                  cwd=tmp_path)
+    assert_clean_failure(process, str(out.name))
 
 
 # -- an FMU that fails mid-run, swapped in for the human ----------------------------------------

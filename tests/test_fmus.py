@@ -664,8 +664,8 @@ def test_fmus_run_their_own_code_beside_another_fmus_package(fmu_paths, tmp_path
     script = tmp_path / "host.py"
     script.write_text(
         "import sys, types\n"
-        "sys.modules['fmus'] = types.ModuleType('fmus')  # an unrelated package of that name\n"
         "from orchestrator.component import Component\n"
+        "sys.modules['fmus'] = types.ModuleType('fmus')  # an unrelated package of that name\n"
         "c = Component(sys.argv[1], 'plant')\n"
         "c.setup(0.0, parameters={'noise_variance': 0.0})\n"
         "c.exit_initialization()\n"

@@ -119,12 +119,13 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
                                   run_both(original, "controller", inputs, 5, 1e-3))
 
 
-def test_run_native_builds_for_the_experiment_and_matches_pythonfmu(archive, tmp_path, monkeypatch):
+def test_run_native_builds_for_the_experiment_and_matches_pythonfmu(archive, cache, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     quiet = ["--set", "plant.noise_variance=0", "--stop-time", "3"]
     # fig6 needs K = 0, which the native admittance compiles in: --native builds it so
     assert main(["run", "fig6-force-k0", "--native", *quiet, "--out", "native"]) == 0
-    assert len(list((tmp_path / "build" / "native" / "fig6-force-k0").glob("*/quadcopter-native.ssp"))) == 1
+    assert len(list((cache / "native" / "fig6-force-k0").glob("*/quadcopter-native.ssp"))) == 1
+    assert not (tmp_path / "build").exists()  # nothing is built into the working folder unasked
     assert main(["run", "fig6-force-k0", "--system", str(archive), *quiet, "--out", "python"]) == 0
     native = np.genfromtxt(tmp_path / "native" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")
     python = np.genfromtxt(tmp_path / "python" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")

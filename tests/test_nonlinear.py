@@ -115,12 +115,11 @@ def test_native_nonlinear_loop_equals_the_pythonfmu_loop(archives, tmp_path, nam
             np.testing.assert_allclose(got[signal], expected[signal], atol=1e-9, rtol=0, err_msg=signal)
 
 
-def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(build_dir, archives, tmp_path, monkeypatch,
+def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(cache, archives, tmp_path, monkeypatch,
                                                                      capsys):
     from orchestrator.cli import main
 
     monkeypatch.chdir(tmp_path)
-    shutil.copytree(build_dir, tmp_path / experiments.DEFAULT_BUILD)  # copies keep their times: no rebuild
     assert main(["run", "fig7-force-k09", "--plant", "nonlinear", "--stop-time", "2", "--set",
                  "plant.noise_variance=0", "--out", "out"]) == 0
     got = np.genfromtxt(tmp_path / "out" / "fig7-force-k09.csv", delimiter=",", names=True, deletechars="")
@@ -130,11 +129,10 @@ def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(build_dir, a
     assert "--plant" in capsys.readouterr().err
 
 
-def test_paper_draws_both_forms_of_fig8_and_compares_the_vehicles(build_dir, tmp_path, monkeypatch):
+def test_paper_draws_both_forms_of_fig8_and_compares_the_vehicles(cache, tmp_path, monkeypatch):
     from orchestrator.cli import main
 
     monkeypatch.chdir(tmp_path)
-    shutil.copytree(build_dir, tmp_path / experiments.DEFAULT_BUILD)
     assert main(["paper", "--out", "res"]) == 0
     summary = (tmp_path / "res" / "summary.txt").read_text()
     published = next(line for line in summary.splitlines() if line.startswith("eq. (16)")).split()

@@ -32,6 +32,7 @@ import sympy
 from pythonfmu import Boolean, Fmi2Causality, Integer
 
 from fmus import FMUS, model, slave_class
+from fmus.atomic import replacing
 from fmus.model import ParameterError
 from fmus.slave import QuadcosimSlave
 
@@ -464,7 +465,7 @@ def build_native_fmu(component: str, fmu: Path, step: float = 1e-3,
         subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-shared", "-fPIC", f"-I{sources}",
                         str(sources / "runtime.c"), str(sources / "model.c"), "-o",
                         str(binaries / f"{identifier}.so"), "-lm"], check=True)
-        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
+        with replacing(fmu) as temporary, zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as zf:
             for path in sorted(root.rglob("*")):
                 if path.is_file():
                     zf.write(path, path.relative_to(root).as_posix())
