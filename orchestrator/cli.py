@@ -6,6 +6,7 @@ import argparse
 import signal
 import sys
 import threading
+import warnings
 from importlib import metadata
 from pathlib import Path
 
@@ -68,6 +69,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    run.add_argument("--allow-external-fmus", action="store_true",
+                     help="load the FMUs of an archive's components whose source lies outside the archive")
 
     paper = commands.add_parser("paper", help="run all experiments: Figs. 3-8 and a summary table")
     paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -75,6 +78,10 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--plant", choices=list(PLANTS), default="linear",
                        help="the vehicle the figures show; the summary compares it with the other (default linear)")
     return parser
+
+
+def _show_warning(message: Warning | str, category: type[Warning], *where: object) -> None:
+    print(f"quadcosim: warning: {message}", file=sys.stderr)
 
 
 class _Terminated(KeyboardInterrupt):
@@ -87,6 +94,7 @@ def _terminate(number: int, frame: object) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    warnings.showwarning = _show_warning
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     try:
@@ -115,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
                                          "not both")
             _, written = experiments.run_experiment(args.experiment, args.out, args.system, args.stop_time,
                                                     args.step, overrides, bound=args.bound, native=args.native,
-                                                    plant=args.plant)
+                                                    plant=args.plant, allow_external_fmus=args.allow_external_fmus)
             for path in written:
                 print(path)
         elif args.command == "paper":

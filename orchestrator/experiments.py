@@ -11,6 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from pythonfmu.enums import Fmi2Causality
 
 import ssp
 from fmus import COMPONENTS, PLANTS, shim, slave_class
@@ -20,7 +21,14 @@ from fmus.build import build_fmus
 from fmus.model import ParameterError
 from orchestrator import figures
 from orchestrator.errors import ConfigurationError
-from orchestrator.master import DIVERGENCE_BOUND, SimulationError, check_step_size, simulate, split_parameter
+from orchestrator.master import (
+    DIVERGENCE_BOUND,
+    SimulationError,
+    check_step_size,
+    convert_parameter,
+    simulate,
+    split_parameter,
+)
 from orchestrator.reference import default_parameters
 from orchestrator.result import Result
 from orchestrator.structure import read_ssv, write_archive, write_ssd
@@ -84,22 +92,17 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
     by_component: dict[str, dict[str, object]] = {}
     for key, value in (overrides or {}).items():
         component, name = split_parameter(key, COMPONENTS)
-        by_component.setdefault(component, {})[name] = _number(key, value)
+        kinds = {v.name: type(v).__name__ for v in slave_class(component)(instance_name=component).vars.values()
+                 if v.causality == Fmi2Causality.parameter}
+        if name not in kinds:
+            raise ConfigurationError(f"component {component} has no parameter {name!r}")
+        by_component.setdefault(component, {})[name] = convert_parameter(key, kinds[name], value)
     by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
         fmus = native.build_native_fmus(out, step, by_fmu)
     except (ParameterError, KeyError) as error:
         raise ConfigurationError(error.args[0] if isinstance(error, KeyError) else str(error)) from None
     return _write_archives(out, fmus, native=True, step=step)
-
-
-def _number(key: str, value: object) -> float:
-    if isinstance(value, str) and value.lower() in ("true", "false"):
-        return float(value.lower() == "true")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"parameter {key} = {value!r} is not a number") from None
 
 
 def _digest(paths: list[Path], *also: str) -> str:
@@ -165,7 +168,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
                    stop_time: float | None = None, step_size: float | None = None,
                    overrides: Mapping[str, object] | None = None, progress: bool | None = None,
                    bound: float = DIVERGENCE_BOUND, native: bool = False, plant: str = "linear",
-                   name: str | None = None) -> tuple[Result, list[Path]]:
+                   name: str | None = None, allow_external_fmus: bool = False) -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.csv`` and ``out/<name>.png``.
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
@@ -181,7 +184,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
                   else ensure_built(plant=plant))
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
-                          progress=progress, bound=bound)
+                          progress=progress, bound=bound, allow_external_fmus=allow_external_fmus)
     except SimulationError as error:
         error.result.write_csv(out / f"{name}.csv")
         # the figure of what was computed replaces an earlier run's, which would not match the CSV

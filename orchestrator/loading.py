@@ -9,7 +9,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from orchestrator.errors import ConfigurationError
-from orchestrator.structure import ParameterSet, SystemStructure, extract_archive, read_ssd, read_ssv
+from orchestrator.structure import (
+    ParameterSet,
+    SystemStructure,
+    check_sources_inside,
+    extract_archive,
+    read_ssd,
+    read_ssv,
+)
 
 
 @dataclass
@@ -26,11 +33,12 @@ class Loaded:
 
 @contextmanager
 def load(system: Path | str, parameter_set: Path | str | None = None,
-         fmu_dir: Path | str | None = None) -> Iterator[Loaded]:
+         fmu_dir: Path | str | None = None, allow_external_fmus: bool = False) -> Iterator[Loaded]:
     """Read ``system`` (unpacking an archive into a temporary folder for the duration).
 
     ``parameter_set`` is an SSV path, or the name of an SSV beside the SSD or in the
-    archive's resources.
+    archive's resources.  An archive's components must have their FMUs inside it,
+    unless ``allow_external_fmus``.
     """
     system = Path(system)
     with tempfile.TemporaryDirectory(prefix="quadcosim_ssp_") as unpacked:
@@ -39,6 +47,8 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
         else:
             ssd = system
         structure = read_ssd(ssd)
+        if system.suffix == ".ssp" and not allow_external_fmus:
+            check_sources_inside(structure, Path(unpacked))
         if fmu_dir is not None:
             for spec in structure.components.values():
                 spec.source = Path(fmu_dir) / spec.source.name

@@ -22,9 +22,11 @@ calls and results.
 from __future__ import annotations
 
 import math
+import os
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -35,7 +37,7 @@ from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.loading import load
 from orchestrator.result import Result
 from orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
-from orchestrator.structure import StructureError, SystemStructure
+from orchestrator.structure import StructureError, SystemStructure, check_zip
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
@@ -89,6 +91,19 @@ class _Interrupts:
             signal.signal(number, handler)
 
 
+def _open_component(name: str, fmu: Path, log: LogSink | None) -> Component:
+    """Instantiate one component's FMU, refusing a file that is not a usable FMU with a clear error."""
+    if not fmu.is_file():
+        raise StructureError(f"component {name}: FMU {fmu} is missing")
+    check_zip(fmu, f"component {name}: FMU")
+    try:
+        return Component(fmu, name, log)
+    except UserError:
+        raise
+    except Exception as error:  # fmpy's: no modelDescription.xml, no binary for this platform, ...
+        raise StructureError(f"component {name}: FMU {fmu.name} cannot be loaded: {error}") from None
+
+
 def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> list[str]:
     """Order ``nodes`` so that every edge (a, b) has a before b; refuse a cycle."""
     remaining, order = list(nodes), []
@@ -110,9 +125,7 @@ class CoSimulation:
         self.components: dict[str, Component] = {}
         try:
             for name, spec in structure.components.items():
-                if not spec.source.is_file():
-                    raise StructureError(f"component {name}: FMU {spec.source} is missing")
-                self.components[name] = Component(spec.source, name, log)
+                self.components[name] = _open_component(name, spec.source, log)
             self._check_connectors()
         except BaseException:
             self.close()
@@ -121,6 +134,10 @@ class CoSimulation:
         self.column = {name: i for i, name in enumerate(self.columns)}
 
     def _check_connectors(self) -> None:
+        """Each SSD connector against its FMU's variable, and each connection's units as the FMUs declare them.
+
+        A unit is compared only where both sides declare one: FMUs need not.
+        """
         for name, spec in self.structure.components.items():
             variables = self.components[name].variables
             for connector in spec.connectors.values():
@@ -128,10 +145,14 @@ class CoSimulation:
                 if v is None:
                     raise StructureError(f"component {name}: connector {connector.name!r} is not a variable "
                                          f"of its FMU {spec.source.name}")
-                if v.causality != connector.kind or (connector.unit and v.unit != connector.unit):
+                if v.causality != connector.kind or (connector.unit and v.unit and v.unit != connector.unit):
                     raise StructureError(f"component {name}: connector {connector.name} ({connector.kind}, "
                                          f"{connector.unit}) does not match the FMU's variable "
                                          f"({v.causality}, {v.unit})")
+        for c in self.structure.connections:
+            units = [self.components[element].variable(variable).unit for element, variable in (c.start, c.end)]
+            if all(units) and units[0] != units[1]:
+                raise StructureError(f"unit mismatch on connection {c}: the FMUs declare {units[0]} -> {units[1]}")
 
     # -- the plan -----------------------------------------------------------
     def _sources(self) -> dict[str, dict[str, int]]:
@@ -215,6 +236,7 @@ class CoSimulation:
         compiled one where it was built.  With ``timed``, `call_seconds` then holds the wall time spent in each
         component's FMI calls, by (component, call).
         """
+        _check_memory(n_steps + 1, len(self.columns))
         order, plan = self._plan(loop)
         record = np.full((n_steps + 1, len(self.columns)), np.nan)
         time = start_time + step_size * np.arange(n_steps + 1)
@@ -259,6 +281,16 @@ class CoSimulation:
         self.components = {}
 
 
+def _check_memory(points: int, signals: int) -> None:
+    """Refuse a run whose record would not fit in this machine's memory, before allocating it."""
+    needed = points * (signals + 1) * 8
+    memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    if needed > memory:
+        raise ConfigurationError(f"the run would record {points} points of {signals} signals, {needed / 2**30:.3g} "
+                                 f"GiB, more than this machine's memory ({memory / 2**30:.3g} GiB): use a larger "
+                                 "step or a shorter run")
+
+
 def _progress_bar(n_steps: int, progress: bool | None):  # noqa: ANN202 - tqdm is optional in type terms
     if progress is None:
         progress = sys.stderr.isatty() and n_steps >= 10_000
@@ -294,11 +326,12 @@ def group_parameters(cosim: CoSimulation, values: Mapping[str, object]) -> dict[
         variable = cosim.components[component].variables.get(name)
         if variable is None or variable.causality != "parameter":
             raise ConfigurationError(f"component {component} has no parameter {name!r}")
-        grouped.setdefault(component, {})[name] = _convert(key, variable.type, value)
+        grouped.setdefault(component, {})[name] = convert_parameter(key, variable.type, value)
     return grouped
 
 
-def _convert(key: str, kind: str, value: object) -> float | int | bool:
+def convert_parameter(key: str, kind: str, value: object) -> float | int | bool:
+    """``value`` (a string from the command line, or a number) as the FMI type ``kind``, or a clear error."""
     try:
         if kind == "Boolean":
             if isinstance(value, str):
@@ -321,20 +354,39 @@ def _convert(key: str, kind: str, value: object) -> float | int | bool:
 _INT32 = (-2**31, 2**31 - 1)
 
 
+class TimeGridWarning(UserWarning):
+    """A stop time that is not on the grid t0 + k·h: the run ends at the last point before it."""
+
+
 def steps_between(start_time: float, stop_time: float, step_size: float) -> int:
-    """The number of steps h from t0 to the stop time; refuses h ≤ 0 and stop ≤ start."""
+    """The number n of steps h from t0 to the stop time: the run's points are t0 + k·h, k = 0 … n.
+
+    The run ends at the last point not after the stop time (within 1e-9 of a
+    step): a stop time off that grid gives a `TimeGridWarning`, and one less
+    than one step after the start is refused, as are h ≤ 0 and a stop time
+    that is not finite.
+    """
     check_step_size(step_size)
-    if not (math.isfinite(stop_time) and stop_time > start_time):
+    if not (math.isfinite(stop_time) and math.isfinite(start_time) and stop_time > start_time):
         raise ConfigurationError(f"stop time {stop_time!r} is refused: it must be after the start "
                                  f"time {start_time!r}")
-    return max(1, int(math.floor((stop_time - start_time) / step_size + 1e-9)))
+    steps = (stop_time - start_time) / step_size
+    n = int(math.floor(steps + 1e-9))
+    if n < 1:
+        raise ConfigurationError(f"stop time {stop_time!r} is refused: it is less than one step "
+                                 f"({step_size!r} s) after the start time {start_time!r}")
+    if abs(steps - round(steps)) > 1e-9:
+        warnings.warn(f"stop time {stop_time!r} is not a whole number of steps of {step_size!r} s after the start: "
+                      f"the run ends at t = {start_time + n * step_size!r}", TimeGridWarning, stacklevel=2)
+    return n
 
 
 def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_time: float | None = None,
              step_size: float | None = None, overrides: Mapping[str, object] | None = None,
              start_time: float | None = None, bound: float = DIVERGENCE_BOUND,
              progress: bool | None = None, log: LogSink | None = None,
-             fmu_dir: Path | str | None = None, loop: str | None = None) -> Result:
+             fmu_dir: Path | str | None = None, loop: str | None = None,
+             allow_external_fmus: bool = False) -> Result:
     """Co-simulate an SSP system.
 
     Parameters
@@ -349,6 +401,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
         by default they are printed to stderr, prefixed with the component
     fmu_dir : for an SSD outside an archive, the folder holding the FMUs
         (by default the SSD's component sources are read relative to it)
+    allow_external_fmus : load an archive's components whose FMUs lie outside it
     loop : the master's inner loop, ``"compiled"`` or ``"python"`` (by
         default the compiled one, where quadcosim was installed with a C
         compiler); both give the same results
@@ -363,7 +416,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     SimulationError
         When the run stops early; its ``result`` holds the points computed.
     """
-    with load(system, parameter_set, fmu_dir) as loaded:
+    with load(system, parameter_set, fmu_dir, allow_external_fmus) as loaded:
         structure, pset = loaded.structure, loaded.parameter_set
         start = structure.start_time if start_time is None else start_time
         stop = stop_time if stop_time is not None else (pset.stop_time if pset and pset.stop_time
@@ -383,4 +436,5 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
 
 
 def _print_log(component: str, status: int, message: str) -> None:
-    print(f"{component}: {message}", file=sys.stderr)
+    if status < 3:  # an error's message is in the exception it becomes
+        print(f"{component}: {message}", file=sys.stderr)

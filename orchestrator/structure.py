@@ -29,6 +29,9 @@ NS = {
 }
 #: The communication step when the SSD states none.
 DEFAULT_STEP = 1e-3
+#: Limits on what an archive (an .ssp, or an FMU in it) may unpack to: in all, and per compressed byte.
+MAX_UNPACKED_BYTES = 1 << 30
+MAX_COMPRESSION_RATIO = 200
 
 
 class StructureError(UserError, ValueError):
@@ -112,19 +115,25 @@ def read_ssd(path: Path | str) -> SystemStructure:
     components = {}
     for element in system.findall("ssd:Elements/ssd:Component", NS):
         name = element.get("name")
+        if name in components:
+            raise StructureError(f"SSD {path}: two components are named {name!r}")
         connectors = {}
         for c in element.findall("ssd:Connectors/ssd:Connector", NS):
             real = c.find("ssc:Real", NS)
             connectors[c.get("name")] = Connector(c.get("name"), c.get("kind"),
                                                   real.get("unit") if real is not None else None)
         components[name] = ComponentSpec(name, path.parent / element.get("source"), connectors)
-    connections = []
+    connections, fed = [], {}
     for c in system.findall("ssd:Connections/ssd:Connection", NS):
         if c.get("startElement") is None or c.get("endElement") is None:
             raise StructureError(f"SSD {path}: connections to the system's own connectors are not supported")
         connection = Connection((c.get("startElement"), c.get("startConnector")),
                                 (c.get("endElement"), c.get("endConnector")))
         _check_connection(path, components, connection)
+        if connection.end in fed:
+            raise StructureError(f"SSD {path}: input {'.'.join(connection.end)} is connected twice: "
+                                 f"{fed[connection.end]} and {connection}")
+        fed[connection.end] = connection
         connections.append(connection)
 
     experiment = root.find("ssd:DefaultExperiment", NS)
@@ -178,27 +187,72 @@ def read_ssv(path: Path | str) -> ParameterSet:
                         stop_time=_float(experiment, "stopTime"))
 
 
+def check_zip(path: Path, what: str) -> None:
+    """Refuse ``path`` unless it is a zip whose entries stay inside it and unpack to a bounded size.
+
+    ``what`` names it in the message.  Entries with an absolute path or ``..``
+    are refused, and so is more than `MAX_UNPACKED_BYTES` in all or a ratio
+    of unpacked to packed size above `MAX_COMPRESSION_RATIO`.
+    """
+    try:
+        with zipfile.ZipFile(path) as zf:
+            entries = zf.infolist()
+    except zipfile.BadZipFile:
+        raise StructureError(f"{what} {path.name} is not a zip file") from None
+    except OSError as error:
+        raise StructureError(f"cannot read {what} {path}: {error}") from None
+    for entry in entries:
+        pure = PurePosixPath(entry.filename.replace("\\", "/"))
+        if pure.is_absolute() or ".." in pure.parts or (pure.parts and ":" in pure.parts[0]):
+            raise StructureError(f"{what} {path.name}: entry {entry.filename!r} escapes the archive")
+    unpacked = sum(entry.file_size for entry in entries)
+    packed = max(1, sum(entry.compress_size for entry in entries))
+    if unpacked > MAX_UNPACKED_BYTES or unpacked > MAX_COMPRESSION_RATIO * packed:
+        raise StructureError(f"{what} {path.name} would unpack to {unpacked / 2**20:.1f} MiB from "
+                             f"{packed / 2**20:.1f} MiB: more than {MAX_UNPACKED_BYTES / 2**20:.0f} MiB or "
+                             f"{MAX_COMPRESSION_RATIO} times its size is refused")
+
+
 def extract_archive(archive: Path | str, destination: Path | str) -> Path:
     """Unpack an ``.ssp`` into ``destination`` and return the path of its SSD.
 
-    Every entry is checked first; one whose path is absolute or leaves the
-    archive (``..``) is refused before anything is written.
+    The archive is checked first (`check_zip`); nothing is written for one that is refused.
+    The bytes written are counted too, so an entry that lies about its size is stopped.
     """
     archive, destination = Path(archive), Path(destination)
+    check_zip(archive, "SSP archive")
+    written = 0
     try:
         with zipfile.ZipFile(archive) as zf:
-            for name in zf.namelist():
-                pure = PurePosixPath(name.replace("\\", "/"))
-                if pure.is_absolute() or ".." in pure.parts or (pure.parts and ":" in pure.parts[0]):
-                    raise StructureError(f"SSP archive {archive}: entry {name!r} escapes the archive")
             if "SystemStructure.ssd" not in zf.namelist():
                 raise StructureError(f"SSP archive {archive} has no SystemStructure.ssd at its root")
-            zf.extractall(destination)
-    except zipfile.BadZipFile:
-        raise StructureError(f"SSP archive {archive} is not a zip file") from None
+            for entry in zf.infolist():
+                target = destination / entry.filename
+                if entry.is_dir():
+                    target.mkdir(parents=True, exist_ok=True)
+                    continue
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with zf.open(entry) as source, open(target, "wb") as out:
+                    while chunk := source.read(1 << 20):
+                        written += len(chunk)
+                        if written > MAX_UNPACKED_BYTES:
+                            raise StructureError(f"SSP archive {archive} unpacks to more than "
+                                                 f"{MAX_UNPACKED_BYTES / 2**20:.0f} MiB: refused")
+                        out.write(chunk)
+    except zipfile.BadZipFile as error:
+        raise StructureError(f"SSP archive {archive} is corrupt: {error}") from None
     except OSError as error:
         raise StructureError(f"cannot read SSP archive {archive}: {error}") from None
     return destination / "SystemStructure.ssd"
+
+
+def check_sources_inside(structure: SystemStructure, folder: Path) -> None:
+    """Refuse a component whose FMU is not inside ``folder`` (an unpacked archive)."""
+    inside = folder.resolve()
+    for name, spec in structure.components.items():
+        if not spec.source.resolve().is_relative_to(inside):
+            raise StructureError(f"component {name}: its source {spec.source} is outside the archive; pass "
+                                 "--allow-external-fmus (allow_external_fmus=True) to load it")
 
 
 def write_ssd(ssd: Path, out: Path, step: float | None = None,

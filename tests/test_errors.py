@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import resource
 import shutil
 import signal
@@ -82,7 +83,8 @@ def test_integers_out_of_range_or_not_whole_are_refused(archive, tmp_path, assig
 
 def test_refused_parameter_shows_the_fmus_message(archive, tmp_path):
     process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "plant.m=-2", cwd=tmp_path)
-    assert_clean_failure(process, "plant: parameter m = -2.0 is refused: it must be > 0", "fmi2Error")
+    assert_clean_failure(process, "component plant: ", "fmi2Error: parameter m = -2.0 is refused: it must be > 0")
+    assert len(process.stderr.strip().splitlines()) == 1  # the FMU's message is in the error, not repeated
 
 
 @pytest.mark.parametrize("args, fragment", [
@@ -90,9 +92,32 @@ def test_refused_parameter_shows_the_fmus_message(archive, tmp_path):
     (["--step", "-0.001"], "step size -0.001 is refused"),
     (["--stop-time", "0"], "stop time 0.0 is refused"),
     (["--stop-time", "-1"], "stop time -1.0 is refused"),
+    (["--stop-time", "0.0005"], "stop time 0.0005 is refused: it is less than one step (0.001 s) after the start"),
+    (["--step", "1e9"], "stop time 20.0 is refused: it is less than one step (1000000000.0 s)"),
+    (["--step", "1e-12"], "the run would record 20000000000001 points of 68 signals"),
+    (["--stop-time", "nan"], "stop time nan is refused"),
 ])
 def test_bad_step_or_stop_time(archive, tmp_path, args, fragment):
     assert_clean_failure(cli("run", "fig6-force-k0", "--system", str(archive), *args, cwd=tmp_path), fragment)
+
+
+def test_a_stop_time_off_the_step_grid_ends_at_the_last_point_before_it_with_a_warning(archive, tmp_path):
+    process = cli("run", "fig7-force-k09", "--system", str(archive), "--stop-time", "1.0005", "--out", "out",
+                  cwd=tmp_path)
+    assert process.returncode == 0
+    assert process.stderr.strip() == ("quadcosim: warning: stop time 1.0005 is not a whole number of steps of "
+                                      "0.001 s after the start: the run ends at t = 1.0")
+    last = (tmp_path / "out" / "fig7-force-k09.csv").read_text().splitlines()[-1]
+    assert float(last.split(",")[0]) == 1.0
+
+
+@pytest.mark.parametrize("assignment, fragment", [
+    ("plant.seed=inf", "plant.seed = 'inf' is not an Integer"),
+    ("trajectory.mode=0.5", "trajectory.mode = '0.5' is not an Integer"),
+    ("plant.mass=2", "component plant has no parameter 'mass'"),
+])
+def test_native_build_with_a_bad_set_is_a_one_line_error(tmp_path, assignment, fragment):
+    assert_clean_failure(cli("build", "--native", "--out", "native", "--set", assignment, cwd=tmp_path), fragment)
 
 
 def test_divergence_stops_the_run_and_keeps_what_was_computed(archive, tmp_path):
@@ -198,6 +223,75 @@ def test_unit_mismatch_on_a_connection(fmu_paths, tmp_path):
     with pytest.raises(StructureError, match=r"unit mismatch on connection trajectory.psid -> controller.psir: "
                                              r"rad -> m"):
         simulate(ssd, stop_time=1.0)
+
+
+def test_duplicate_component_names_are_refused(fmu_paths, tmp_path):
+    ssd = make_system(tmp_path / "a", fmu_paths, SSD_TEXT.replace('<ssd:Component name="human"',
+                                                                  '<ssd:Component name="plant"'))
+    with pytest.raises(StructureError, match="two components are named 'plant'"):
+        simulate(ssd, stop_time=1.0)
+
+
+def test_an_input_connected_twice_is_refused(fmu_paths, tmp_path):
+    first = '<ssd:Connection startElement="trajectory" startConnector="xd" endElement="admittance" endConnector="xd"/>'
+    second = '<ssd:Connection startElement="trajectory" startConnector="yd" endElement="admittance" endConnector="xd"/>'
+    ssd = make_system(tmp_path / "a", fmu_paths, SSD_TEXT.replace(first, first + "\n      " + second))
+    with pytest.raises(StructureError, match=r"input admittance.xd is connected twice: trajectory.xd -> "
+                                             r"admittance.xd and trajectory.yd -> admittance.xd"):
+        simulate(ssd, stop_time=1.0)
+
+
+def test_units_are_checked_against_the_fmus_where_the_ssd_declares_none(fmu_paths, tmp_path):
+    text = re.sub(r'<ssc:Real unit="[^"]*"/>', "<ssc:Real/>", SSD_TEXT).replace(
+        'startElement="trajectory" startConnector="xd" endElement="admittance"',
+        'startElement="human" startConnector="Fx" endElement="admittance"')
+    ssd = make_system(tmp_path / "a", fmu_paths, text)
+    with pytest.raises(StructureError, match=r"unit mismatch on connection human.Fx -> admittance.xd: the FMUs "
+                                             r"declare N -> m"):
+        simulate(ssd, stop_time=1.0)
+
+
+def test_an_archive_component_outside_the_archive_needs_a_flag(fmu_paths, tmp_path):
+    archive = tmp_path / "outside.ssp"
+    text = SSD_TEXT.replace('source="resources/human.fmu"', f'source="{fmu_paths["human"]}"')
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.writestr("SystemStructure.ssd", text)
+        for name, path in fmu_paths.items():
+            if name != "human":
+                zf.write(path, f"resources/{name}.fmu")
+    with pytest.raises(StructureError, match="component human: its source .*human.fmu is outside the archive; "
+                                             "pass --allow-external-fmus"):
+        simulate(archive, stop_time=0.01)
+    assert len(simulate(archive, stop_time=0.01, allow_external_fmus=True)) == 11
+
+
+def test_an_archive_that_would_unpack_to_far_more_than_its_size_is_refused(tmp_path):
+    bomb = tmp_path / "bomb.ssp"
+    with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("SystemStructure.ssd", SSD_TEXT)
+        zf.writestr("resources/zeros.bin", bytes(64 << 20))
+    with pytest.raises(StructureError, match="bomb.ssp would unpack to 64.0 MiB from 0.1 MiB"):
+        simulate(bomb, stop_time=0.01)
+
+
+@pytest.mark.parametrize("case, fragment", [
+    ("not a zip", "component human: FMU human.fmu is not a zip file"),
+    ("no model description", "component human: FMU human.fmu cannot be loaded"),
+    ("no binary", "component human: FMU human.fmu cannot be loaded"),
+])
+def test_a_broken_fmu_is_a_one_line_error(fmu_paths, tmp_path, case, fragment):
+    broken = tmp_path / "human.fmu"
+    if case == "not a zip":
+        broken.write_text("not an FMU")
+    else:
+        with zipfile.ZipFile(fmu_paths["human"]) as source, zipfile.ZipFile(broken, "w") as zf:
+            for entry in source.infolist():
+                drop = "modelDescription.xml" if case == "no model description" else "binaries/"
+                if not entry.filename.startswith(drop):
+                    zf.writestr(entry, source.read(entry))
+    ssd = make_system(tmp_path / "system", fmu_paths, replace={"human": broken})
+    assert_clean_failure(cli("run", str(ssp.DIR / "fig3-regulation.ssv"), "--system", str(ssd), "--stop-time",
+                             "0.1", cwd=tmp_path), fragment)
 
 
 def test_algebraic_loop_names_its_components(fmu_paths, tmp_path):
