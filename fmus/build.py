@@ -62,9 +62,10 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
             init.write(f"\nfrom . import {modules}  # noqa: E402\n")
         script = Path(staging) / source.name
         script.write_text(vendor(source.read_text()))
-        built = Path(staging) / "built" / fmu.name
-        FmuBuilder.build_FMU(script, dest=built, project_files=[support],
+        folder = Path(staging) / "built"  # a folder: pythonfmu names the FMU after the model
+        FmuBuilder.build_FMU(script, dest=folder, project_files=[support],
                              canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        built = next(folder.glob("*.fmu"))
         with replacing(fmu) as temporary:
             _install_shim(built, shim_binary, temporary)
     return fmu

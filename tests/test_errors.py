@@ -446,11 +446,11 @@ def test_outputs_that_cannot_be_written_are_one_line_errors(archive, tmp_path, c
     elif case == "--out is read-only":
         out.mkdir()
         out.chmod(0o500)
-        if os.access(out, os.W_OK):  # root writes anyway
-            pytest.skip("this user can write into a read-only folder")
+        if os.access(out, os.W_OK):  # root writes into it anyway, but not into /proc
+            out = Path("/proc/quadcosim-results")
     else:
         (out / "fig7-force-k09.csv").mkdir(parents=True)
-    process = cli("run", "fig7-force-k09", "--system", str(archive), "--stop-time", "0.5", "--out", "out",
+    process = cli("run", "fig7-force-k09", "--system", str(archive), "--stop-time", "0.5", "--out", str(out),
                   cwd=tmp_path)
     assert_clean_failure(process, str(out.name))
 

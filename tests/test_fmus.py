@@ -543,7 +543,7 @@ def test_model_description_is_complete(open_fmu, component):
         assert v.description, v.name
         if v.type == "Real":
             assert v.unit in allowed, v.name
-    assert md.defaultExperiment is not None and md.defaultExperiment.stepSize == "0.001"
+    assert md.defaultExperiment is not None and float(md.defaultExperiment.stepSize) == 1e-3
     assert md.coSimulation.canGetAndSetFMUstate
     outputs = {v.name for v in md.modelVariables if v.causality == "output"}
     assert {u.variable.name for u in md.outputs} == outputs

@@ -34,7 +34,7 @@ def test_native_fmu_validates_and_needs_only_libc_and_libm(native_builds, tmp_pa
     assert md.coSimulation.needsExecutionTool is False
     assert md.coSimulation.canHandleVariableCommunicationStepSize is False
     assert md.coSimulation.canGetAndSetFMUstate
-    assert md.defaultExperiment.stepSize == "0.001"
+    assert float(md.defaultExperiment.stepSize) == 1e-3
     binary = extract(fmu, tmp_path) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
     libraries = [line.split()[0] for line in subprocess.run(["ldd", str(binary)], capture_output=True,
                                                            text=True, check=True).stdout.splitlines()]
