@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import signal
 import sys
 import threading
@@ -22,6 +23,16 @@ def _assignment(text: str) -> tuple[str, str]:
     if not sep or "." not in name:
         raise argparse.ArgumentTypeError(f"{text!r} is not of the form component.parameter=value")
     return name.strip(), value.strip()
+
+
+def _platforms() -> str:
+    """Which binaries a native build carries, and how to get win64 where it carries none."""
+    from fmus.native import WIN64_COMPILER
+
+    if shutil.which(WIN64_COMPILER):
+        return f"quadcosim: binaries for linux64 and win64 (cross-compiled with {WIN64_COMPILER})"
+    return (f"quadcosim: binaries for linux64 only; for win64 too, install mingw-w64 ({WIN64_COMPILER}; "
+            "Debian or Ubuntu: apt install gcc-mingw-w64-x86-64)")
 
 
 def _version() -> str:
@@ -102,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.native:
                 archives = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
                                                            args.step, dict(args.set))
+                print(_platforms(), file=sys.stderr)
             elif args.set or args.step != 1e-3:
                 raise ConfigurationError("--step and --set apply to native builds only: add --native")
             else:
@@ -138,6 +150,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except (UserError, OSError) as error:  # OSError: a folder or file that cannot be written or read
         print(f"quadcosim: error: {error}", file=sys.stderr)
+        return 1
+    except MemoryError:  # what fits in this machine's memory may not fit in what is free of it
+        print("quadcosim: error: out of memory: use a larger step, a shorter run or a machine with more memory",
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt as interrupt:
         number = signal.SIGTERM if isinstance(interrupt, _Terminated) else signal.SIGINT

@@ -86,9 +86,6 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
 
     out = Path(out)
     check_step_size(step)
-    if shutil.which(native.COMPILER) is None:
-        raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
-                                 "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
     by_component: dict[str, dict[str, object]] = {}
     for key, value in (overrides or {}).items():
         component, name = split_parameter(key, COMPONENTS)
@@ -97,6 +94,9 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
         if name not in kinds:
             raise ConfigurationError(f"component {component} has no parameter {name!r}")
         by_component.setdefault(component, {})[name] = convert_parameter(key, kinds[name], value)
+    if shutil.which(native.COMPILER) is None:  # after the values are checked: those errors come first
+        raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
+                                 "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
     by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
         fmus = native.build_native_fmus(out, step, by_fmu)

@@ -154,6 +154,26 @@ def test_version_says_which_loop_runs(capsys):
     assert f"master loop: {DEFAULT_LOOP}" in capsys.readouterr().out
 
 
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
+def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, capsys):
+    import fmus.native
+
+    assert main(["build", "--native", "--out", str(tmp_path / "both")]) == 0
+    with_mingw = shutil.which(fmus.native.WIN64_COMPILER) is not None
+    line = capsys.readouterr().err.strip()
+    assert line == ("quadcosim: binaries for linux64 and win64 (cross-compiled with x86_64-w64-mingw32-gcc)"
+                    if with_mingw else
+                    "quadcosim: binaries for linux64 only; for win64 too, install mingw-w64 "
+                    "(x86_64-w64-mingw32-gcc; Debian or Ubuntu: apt install gcc-mingw-w64-x86-64)")
+    with zipfile.ZipFile(tmp_path / "both" / "plant.fmu") as zf:
+        assert ("binaries/win64/Plant.dll" in zf.namelist()) == with_mingw
+    monkeypatch.setattr(fmus.native, "WIN64_COMPILER", "no-such-mingw-gcc")
+    assert main(["build", "--native", "--out", str(tmp_path / "linux")]) == 0
+    assert "binaries for linux64 only" in capsys.readouterr().err
+    with zipfile.ZipFile(tmp_path / "linux" / "plant.fmu") as zf:
+        assert not [n for n in zf.namelist() if n.startswith("binaries/win64/")]
+
+
 def test_native_build_without_a_compiler_says_so_in_one_line(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("PATH", str(tmp_path / "no-compiler-here"))
     assert main(["build", "--native", "--out", str(tmp_path / "native")]) == 1

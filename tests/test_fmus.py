@@ -512,6 +512,28 @@ def test_refusals_are_fmi2error_with_a_message_whether_logging_is_on_or_off(open
     assert fragment in str(error)
 
 
+@pytest.mark.parametrize("case", ["bad parameter", "NaN input"])
+def test_fmpy_simulate_fmu_with_logging_off_stops_with_an_error(fmu_paths, case):
+    """fmpy's simulate_fmu instantiates with logging off: a refusal must still stop it, not give NaN or hang."""
+    script = (
+        "import sys, numpy as np, fmpy\n"
+        "kwargs = dict(stop_time=0.01, step_size=1e-3)\n"
+        "if sys.argv[2] == 'bad parameter':\n"
+        "    kwargs['start_values'] = {'m': -2.0}\n"
+        "else:\n"
+        "    kwargs['input'] = np.array([(0.0, np.nan), (1.0, np.nan)], dtype=[('time', float), ('Fx', float)])\n"
+        "try:\n"
+        "    fmpy.simulate_fmu(sys.argv[1], **kwargs)\n"
+        "except Exception as error:\n"
+        "    print('refused:', error)\n")
+    process = subprocess.run([sys.executable, "-c", script, str(fmu_paths["plant"]), case], capture_output=True,
+                             text=True, timeout=120)
+    assert process.returncode == 0, process.stderr[-800:]
+    assert "refused:" in process.stdout and "status 3 (error)" in process.stdout, process.stdout
+    reason = "parameter m = -2.0 is refused" if case == "bad parameter" else "input Fx = nan"
+    assert reason in process.stdout  # fmpy's logger printed the FMU's message, logging off or not
+
+
 def test_covariances_without_a_riccati_solution_are_refused_not_fatal(open_fmu):
     """V_position = 1e-300 makes scipy's solver fail: the FMU refuses the parameters with fmi2Error."""
     expected = "parameter W_state, W_force, V_position, V_attitude = (1.0, 1.0, 1e-300, 1.0) is refused"

@@ -3,19 +3,37 @@
  *
  *   fmi2_host UNZIPPED_FMU MODEL_IDENTIFIER STEPS STEP_SIZE [VR=VALUE ...] -- [VR ...]
  *
- * Loads binaries/linux64/MODEL_IDENTIFIER.so with dlopen and runs
+ * Loads binaries/linux64/MODEL_IDENTIFIER.so with dlopen (on Windows,
+ * binaries/win64/MODEL_IDENTIFIER.dll with LoadLibrary) and runs
  * instantiate, setupExperiment, enter/exit initialisation (the VR=VALUE
  * Reals are set in initialisation mode), STEPS doStep calls, terminate and
  * freeInstance.  After the last step it prints "VR VALUE" for each requested
  * Real.  Exit status 0 when every call returned fmi2OK or fmi2Warning.
  */
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+
+#ifdef _WIN32
+#include <windows.h>
+#define PLATFORM "win64"
+#define SUFFIX ".dll"
+typedef HMODULE Library;
+static Library open_library(const char *path) { return LoadLibraryA(path); }
+static void *find(Library library, const char *name) { return (void *)GetProcAddress(library, name); }
+static const char *load_error(void) { return "LoadLibrary failed"; }
+#else
+#include <dlfcn.h>
+#define PLATFORM "linux64"
+#define SUFFIX ".so"
+typedef void *Library;
+static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *find(Library library, const char *name) { return dlsym(library, name); }
+static const char *load_error(void) { return dlerror(); }
+#endif
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -39,12 +57,12 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     } while (0)
 
 #define BIND(type, name)                                                   \
-    type *name = (type *)dlsym(library, #name);                            \
+    type *name = (type *)find(library, #name);                             \
     if (!name) { fprintf(stderr, "missing %s\n", #name); return 1; }
 
 int main(int argc, char **argv) {
     char path[4096], uri[4200];
-    void *library;
+    Library library;
     int i, k, separator = argc;
     long steps;
     double h;
@@ -58,10 +76,10 @@ int main(int argc, char **argv) {
     }
     steps = strtol(argv[3], NULL, 10);
     h = strtod(argv[4], NULL);
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], argv[2]);
-    library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" SUFFIX, argv[1], argv[2]);
+    library = open_library(path);
     if (!library) {
-        fprintf(stderr, "cannot load %s: %s\n", path, dlerror());
+        fprintf(stderr, "cannot load %s: %s\n", path, load_error());
         return 1;
     }
     {
