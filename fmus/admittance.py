@@ -12,7 +12,7 @@ class Admittance(QuadcosimSlave):
     """Mass-spring-damper admittance that bends the desired trajectory under a push.
 
     By default eq. (16) as the authors ran it: M Ẍ_r + D Ẋ_r + K (X_r − X_d) = F̃,
-    with the sign of ``parameters.md`` (the reference yields towards the push)
+    with the sign of the authors' files (``docs/model.md``) (the reference yields towards the push)
     and F̃ the estimated force after the switch of Section V-C.  The reference
     starts at rest at (xr0, yr0, zr0), the vehicle's initial position.
 

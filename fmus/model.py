@@ -1,6 +1,6 @@
 """The mathematics of the study, in one place.
 
-Every matrix, gain and formula of ``report.md`` that the FMUs, the monolithic
+Every matrix, gain and formula of the study (``docs/model.md``) that the FMUs, the monolithic
 reference simulation and the tests need is built here, from plain parameters,
 as plain numpy arrays (the python-control convention).  Only numpy and scipy
 are imported, so this module can travel inside a pythonfmu FMU.
@@ -13,9 +13,9 @@ Conventions fixed here
   eq. (7): m z̈ = −T.  The z axis therefore points down, as in eq. (1).
 * External force F = (Fx, Fy, Fz) in newtons enters the accelerations as F/m.
   The report's f = F/m (eq. 17) differs only by this scaling; like the authors'
-  code (``parameters.md``) the filter keeps the force states in newtons.
+  code the filter keeps the force states in newtons.
 * Admittance sign: the reference yields in the direction of the push, i.e.
-  eq. (16) with +M⁻¹F.  The "= −F" of eq. (15) is a sign slip (``parameters.md``).
+  eq. (16) with +M⁻¹F.  The "= −F" of eq. (15) is a sign slip (``docs/model.md``).
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ GAIN_NAMES = ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi"
 #: Rows of ξ that y = Cξ measures: position and attitude (Section II).
 MEASURED_STATES = (0, 1, 2, 6, 7, 8)
 
-#: Switch modes of the admittance controller (Section V-C, ``parameters.md``).
+#: Switch modes of the admittance controller (Section V-C, ``docs/model.md``).
 SWITCH_POSITIVE = 0  # per axis, F̂i > threshold (the authors' code)
 SWITCH_ABSOLUTE = 1  # per axis, |F̂i| > threshold
 SWITCH_DWELL = 2  # ECC 2013: ‖F̂‖ > threshold for longer than the dwell time
@@ -110,7 +110,7 @@ def plant_matrices(m: float, Ix: float, Iy: float, Iz: float,
     Returns the system with inputs ``(T, p_cmd, q_cmd, r_cmd, Fx, Fy, Fz)``
     and outputs y = (x, y, z, φ, θ, ψ) (measurement noise excluded).
 
-    The matrices follow ``parameters.md``: ẍ = −gθ and ÿ = +gφ (eq. 1 with
+    The matrices follow the authors' files (``docs/model.md``): ẍ = −gθ and ÿ = +gφ (eq. 1 with
     R ≈ I + S(Θ)), Θ̇ = ω (eq. 2), ω̇ = I⁻¹τ (eq. 3), and the torque lag of
     eq. (6), τ̇ = I/(T1·T2)(ω_cmd − ω) − τ/T1.  Thrust acts as m z̈ = −T
     (eq. 7) and the external force as F/m on the accelerations.
@@ -309,7 +309,7 @@ def admittance_system(M: np.ndarray, D: np.ndarray, K: np.ndarray,
     State ξ_ad = (X_r, v_r); input u_ad = (X_d, Ẋ_d, Ẍ_d, F); output
     (X_r, v_r, a_r) with a_r = v̇_r a direct feed-through.  ``M``, ``D``, ``K``
     are the diagonals (3,) of the apparent inertia, damping and stiffness.
-    The sign is that of ``parameters.md``: the reference yields in the
+    The sign is that of the authors' files (``docs/model.md``): the reference yields in the
     direction of F.
 
     By default this is eq. (16) as the authors ran it, with Ẋ_d = Ẍ_d = 0
@@ -364,7 +364,7 @@ def switch_force(F_hat: np.ndarray, threshold: float, mode: int, on: bool) -> np
 
 
 class DwellSwitch:
-    """The ECC 2013 switch of reference [1] (``parameters.md``).
+    """The ECC 2013 switch of reference [1] (``docs/model.md``).
 
     It turns on once ‖F̂‖ > threshold has held for more than ``dwell`` seconds,
     and off once ‖F̂‖ ≤ threshold has held for more than ``dwell`` seconds.
@@ -405,7 +405,7 @@ def controller_gains(kxp: float, kyp: float, kzp: float, kxd: float, kyd: float,
     * eq. (10): r_cmd = kψ (ψ_r − ψ)
     * eq. (13): θ_r = −(1/g)[kxp e_x + kxd e_ẋ + f ẍ_r]
     * eq. (14): q_cmd = kθ (θ_r − θ) + f θ̇_r
-    * roll (``parameters.md``): φ_r = +(1/g)[kyp e_y + kyd e_ẏ + f ÿ_r] and
+    * roll (the authors' files, ``docs/model.md``): φ_r = +(1/g)[kyp e_y + kyd e_ẏ + f ÿ_r] and
       p_cmd = kφ (φ_r − φ) + f φ̇_r, because ÿ = +gφ.
 
     f = 1 with ``acc_feedforward`` (the equations as printed), 0 without (the

@@ -417,9 +417,18 @@ class QuadcosimSlave(Fmi2Slave):
         index = {v.name: i + 1 for i, v in enumerate(self.vars.values())}
 
         for node in root.find("ModelVariables"):
-            unit = meta.units.get(node.get("name"))
-            if unit is not None:
-                node.find("Real").set("unit", unit)
+            name = node.get("name")
+            kind = node[0]  # <Real>, <Integer> or <Boolean>
+            if name in meta.units:
+                kind.set("unit", meta.units[name])
+            # the admissible range, as far as FMI's inclusive bounds can say it; "> 0" is in the description
+            if name in meta.choices:
+                kind.set("min", str(min(meta.choices[name])))
+                kind.set("max", str(max(meta.choices[name])))
+            elif meta.rules.get(name) in ("> 0", ">= 0"):
+                kind.set("min", "0")
+                if meta.rules[name] == "> 0":
+                    node.set("description", f"{node.get('description')} (must be > 0)")
 
         units = Element("UnitDefinitions")
         for name in sorted(set(meta.units.values())):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import signal
 import sys
@@ -12,7 +13,7 @@ from importlib import metadata
 from pathlib import Path
 
 from fmus import FMUS, PLANTS
-from orchestrator import experiments, result, stepping
+from orchestrator import describe, experiments, result, stepping
 from orchestrator.compiled import WITHOUT_THEM
 from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.master import SimulationError
@@ -51,6 +52,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="quadcosim", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=_version())
+    parser.add_argument("--quiet", action="store_true", help="no progress bars (they show only on a terminal)")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     build = commands.add_parser("build", help="build the FMUs and an archive per vehicle (quadcopter.ssp, "
@@ -59,12 +61,19 @@ def _parser() -> argparse.ArgumentParser:
                        f"or {experiments.DEFAULT_NATIVE_BUILD} with --native)")
     build.add_argument("--native", action="store_true",
                        help="build C FMUs that need no Python, and quadcopter-native.ssp")
-    build.add_argument("--step", type=float, default=1e-3,
+    build.add_argument("--step", type=float,
                        help="with --native: the communication step the FMUs are built for [s] (default 0.001)")
     build.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
                        help="with --native: build with this parameter value; may be repeated")
 
     commands.add_parser("list", help="list the experiments")
+
+    describe = commands.add_parser("describe", help="list the components' parameters, inputs and outputs, with "
+                                   "units, defaults, ranges, variability and descriptions")
+    describe.add_argument("component", nargs="?", help="only this component")
+    describe.add_argument("--system", type=Path, help="an .ssp or SSD to describe instead of the built one")
+    describe.add_argument("--plant", choices=list(PLANTS), default="linear", help="the vehicle (default linear)")
+    describe.add_argument("--format", choices=["text", "json"], default="text", help="text (default) or json")
 
     run = commands.add_parser("run", help="run one experiment, write its CSV and figure")
     run.add_argument("experiment", help="an experiment name (see 'list') or an SSV file")
@@ -80,11 +89,19 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    run.add_argument("--output-interval", type=float, metavar="DT",
+                     help="write every point DT seconds apart, a multiple of the step (default: every step)")
+    run.add_argument("--outputs", type=lambda text: [p.strip() for p in text.split(",") if p.strip()],
+                     metavar="NAME,...", help="write only these outputs; glob patterns allowed (plant.*,estimator.F?)")
+    run.add_argument("--format", choices=experiments.FORMATS, default="csv", dest="file_format",
+                     help="the file format (default csv; parquet needs pyarrow)")
     run.add_argument("--allow-external-fmus", action="store_true",
                      help="load the FMUs of an archive's components whose source lies outside the archive")
 
     paper = commands.add_parser("paper", help="run all experiments: Figs. 3-8 and a summary table")
     paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    paper.add_argument("--output-interval", type=float, default=experiments.PAPER_OUTPUT_INTERVAL, metavar="DT",
+                       help="the CSVs hold every point DT seconds apart (default 0.01; the figures use every step)")
     paper.add_argument("--native", action="store_true", help="run native FMUs, built for each experiment")
     paper.add_argument("--plant", choices=list(PLANTS), default="linear",
                        help="the vehicle the figures show; the summary compares it with the other (default linear)")
@@ -112,9 +129,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "build":
             if args.native:
                 archives = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
-                                                           args.step, dict(args.set))
+                                                           1e-3 if args.step is None else args.step, dict(args.set))
                 print(_platforms(), file=sys.stderr)
-            elif args.set or args.step != 1e-3:
+            elif args.set or args.step is not None:  # an explicit --step 0.001 counts too
                 raise ConfigurationError("--step and --set apply to native builds only: add --native")
             else:
                 archives = experiments.build_system(args.out or experiments.DEFAULT_BUILD)
@@ -123,6 +140,15 @@ def main(argv: list[str] | None = None) -> int:
                 print(folder / f"{name}.fmu")
             for archive in archives.values():
                 print(archive)
+        elif args.command == "describe":
+            components = describe.describe(args.system or experiments.ensure_built(plant=args.plant))
+            if args.component is not None:
+                if args.component not in components:
+                    raise ConfigurationError(f"unknown component {args.component!r}"
+                                             f"{describe.suggest(args.component, components)} (the components "
+                                             f"are {', '.join(components)})")
+                components = {args.component: components[args.component]}
+            print(json.dumps(components, indent=2) if args.format == "json" else describe.as_text(components))
         elif args.command == "list":
             for name, description in experiments.experiments().items():
                 print(f"{name:20s} {description}")
@@ -134,12 +160,16 @@ def main(argv: list[str] | None = None) -> int:
                 raise ConfigurationError("--native and --plant choose a built system: give them or --system, "
                                          "not both")
             _, written = experiments.run_experiment(args.experiment, args.out, args.system, args.stop_time,
-                                                    args.step, overrides, bound=args.bound, native=args.native,
-                                                    plant=args.plant, allow_external_fmus=args.allow_external_fmus)
+                                                    args.step, overrides, progress=False if args.quiet else None,
+                                                    bound=args.bound, native=args.native,
+                                                    plant=args.plant, allow_external_fmus=args.allow_external_fmus,
+                                                    output_interval=args.output_interval, outputs=args.outputs,
+                                                    file_format=args.file_format)
             for path in written:
                 print(path)
         elif args.command == "paper":
-            print(experiments.paper(args.out, native=args.native, plant=args.plant))
+            print(experiments.paper(args.out, progress=False if args.quiet else None, native=args.native,
+                                    plant=args.plant, output_interval=args.output_interval))
             print(f"figures, CSVs and summary.txt in {args.out}")
     except SimulationError as error:
         kept = "(the points computed so far are written, marked incomplete)"

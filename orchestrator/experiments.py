@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import shutil
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -28,6 +29,7 @@ from orchestrator.master import (
     convert_parameter,
     simulate,
     split_parameter,
+    unknown_parameter,
 )
 from orchestrator.reference import default_parameters
 from orchestrator.result import Result
@@ -92,7 +94,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
         kinds = {v.name: type(v).__name__ for v in slave_class(component)(instance_name=component).vars.values()
                  if v.causality == Fmi2Causality.parameter}
         if name not in kinds:
-            raise ConfigurationError(f"component {component} has no parameter {name!r}")
+            raise unknown_parameter(component, name, kinds)
         by_component.setdefault(component, {})[name] = convert_parameter(key, kinds[name], value)
     if shutil.which(native.COMPILER) is None:  # after the values are checked: those errors come first
         raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
@@ -164,30 +166,72 @@ def native_system_for(experiment: str | Path, step: float = 1e-3,
     return out / archive_name(plant, native=True)
 
 
+def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,
+                step_size: float | None = None, plant: str = "linear") -> str:
+    """The name of a run's CSV and figure: the experiment's, plus what the run changed.
+
+    ``fig8-circle-force`` for the experiment as published; with ``--set``,
+    ``--step`` or another vehicle, e.g. ``fig8-circle-force--admittance.Kx=2,step=0.002``,
+    so that a changed run never replaces the published one.  A long summary
+    becomes a digest of it.
+    """
+    changes = [f"{key}={value}" for key, value in (overrides or {}).items()]
+    changes += [f"step={step_size!r}"] if step_size is not None else []
+    changes += [f"plant={plant}"] if plant != "linear" else []
+    stem = Path(experiment).stem
+    if not changes:
+        return stem
+    summary = ",".join(changes).replace("/", "_")
+    if len(summary) > 60:
+        summary = hashlib.sha1(summary.encode()).hexdigest()[:10]
+    return f"{stem}--{summary}"
+
+
+#: The file formats a run can be written in, by their name's ending.
+FORMATS = ("csv", "csv.gz", "parquet")
+
+
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
                    stop_time: float | None = None, step_size: float | None = None,
                    overrides: Mapping[str, object] | None = None, progress: bool | None = None,
                    bound: float = DIVERGENCE_BOUND, native: bool = False, plant: str = "linear",
-                   name: str | None = None, allow_external_fmus: bool = False) -> tuple[Result, list[Path]]:
-    """Run one experiment and write ``out/<name>.csv`` and ``out/<name>.png``.
+                   name: str | None = None, allow_external_fmus: bool = False,
+                   output_interval: float | None = None, outputs: Sequence[str] | None = None,
+                   file_format: str = "csv") -> tuple[Result, list[Path]]:
+    """Run one experiment and write ``out/<name>.<file_format>`` and ``out/<name>.png`` (``name``: `result_name`).
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
     (by default the archive of vehicle ``plant`` that `ensure_built` keeps, built if
     needed, or with ``native`` the `native_system_for` the experiment).
-    ``name`` defaults to the experiment's.  If the run stops early, the points
-    computed are still written before the error is raised.
+    The file holds every point, or every ``output_interval`` seconds (a
+    multiple of the step), and every output or those matching the glob
+    patterns ``outputs``; the figure and the returned result hold everything.
+    If the run stops early, the points computed are still written before the
+    error is raised.
     """
-    name = name or Path(experiment).stem
+    if file_format not in FORMATS:
+        raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(FORMATS)}")
+    name = name or result_name(experiment, overrides, step_size, plant)
     out = Path(out)
+    data = out / f"{name}.{file_format}"
     if system is None:
         system = (native_system_for(experiment, step_size or 1e-3, overrides, plant) if native
                   else ensure_built(plant=plant))
+
+    def written(result: Result) -> Result:
+        step = float(result.time[1] - result.time[0]) if len(result) > 1 else step_size or output_interval
+        every = 1 if output_interval is None else _steps_per_output(output_interval, step)
+        return (result.select(outputs) if outputs else result).every(every)
+
+    if output_interval is not None and step_size is not None:  # refused before the run, where it can be
+        _steps_per_output(output_interval, step_size)
+
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
-                          progress=progress, bound=bound, allow_external_fmus=allow_external_fmus)
+                          progress=progress, bound=bound, allow_external_fmus=allow_external_fmus, label=f"{name} ")
     except SimulationError as error:
-        error.result.write_csv(out / f"{name}.csv")
-        # the figure of what was computed replaces an earlier run's, which would not match the CSV
+        written(error.result).write(data)
+        # the figure of what was computed replaces an earlier run's, which would not match the file
         if len(error.result) > 1:
             figure(error.result, f"{title_of(experiment, overrides)} (incomplete)", out / f"{name}.png")
         else:
@@ -195,9 +239,18 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
         raise
     # The CSV is formatted in C without the GIL, so the figure is drawn meanwhile.
     with ThreadPoolExecutor(max_workers=1) as pool:
-        csv = pool.submit(result.write_csv, out / f"{name}.csv")
+        file = pool.submit(written(result).write, data)
         png = figure(result, title_of(experiment, overrides), out / f"{name}.png")
-        return result, [csv.result(), png]
+        return result, [file.result(), png]
+
+
+def _steps_per_output(interval: float, step: float) -> int:
+    """The output interval in steps; refused unless it is a whole number of steps of the run."""
+    k = round(interval / step) if math.isfinite(interval) and interval > 0 else 0
+    if k < 1 or abs(k * step - interval) > 1e-9 * interval:
+        raise ConfigurationError(f"output interval {interval!r} is refused: it must be a whole number of steps "
+                                 f"of {step!r} s")
+    return k
 
 
 def push_start(result: Result) -> float | None:
@@ -229,14 +282,20 @@ CIRCLE = "fig8-circle-force"
 OVERLAID = ("fig7-force-k09", CIRCLE)
 
 
+#: The CSVs of `paper` hold one point every 10 ms: a tenth of the size, and what a figure needs.
+PAPER_OUTPUT_INTERVAL = 0.01
+
+
 def paper(out: Path | str = Path("results"), progress: bool | None = None, native: bool = False,
-          plant: str = "linear") -> str:
+          plant: str = "linear", output_interval: float | None = PAPER_OUTPUT_INTERVAL) -> str:
     """Run all five experiments, write their figures, Fig. 5 and the summary; return the summary.
 
     With ``native``, each experiment runs with native FMUs built for it; ``plant``
     is the vehicle of `PLANTS` the figures show.  Beyond the report's figures,
     Fig. 8 runs again with ``admittance.track_desired_motion`` (eq. 15), and
     every experiment with the other vehicle, for the comparisons of the summary.
+    The CSVs hold a point every ``output_interval`` seconds (None: every step);
+    the figures and the summary are computed from every step.
     """
     out = Path(out)
     listed = experiments()
@@ -246,7 +305,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     runs, rows, stopped = {}, [], []
     for name in listed:
         try:
-            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, native=native, plant=plant)
+            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, native=native, plant=plant,
+                                           name=name, output_interval=output_interval)
         except SimulationError as error:  # its CSV and figure are written, marked incomplete
             if error.signal is not None:  # interrupted: stop here
                 raise
@@ -257,7 +317,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
 
     tracking_set = {"admittance.track_desired_motion": True}
     tracking, _ = run_experiment(CIRCLE, out, system[plant], overrides=tracking_set, progress=progress,
-                                 native=native, plant=plant, name=f"{CIRCLE}-tracking")
+                                 native=native, plant=plant, name=f"{CIRCLE}-tracking",
+                                 output_interval=output_interval)
     forms = {"eq. (16), as published": runs[CIRCLE], "eq. (15), track_desired_motion": tracking}
     figures.forms_figure(forms, out / f"{CIRCLE}-forms.png")
 
@@ -266,7 +327,7 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     for name in listed:
         vehicle = native_system_for(name, plant=other) if native else system[other]
         try:
-            result, ended = simulate(vehicle, name, progress=progress), None
+            result, ended = simulate(vehicle, name, progress=progress, label=f"{name}, {other} vehicle "), None
         except SimulationError as error:  # a vehicle outside the linear regime may diverge: that is a finding
             if error.signal is not None:
                 raise

@@ -12,22 +12,43 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fmus import model  # noqa: E402
-from fmus.atomic import replacing
+from fmus.atomic import replacing  # noqa: E402
 from orchestrator.result import Result  # noqa: E402
+
+#: Marks the end of a curve, so that one that stays at a point (a fixed reference) still shows.
+_END = {"marker": "o", "markevery": [-1], "markersize": 4}
+
+
+def altitude(result: Result, component: str = "plant", variable: str = "z") -> np.ndarray:
+    """−z: the altitude, as the figures draw it (z points down)."""
+    return -result[f"{component}.{variable}"]
 
 
 def path_figure(result: Result, title: str, out: Path) -> Path:
-    """A 3-D path of the vehicle against its reference (Figs. 3 and 4)."""
-    fig = plt.figure(figsize=(7, 6))
-    ax = fig.add_subplot(projection="3d")
-    ax.plot(result["admittance.xr"], result["admittance.yr"], result["admittance.zr"], "--", label="reference")
-    ax.plot(result["plant.x"], result["plant.y"], result["plant.z"], label="vehicle")
+    """A 3-D path of the vehicle against its reference (Figs. 3 and 4), with x, y and altitude against time."""
+    fig = plt.figure(figsize=(13, 6))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot(result["admittance.xr"], result["admittance.yr"], altitude(result, "admittance", "zr"), "--",
+            label="reference X_r", **_END)
+    ax.plot(result["plant.x"], result["plant.y"], altitude(result), label="vehicle", **_END)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.set_title(title, fontsize=9)
-    ax.legend()
-    return _save(fig, out)
+    ax.set_zlabel("altitude −z [m]")
+    ax.legend(fontsize=8)
+    histories = [fig.add_subplot(3, 2, 2 * row + 2) for row in range(3)]
+    for ax, (label, reference, vehicle) in zip(histories, (
+            ("x [m]", result["admittance.xr"], result["plant.x"]),
+            ("y [m]", result["admittance.yr"], result["plant.y"]),
+            ("altitude −z [m]", altitude(result, "admittance", "zr"), altitude(result)))):
+        ax.plot(result.time, reference, "--", label="reference")
+        ax.plot(result.time, vehicle, label="vehicle")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    histories[0].legend(fontsize=8)
+    histories[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, out, caption="The vehicle's path against the reference X_r it is given; altitude is −z "
+                                   "(z points down). Right: the same against time, for settling and overshoot.")
 
 
 def interaction_figure(result: Result, title: str, out: Path) -> Path:
@@ -35,8 +56,8 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
     t = result.time
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
     for ax, axis in zip(axes[0], "xy"):
-        ax.plot(t, result[f"trajectory.{axis}d"], ":", color="gray", label=f"{axis}_d desired")
-        ax.plot(t, result[f"admittance.{axis}r"], "--", label=f"{axis}_r reference")
+        ax.plot(t, result[f"trajectory.{axis}d"], ":", color="gray", label=f"{axis}_d desired", **_END)
+        ax.plot(t, result[f"admittance.{axis}r"], "--", label=f"{axis}_r reference", **_END)
         ax.plot(t, result[f"plant.{axis}"], label=f"{axis} vehicle")
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{axis} [m]")
@@ -51,9 +72,9 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     ax = axes[1, 1]
-    ax.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="desired")
-    ax.plot(result["admittance.xr"], result["admittance.yr"], "--", label="reference")
-    ax.plot(result["plant.x"], result["plant.y"], label="vehicle")
+    ax.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="desired", **_END)
+    ax.plot(result["admittance.xr"], result["admittance.yr"], "--", label="reference", **_END)
+    ax.plot(result["plant.x"], result["plant.y"], label="vehicle", **_END)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -61,26 +82,49 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
     ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
     # fixed margins: tight_layout would cost a third of the drawing time of these long lines
-    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.075, top=0.93, wspace=0.2, hspace=0.28)
-    return _save(fig, out, tight=False)
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.11, top=0.93, wspace=0.2, hspace=0.28)
+    return _save(fig, out, tight=False,
+                 caption="Top: x and y of the vehicle, its reference X_r and the desired X_d. Bottom left: the "
+                         "human's push F and the filter's estimate. Bottom right: the path in the x-y plane.")
 
 
 def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
     """The Kalman filter's poles in the complex plane (Fig. 5)."""
     poles = estimator_poles(estimator_parameters)
-    fig, (whole, near) = plt.subplots(1, 2, figsize=(11, 4.5))
+    distinct, counts = _multiplicities(poles)
+    fig, (whole, near) = plt.subplots(1, 2, figsize=(11, 4.8))
     for ax in (whole, near):
-        ax.plot(poles.real, poles.imag, "x", markersize=8)
+        ax.plot(distinct.real, distinct.imag, "x", markersize=8)
+        for pole, count in zip(distinct, counts):
+            if count > 1:  # coincident poles would hide each other
+                ax.annotate(f"×{count}", (pole.real, pole.imag), textcoords="offset points", xytext=(5, 5),
+                            fontsize=8, annotation_clip=True)
         ax.axvline(0, color="black", linewidth=0.8)
         ax.set_xlabel("real [1/s]")
         ax.set_ylabel("imaginary [1/s]")
         ax.grid(alpha=0.3)
-    whole.set_title("All 18 poles of the force-augmented Kalman filter", fontsize=9)
+    whole.set_title(f"All {len(poles)} poles of the force-augmented Kalman filter", fontsize=9)
     slow = poles[np.abs(poles) < 20]
     near.set_xlim(min(-1.0, 1.2 * slow.real.min()), 0.2)
     near.set_ylim(-1.2 * max(1.0, np.abs(slow.imag).max()), 1.2 * max(1.0, np.abs(slow.imag).max()))
     near.set_title("The slow poles, |s| < 20 1/s", fontsize=9)
-    return _save(fig, out)
+    fig.suptitle("Fig. 5: poles of the Kalman filter, eig(A_k − L C_k)", fontsize=10)
+    return _save(fig, out, caption="×n marks n coincident poles. Right: the poles with |s| < 20 1/s, enlarged.")
+
+
+def _multiplicities(poles: np.ndarray) -> tuple[np.ndarray, list[int]]:
+    """The distinct poles (equal to 1e-6 relative) and how many times each occurs."""
+    distinct: list[complex] = []
+    counts: list[int] = []
+    for pole in poles:
+        for i, seen in enumerate(distinct):
+            if abs(pole - seen) <= 1e-6 * max(1.0, abs(seen)):
+                counts[i] += 1
+                break
+        else:
+            distinct.append(complex(pole))
+            counts.append(1)
+    return np.array(distinct), counts
 
 
 def estimator_poles(p: Mapping[str, float]) -> np.ndarray:
@@ -89,10 +133,12 @@ def estimator_poles(p: Mapping[str, float]) -> np.ndarray:
     return np.linalg.eigvals(filter_.A)
 
 
-def _save(fig: plt.Figure, out: Path, tight: bool = True) -> Path:
+def _save(fig: plt.Figure, out: Path, caption: str, tight: bool = True) -> Path:
+    """Write ``fig`` with ``caption`` under it (whole or not at all), and close it."""
     try:
         if tight:
-            fig.tight_layout()
+            fig.tight_layout(rect=(0, 0.06, 1, 1))
+        fig.text(0.5, 0.012, caption, ha="center", va="bottom", fontsize=8, wrap=True)
         with replacing(out) as temporary:
             fig.savefig(temporary, dpi=110)
     finally:
@@ -172,9 +218,9 @@ def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
     fig, axes = plt.subplots(2, len(forms), figsize=(5.5 * len(forms), 8), squeeze=False)
     for column, (form, result) in enumerate(forms.items()):
         path, history = axes[0, column], axes[1, column]
-        path.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="X_d desired")
-        path.plot(result["admittance.xr"], result["admittance.yr"], "--", label="X_r reference")
-        path.plot(result["plant.x"], result["plant.y"], label="vehicle")
+        path.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="X_d desired", **_END)
+        path.plot(result["admittance.xr"], result["admittance.yr"], "--", label="X_r reference", **_END)
+        path.plot(result["plant.x"], result["plant.y"], label="vehicle", **_END)
         path.set_aspect("equal", adjustable="datalim")
         path.set_xlabel("x [m]")
         path.set_ylabel("y [m]")
@@ -188,7 +234,8 @@ def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.suptitle("Fig. 8 with each form of the admittance", fontsize=10)
-    return _save(fig, out)
+    return _save(fig, out, caption="Left: eq. (16) as published, X_d entering through the spring only. Right: "
+                                   "eq. (15), tracking X_d's motion. Top: x-y paths; bottom: x against time.")
 
 
 def vehicles_figure(runs: Mapping[str, Result], title: str, out: Path) -> Path:
@@ -205,7 +252,8 @@ def vehicles_figure(runs: Mapping[str, Result], title: str, out: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
-    return _save(fig, out)
+    return _save(fig, out, caption="The same experiment with the linear near-hover vehicle and the nonlinear rigid "
+                                   "body; the tilt is the angle of the thrust axis from the vertical.")
 
 
 def format_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:

@@ -47,8 +47,13 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
         else:
             ssd = system
         structure = read_ssd(ssd)
-        if system.suffix == ".ssp" and not allow_external_fmus:
-            check_sources_inside(structure, Path(unpacked))
+        if system.suffix == ".ssp":
+            if not allow_external_fmus:
+                check_sources_inside(structure, Path(unpacked))
+            for spec in structure.components.values():
+                inside = spec.source.resolve().is_relative_to(Path(unpacked).resolve())
+                spec.origin = f"{system}:{spec.source.resolve().relative_to(Path(unpacked).resolve())}" if inside \
+                    else None
         if fmu_dir is not None:
             for spec in structure.components.values():
                 spec.source = Path(fmu_dir) / spec.source.name

@@ -33,11 +33,12 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.component import Component, LogSink
+from orchestrator.describe import suggest
 from orchestrator.errors import ConfigurationError, UserError
 from orchestrator.loading import load
 from orchestrator.result import Result
 from orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
-from orchestrator.structure import StructureError, SystemStructure, check_zip
+from orchestrator.structure import ComponentSpec, StructureError, SystemStructure, check_zip
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
@@ -91,17 +92,17 @@ class _Interrupts:
             signal.signal(number, handler)
 
 
-def _open_component(name: str, fmu: Path, log: LogSink | None) -> Component:
+def _open_component(name: str, spec: ComponentSpec, log: LogSink | None) -> Component:
     """Instantiate one component's FMU, refusing a file that is not a usable FMU with a clear error."""
-    if not fmu.is_file():
-        raise StructureError(f"component {name}: FMU {fmu} is missing")
-    check_zip(fmu, f"component {name}: FMU")
+    if not spec.source.is_file():
+        raise StructureError(f"component {name}: FMU {spec.shown} is missing")
+    check_zip(spec.source, f"component {name}: FMU")
     try:
-        return Component(fmu, name, log)
+        return Component(spec.source, name, log)
     except UserError:
         raise
     except Exception as error:  # fmpy's: no modelDescription.xml, no binary for this platform, ...
-        raise StructureError(f"component {name}: FMU {fmu.name} cannot be loaded: {error}") from None
+        raise StructureError(f"component {name}: FMU {spec.shown} cannot be loaded: {error}") from None
 
 
 def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> list[str]:
@@ -125,7 +126,7 @@ class CoSimulation:
         self.components: dict[str, Component] = {}
         try:
             for name, spec in structure.components.items():
-                self.components[name] = _open_component(name, spec.source, log)
+                self.components[name] = _open_component(name, spec, log)
             self._check_connectors()
         except BaseException:
             self.close()
@@ -136,23 +137,32 @@ class CoSimulation:
     def _check_connectors(self) -> None:
         """Each SSD connector against its FMU's variable, and each connection's units as the FMUs declare them.
 
-        A unit is compared only where both sides declare one: FMUs need not.
+        Every mismatch is reported, in one error.  A unit declared on one side
+        only is a `UnitWarning`, not an error: FMUs need not declare units.
         """
+        problems, undeclared = [], []
         for name, spec in self.structure.components.items():
             variables = self.components[name].variables
             for connector in spec.connectors.values():
                 v = variables.get(connector.name)
                 if v is None:
-                    raise StructureError(f"component {name}: connector {connector.name!r} is not a variable "
-                                         f"of its FMU {spec.source.name}")
-                if v.causality != connector.kind or (connector.unit and v.unit and v.unit != connector.unit):
-                    raise StructureError(f"component {name}: connector {connector.name} ({connector.kind}, "
-                                         f"{connector.unit}) does not match the FMU's variable "
-                                         f"({v.causality}, {v.unit})")
+                    problems.append(f"component {name}: connector {connector.name!r} is not a variable of its FMU "
+                                    f"{spec.shown}{suggest(connector.name, variables)}")
+                elif v.causality != connector.kind or (connector.unit and v.unit and v.unit != connector.unit):
+                    problems.append(f"component {name}: connector {connector.name} ({connector.kind}, "
+                                    f"{connector.unit}) does not match the FMU's variable ({v.causality}, {v.unit})")
+                elif connector.unit and not v.unit:
+                    undeclared.append(f"{name}.{connector.name}")
         for c in self.structure.connections:
-            units = [self.components[element].variable(variable).unit for element, variable in (c.start, c.end)]
+            variables = [self.components[element].variables.get(variable) for element, variable in (c.start, c.end)]
+            units = [v.unit if v is not None else None for v in variables]
             if all(units) and units[0] != units[1]:
-                raise StructureError(f"unit mismatch on connection {c}: the FMUs declare {units[0]} -> {units[1]}")
+                problems.append(f"unit mismatch on connection {c}: the FMUs declare {units[0]} -> {units[1]}")
+        if problems:
+            raise StructureError("; ".join(problems))
+        if undeclared:
+            warnings.warn(f"the FMUs declare no unit for {', '.join(undeclared)}: the SSD's units are assumed",
+                          UnitWarning, stacklevel=3)
 
     # -- the plan -----------------------------------------------------------
     def _sources(self) -> dict[str, dict[str, int]]:
@@ -229,7 +239,7 @@ class CoSimulation:
     # -- the run ------------------------------------------------------------------
     def run(self, start_time: float, step_size: float, n_steps: int,
             bound: float = DIVERGENCE_BOUND, progress: bool | None = None,
-            timed: bool = False, loop: str | None = None) -> Result:
+            timed: bool = False, loop: str | None = None, label: str | None = None) -> Result:
         """Step the initialised system ``n_steps`` times and record every output at every point.
 
         ``loop`` is one of `orchestrator.stepping.LOOPS`, by default the
@@ -241,7 +251,7 @@ class CoSimulation:
         record = np.full((n_steps + 1, len(self.columns)), np.nan)
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
-        bar = _progress_bar(n_steps, progress)
+        bar = _progress_bar(n_steps, step_size, progress, label)
         k, points = 0, 0
         try:
             with _Interrupts() as interrupts:
@@ -291,22 +301,51 @@ def _check_memory(points: int, signals: int) -> None:
                                  "step or a shorter run")
 
 
-def _progress_bar(n_steps: int, progress: bool | None):  # noqa: ANN202 - tqdm is optional in type terms
+def on_a_terminal() -> bool:
+    """Whether progress is shown by default: stdout and stderr are both a terminal."""
+    return sys.stdout.isatty() and sys.stderr.isatty()
+
+
+class _Progress:
+    """A progress bar in simulated seconds, with the speed in × real time and the time left (tqdm)."""
+
+    def __init__(self, n_steps: int, step_size: float, label: str | None) -> None:
+        from tqdm import tqdm
+
+        self.step_size = step_size
+        self.bar = tqdm(total=round(n_steps * step_size, 9), unit="s", desc=label, leave=False, file=sys.stderr,
+                        bar_format="{desc}{percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s simulated "
+                                   "[{elapsed}<{remaining}{postfix}]")
+
+    def update(self, steps: int) -> None:
+        self.bar.update(steps * self.step_size)
+        elapsed = self.bar.format_dict["elapsed"]
+        if elapsed > 0:
+            self.bar.set_postfix_str(f"{self.bar.n / elapsed:.0f}× real time", refresh=False)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _progress_bar(n_steps: int, step_size: float, progress: bool | None, label: str | None) -> _Progress | None:
     if progress is None:
-        progress = sys.stderr.isatty() and n_steps >= 10_000
-    if not progress:
-        return None
-    from tqdm import tqdm
-    return tqdm(total=n_steps, unit="step", unit_scale=True, leave=False, file=sys.stderr)
+        progress = on_a_terminal() and n_steps >= 2_000
+    return _Progress(n_steps, step_size, label) if progress else None
 
 
 def split_parameter(key: str, components: Iterable[str]) -> tuple[str, str]:
     """``"component.parameter"`` as (component, parameter); refuses a component not in ``components``."""
     component, _, name = key.partition(".")
     if component not in components:
-        raise ConfigurationError(f"unknown component {component!r} in {key!r}; the components are "
-                                 f"{', '.join(components)}")
+        raise ConfigurationError(f"unknown component {component!r} in {key!r}{suggest(component, components)} "
+                                 f"(the components are {', '.join(components)})")
     return component, name
+
+
+def unknown_parameter(component: str, name: str, parameters: Iterable[str]) -> ConfigurationError:
+    """The error for a parameter ``name`` that ``component`` does not have, with the closest names."""
+    return ConfigurationError(f"component {component} has no parameter {name!r}{suggest(name, parameters)} "
+                              f"('quadcosim describe {component}' lists them)")
 
 
 def check_step_size(step_size: float) -> None:
@@ -325,7 +364,7 @@ def group_parameters(cosim: CoSimulation, values: Mapping[str, object]) -> dict[
         component, name = split_parameter(key, cosim.components)
         variable = cosim.components[component].variables.get(name)
         if variable is None or variable.causality != "parameter":
-            raise ConfigurationError(f"component {component} has no parameter {name!r}")
+            raise unknown_parameter(component, name, cosim.components[component].names("parameter"))
         grouped.setdefault(component, {})[name] = convert_parameter(key, variable.type, value)
     return grouped
 
@@ -352,6 +391,10 @@ def convert_parameter(key: str, kind: str, value: object) -> float | int | bool:
 
 #: The range of an FMI 2.0 Integer (a C int), which a host cannot pass beyond.
 _INT32 = (-2**31, 2**31 - 1)
+
+
+class UnitWarning(UserWarning):
+    """A connector whose FMU declares no unit: the SSD's is assumed."""
 
 
 class TimeGridWarning(UserWarning):
@@ -386,7 +429,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
              start_time: float | None = None, bound: float = DIVERGENCE_BOUND,
              progress: bool | None = None, log: LogSink | None = None,
              fmu_dir: Path | str | None = None, loop: str | None = None,
-             allow_external_fmus: bool = False) -> Result:
+             allow_external_fmus: bool = False, label: str | None = None) -> Result:
     """Co-simulate an SSP system.
 
     Parameters
@@ -396,7 +439,9 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     stop_time, step_size, start_time : override the SSV's and SSD's values
     overrides : ``{"component.parameter": value}`` applied after the parameter set
     bound : every recorded signal must stay finite and within ±bound
-    progress : show a progress bar (default: on a terminal, for long runs)
+    progress : show a progress bar, in simulated seconds with the speed and the time left
+        (default: when stdout and stderr are a terminal, for runs of 2000 steps or more)
+    label : what the progress bar is labelled with
     log : receives every FMU log message as (component, status, message);
         by default they are printed to stderr, prefixed with the component
     fmu_dir : for an SSD outside an archive, the folder holding the FMUs
@@ -430,7 +475,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
             values = dict(pset.values) if pset else {}
             values.update(overrides or {})
             cosim.initialize(start, start + n_steps * h, group_parameters(cosim, values))
-            return cosim.run(start, h, n_steps, bound, progress, loop=loop)
+            return cosim.run(start, h, n_steps, bound, progress, loop=loop, label=label)
         finally:
             cosim.close()
 

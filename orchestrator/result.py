@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import ctypes
+import fnmatch
+import gzip
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
 from fmus.atomic import replacing
 from orchestrator.compiled import library
+from orchestrator.describe import suggest
+from orchestrator.errors import ConfigurationError
 
 
 class Result:
@@ -58,6 +63,47 @@ class Result:
         frame.insert(0, "time", self.time)
         return frame
 
+    def every(self, k: int) -> Result:
+        """Every ``k``-th point (0, k, 2k, …), as an output interval of k steps records them."""
+        return Result(self.names, self.time[::k], self.data[::k], self.error)
+
+    def select(self, patterns: Sequence[str]) -> Result:
+        """The columns matching any of the glob ``patterns`` (``plant.*``, ``estimator.F?``), in their order.
+
+        A pattern that matches nothing is refused, with the closest names.
+        """
+        for pattern in patterns:
+            if not fnmatch.filter(self.names, pattern):
+                raise ConfigurationError(f"no output matches {pattern!r}{suggest(pattern, self.names)}")
+        keep = [i for i, name in enumerate(self.names) if any(fnmatch.fnmatchcase(name, p) for p in patterns)]
+        return Result([self.names[i] for i in keep], self.time, self.data[:, keep], self.error)
+
+    def write(self, path: Path | str) -> Path:
+        """Write the result in the format its name ends with: ``.csv``, ``.csv.gz`` or ``.parquet``.
+
+        CSV and gzipped CSV are `write_csv`'s text.  Parquet (needs pyarrow,
+        ``pip install 'quadcosim[parquet]'``) holds the same columns, with the
+        reason of an incomplete run in the file's metadata under ``incomplete run``.
+        """
+        path = Path(path)
+        if path.name.endswith(".csv.gz"):
+            with replacing(path) as temporary, gzip.open(temporary, "wb", compresslevel=6) as f:
+                self._write_csv_text(f)
+        elif path.suffix == ".parquet":
+            try:
+                import pyarrow as pa
+                import pyarrow.parquet as pq
+            except ImportError:
+                raise ConfigurationError("parquet needs pyarrow: pip install 'quadcosim[parquet]'") from None
+            table = pa.table({"time": self.time, **{n: self.data[:, i] for i, n in enumerate(self.names)}})
+            if not self.complete:
+                table = table.replace_schema_metadata({"incomplete run": self.error})
+            with replacing(path) as temporary:
+                pq.write_table(table, temporary)
+        else:
+            self.write_csv(path)
+        return path
+
     def write_csv(self, path: Path | str) -> Path:
         """Write ``time`` and every signal; an incomplete run starts with a ``#`` line saying why.
 
@@ -65,14 +111,16 @@ class Result:
         name and renamed.
         """
         path = Path(path)
-        header = "" if self.complete else f"# incomplete run: {self.error}\n"
-        header += ",".join(["time"] + self.names) + "\n"
         with replacing(path) as temporary, temporary.open("wb") as f:
-            f.write(header.encode())
-            table = np.column_stack([self.time, self.data])
-            for first in range(0, len(table), _CSV_BLOCK):
-                f.write(format_csv(table[first:first + _CSV_BLOCK]))
+            self._write_csv_text(f)
         return path
+
+    def _write_csv_text(self, f: BinaryIO) -> None:
+        header = "" if self.complete else f"# incomplete run: {self.error}\n"
+        f.write((header + ",".join(["time"] + self.names) + "\n").encode())
+        table = np.column_stack([self.time, self.data])
+        for first in range(0, len(table), _CSV_BLOCK):
+            f.write(format_csv(table[first:first + _CSV_BLOCK]))
 
 
 #: Rows formatted per call of the formatter, which bounds the memory it needs.

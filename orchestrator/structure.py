@@ -47,11 +47,21 @@ class Connector:
 
 @dataclass
 class ComponentSpec:
-    """An SSD component: its FMU and its declared connectors."""
+    """An SSD component: its FMU and its declared connectors.
+
+    ``origin`` names the FMU as the user knows it (``my.ssp:resources/plant.fmu``)
+    where ``source`` is a path in a temporary unpacking of an archive.
+    """
 
     name: str
     source: Path
     connectors: dict[str, Connector]
+    origin: str | None = None
+
+    @property
+    def shown(self) -> str:
+        """How messages name the FMU."""
+        return self.origin or str(self.source)
 
 
 @dataclass(frozen=True)

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import io
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
+from orchestrator.errors import ConfigurationError
 from orchestrator.master import simulate
 from orchestrator.result import COMPILED_CSV, Result, format_csv
 
@@ -70,6 +73,109 @@ def test_overrides_reach_the_fmus(archive, short_run):
 
 def test_progress_bar_only_when_asked_or_on_a_terminal(archive, capsys):
     simulate(archive, "fig6-force-k0", stop_time=2.0, progress=True)
-    assert "step" in capsys.readouterr().err
+    assert "s simulated" in capsys.readouterr().err
     simulate(archive, "fig6-force-k0", stop_time=2.0)  # stderr is not a terminal here
     assert capsys.readouterr().err == ""
+
+
+def test_describe_lists_every_variable_as_the_model_descriptions_declare_it(archive, tmp_path):
+    import json
+    import zipfile
+
+    from fmpy import read_model_description
+
+    process = subprocess.run([sys.executable, "-m", "orchestrator.cli", "describe", "--system", str(archive),
+                              "--format", "json"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert process.returncode == 0, process.stderr
+    described = json.loads(process.stdout)
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path / "unpacked")
+    for component, entry in described.items():
+        md = read_model_description(str(tmp_path / "unpacked" / "resources" / f"{component}.fmu"))
+        declared = {v.name for v in md.modelVariables if v.causality in ("parameter", "input", "output")}
+        assert {v["name"] for v in entry["variables"]} == declared
+    mass = next(v for v in described["plant"]["variables"] if v["name"] == "m")
+    assert mass == {"name": "m", "causality": "parameter", "type": "Real", "unit": "kg", "start": 2.0, "min": 0.0,
+                    "max": None, "variability": "fixed", "description": "Vehicle mass m (must be > 0)"}
+    mode = next(v for v in described["admittance"]["variables"] if v["name"] == "switch_mode")
+    assert (mode["type"], mode["min"], mode["max"]) == ("Integer", 0, 2)
+    text = subprocess.run([sys.executable, "-m", "orchestrator.cli", "describe", "controller", "--system",
+                           str(archive)], capture_output=True, text=True, timeout=120, cwd=tmp_path).stdout
+    assert text.startswith("controller (Controller)") and "kxp" in text and "plant" not in text.split("\n")[0]
+
+
+def test_unknown_names_get_the_closest_ones(archive):
+    with pytest.raises(ConfigurationError, match=r"component admittance has no parameter 'K'; did you mean "
+                                                 r"K[xyz], K[xyz], K[xyz]\? \('quadcosim describe admittance'"):
+        simulate(archive, "fig7-force-k09", stop_time=0.01, overrides={"admittance.K": 2})
+    with pytest.raises(ConfigurationError, match="unknown component 'admitance' .*did you mean admittance\\?"):
+        simulate(archive, "fig7-force-k09", stop_time=0.01, overrides={"admitance.Kx": 2})
+
+
+def _under_a_terminal(args: list[str], cwd) -> str:
+    """Run the CLI with stdout and stderr on a pseudo-terminal; return what it wrote there."""
+    import fcntl
+    import os
+    import pty
+    import struct
+    import termios
+
+    main_fd, terminal = pty.openpty()
+    fcntl.ioctl(terminal, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # rows, columns, as a terminal has
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", *args], stdout=terminal, stderr=terminal,
+                               cwd=cwd)
+    os.close(terminal)
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(main_fd, 4096)
+        except OSError:  # the terminal closed: the process is done
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    process.wait(timeout=120)
+    os.close(main_fd)
+    assert process.returncode == 0
+    return b"".join(chunks).decode("utf-8", "replace")
+
+
+def test_progress_on_a_terminal_shows_simulated_time_speed_and_time_left_and_quiet_hides_it(archive, tmp_path):
+    run = ["run", "fig7-force-k09", "--system", str(archive), "--stop-time", "10", "--out", "out"]
+    shown = _under_a_terminal(run, tmp_path)
+    assert "fig7-force-k09" in shown and "/10.0 s simulated" in shown and "× real time" in shown
+    assert "<" in shown  # tqdm's [elapsed<remaining]
+    assert "s simulated" not in _under_a_terminal(["--quiet", *run], tmp_path)
+
+
+@pytest.mark.parametrize("file_format", ["csv", "csv.gz", "parquet"])
+def test_output_interval_outputs_and_format_of_a_run(archive, tmp_path, file_format):
+    if file_format == "parquet":
+        pytest.importorskip("pyarrow")
+    from orchestrator.experiments import run_experiment
+
+    result, (written, _) = run_experiment("fig7-force-k09", tmp_path, archive, stop_time=2.0, progress=False,
+                                          output_interval=0.01, outputs=["plant.*", "estimator.F?"],
+                                          file_format=file_format)
+    assert written == tmp_path / f"fig7-force-k09.{file_format}"
+    if file_format == "parquet":
+        import pandas as pd
+        table = pd.read_parquet(written)
+        names, time, x = list(table.columns), table["time"].to_numpy(), table["plant.x"].to_numpy()
+    else:
+        table = np.genfromtxt(written, delimiter=",", names=True, deletechars="")
+        names, time, x = list(table.dtype.names), table["time"], table["plant.x"]
+    assert len(time) == 201  # 0, 0.01, ... 2.0: every 10th of 2001 points
+    np.testing.assert_array_equal(time, result.time[::10])
+    np.testing.assert_array_equal(x, result["plant.x"][::10])
+    plant = [n for n in result.names if n.startswith("plant.")]
+    assert names == ["time", *plant, "estimator.Fx", "estimator.Fy", "estimator.Fz"]
+
+
+def test_output_interval_off_the_step_and_unknown_outputs_are_refused(archive, tmp_path):
+    from orchestrator.experiments import run_experiment
+
+    with pytest.raises(ConfigurationError, match="output interval 0.0015 is refused: it must be a whole number"):
+        run_experiment("fig7-force-k09", tmp_path, archive, stop_time=0.1, step_size=1e-3, output_interval=0.0015)
+    with pytest.raises(ConfigurationError, match="no output matches 'plant.xx'; did you mean"):
+        run_experiment("fig7-force-k09", tmp_path, archive, stop_time=0.1, outputs=["plant.xx"])

@@ -20,7 +20,7 @@ from fmus.build import build_fmu
 from orchestrator import experiments
 from orchestrator.cli import main
 from orchestrator.errors import ConfigurationError
-from orchestrator.master import SimulationError, simulate
+from orchestrator.master import SimulationError, UnitWarning, simulate
 from orchestrator.stepping import DEFAULT_LOOP, LOOPS
 from orchestrator.structure import StructureError, extract_archive
 
@@ -124,7 +124,7 @@ def test_divergence_stops_the_run_and_keeps_what_was_computed(archive, tmp_path)
     process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "controller.kxp=-20",
                   "--stop-time", "12", "--out", "out", cwd=tmp_path)
     assert_clean_failure(process, "divergence: plant.", "exceeds the bound 1e+06")
-    lines = (tmp_path / "out" / "fig6-force-k0.csv").read_text().splitlines()
+    lines = (tmp_path / "out" / "fig6-force-k0--controller.kxp=-20.csv").read_text().splitlines()
     assert lines[0].startswith("# incomplete run: divergence")
     assert lines[1].startswith("time,")
     last_time = float(lines[-1].split(",")[0])
@@ -174,12 +174,29 @@ def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, c
         assert not [n for n in zf.namelist() if n.startswith("binaries/win64/")]
 
 
+@pytest.mark.parametrize("option", [["--step", "0.001"], ["--step", "0.002"], ["--set", "plant.m=2"]])
+def test_build_options_of_native_builds_need_native_even_at_their_default(tmp_path, option):
+    assert_clean_failure(cli("build", "--out", "b", *option, cwd=tmp_path),
+                         "--step and --set apply to native builds only: add --native")
+
+
 def test_native_build_without_a_compiler_says_so_in_one_line(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("PATH", str(tmp_path / "no-compiler-here"))
     assert main(["build", "--native", "--out", str(tmp_path / "native")]) == 1
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and error[0].startswith("quadcosim: error: native FMUs are compiled with a C compiler")
     assert "'cc' is not on PATH" in error[0] and "apt install gcc" in error[0]
+
+
+def test_a_changed_run_is_written_beside_the_published_one_not_over_it(archive, tmp_path):
+    base = ["run", "fig7-force-k09", "--system", str(archive), "--stop-time", "0.5", "--out", "out"]
+    assert cli(*base, cwd=tmp_path).returncode == 0
+    published = (tmp_path / "out" / "fig7-force-k09.csv").read_bytes()
+    changed = cli(*base, "--set", "admittance.Kx=2", "--step", "0.002", cwd=tmp_path)
+    assert changed.returncode == 0
+    assert changed.stdout.split() == [str(Path("out") / "fig7-force-k09--admittance.Kx=2,step=0.002.csv"),
+                                      str(Path("out") / "fig7-force-k09--admittance.Kx=2,step=0.002.png")]
+    assert (tmp_path / "out" / "fig7-force-k09.csv").read_bytes() == published
 
 
 def test_run_writes_csv_and_figure_and_is_quiet(archive, tmp_path):
@@ -245,6 +262,37 @@ def test_unit_mismatch_on_a_connection(fmu_paths, tmp_path):
         simulate(ssd, stop_time=1.0)
 
 
+def test_every_connector_mismatch_is_reported_at_once(fmu_paths, tmp_path):
+    renamed = SSD_TEXT.replace('name="psir"', 'name="psi_ref"').replace('endConnector="psir"',
+                                                                        'endConnector="psi_ref"')
+    renamed = renamed.replace('name="T" kind="output"', 'name="thrust" kind="output"').replace(
+        'startConnector="T"', 'startConnector="thrust"')
+    ssd = make_system(tmp_path / "a", fmu_paths, renamed)
+    with pytest.raises(StructureError) as error:
+        simulate(ssd, stop_time=0.01)
+    assert "connector 'psi_ref' is not a variable" in str(error.value)
+    assert "connector 'thrust' is not a variable" in str(error.value)
+    assert "; did you mean " in str(error.value)
+
+
+def test_the_readmes_stock_pythonfmu_push_source_swaps_in_for_the_human(archive, tmp_path):
+    """The README's example, as written there: built with stock pythonfmu (no units, no shim)."""
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    source = re.search(r"Save this as\n`push_source.py`:\n\n```python\n(.*?)```", text, re.S).group(1)
+    (tmp_path / "push_source.py").write_text(source)
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "push_source.py"], cwd=tmp_path, check=True,
+                   capture_output=True)
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path / "my")
+    shutil.copy(tmp_path / "PushSource.fmu", tmp_path / "my" / "resources" / "human.fmu")
+    with pytest.warns(UnitWarning, match="declare no unit for human.Fx, human.Fy, human.Fz"):
+        swapped = simulate(tmp_path / "my" / "SystemStructure.ssd", "fig7-force-k09", stop_time=3.0, progress=False)
+    built_in = simulate(archive, "fig7-force-k09", stop_time=3.0, progress=False)
+    assert swapped.names == built_in.names
+    np.testing.assert_array_equal(swapped.data, built_in.data)
+    assert np.abs(swapped["human.Fx"]).max() > 0  # the push did happen
+
+
 def test_duplicate_component_names_are_refused(fmu_paths, tmp_path):
     ssd = make_system(tmp_path / "a", fmu_paths, SSD_TEXT.replace('<ssd:Component name="human"',
                                                                   '<ssd:Component name="plant"'))
@@ -296,8 +344,8 @@ def test_an_archive_that_would_unpack_to_far_more_than_its_size_is_refused(tmp_p
 
 @pytest.mark.parametrize("case, fragment", [
     ("not a zip", "component human: FMU human.fmu is not a zip file"),
-    ("no model description", "component human: FMU human.fmu cannot be loaded"),
-    ("no binary", "component human: FMU human.fmu cannot be loaded"),
+    ("no model description", "human.fmu cannot be loaded"),
+    ("no binary", "human.fmu cannot be loaded"),
 ])
 def test_a_broken_fmu_is_a_one_line_error(fmu_paths, tmp_path, case, fragment):
     broken = tmp_path / "human.fmu"
@@ -385,7 +433,8 @@ def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signall
     assert process.returncode == 128 + number
     assert "Traceback" not in process.stderr and "fmi2Fatal" not in process.stderr
     assert process.stderr.strip().splitlines()[-1].startswith(f"quadcosim: interrupted by {number.name} at t = ")
-    lines = (tmp_path / "out" / "fig3-regulation.csv").read_text().splitlines()
+    [csv] = (tmp_path / "out").glob("fig3-regulation--*.csv")  # named after the --set values
+    lines = csv.read_text().splitlines()
     assert lines[0].startswith(f"# incomplete run: interrupted by {number.name}")
     times = np.array([float(line.split(",")[0]) for line in lines[2:]])
     np.testing.assert_allclose(times, 1e-3 * np.arange(len(times)), rtol=0, atol=1e-12)
@@ -448,14 +497,15 @@ def test_a_full_disk_leaves_no_cut_csv_and_no_empty_figure(archive, tmp_path):
 
 
 def test_a_diverging_run_replaces_an_earlier_figure_with_its_own(archive, tmp_path):
-    out = tmp_path / "out"
-    assert cli("run", "fig6-force-k0", "--system", str(archive), "--stop-time", "2", "--out", "out",
-               cwd=tmp_path).returncode == 0
-    earlier = (out / "fig6-force-k0.png").read_bytes()
-    process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "controller.kxp=-20",
-                  "--stop-time", "12", "--out", "out", cwd=tmp_path)
+    out, diverging = tmp_path / "out", ["--set", "controller.kxp=-20"]
+    assert cli("run", "fig6-force-k0", "--system", str(archive), *diverging, "--stop-time", "0.5", "--out", "out",
+               cwd=tmp_path).returncode == 0  # not diverged yet
+    figure = out / "fig6-force-k0--controller.kxp=-20.png"
+    earlier = figure.read_bytes()
+    process = cli("run", "fig6-force-k0", "--system", str(archive), *diverging, "--stop-time", "12", "--out", "out",
+                  cwd=tmp_path)
     assert_clean_failure(process, "divergence")
-    assert (out / "fig6-force-k0.png").read_bytes() != earlier
+    assert figure.read_bytes() != earlier
 
 
 @pytest.mark.parametrize("case", ["--out is a file", "--out is read-only", "the CSV is a folder"])

@@ -236,7 +236,7 @@ def test_admittance_bypass_passes_the_desired_trajectory(open_fmu):
 # -- controller ---------------------------------------------------------------------
 
 def controller_by_equations(s, r, k, m, g, ff):
-    """Eqs. (9), (10), (13), (14) and the roll channel of parameters.md, written out."""
+    """Eqs. (9), (10), (13), (14) and the roll channel of docs/model.md, written out."""
     x, y, z, vx, vy, vz, phi, theta, psi = s[:9]
     xr, yr, zr, vxr, vyr, vzr, axr, ayr, azr, psir = r
     f = 1.0 if ff else 0.0

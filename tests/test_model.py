@@ -51,7 +51,7 @@ def test_kalman_gain_equals_control_lqe_and_published_poles():
     poles = np.linalg.eigvals(aug.A - L @ aug.C)
     assert np.all(poles.real < 0)
     slow = np.sort(poles.real)[::-1][:5]
-    # parameters.md: slowest poles near -0.37 (double), -0.68, -0.74 and -1.37 1/s.
+    # the published slowest poles (docs/model.md): near -0.37 (double), -0.68, -0.74 and -1.37 1/s.
     np.testing.assert_allclose(slow, [-0.37, -0.37, -0.68, -0.74, -1.37], atol=0.01)
 
 
@@ -70,7 +70,7 @@ def test_admittance_is_eq_16_by_default_and_eq_15_when_tracking_desired_motion()
     Xr, vr, Xd, vd, ad, F = (rng.normal(size=3) for _ in range(6))
     u_ad = np.concatenate([Xd, vd, ad, F])
     for track, v_dot in [
-        # eq. (16) with +M^-1 F (parameters.md): X_d's derivatives do not enter
+        # eq. (16) with +M^-1 F (docs/model.md): X_d's derivatives do not enter
         (False, (-K * Xr - D * vr + K * Xd + F) / M),
         # eq. (15): M (a_r - a_d) + D (v_r - v_d) + K (X_r - X_d) = F
         (True, ad + (D * (vd - vr) + K * (Xd - Xr) + F) / M),
@@ -109,3 +109,21 @@ def test_sources_give_the_same_values_for_one_time_or_many():
         np.testing.assert_array_equal(many, np.column_stack([model.desired_trajectory(t, *args) for t in times]))
     many = model.push(times, [3.0, -1.0, 0.0], 1.0, 6.0)
     np.testing.assert_array_equal(many, np.column_stack([model.push(t, [3.0, -1.0, 0.0], 1.0, 6.0) for t in times]))
+
+
+def test_fig5_marks_each_pole_with_its_multiplicity():
+    """The figure's grouping of coincident poles against python-control's poles of the same filter."""
+    import control
+
+    from orchestrator import figures
+    from orchestrator.reference import default_parameters
+
+    p = default_parameters("estimator")
+    aug = model.augmented_model(*(p[n] for n in model.VEHICLE_PARAMETERS))
+    W = np.diag([p["W_state"]] * 15 + [p["W_force"]] * 3)
+    V = np.diag([p["V_position"]] * 3 + [p["V_attitude"]] * 3)
+    _, _, poles = control.lqe(aug.A, np.eye(18), aug.C, W, V)
+    distinct, counts = figures._multiplicities(figures.estimator_poles(p))
+    assert sum(counts) == 18 and max(counts) > 1  # some coincide, and none is lost
+    for pole, count in zip(distinct, counts):
+        assert np.sum(np.abs(poles - pole) <= 1e-6 * max(1.0, abs(pole))) == count

@@ -127,7 +127,7 @@ def test_run_native_builds_for_the_experiment_and_matches_pythonfmu(archive, cac
     assert len(list((cache / "native" / "fig6-force-k0").glob("*/quadcopter-native.ssp"))) == 1
     assert not (tmp_path / "build").exists()  # nothing is built into the working folder unasked
     assert main(["run", "fig6-force-k0", "--system", str(archive), *quiet, "--out", "python"]) == 0
-    native = np.genfromtxt(tmp_path / "native" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")
-    python = np.genfromtxt(tmp_path / "python" / "fig6-force-k0.csv", delimiter=",", names=True, deletechars="")
+    [native], [python] = ((tmp_path / folder).glob("fig6-force-k0--*.csv") for folder in ("native", "python"))
+    native, python = (np.genfromtxt(csv, delimiter=",", names=True, deletechars="") for csv in (native, python))
     for name in ("plant.x", "plant.y", "estimator.Fx", "admittance.xr"):
         np.testing.assert_allclose(native[name], python[name], atol=1e-9, rtol=0)

@@ -122,7 +122,8 @@ def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(cache, archi
     monkeypatch.chdir(tmp_path)
     assert main(["run", "fig7-force-k09", "--plant", "nonlinear", "--stop-time", "2", "--set",
                  "plant.noise_variance=0", "--out", "out"]) == 0
-    got = np.genfromtxt(tmp_path / "out" / "fig7-force-k09.csv", delimiter=",", names=True, deletechars="")
+    [csv] = (tmp_path / "out").glob("fig7-force-k09--*plant=nonlinear.csv")
+    got = np.genfromtxt(csv, delimiter=",", names=True, deletechars="")
     expected = simulate(archives["nonlinear"], "fig7-force-k09", stop_time=2.0, overrides=QUIET, progress=False)
     np.testing.assert_array_equal(got["plant.x"], expected["plant.x"])
     assert main(["run", "fig7-force-k09", "--plant", "nonlinear", "--system", str(archives["linear"])]) == 1

@@ -87,7 +87,7 @@ def test_ssd_states_its_experiment_and_step_for_omsimulator_and_osp():
                                "human.amplitude_x": 3.0, "human.amplitude_y": 1.0, "human.t_start": 20.0,
                                "human.t_end": 25.0}),
 ])
-def test_each_ssv_holds_its_experiment_of_parameters_md(name, stop, values):
+def test_each_ssv_holds_its_published_experiment(name, stop, values):
     pset = read_ssv(ssp.DIR / f"{name}.ssv")
     assert pset.stop_time == stop
     for key, value in values.items():
