@@ -33,7 +33,7 @@ class OptionalBuildExt(build_ext):
 
 
 setup(ext_modules=[
-    Extension("orchestrator._stepping", ["orchestrator/_stepping.c"], extra_compile_args=["-O2"]),
-    Extension("orchestrator._csv", ["orchestrator/_csv.c"], extra_compile_args=["-O2", "-pthread"],
+    Extension("quadcosim.orchestrator._stepping", ["orchestrator/_stepping.c"], extra_compile_args=["-O2"]),
+    Extension("quadcosim.orchestrator._csv", ["orchestrator/_csv.c"], extra_compile_args=["-O2", "-pthread"],
               extra_link_args=["-pthread"]),
 ], cmdclass={"build_ext": OptionalBuildExt})

@@ -27,16 +27,16 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from quadcosim.fmus.native import compiled_in
+from quadcosim.orchestrator.experiments import build_native_system, build_system
+from quadcosim.orchestrator.loading import load
+from quadcosim.orchestrator.master import CoSimulation, group_parameters, steps_between
+from quadcosim.orchestrator.reference import simulate_reference
+from quadcosim.orchestrator.result import Result
+from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
+from quadcosim.orchestrator.structure import read_ssv
 
-import ssp
-from fmus.native import compiled_in
-from orchestrator.experiments import build_native_system, build_system
-from orchestrator.loading import load
-from orchestrator.master import CoSimulation, group_parameters, steps_between
-from orchestrator.reference import simulate_reference
-from orchestrator.result import Result
-from orchestrator.stepping import DEFAULT_LOOP, LOOPS
-from orchestrator.structure import read_ssv
+from quadcosim import ssp
 
 EXPERIMENT = "fig8-circle-force"
 QUIET = {"plant.noise_variance": 0.0}
@@ -69,7 +69,7 @@ def whole_process(archive: Path, stop_time: float, out: Path) -> float:
     """Wall time of ``quadcosim run``, started in ``out`` so that the installed package is imported."""
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", EXPERIMENT, "--system", str(archive),
+    subprocess.run([sys.executable, "-m", "quadcosim", "run", EXPERIMENT, "--system", str(archive),
                     "--stop-time", str(stop_time), "--set", "plant.noise_variance=0", "--out", str(out)],
                    check=True, capture_output=True, cwd=out)
     return time.perf_counter() - start

@@ -23,5 +23,5 @@ PLANTS = {"linear": "plant", "nonlinear": "plant_nonlinear"}
 
 def slave_class(fmu: str) -> type:
     """The pythonfmu slave class of an FMU of `FMUS`."""
-    module = importlib.import_module(f"fmus.{FMUS[fmu]}")
+    module = importlib.import_module(f".{FMUS[fmu]}", __name__)
     return next(v for v in vars(module).values() if isinstance(v, type) and v.__module__ == module.__name__)

@@ -3,9 +3,8 @@
 from typing import Any
 
 import numpy as np
-
-from fmus import model
-from fmus.slave import QuadcosimSlave
+from quadcosim.fmus import model
+from quadcosim.fmus.slave import QuadcosimSlave
 
 
 class Admittance(QuadcosimSlave):

@@ -6,17 +6,17 @@ import hashlib
 import re
 import tempfile
 import zipfile
+from collections.abc import Iterable
 from pathlib import Path
 
 from pythonfmu import FmuBuilder
-
-from fmus import FMUS, shim
-from fmus.atomic import replacing
+from quadcosim.fmus import FMUS, shim
+from quadcosim.fmus.atomic import replacing
 
 HERE = Path(__file__).resolve().parent
 #: Modules every FMU carries in its resources, as a private copy of the package ``fmus``.
 SUPPORT_MODULES = ("__init__.py", "model.py", "state.py", "slave.py", "plant.py")
-_FMUS_IMPORT = re.compile(r"^(\s*from\s+)fmus(?=[\s.])", re.MULTILINE)
+_FMUS_IMPORT = re.compile(r"^(\s*from\s+)quadcosim\.fmus(?=[\s.])", re.MULTILINE)
 
 
 def vendored_package() -> str:
@@ -30,13 +30,13 @@ def vendored_package() -> str:
     return f"quadcosim_fmus_{digest.hexdigest()[:12]}"
 
 
-def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BINARY) -> dict[str, Path]:
-    """Build every FMU of `FMUS` into ``out/<name>.fmu``.
+def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BINARY,
+               names: Iterable[str] = FMUS) -> dict[str, Path]:
+    """Build the FMUs ``names`` (by default every one of `FMUS`) into ``out/<name>.fmu``.
 
-    Returns the path of each FMU by name.
+    Returns the path of each FMU by name.  ``names`` may be a progress bar over them.
     """
-    return {name: build_fmu(HERE / f"{module}.py", Path(out) / f"{name}.fmu", shim_binary)
-            for name, module in FMUS.items()}
+    return {name: build_fmu(HERE / f"{FMUS[name]}.py", Path(out) / f"{name}.fmu", shim_binary) for name in names}
 
 
 def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:

@@ -1,9 +1,9 @@
-"""The nonlinear quadrotor: a rigid body whose linearisation at hover is `fmus.plant`."""
+"""The nonlinear quadrotor: a rigid body whose linearisation at hover is `quadcosim.fmus.plant`."""
 
 from typing import Any
 
-from fmus import model
-from fmus.plant import Plant
+from quadcosim.fmus import model
+from quadcosim.fmus.plant import Plant
 
 
 class PlantNonlinear(Plant):

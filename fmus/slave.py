@@ -38,9 +38,8 @@ import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status, Fmi2Variability
-
-from fmus import state as fmu_state
-from fmus.model import ParameterError, require
+from quadcosim.fmus import state as fmu_state
+from quadcosim.fmus.model import ParameterError, require
 
 #: The units a quadcosim FMU may use (FMI 2.0 `BaseUnit` exponents).
 UNITS = {

@@ -15,8 +15,7 @@ import json
 from typing import Any
 
 import numpy as np
-
-from fmus import model
+from quadcosim.fmus import model
 
 MAGIC = b"quadcosim-state 1 "
 #: The classes whose instances a state may hold, rebuilt from their attributes.

@@ -1,9 +1,9 @@
 """quadcosim's master algorithm, SSP reading, experiments and command line.
 
-`simulate` co-simulates an SSP system; see `orchestrator.master`.
+`simulate` co-simulates an SSP system; see `quadcosim.orchestrator.master`.
 """
 
-from orchestrator.master import SimulationError, simulate
-from orchestrator.result import Result
+from quadcosim.orchestrator.master import SimulationError, simulate
+from quadcosim.orchestrator.result import Result
 
 __all__ = ["Result", "SimulationError", "simulate"]

@@ -12,11 +12,11 @@ import warnings
 from importlib import metadata
 from pathlib import Path
 
-from fmus import FMUS, PLANTS
-from orchestrator import describe, experiments, result, stepping
-from orchestrator.compiled import WITHOUT_THEM
-from orchestrator.errors import ConfigurationError, UserError
-from orchestrator.master import SimulationError
+from quadcosim.fmus import FMUS, PLANTS
+from quadcosim.orchestrator import describe, experiments, result, stepping
+from quadcosim.orchestrator.compiled import WITHOUT_THEM
+from quadcosim.orchestrator.errors import ConfigurationError, UserError
+from quadcosim.orchestrator.master import SimulationError
 
 
 def _assignment(text: str) -> tuple[str, str]:
@@ -28,7 +28,7 @@ def _assignment(text: str) -> tuple[str, str]:
 
 def _platforms() -> str:
     """Which binaries a native build carries, and how to get win64 where it carries none."""
-    from fmus.native import WIN64_COMPILER
+    from quadcosim.fmus.native import WIN64_COMPILER
 
     if shutil.which(WIN64_COMPILER):
         return f"quadcosim: binaries for linux64 and win64 (cross-compiled with {WIN64_COMPILER})"
@@ -129,12 +129,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "build":
             if args.native:
                 archives = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
-                                                           1e-3 if args.step is None else args.step, dict(args.set))
+                                                           1e-3 if args.step is None else args.step, dict(args.set),
+                                                           progress=False if args.quiet else None)
                 print(_platforms(), file=sys.stderr)
             elif args.set or args.step is not None:  # an explicit --step 0.001 counts too
                 raise ConfigurationError("--step and --set apply to native builds only: add --native")
             else:
-                archives = experiments.build_system(args.out or experiments.DEFAULT_BUILD)
+                archives = experiments.build_system(args.out or experiments.DEFAULT_BUILD,
+                                                    progress=False if args.quiet else None)
             folder = next(iter(archives.values())).parent
             for name in FMUS:
                 print(folder / f"{name}.fmu")

@@ -17,12 +17,12 @@ WITHOUT_THEM = ("the plain-Python master loop takes about 1.6x the compiled loop
 
 
 def library(module: str, keep_gil: bool = False) -> ctypes.CDLL | None:
-    """The library of the extension module ``orchestrator.<module>``, or None if it was not built.
+    """The library of the extension module ``quadcosim.orchestrator.<module>``, or None if it was not built.
 
     With ``keep_gil`` its functions are called holding the GIL (`ctypes.PyDLL`).
     """
     try:
-        extension = importlib.import_module(f"orchestrator.{module}")
+        extension = importlib.import_module(f"quadcosim.orchestrator.{module}")
     except ImportError:  # installed without a C compiler, or a source tree pip has not built
         return None
     return (ctypes.PyDLL if keep_gil else ctypes.CDLL)(extension.__file__)

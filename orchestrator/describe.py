@@ -11,8 +11,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from fmpy import read_model_description
-
-from orchestrator.loading import load
+from quadcosim.orchestrator.loading import load
 
 #: The order in which a component's variables are listed.
 CAUSALITIES = ("parameter", "input", "output")

@@ -7,33 +7,34 @@ import math
 import os
 import shutil
 import sys
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 from pythonfmu.enums import Fmi2Causality
-
-import ssp
-from fmus import COMPONENTS, PLANTS, shim, slave_class
-from fmus.atomic import locked, replacing
-from fmus.build import HERE as FMU_SOURCES
-from fmus.build import build_fmus
-from fmus.model import ParameterError
-from orchestrator import figures
-from orchestrator.errors import ConfigurationError
-from orchestrator.master import (
+from quadcosim.fmus import COMPONENTS, FMUS, PLANTS, shim, slave_class
+from quadcosim.fmus.atomic import locked, replacing
+from quadcosim.fmus.build import HERE as FMU_SOURCES
+from quadcosim.fmus.build import build_fmus
+from quadcosim.fmus.model import ParameterError
+from quadcosim.orchestrator import figures
+from quadcosim.orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator.master import (
     DIVERGENCE_BOUND,
     SimulationError,
     check_step_size,
     convert_parameter,
+    on_a_terminal,
     simulate,
     split_parameter,
     unknown_parameter,
 )
-from orchestrator.reference import default_parameters
-from orchestrator.result import Result
-from orchestrator.structure import read_ssv, write_archive, write_ssd
+from quadcosim.orchestrator.reference import default_parameters
+from quadcosim.orchestrator.result import Result
+from quadcosim.orchestrator.structure import read_ssv, write_archive, write_ssd
+
+from quadcosim import ssp
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
@@ -69,14 +70,24 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool, step: flo
     return archives
 
 
-def build_system(out: Path | str = DEFAULT_BUILD) -> dict[str, Path]:
+def _building(progress: bool | None) -> Iterable[str]:
+    """The FMUs to build, as a progress bar where `progress` (by default: on a terminal) asks for one."""
+    if not (on_a_terminal() if progress is None else progress):
+        return FMUS
+    from tqdm import tqdm
+
+    return tqdm(FMUS, desc="building FMUs", unit="FMU", leave=False, file=sys.stderr)
+
+
+def build_system(out: Path | str = DEFAULT_BUILD, progress: bool | None = False) -> dict[str, Path]:
     """Build the FMUs of `FMUS` into ``out`` and an archive per vehicle; return the archives by vehicle."""
     out = Path(out)
-    return _write_archives(out, build_fmus(out), native=False)
+    return _write_archives(out, build_fmus(out, names=_building(progress)), native=False)
 
 
 def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e-3,
-                        overrides: Mapping[str, object] | None = None) -> dict[str, Path]:
+                        overrides: Mapping[str, object] | None = None,
+                        progress: bool | None = False) -> dict[str, Path]:
     """Build the native FMUs for communication step ``step`` and an archive per vehicle.
 
     ``overrides`` (``{"component.parameter": value}``, strings allowed) set the
@@ -84,7 +95,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
     whichever vehicle is the plant.  The archives' SSD states ``step`` as
     their communication step.  Returns the archives by vehicle.
     """
-    from fmus import native  # imports sympy, which costs start-up time that only native builds need
+    from quadcosim.fmus import native  # imports sympy, which costs start-up time that only native builds need
 
     out = Path(out)
     check_step_size(step)
@@ -101,7 +112,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
                                  "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
     by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
-        fmus = native.build_native_fmus(out, step, by_fmu)
+        fmus = native.build_native_fmus(out, step, by_fmu, names=_building(progress))
     except (ParameterError, KeyError) as error:
         raise ConfigurationError(error.args[0] if isinstance(error, KeyError) else str(error)) from None
     return _write_archives(out, fmus, native=True, step=step)
@@ -150,7 +161,7 @@ def native_system_for(experiment: str | Path, step: float = 1e-3,
     Built into ``<cache_folder>/native/<experiment>/<digest of what it is built from>/``
     unless the one there already is.
     """
-    from fmus import native  # as in build_native_system
+    from quadcosim.fmus import native  # as in build_native_system
 
     path = Path(experiment)
     ssv = path if path.suffix == ".ssv" else ssp.DIR / f"{path.name}.ssv"

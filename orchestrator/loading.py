@@ -8,8 +8,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestrator.errors import ConfigurationError
-from orchestrator.structure import (
+from quadcosim.orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator.structure import (
     ParameterSet,
     SystemStructure,
     check_sources_inside,

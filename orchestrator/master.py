@@ -13,7 +13,7 @@ The co-simulated loop is then the monolithic loop discretised with a
 zero-order hold, with no output a step late.  A cycle of feed-through (an
 algebraic loop) is refused before the run, naming the components in it.
 
-Python plans the loop; the loop itself (`orchestrator.stepping`) runs compiled,
+Python plans the loop; the loop itself (`quadcosim.orchestrator.stepping`) runs compiled,
 calling each FMU's fmi2GetReal, fmi2SetReal and fmi2DoStep directly, or, where
 quadcosim was installed without a C compiler, in plain Python with the same
 calls and results.
@@ -31,14 +31,13 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
-
-from orchestrator.component import Component, LogSink
-from orchestrator.describe import suggest
-from orchestrator.errors import ConfigurationError, UserError
-from orchestrator.loading import load
-from orchestrator.result import Result
-from orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
-from orchestrator.structure import ComponentSpec, StructureError, SystemStructure, check_zip
+from quadcosim.orchestrator.component import Component, LogSink
+from quadcosim.orchestrator.describe import suggest
+from quadcosim.orchestrator.errors import ConfigurationError, UserError
+from quadcosim.orchestrator.loading import load
+from quadcosim.orchestrator.result import Result
+from quadcosim.orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
+from quadcosim.orchestrator.structure import ComponentSpec, StructureError, SystemStructure, check_zip
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
@@ -242,7 +241,7 @@ class CoSimulation:
             timed: bool = False, loop: str | None = None, label: str | None = None) -> Result:
         """Step the initialised system ``n_steps`` times and record every output at every point.
 
-        ``loop`` is one of `orchestrator.stepping.LOOPS`, by default the
+        ``loop`` is one of `quadcosim.orchestrator.stepping.LOOPS`, by default the
         compiled one where it was built.  With ``timed``, `call_seconds` then holds the wall time spent in each
         component's FMI calls, by (component, call).
         """

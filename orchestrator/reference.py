@@ -1,6 +1,6 @@
 """Monolithic reference simulation of the loop of Fig. 2, without FMUs.
 
-It builds the same closed loop from the same model module (`fmus.model`) and
+It builds the same closed loop from the same model module (`quadcosim.fmus.model`) and
 steps it with the same zero-order-hold discretisation as the co-simulation:
 at t_k = t0 + k·h every block's outputs are evaluated from the states at t_k
 (feed-through included), then every block is advanced over [t_k, t_k + h] with
@@ -16,8 +16,7 @@ from collections.abc import Mapping
 
 import numpy as np
 from pythonfmu import Fmi2Causality
-
-from fmus import COMPONENTS, model, slave_class
+from quadcosim.fmus import COMPONENTS, model, slave_class
 
 
 def default_parameters(component: str) -> dict[str, float]:

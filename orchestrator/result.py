@@ -11,11 +11,10 @@ from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
-
-from fmus.atomic import replacing
-from orchestrator.compiled import library
-from orchestrator.describe import suggest
-from orchestrator.errors import ConfigurationError
+from quadcosim.fmus.atomic import replacing
+from quadcosim.orchestrator.compiled import library
+from quadcosim.orchestrator.describe import suggest
+from quadcosim.orchestrator.errors import ConfigurationError
 
 
 class Result:

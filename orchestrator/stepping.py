@@ -23,9 +23,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-
-from orchestrator.compiled import WITHOUT_THEM, library
-from orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator.compiled import WITHOUT_THEM, library
+from quadcosim.orchestrator.errors import ConfigurationError
 
 # Both loops keep the GIL: pythonfmu FMUs take it at every FMI call, which is then cheap,
 # and the log callbacks need it too.

@@ -14,9 +14,8 @@ from pathlib import Path, PurePosixPath
 
 import fmpy
 from lxml import etree
-
-from fmus.atomic import replacing
-from orchestrator.errors import UserError
+from quadcosim.fmus.atomic import replacing
+from quadcosim.orchestrator.errors import UserError
 
 SCHEMA_DIR = Path(fmpy.__file__).parent / "ssp" / "schema"
 NS = {

@@ -13,11 +13,10 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import pytest
-
-from fmus import FMUS
-from fmus.native import BAKED, build_native_fmu
-from orchestrator.component import Component
-from orchestrator.experiments import archive_name, cache_folder, ensure_built
+from quadcosim.fmus import FMUS
+from quadcosim.fmus.native import BAKED, build_native_fmu
+from quadcosim.orchestrator.component import Component
+from quadcosim.orchestrator.experiments import archive_name, cache_folder, ensure_built
 
 BUILDS = ("pythonfmu", "native")
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import io
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
-
-from orchestrator.errors import ConfigurationError
-from orchestrator.master import simulate
-from orchestrator.result import COMPILED_CSV, Result, format_csv
+from quadcosim.orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.result import COMPILED_CSV, Result, format_csv
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +84,7 @@ def test_describe_lists_every_variable_as_the_model_descriptions_declare_it(arch
 
     from fmpy import read_model_description
 
-    process = subprocess.run([sys.executable, "-m", "orchestrator.cli", "describe", "--system", str(archive),
+    process = subprocess.run([sys.executable, "-m", "quadcosim", "describe", "--system", str(archive),
                               "--format", "json"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert process.returncode == 0, process.stderr
     described = json.loads(process.stdout)
@@ -99,7 +99,7 @@ def test_describe_lists_every_variable_as_the_model_descriptions_declare_it(arch
                     "max": None, "variability": "fixed", "description": "Vehicle mass m (must be > 0)"}
     mode = next(v for v in described["admittance"]["variables"] if v["name"] == "switch_mode")
     assert (mode["type"], mode["min"], mode["max"]) == ("Integer", 0, 2)
-    text = subprocess.run([sys.executable, "-m", "orchestrator.cli", "describe", "controller", "--system",
+    text = subprocess.run([sys.executable, "-m", "quadcosim", "describe", "controller", "--system",
                            str(archive)], capture_output=True, text=True, timeout=120, cwd=tmp_path).stdout
     assert text.startswith("controller (Controller)") and "kxp" in text and "plant" not in text.split("\n")[0]
 
@@ -122,7 +122,7 @@ def _under_a_terminal(args: list[str], cwd) -> str:
 
     main_fd, terminal = pty.openpty()
     fcntl.ioctl(terminal, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # rows, columns, as a terminal has
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", *args], stdout=terminal, stderr=terminal,
+    process = subprocess.Popen([sys.executable, "-m", "quadcosim", *args], stdout=terminal, stderr=terminal,
                                cwd=cwd)
     os.close(terminal)
     chunks = []
@@ -146,13 +146,15 @@ def test_progress_on_a_terminal_shows_simulated_time_speed_and_time_left_and_qui
     assert "fig7-force-k09" in shown and "/10.0 s simulated" in shown and "× real time" in shown
     assert "<" in shown  # tqdm's [elapsed<remaining]
     assert "s simulated" not in _under_a_terminal(["--quiet", *run], tmp_path)
+    assert "building FMUs" in _under_a_terminal(["build", "--out", "built"], tmp_path)
+    assert "building FMUs" not in _under_a_terminal(["--quiet", "build", "--out", "built"], tmp_path)
 
 
 @pytest.mark.parametrize("file_format", ["csv", "csv.gz", "parquet"])
 def test_output_interval_outputs_and_format_of_a_run(archive, tmp_path, file_format):
     if file_format == "parquet":
         pytest.importorskip("pyarrow")
-    from orchestrator.experiments import run_experiment
+    from quadcosim.orchestrator.experiments import run_experiment
 
     result, (written, _) = run_experiment("fig7-force-k09", tmp_path, archive, stop_time=2.0, progress=False,
                                           output_interval=0.01, outputs=["plant.*", "estimator.F?"],
@@ -173,9 +175,35 @@ def test_output_interval_outputs_and_format_of_a_run(archive, tmp_path, file_for
 
 
 def test_output_interval_off_the_step_and_unknown_outputs_are_refused(archive, tmp_path):
-    from orchestrator.experiments import run_experiment
+    from quadcosim.orchestrator.experiments import run_experiment
 
     with pytest.raises(ConfigurationError, match="output interval 0.0015 is refused: it must be a whole number"):
         run_experiment("fig7-force-k09", tmp_path, archive, stop_time=0.1, step_size=1e-3, output_interval=0.0015)
     with pytest.raises(ConfigurationError, match="no output matches 'plant.xx'; did you mean"):
         run_experiment("fig7-force-k09", tmp_path, archive, stop_time=0.1, outputs=["plant.xx"])
+
+
+def test_everything_installs_under_the_one_name_quadcosim(tmp_path):
+    script = (
+        "import importlib.metadata, importlib.util, quadcosim\n"
+        "assert [importlib.util.find_spec(name) for name in ('fmus', 'orchestrator', 'ssp')] == [None] * 3\n"
+        "files = importlib.metadata.files('quadcosim')\n"
+        "tops = {f.parts[0] for f in files if f.parts[0] != '..' and not f.parts[0].endswith('.dist-info')\n"
+        "        and not f.parts[0].startswith(('__editable__', '__pycache__'))}\n"
+        "print(sorted(tops), quadcosim.simulate.__module__)\n")
+    process = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert process.returncode == 0, process.stderr
+    tops, module = process.stdout.rsplit(maxsplit=1)
+    assert tops in ("['quadcosim']", "[]")  # an editable install records no package files, only its finder
+    assert module == "quadcosim.orchestrator.master"
+
+
+def test_the_package_imports_from_the_repository_root_too(archive):
+    root = Path(__file__).resolve().parents[1]
+    script = ("import quadcosim, sys\n"
+              "r = quadcosim.simulate(sys.argv[1], 'fig7-force-k09', stop_time=0.01, progress=False)\n"
+              "print(len(r))\n")
+    process = subprocess.run([sys.executable, "-c", script, str(archive)], capture_output=True, text=True,
+                             timeout=60, cwd=root)
+    assert process.returncode == 0, process.stderr
+    assert process.stdout.split() == ["11"]

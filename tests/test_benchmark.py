@@ -5,7 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from orchestrator.stepping import DEFAULT_LOOP
+from quadcosim.orchestrator.stepping import DEFAULT_LOOP
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_cosim.py"
 

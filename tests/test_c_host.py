@@ -11,9 +11,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-
-from fmus import FMUS, native, shim
-from orchestrator.component import Component
+from quadcosim.fmus import FMUS, native, shim
+from quadcosim.orchestrator.component import Component
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")

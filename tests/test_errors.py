@@ -14,15 +14,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from quadcosim.fmus.build import build_fmu
+from quadcosim.orchestrator import experiments
+from quadcosim.orchestrator.cli import main
+from quadcosim.orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator.master import SimulationError, UnitWarning, simulate
+from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
+from quadcosim.orchestrator.structure import StructureError, extract_archive
 
-import ssp
-from fmus.build import build_fmu
-from orchestrator import experiments
-from orchestrator.cli import main
-from orchestrator.errors import ConfigurationError
-from orchestrator.master import SimulationError, UnitWarning, simulate
-from orchestrator.stepping import DEFAULT_LOOP, LOOPS
-from orchestrator.structure import StructureError, extract_archive
+from quadcosim import ssp
 
 HERE = Path(__file__).parent
 #: The master loops this installation has: both, or only the Python one where no compiler was found.
@@ -42,7 +42,7 @@ def make_system(folder: Path, fmu_paths: dict[str, Path], ssd_text: str = SSD_TE
 
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], cwd=cwd, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "quadcosim", *args], cwd=cwd, capture_output=True,
                           text=True, timeout=300)
 
 
@@ -156,10 +156,10 @@ def test_version_says_which_loop_runs(capsys):
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
 def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, capsys):
-    import fmus.native
+    from quadcosim.fmus import native
 
     assert main(["build", "--native", "--out", str(tmp_path / "both")]) == 0
-    with_mingw = shutil.which(fmus.native.WIN64_COMPILER) is not None
+    with_mingw = shutil.which(native.WIN64_COMPILER) is not None
     line = capsys.readouterr().err.strip()
     assert line == ("quadcosim: binaries for linux64 and win64 (cross-compiled with x86_64-w64-mingw32-gcc)"
                     if with_mingw else
@@ -167,7 +167,7 @@ def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, c
                     "(x86_64-w64-mingw32-gcc; Debian or Ubuntu: apt install gcc-mingw-w64-x86-64)")
     with zipfile.ZipFile(tmp_path / "both" / "plant.fmu") as zf:
         assert ("binaries/win64/Plant.dll" in zf.namelist()) == with_mingw
-    monkeypatch.setattr(fmus.native, "WIN64_COMPILER", "no-such-mingw-gcc")
+    monkeypatch.setattr(native, "WIN64_COMPILER", "no-such-mingw-gcc")
     assert main(["build", "--native", "--out", str(tmp_path / "linux")]) == 0
     assert "binaries for linux64 only" in capsys.readouterr().err
     with zipfile.ZipFile(tmp_path / "linux" / "plant.fmu") as zf:
@@ -443,7 +443,7 @@ def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signall
 
 
 def test_two_runs_into_one_folder_each_leave_a_whole_csv(archive, tmp_path):
-    runs = [subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", "fig7-force-k09", "--system",
+    runs = [subprocess.Popen([sys.executable, "-m", "quadcosim", "run", "fig7-force-k09", "--system",
                               str(archive), "--stop-time", stop, "--out", "out"], cwd=tmp_path,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for stop in ("3", "4")]
     assert [run.wait(timeout=300) for run in runs] == [0, 0]
@@ -456,7 +456,7 @@ def test_two_runs_into_one_folder_each_leave_a_whole_csv(archive, tmp_path):
 
 def test_first_runs_started_together_share_one_whole_build(tmp_path):
     environment = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")}
-    runs = [subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", "fig7-force-k09", "--stop-time", "0.5",
+    runs = [subprocess.Popen([sys.executable, "-m", "quadcosim", "run", "fig7-force-k09", "--stop-time", "0.5",
                               "--out", f"out{i}"], cwd=tmp_path, env=environment, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE) for i in range(2)]
     assert [run.wait(timeout=600) for run in runs] == [0, 0], [run.stderr.read() for run in runs]
@@ -487,7 +487,7 @@ def test_a_full_disk_leaves_no_cut_csv_and_no_empty_figure(archive, tmp_path):
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
 
-    process = subprocess.run([sys.executable, "-m", "orchestrator.cli", "run", "fig7-force-k09", "--system",
+    process = subprocess.run([sys.executable, "-m", "quadcosim", "run", "fig7-force-k09", "--system",
                               str(archive), "--stop-time", "5", "--out", "out"], cwd=tmp_path,
                              capture_output=True, text=True, timeout=300, preexec_fn=small_files)
     assert_clean_failure(process, "File too large")

@@ -14,12 +14,11 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-
-from fmus import FMUS, model, shim, slave_class
-from fmus.build import build_fmus
-from fmus.model import ParameterError
-from fmus.native import BAKED
-from orchestrator.component import Component, ComponentError
+from quadcosim.fmus import FMUS, model, shim, slave_class
+from quadcosim.fmus.build import build_fmus
+from quadcosim.fmus.model import ParameterError
+from quadcosim.fmus.native import BAKED
+from quadcosim.orchestrator.component import Component, ComponentError
 
 STATES = list(model.STATE_NAMES)
 PLANT = dict(m=2.0, Ix=0.5, Iy=0.5, Iz=0.9, T1=0.001, T2=0.001, g=9.81)
@@ -668,7 +667,7 @@ def test_a_python_host_exits_cleanly_after_using_the_fmus(fmu_paths, tmp_path):
     script = tmp_path / "host.py"
     script.write_text(
         "import sys\n"
-        "from orchestrator.component import Component\n"
+        "from quadcosim.orchestrator.component import Component\n"
         "c = Component(sys.argv[1], 'plant')\n"
         "c.setup(0.0)\n"
         "c.exit_initialization()\n"
@@ -686,8 +685,8 @@ def test_fmus_run_their_own_code_beside_another_fmus_package(fmu_paths, tmp_path
     script = tmp_path / "host.py"
     script.write_text(
         "import sys, types\n"
-        "from orchestrator.component import Component\n"
         "sys.modules['fmus'] = types.ModuleType('fmus')  # an unrelated package of that name\n"
+        "from quadcosim.orchestrator.component import Component\n"
         "c = Component(sys.argv[1], 'plant')\n"
         "c.setup(0.0, parameters={'noise_variance': 0.0})\n"
         "c.exit_initialization()\n"

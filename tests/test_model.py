@@ -2,8 +2,7 @@
 
 import numpy as np
 import pytest
-
-from fmus import model
+from quadcosim.fmus import model
 
 PLANT = dict(m=2.0, Ix=0.5, Iy=0.5, Iz=0.9, T1=0.001, T2=0.001, g=9.81)
 
@@ -114,9 +113,8 @@ def test_sources_give_the_same_values_for_one_time_or_many():
 def test_fig5_marks_each_pole_with_its_multiplicity():
     """The figure's grouping of coincident poles against python-control's poles of the same filter."""
     import control
-
-    from orchestrator import figures
-    from orchestrator.reference import default_parameters
+    from quadcosim.orchestrator import figures
+    from quadcosim.orchestrator.reference import default_parameters
 
     p = default_parameters("estimator")
     aug = model.augmented_model(*(p[n] for n in model.VEHICLE_PARAMETERS))

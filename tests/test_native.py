@@ -12,10 +12,9 @@ import numpy as np
 import pytest
 from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
-
-from fmus import FMUS
-from orchestrator.cli import main
-from orchestrator.component import Component, ComponentError
+from quadcosim.fmus import FMUS
+from quadcosim.orchestrator.cli import main
+from quadcosim.orchestrator.component import Component, ComponentError
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 

@@ -7,12 +7,11 @@ import shutil
 
 import numpy as np
 import pytest
+from quadcosim.fmus import model
+from quadcosim.orchestrator import experiments
+from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.reference import default_parameters
 from scipy.integrate import solve_ivp
-
-from fmus import model
-from orchestrator import experiments
-from orchestrator.master import simulate
-from orchestrator.reference import default_parameters
 
 EXPERIMENTS = list(experiments.experiments())
 QUIET = {"plant.noise_variance": 0.0}
@@ -117,7 +116,7 @@ def test_native_nonlinear_loop_equals_the_pythonfmu_loop(archives, tmp_path, nam
 
 def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(cache, archives, tmp_path, monkeypatch,
                                                                      capsys):
-    from orchestrator.cli import main
+    from quadcosim.orchestrator.cli import main
 
     monkeypatch.chdir(tmp_path)
     assert main(["run", "fig7-force-k09", "--plant", "nonlinear", "--stop-time", "2", "--set",
@@ -131,7 +130,7 @@ def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(cache, archi
 
 
 def test_paper_draws_both_forms_of_fig8_and_compares_the_vehicles(cache, tmp_path, monkeypatch):
-    from orchestrator.cli import main
+    from quadcosim.orchestrator.cli import main
 
     monkeypatch.chdir(tmp_path)
     assert main(["paper", "--out", "res"]) == 0

@@ -3,11 +3,11 @@ win64 where mingw-w64 is installed), needing no Python.
 
 Each component's Python slave (the pythonfmu source) is configured with the
 build's parameters and started, so its model description, its variables and
-the matrices it computed with `fmus.model` (the exact discretisation for the
+the matrices it computed with `quadcosim.fmus.model` (the exact discretisation for the
 build's step, the Kalman gain, the admittance maps) are those of the pythonfmu
 FMU.  This module writes them out as C data, with a few lines of C per
 component saying which vectors the matrices multiply; the controller's gain
-expressions and the trajectory's formulas are printed from `fmus.model` by
+expressions and the trajectory's formulas are printed from `quadcosim.fmus.model` by
 sympy.  ``runtime.c`` is the FMI plumbing common to all.
 
 Parameters compiled into matrices (`BAKED`) are fixed at build time; the
@@ -22,7 +22,7 @@ import shutil
 import subprocess
 import tempfile
 import zipfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import SubElement, tostring
@@ -31,11 +31,10 @@ import fmpy
 import numpy as np
 import sympy
 from pythonfmu import Boolean, Fmi2Causality, Integer
-
-from fmus import FMUS, model, slave_class
-from fmus.atomic import replacing
-from fmus.model import ParameterError
-from fmus.slave import QuadcosimSlave
+from quadcosim.fmus import FMUS, model, slave_class
+from quadcosim.fmus.atomic import replacing
+from quadcosim.fmus.model import ParameterError
+from quadcosim.fmus.slave import QuadcosimSlave
 
 HERE = Path(__file__).resolve().parent
 RUNTIME = ("runtime.c", "runtime.h", "saved_states.h")
@@ -63,7 +62,7 @@ def compiled_in(values: Mapping[str, object]) -> dict[str, object]:
 def configured_slave(component: str, parameters: Mapping[str, object], step: float) -> QuadcosimSlave:
     """The component's Python slave with ``parameters`` applied, validated and started.
 
-    Raises `fmus.model.ParameterError` for an inadmissible value and `KeyError`
+    Raises `quadcosim.fmus.model.ParameterError` for an inadmissible value and `KeyError`
     for a name that is not a parameter of the component.
     """
     slave = slave_class(component)(instance_name=component)
@@ -486,8 +485,12 @@ def build_native_fmu(component: str, fmu: Path, step: float = 1e-3,
 
 
 def build_native_fmus(out: Path | str, step: float = 1e-3,
-                      parameters: Mapping[str, Mapping[str, object]] | None = None) -> dict[str, Path]:
-    """Build every FMU of `FMUS` natively into ``out/<name>.fmu``; ``parameters`` by FMU name."""
+                      parameters: Mapping[str, Mapping[str, object]] | None = None,
+                      names: Iterable[str] = FMUS) -> dict[str, Path]:
+    """Build the FMUs ``names`` (by default all of `FMUS`) natively into ``out/<name>.fmu``.
+
+    ``parameters`` are by FMU name; ``names`` may be a progress bar over them.
+    """
     parameters = parameters or {}
     return {name: build_native_fmu(name, Path(out) / f"{name}.fmu", step, parameters.get(name, {}))
-            for name in FMUS}
+            for name in names}

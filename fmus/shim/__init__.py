@@ -5,7 +5,7 @@ hosts that lack it, and once stepping passes Real inputs and outputs through
 buffers it shares with the Python instance, so a step costs one or two calls
 into Python.
 
-``python -m fmus.shim`` recompiles the committed ``linux64/status_shim.so``
+``python -m quadcosim.fmus.shim`` recompiles the committed ``linux64/status_shim.so``
 from the source with the system C compiler.
 """
 

@@ -1,8 +1,8 @@
-"""``python -m fmus.shim [OUT]``: recompile the status shim."""
+"""``python -m quadcosim.fmus.shim [OUT]``: recompile the status shim."""
 
 import sys
 from pathlib import Path
 
-from fmus.shim import BINARY, compile_shim
+from quadcosim.fmus.shim import BINARY, compile_shim
 
 print(compile_shim(Path(sys.argv[1]) if len(sys.argv) > 1 else BINARY))

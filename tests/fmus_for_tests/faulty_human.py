@@ -3,8 +3,7 @@
 from typing import Any
 
 import numpy as np
-
-from fmus.slave import QuadcosimSlave
+from quadcosim.fmus.slave import QuadcosimSlave
 
 
 class FaultyHuman(QuadcosimSlave):

@@ -4,8 +4,7 @@ import os
 from typing import Any
 
 import numpy as np
-
-from fmus.slave import QuadcosimSlave
+from quadcosim.fmus.slave import QuadcosimSlave
 
 
 class SignallingHuman(QuadcosimSlave):
