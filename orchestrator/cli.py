@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import signal
 import sys
@@ -180,6 +181,9 @@ def main(argv: list[str] | None = None) -> int:
             return 128 + error.signal
         print(f"quadcosim: error: {error} {kept}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # the reader of stdout has gone (quadcosim describe | head): end as a pipe would
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that nothing more is written
+        return 128 + signal.SIGPIPE
     except (UserError, OSError) as error:  # OSError: a folder or file that cannot be written or read
         print(f"quadcosim: error: {error}", file=sys.stderr)
         return 1

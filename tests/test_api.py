@@ -104,6 +104,16 @@ def test_describe_lists_every_variable_as_the_model_descriptions_declare_it(arch
     assert text.startswith("controller (Controller)") and "kxp" in text and "plant" not in text.split("\n")[0]
 
 
+def test_a_reader_that_stops_early_ends_describe_quietly(archive, tmp_path):
+    """stdout's reader is gone before describe writes (as with ``| head``): no error message, SIGPIPE's status."""
+    process = subprocess.Popen([sys.executable, "-m", "quadcosim", "describe", "--system", str(archive)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
+    process.stdout.close()
+    error = process.stderr.read()
+    assert process.wait(timeout=120) == 141
+    assert error == b""
+
+
 def test_unknown_names_get_the_closest_ones(archive):
     with pytest.raises(ConfigurationError, match=r"component admittance has no parameter 'K'; did you mean "
                                                  r"K[xyz], K[xyz], K[xyz]\? \('quadcosim describe admittance'"):
