@@ -17,7 +17,7 @@ from quadcosim.fmus import FMUS, PLANTS
 from quadcosim.orchestrator import describe, experiments, result, stepping
 from quadcosim.orchestrator.compiled import WITHOUT_THEM
 from quadcosim.orchestrator.errors import ConfigurationError, UserError
-from quadcosim.orchestrator.master import SimulationError
+from quadcosim.orchestrator.master import SimulationError, unknown_component
 
 
 def _assignment(text: str) -> tuple[str, str]:
@@ -147,9 +147,7 @@ def main(argv: list[str] | None = None) -> int:
             components = describe.describe(args.system or experiments.ensure_built(plant=args.plant))
             if args.component is not None:
                 if args.component not in components:
-                    raise ConfigurationError(f"unknown component {args.component!r}"
-                                             f"{describe.suggest(args.component, components)} (the components "
-                                             f"are {', '.join(components)})")
+                    raise unknown_component(args.component, components)
                 components = {args.component: components[args.component]}
             print(json.dumps(components, indent=2) if args.format == "json" else describe.as_text(components))
         elif args.command == "list":

@@ -100,13 +100,15 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
     out = Path(out)
     check_step_size(step)
     by_component: dict[str, dict[str, object]] = {}
+    kinds: dict[str, dict[str, str]] = {}  # each component's parameters and their FMI types
     for key, value in (overrides or {}).items():
         component, name = split_parameter(key, COMPONENTS)
-        kinds = {v.name: type(v).__name__ for v in slave_class(component)(instance_name=component).vars.values()
-                 if v.causality == Fmi2Causality.parameter}
-        if name not in kinds:
-            raise unknown_parameter(component, name, kinds)
-        by_component.setdefault(component, {})[name] = convert_parameter(key, kinds[name], value)
+        if component not in kinds:
+            kinds[component] = {v.name: type(v).__name__ for v in slave_class(component)(instance_name=component)
+                                .vars.values() if v.causality == Fmi2Causality.parameter}
+        if name not in kinds[component]:
+            raise unknown_parameter(component, name, kinds[component])
+        by_component.setdefault(component, {})[name] = convert_parameter(key, kinds[component][name], value)
     if shutil.which(native.COMPILER) is None:  # after the values are checked: those errors come first
         raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
                                  "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")

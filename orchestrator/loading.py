@@ -12,8 +12,8 @@ from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.structure import (
     ParameterSet,
     SystemStructure,
-    check_sources_inside,
     extract_archive,
+    place_in_archive,
     read_ssd,
     read_ssv,
 )
@@ -48,12 +48,7 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
             ssd = system
         structure = read_ssd(ssd)
         if system.suffix == ".ssp":
-            if not allow_external_fmus:
-                check_sources_inside(structure, Path(unpacked))
-            for spec in structure.components.values():
-                inside = spec.source.resolve().is_relative_to(Path(unpacked).resolve())
-                spec.origin = f"{system}:{spec.source.resolve().relative_to(Path(unpacked).resolve())}" if inside \
-                    else None
+            place_in_archive(structure, Path(unpacked), system, allow_external_fmus)
         if fmu_dir is not None:
             for spec in structure.components.values():
                 spec.source = Path(fmu_dir) / spec.source.name

@@ -336,9 +336,14 @@ def split_parameter(key: str, components: Iterable[str]) -> tuple[str, str]:
     """``"component.parameter"`` as (component, parameter); refuses a component not in ``components``."""
     component, _, name = key.partition(".")
     if component not in components:
-        raise ConfigurationError(f"unknown component {component!r} in {key!r}{suggest(component, components)} "
-                                 f"(the components are {', '.join(components)})")
+        raise unknown_component(component, components, f" in {key!r}")
     return component, name
+
+
+def unknown_component(component: str, components: Iterable[str], where: str = "") -> ConfigurationError:
+    """The error for a component that is not one of ``components``, with the closest names."""
+    return ConfigurationError(f"unknown component {component!r}{where}{suggest(component, components)} "
+                              f"(the components are {', '.join(components)})")
 
 
 def unknown_parameter(component: str, name: str, parameters: Iterable[str]) -> ConfigurationError:

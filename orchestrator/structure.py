@@ -255,11 +255,17 @@ def extract_archive(archive: Path | str, destination: Path | str) -> Path:
     return destination / "SystemStructure.ssd"
 
 
-def check_sources_inside(structure: SystemStructure, folder: Path) -> None:
-    """Refuse a component whose FMU is not inside ``folder`` (an unpacked archive)."""
+def place_in_archive(structure: SystemStructure, folder: Path, archive: Path, allow_external_fmus: bool) -> None:
+    """Name each component's FMU as inside ``archive`` (unpacked into ``folder``), for messages.
+
+    A component whose FMU is not inside the archive is refused unless ``allow_external_fmus``.
+    """
     inside = folder.resolve()
     for name, spec in structure.components.items():
-        if not spec.source.resolve().is_relative_to(inside):
+        source = spec.source.resolve()
+        if source.is_relative_to(inside):
+            spec.origin = f"{archive}:{source.relative_to(inside)}"
+        elif not allow_external_fmus:
             raise StructureError(f"component {name}: its source {spec.source} is outside the archive; pass "
                                  "--allow-external-fmus (allow_external_fmus=True) to load it")
 
