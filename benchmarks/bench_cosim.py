@@ -5,8 +5,8 @@
 Prints, for the orchestrator with the pythonfmu SSP and with the native SSP,
 each with the compiled master loop and the plain-Python one, and for the
 monolithic reference: the median wall time of the loop (loading excluded),
-the real-time factor and the ratio to the reference; the Python loop's cost
-against the compiled one's; the
+the real-time factor and the ratio to the reference; the initialisation's
+time; the Python loop's cost against the compiled one's; the
 whole-process time of ``quadcosim run``; where the co-simulation's time goes,
 from the compiled loop's own clock around each FMI call; and how the cost
 grows with the number of steps, with each step size's deviation from the
@@ -27,7 +27,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from quadcosim.fmus.native import compiled_in
 from quadcosim.orchestrator.experiments import build_native_system, build_system
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.master import CoSimulation, group_parameters, steps_between
@@ -54,6 +53,20 @@ def cosimulation_loop(archive: Path, stop_time: float, step: float, timed: bool 
             start = time.perf_counter()
             result = cosim.run(0.0, step, n, progress=False, timed=timed, loop=loop)
             return time.perf_counter() - start, result, cosim.call_seconds
+        finally:
+            cosim.close()
+
+
+def initialization(archive: Path) -> float:
+    """Wall time of `CoSimulation.initialize`: the parameters set and every FMU's initialisation, in which
+    the estimator solves its Riccati equation (and the native FMUs compute their matrices)."""
+    with load(archive, EXPERIMENT) as loaded:
+        cosim = CoSimulation(loaded.structure)
+        try:
+            values = {**loaded.parameter_set.values, **QUIET}
+            start = time.perf_counter()
+            cosim.initialize(0.0, 1.0, group_parameters(cosim, values))
+            return time.perf_counter() - start
         finally:
             cosim.close()
 
@@ -96,8 +109,7 @@ def main() -> None:
 
         systems = {"pythonfmu": archive, "pythonfmu nonlinear": built["nonlinear"]}
         if shutil.which("cc"):
-            baked = compiled_in(read_ssv(ssp.DIR / f"{EXPERIMENT}.ssv").values)
-            native = build_native_system(folder / "native", h, baked)
+            native = build_native_system(folder / "native")
             systems.update({"native": native["linear"], "native nonlinear": native["nonlinear"]})
 
         reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])
@@ -116,6 +128,11 @@ def main() -> None:
             print(f"{label:52s} {wall:9.3f} {stop / wall:12.1f} {wall / reference:12.1f}")
         if "native" not in systems:
             print("orchestrator, native SSP: not measured (no C compiler)")
+        print()
+        print("initialisation (CoSimulation.initialize: parameters set, each FMU initialised, the Kalman gain "
+              "solved), medians:")
+        for label, system in systems.items():
+            print(f"  {label:20s} {1e3 * median_of(max(args.repeat, 5), lambda s=system: initialization(s)):8.2f} ms")
         if "compiled" in loops:
             print()
             print("the plain-Python master loop against the compiled one (wall time ratio):")

@@ -90,6 +90,11 @@ def require(name: str, value: float, rule: str) -> None:
         raise ParameterError(name, value, "it must be >= 0")
 
 
+def _dtype(*values: object) -> type:
+    """float for numbers; object for sympy symbols, whose expressions the native build prints."""
+    return float if all(isinstance(v, (int, float, np.number)) for v in values) else object
+
+
 class StateSpace(NamedTuple):
     """Continuous-time system ẋ = A x + B u, y = C x + D u, as plain arrays."""
 
@@ -114,9 +119,11 @@ def plant_matrices(m: float, Ix: float, Iy: float, Iz: float,
     R ≈ I + S(Θ)), Θ̇ = ω (eq. 2), ω̇ = I⁻¹τ (eq. 3), and the torque lag of
     eq. (6), τ̇ = I/(T1·T2)(ω_cmd − ω) − τ/T1.  Thrust acts as m z̈ = −T
     (eq. 7) and the external force as F/m on the accelerations.
+    Symbolic parameters (sympy) give the expressions that the native build compiles.
     """
-    inertia = np.array([Ix, Iy, Iz], dtype=float)
-    A = np.zeros((N_STATES, N_STATES))
+    dtype = _dtype(m, Ix, Iy, Iz, T1, T2, g)
+    inertia = np.array([Ix, Iy, Iz], dtype=dtype)
+    A = np.zeros((N_STATES, N_STATES), dtype=dtype)
     A[0:3, 3:6] = np.eye(3)
     A[3, 7] = -g
     A[4, 6] = g
@@ -124,7 +131,7 @@ def plant_matrices(m: float, Ix: float, Iy: float, Iz: float,
     A[9:12, 12:15] = np.diag(1.0 / inertia)
     A[12:15, 9:12] = -np.diag(inertia) / (T1 * T2)
     A[12:15, 12:15] = -np.eye(3) / T1
-    B = np.zeros((N_STATES, 7))
+    B = np.zeros((N_STATES, 7), dtype=dtype)
     B[5, 0] = -1.0 / m
     B[12:15, 1:4] = np.diag(inertia) / (T1 * T2)
     B[3:6, 4:7] = np.eye(3) / m
@@ -146,10 +153,10 @@ def augmented_model(m: float, Ix: float, Iy: float, Iz: float,
     y = C_k ξk (6).
     """
     plant = plant_matrices(m, Ix, Iy, Iz, T1, T2, g)
-    Ak = np.zeros((N_AUGMENTED, N_AUGMENTED))
+    Ak = np.zeros((N_AUGMENTED, N_AUGMENTED), dtype=plant.A.dtype)
     Ak[:N_STATES, :N_STATES] = plant.A
     Ak[:N_STATES, N_STATES:] = plant.B[:, 4:7]
-    Bk = np.zeros((N_AUGMENTED, 4))
+    Bk = np.zeros((N_AUGMENTED, 4), dtype=plant.A.dtype)
     Bk[:N_STATES] = plant.B[:, 0:4]
     Ck = np.zeros((6, N_AUGMENTED))
     Ck[:, :N_STATES] = plant.C
@@ -160,12 +167,37 @@ def kalman_gain(Ak: np.ndarray, Ck: np.ndarray, W: np.ndarray, V: np.ndarray) ->
     """Steady-state continuous-time Kalman gain L of eq. (23).
 
     Solves the filter Riccati equation Ak P + P Akᵀ − P Ckᵀ V⁻¹ Ck P + W = 0
-    (process noise input G = I) with `scipy.linalg.solve_continuous_are` and
-    returns L = P Ckᵀ V⁻¹.  This is MATLAB's and python-control's
-    ``lqe(Ak, I, Ck, W, V)``.
+    (process noise input G = I) and returns L = P Ckᵀ V⁻¹.  This is MATLAB's
+    and python-control's ``lqe(Ak, I, Ck, W, V)``.
+
+    P comes from `scipy.linalg.solve_continuous_are`, refined by `NEWTON_STEPS`
+    Newton (Kleinman) steps: with a = Akᵀ, G = Ckᵀ V⁻¹ Ck and the residual
+    R(P) = aᵀP + P a − P G P + W, each step adds the E that solves the Lyapunov
+    equation (a − G P)ᵀ E + E (a − G P) = −R(P) (`scipy.linalg.solve_continuous_lyapunov`).
+    Where the equation is ill-conditioned (a stiff torque lag, covariances
+    decades apart) this takes the residual from up to 1e-9 of ‖P‖ to about
+    1e-15, so that any accurate solver, the native FMUs' own included, agrees.
     """
-    P = scipy.linalg.solve_continuous_are(Ak.T, Ck.T, W, V)
+    a, G = Ak.T, Ck.T @ np.linalg.solve(V, Ck)
+    P = scipy.linalg.solve_continuous_are(a, Ck.T, W, V)
+    for _ in range(NEWTON_STEPS):
+        residual = a.T @ P + P @ a - P @ G @ P + W
+        correction = scipy.linalg.solve_continuous_lyapunov((a - G @ P).T, -residual)
+        P = P + (correction + correction.T) / 2
     return P @ Ck.T @ np.linalg.inv(V)
+
+
+#: Newton steps that refine the Riccati solution of `kalman_gain`.
+NEWTON_STEPS = 2
+
+
+def covariances(W_state: float, W_force: float, V_position: float, V_attitude: float) -> tuple[np.ndarray, np.ndarray]:
+    """The filter's W = diag(W_state on the 15 vehicle states, W_force on the 3 force states) and
+    V = diag(V_position on x, y, z, V_attitude on φ, θ, ψ)."""
+    dtype = _dtype(W_state, W_force, V_position, V_attitude)
+    W = np.diag(np.array([W_state] * N_STATES + [W_force] * 3, dtype=dtype))
+    V = np.diag(np.array([V_position] * 3 + [V_attitude] * 3, dtype=dtype))
+    return W, V
 
 
 def estimator_system(model: StateSpace, L: np.ndarray) -> StateSpace:
@@ -182,21 +214,19 @@ def kalman_filter(m: float, Ix: float, Iy: float, Iz: float, T1: float, T2: floa
                   W_state: float, W_force: float, V_position: float, V_attitude: float) -> StateSpace:
     """The filter of eq. (23) for the vehicle parameters and diagonal covariances.
 
-    W = diag(W_state on the 15 vehicle states, W_force on the 3 force states) and
-    V = diag(V_position on x, y, z, V_attitude on φ, θ, ψ); the gain is `kalman_gain`.
+    W and V are `covariances`; the gain is `kalman_gain`.
     """
     augmented = augmented_model(m, Ix, Iy, Iz, T1, T2, g)
-    W = np.diag([W_state] * N_STATES + [W_force] * 3)
-    V = np.diag([V_position] * 3 + [V_attitude] * 3)
-    covariances = (W_state, W_force, V_position, V_attitude)
+    W, V = covariances(W_state, W_force, V_position, V_attitude)
+    values = (W_state, W_force, V_position, V_attitude)
     unsolvable = "the filter's Riccati equation has no finite stabilising solution for them"
     try:
         with np.errstate(over="raise", divide="raise", invalid="raise"):
             L = kalman_gain(augmented.A, augmented.C, W, V)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError) as error:
-        raise ParameterError(", ".join(COVARIANCE_PARAMETERS), covariances, f"{unsolvable} ({error})") from None
+        raise ParameterError(", ".join(COVARIANCE_PARAMETERS), values, f"{unsolvable} ({error})") from None
     if not np.all(np.isfinite(L)):
-        raise ParameterError(", ".join(COVARIANCE_PARAMETERS), covariances, unsolvable)
+        raise ParameterError(", ".join(COVARIANCE_PARAMETERS), values, unsolvable)
     return estimator_system(augmented, L)
 
 
@@ -310,7 +340,7 @@ def admittance_system(M: np.ndarray, D: np.ndarray, K: np.ndarray,
     (X_r, v_r, a_r) with a_r = v̇_r a direct feed-through.  ``M``, ``D``, ``K``
     are the diagonals (3,) of the apparent inertia, damping and stiffness.
     The sign is that of the authors' files (``docs/model.md``): the reference yields in the
-    direction of F.
+    direction of F.  Symbolic diagonals (sympy) give the expressions that the native build compiles.
 
     By default this is eq. (16) as the authors ran it, with Ẋ_d = Ẍ_d = 0
     (Sec. III-B): X_d enters only through the stiffness,
@@ -325,9 +355,10 @@ def admittance_system(M: np.ndarray, D: np.ndarray, K: np.ndarray,
 
     so that X_d is followed exactly when no force acts.
     """
-    Minv = np.diag(1.0 / np.asarray(M, dtype=float))
-    Dm = np.diag(np.asarray(D, dtype=float))
-    Km = np.diag(np.asarray(K, dtype=float))
+    dtype = _dtype(*M, *D, *K)
+    Minv = np.diag(1.0 / np.asarray(M, dtype=dtype))
+    Dm = np.diag(np.asarray(D, dtype=dtype))
+    Km = np.diag(np.asarray(K, dtype=dtype))
     I3, Z3 = np.eye(3), np.zeros((3, 3))
     A = np.block([[Z3, I3], [-Minv @ Km, -Minv @ Dm]])
     if track_desired_motion:

@@ -62,10 +62,9 @@ def _parser() -> argparse.ArgumentParser:
                        f"or {experiments.DEFAULT_NATIVE_BUILD} with --native)")
     build.add_argument("--native", action="store_true",
                        help="build C FMUs that need no Python, and quadcopter-native.ssp")
-    build.add_argument("--step", type=float,
-                       help="with --native: the communication step the FMUs are built for [s] (default 0.001)")
     build.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
-                       help="with --native: build with this parameter value; may be repeated")
+                       help="with --native: make this value the parameter's default (it stays settable); "
+                       "may be repeated")
 
     commands.add_parser("list", help="list the experiments")
 
@@ -84,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="change a parameter; may be repeated")
     run.add_argument("--system", type=Path, help="an .ssp or SSD to run instead of the built quadcopter.ssp")
     run.add_argument("--native", action="store_true",
-                     help="run native FMUs, built for this experiment, its step and its --set values")
+                     help="run the native FMUs (C, no Python), built once for every experiment")
     run.add_argument("--plant", choices=list(PLANTS), default="linear",
                      help="the vehicle: the linear near-hover model or the nonlinear rigid body (default linear)")
     run.add_argument("--bound", type=float, default=1e6,
@@ -103,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     paper.add_argument("--output-interval", type=float, default=experiments.PAPER_OUTPUT_INTERVAL, metavar="DT",
                        help="the CSVs hold every point DT seconds apart (default 0.01; the figures use every step)")
-    paper.add_argument("--native", action="store_true", help="run native FMUs, built for each experiment")
+    paper.add_argument("--native", action="store_true", help="run the native FMUs (C, no Python)")
     paper.add_argument("--plant", choices=list(PLANTS), default="linear",
                        help="the vehicle the figures show; the summary compares it with the other (default linear)")
     return parser
@@ -130,11 +129,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "build":
             if args.native:
                 archives = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
-                                                           1e-3 if args.step is None else args.step, dict(args.set),
-                                                           progress=False if args.quiet else None)
+                                                           dict(args.set), progress=False if args.quiet else None)
                 print(_platforms(), file=sys.stderr)
-            elif args.set or args.step is not None:  # an explicit --step 0.001 counts too
-                raise ConfigurationError("--step and --set apply to native builds only: add --native")
+            elif args.set:
+                raise ConfigurationError("--set applies to native builds only: add --native")
             else:
                 archives = experiments.build_system(args.out or experiments.DEFAULT_BUILD,
                                                     progress=False if args.quiet else None)

@@ -23,7 +23,6 @@ from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import (
     DIVERGENCE_BOUND,
     SimulationError,
-    check_step_size,
     convert_parameter,
     on_a_terminal,
     simulate,
@@ -58,11 +57,11 @@ def experiments() -> dict[str, str]:
     return {p.stem: read_ssv(p).description for p in sorted(ssp.DIR.glob("*.ssv"))}
 
 
-def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool, step: float | None = None) -> dict[str, Path]:
+def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[str, Path]:
     """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``."""
     archives, parameter_sets = {}, sorted(ssp.DIR.glob("*.ssv"))
     for plant, fmu in PLANTS.items():
-        ssd = write_ssd(SSD, out / "SystemStructure.ssd", step,
+        ssd = write_ssd(SSD, out / "SystemStructure.ssd",
                         {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)})
         members = {**{name: fmus[name] for name in COMPONENTS if name != "plant"}, fmu: fmus[fmu]}
         archives[plant] = write_archive(ssd, members, parameter_sets, out / archive_name(plant, native))
@@ -85,20 +84,17 @@ def build_system(out: Path | str = DEFAULT_BUILD, progress: bool | None = False)
     return _write_archives(out, build_fmus(out, names=_building(progress)), native=False)
 
 
-def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e-3,
-                        overrides: Mapping[str, object] | None = None,
+def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mapping[str, object] | None = None,
                         progress: bool | None = False) -> dict[str, Path]:
-    """Build the native FMUs for communication step ``step`` and an archive per vehicle.
+    """Build the native FMUs and an archive per vehicle; return the archives by vehicle.
 
-    ``overrides`` (``{"component.parameter": value}``, strings allowed) set the
-    parameters at build time; those compiled into matrices are then fixed, in
-    whichever vehicle is the plant.  The archives' SSD states ``step`` as
-    their communication step.  Returns the archives by vehicle.
+    ``overrides`` (``{"component.parameter": value}``, strings allowed) become
+    the FMUs' start values, in whichever vehicle is the plant; every parameter
+    stays settable, as in the pythonfmu FMUs.
     """
     from quadcosim.fmus import native  # imports sympy, which costs start-up time that only native builds need
 
     out = Path(out)
-    check_step_size(step)
     by_component: dict[str, dict[str, object]] = {}
     kinds: dict[str, dict[str, str]] = {}  # each component's parameters and their FMI types
     for key, value in (overrides or {}).items():
@@ -114,10 +110,10 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, step: float = 1e
                                  "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
     by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
-        fmus = native.build_native_fmus(out, step, by_fmu, names=_building(progress))
+        fmus = native.build_native_fmus(out, by_fmu, names=_building(progress))
     except (ParameterError, KeyError) as error:
         raise ConfigurationError(error.args[0] if isinstance(error, KeyError) else str(error)) from None
-    return _write_archives(out, fmus, native=True, step=step)
+    return _write_archives(out, fmus, native=True)
 
 
 def _digest(paths: list[Path], *also: str) -> str:
@@ -145,38 +141,19 @@ def _build_once(out: Path, wanted: str, products: list[Path], build: Callable[[]
             temporary.write_text(wanted)
 
 
-def ensure_built(out: Path | str | None = None, plant: str = "linear") -> Path:
-    """The archive of vehicle ``plant`` in ``out`` (by default in `cache_folder`), built if it is not
-    there or was built from other sources."""
-    out = Path(out) if out is not None else cache_folder() / "fmus"
-    archives = [out / archive_name(vehicle) for vehicle in PLANTS]
-    sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
-    wanted = _digest(sources, sys.version, shim.python_runtime())
-    _build_once(out, wanted, archives, lambda: build_system(out))
-    return out / archive_name(plant)
-
-
-def native_system_for(experiment: str | Path, step: float = 1e-3,
-                      overrides: Mapping[str, object] | None = None, plant: str = "linear") -> Path:
-    """A native system whose compiled-in parameters are the experiment's (and ``overrides``').
-
-    Built into ``<cache_folder>/native/<experiment>/<digest of what it is built from>/``
-    unless the one there already is.
-    """
-    from quadcosim.fmus import native  # as in build_native_system
-
-    path = Path(experiment)
-    ssv = path if path.suffix == ".ssv" else ssp.DIR / f"{path.name}.ssv"
-    if not ssv.is_file():
-        raise ConfigurationError(f"unknown experiment {str(experiment)!r}; the experiments are "
-                                 f"{', '.join(experiments())}")
-    baked = native.compiled_in({**read_ssv(ssv).values, **(overrides or {})})
-    sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), SSD]
-    wanted = _digest(sources, f"step {step!r}", *(f"{k} {v!r}" for k, v in baked.items()))
-    out = cache_folder() / "native" / path.stem / wanted[:10]
-    archives = [out / archive_name(vehicle, native=True) for vehicle in PLANTS]
-    _build_once(out, wanted, archives, lambda: build_native_system(out, step, baked))
-    return out / archive_name(plant, native=True)
+def ensure_built(out: Path | str | None = None, plant: str = "linear", native: bool = False) -> Path:
+    """The archive of vehicle ``plant`` (with ``native``, of the native FMUs) in ``out``, by default in
+    `cache_folder`, built if it is not there or was built from other sources."""
+    if native:
+        out = Path(out) if out is not None else cache_folder() / "native"
+        sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), *ssp.DIR.glob("*.ss[dv]")]
+        wanted, build = _digest(sources), lambda: build_native_system(out)
+    else:
+        out = Path(out) if out is not None else cache_folder() / "fmus"
+        sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
+        wanted, build = _digest(sources, sys.version, shim.python_runtime()), lambda: build_system(out)
+    _build_once(out, wanted, [out / archive_name(vehicle, native) for vehicle in PLANTS], build)
+    return out / archive_name(plant, native)
 
 
 def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,
@@ -214,8 +191,8 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     """Run one experiment and write ``out/<name>.<file_format>`` and ``out/<name>.png`` (``name``: `result_name`).
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
-    (by default the archive of vehicle ``plant`` that `ensure_built` keeps, built if
-    needed, or with ``native`` the `native_system_for` the experiment).
+    (by default the archive of vehicle ``plant``, of the native FMUs with ``native``,
+    that `ensure_built` keeps, built if needed).
     The file holds every point, or every ``output_interval`` seconds (a
     multiple of the step), and every output or those matching the glob
     patterns ``outputs``; the figure and the returned result hold everything.
@@ -228,8 +205,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     out = Path(out)
     data = out / f"{name}.{file_format}"
     if system is None:
-        system = (native_system_for(experiment, step_size or 1e-3, overrides, plant) if native
-                  else ensure_built(plant=plant))
+        system = ensure_built(plant=plant, native=native)
 
     def written(result: Result) -> Result:
         step = float(result.time[1] - result.time[0]) if len(result) > 1 else step_size or output_interval
@@ -303,23 +279,22 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
           plant: str = "linear", output_interval: float | None = PAPER_OUTPUT_INTERVAL) -> str:
     """Run all five experiments, write their figures, Fig. 5 and the summary; return the summary.
 
-    With ``native``, each experiment runs with native FMUs built for it; ``plant``
-    is the vehicle of `PLANTS` the figures show.  Beyond the report's figures,
-    Fig. 8 runs again with ``admittance.track_desired_motion`` (eq. 15), and
-    every experiment with the other vehicle, for the comparisons of the summary.
+    With ``native``, the experiments run with the native FMUs; ``plant`` is the
+    vehicle of `PLANTS` the figures show.  Beyond the report's figures, Fig. 8
+    runs again with ``admittance.track_desired_motion`` (eq. 15), and every
+    experiment with the other vehicle, for the comparisons of the summary.
     The CSVs hold a point every ``output_interval`` seconds (None: every step);
     the figures and the summary are computed from every step.
     """
     out = Path(out)
     listed = experiments()
-    # native systems are built per experiment by run_experiment and native_system_for
-    system = {vehicle: None if native else ensure_built(plant=vehicle) for vehicle in PLANTS}
+    system = {vehicle: ensure_built(plant=vehicle, native=native) for vehicle in PLANTS}
 
     runs, rows, stopped = {}, [], []
     for name in listed:
         try:
-            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, native=native, plant=plant,
-                                           name=name, output_interval=output_interval)
+            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, plant=plant, name=name,
+                                           output_interval=output_interval)
         except SimulationError as error:  # its CSV and figure are written, marked incomplete
             if error.signal is not None:  # interrupted: stop here
                 raise
@@ -330,7 +305,7 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
 
     tracking_set = {"admittance.track_desired_motion": True}
     tracking, _ = run_experiment(CIRCLE, out, system[plant], overrides=tracking_set, progress=progress,
-                                 native=native, plant=plant, name=f"{CIRCLE}-tracking",
+                                 plant=plant, name=f"{CIRCLE}-tracking",
                                  output_interval=output_interval)
     forms = {"eq. (16), as published": runs[CIRCLE], "eq. (15), track_desired_motion": tracking}
     figures.forms_figure(forms, out / f"{CIRCLE}-forms.png")
@@ -338,9 +313,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     other = next(p for p in PLANTS if p != plant)
     compared = []
     for name in listed:
-        vehicle = native_system_for(name, plant=other) if native else system[other]
         try:
-            result, ended = simulate(vehicle, name, progress=progress, label=f"{name}, {other} vehicle "), None
+            result, ended = simulate(system[other], name, progress=progress, label=f"{name}, {other} vehicle "), None
         except SimulationError as error:  # a vehicle outside the linear regime may diverge: that is a finding
             if error.signal is not None:
                 raise

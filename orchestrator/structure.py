@@ -270,21 +270,12 @@ def place_in_archive(structure: SystemStructure, folder: Path, archive: Path, al
                                  "--allow-external-fmus (allow_external_fmus=True) to load it")
 
 
-def write_ssd(ssd: Path, out: Path, step: float | None = None,
-              sources: dict[str, tuple[str, str]] | None = None) -> Path:
-    """Write a copy of an SSD with another communication step and other component sources.
-
-    ``step`` replaces the step of the OMSimulator and OSP annotations;
-    ``sources`` maps a component's name to its new ``(source, description)``.
-    """
+def write_ssd(ssd: Path, out: Path, sources: dict[str, tuple[str, str]]) -> Path:
+    """Write a copy of an SSD with other component sources: ``sources`` maps a component's name to its
+    new ``(source, description)``."""
     tree = etree.parse(str(ssd))
     root = tree.getroot()
-    if step is not None:
-        for element, attribute in (("ssd:System/ssd:Annotations//oms:FixedStepMaster", "stepSize"),
-                                   ("ssd:DefaultExperiment//osp:FixedStepAlgorithm", "baseStepSize")):
-            for node in root.findall(element, NS):
-                node.set(attribute, repr(step))
-    for name, (source, description) in (sources or {}).items():
+    for name, (source, description) in sources.items():
         component = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{name}']", NS)
         component.set("source", source)
         component.set("description", description)

@@ -1,8 +1,7 @@
 """Shared fixtures: the FMUs are built once per test session.
 
-`open_fmu` runs a test over both builds of each component: the pythonfmu FMU,
-and the native FMU built for the test's communication step (and with the
-test's values of the parameters that the native build compiles in).
+`open_fmu` runs a test over both builds of each component: the pythonfmu FMU
+and the native FMU.
 """
 
 from __future__ import annotations
@@ -14,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from quadcosim.fmus import FMUS
-from quadcosim.fmus.native import BAKED, build_native_fmu
+from quadcosim.fmus.native import build_native_fmu
 from quadcosim.orchestrator.component import Component
 from quadcosim.orchestrator.experiments import archive_name, cache_folder, ensure_built
 
@@ -60,16 +59,18 @@ def archive(build_dir: Path) -> Path:
 
 
 class NativeBuilds:
-    """Native FMUs built on demand, one per (component, step, compiled-in parameters)."""
+    """Native FMUs built on demand, one per (component, start values other than the defaults)."""
 
     def __init__(self, folder: Path) -> None:
         self.folder, self.built = folder, {}
 
-    def __call__(self, component: str, step: float, parameters: Mapping[str, object]) -> Path:
-        key = (component, step, tuple(sorted(parameters.items())))
+    def __call__(self, component: str, parameters: Mapping[str, object] | None = None) -> Path:
+        key = (component, tuple(sorted((parameters or {}).items())))
         if key not in self.built:
+            if shutil.which("cc") is None:
+                pytest.skip("no C compiler for the native build")
             fmu = self.folder / f"{len(self.built)}" / f"{component}.fmu"
-            self.built[key] = build_native_fmu(component, fmu, step, parameters)
+            self.built[key] = build_native_fmu(component, fmu, parameters)
         return self.built[key]
 
 
@@ -86,19 +87,9 @@ class Opener:
 
     def __call__(self, component: str, parameters: Mapping[str, float] | None = None,
                  inputs: Mapping[str, float] | None = None, name: str | None = None,
-                 start_time: float = 0.0, initialize: bool = True, step: float = 1e-3,
-                 logging: bool = True) -> Component:
-        """Instantiate (with ``loggingOn`` = ``logging``), set up and (unless told not to) initialise.
-
-        ``step`` is the step the test uses.
-        """
-        parameters = dict(parameters or {})
-        fmu = self.paths[component]
-        if self.build == "native":
-            if shutil.which("cc") is None:
-                pytest.skip("no C compiler for the native build")
-            compiled = {k: parameters.pop(k) for k in list(parameters) if k in BAKED[component]}
-            fmu = self.native(component, step, compiled)
+                 start_time: float = 0.0, initialize: bool = True, logging: bool = True) -> Component:
+        """Instantiate (with ``loggingOn`` = ``logging``), set up and (unless told not to) initialise."""
+        fmu = self.native(component) if self.build == "native" else self.paths[component]
         c = Component(fmu, name or component, logging=logging)
         self.opened.append(c)
         c.setup(start_time, parameters=parameters)

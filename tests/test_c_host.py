@@ -54,7 +54,7 @@ def test_fmu_runs_in_a_c_host_with_the_same_numbers_as_under_fmpy(host, fmu_path
                                                                   component, build):
     if build == "pythonfmu" and shim.shared_libpython() is None:
         pytest.skip("this Python has no shared libpython for a C host to load")
-    fmu = fmu_paths[component] if build == "pythonfmu" else native_builds(component, 1e-3, {})
+    fmu = fmu_paths[component] if build == "pythonfmu" else native_builds(component)
     md = fmpy.read_model_description(str(fmu))
     inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(md.modelVariables) if v.causality == "input"}
     outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
@@ -88,7 +88,7 @@ def test_refusal_in_a_c_host_is_fmi2_error(host, fmu_paths, tmp_path):
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 def test_native_fmu_in_the_c_host_is_clean_under_valgrind(host, native_builds, tmp_path):
-    fmu = native_builds("admittance", 1e-3, {})
+    fmu = native_builds("admittance")
     md = fmpy.read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     valgrind = (shutil.which("valgrind"), "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite")
@@ -121,7 +121,7 @@ def win64_host(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str
 @pytest.mark.parametrize("component", list(FMUS))
 def test_native_fmu_runs_on_win64_under_wine_with_the_linux64_numbers(host, win64_host, native_builds, tmp_path,
                                                                      component):
-    fmu = native_builds(component, 1e-3, {})
+    fmu = native_builds(component)
     md = fmpy.read_model_description(str(fmu))
     inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(md.modelVariables) if v.causality == "input"}
     outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
@@ -137,7 +137,7 @@ def test_native_fmu_runs_on_win64_under_wine_with_the_linux64_numbers(host, win6
 @win64
 @pytest.mark.parametrize("component", list(FMUS))
 def test_win64_dll_exports_fmi2_and_needs_only_windows_system_dlls(native_builds, tmp_path, component):
-    fmu = native_builds(component, 1e-3, {})
+    fmu = native_builds(component)
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
     with zipfile.ZipFile(fmu) as zf:
         dll = tmp_path / f"{identifier}.dll"

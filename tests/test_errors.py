@@ -174,10 +174,9 @@ def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, c
         assert not [n for n in zf.namelist() if n.startswith("binaries/win64/")]
 
 
-@pytest.mark.parametrize("option", [["--step", "0.001"], ["--step", "0.002"], ["--set", "plant.m=2"]])
-def test_build_options_of_native_builds_need_native_even_at_their_default(tmp_path, option):
-    assert_clean_failure(cli("build", "--out", "b", *option, cwd=tmp_path),
-                         "--step and --set apply to native builds only: add --native")
+def test_set_on_a_build_needs_native(tmp_path):
+    assert_clean_failure(cli("build", "--out", "b", "--set", "plant.m=2", cwd=tmp_path),
+                         "--set applies to native builds only: add --native")
 
 
 def test_native_build_without_a_compiler_says_so_in_one_line(tmp_path, monkeypatch, capsys):
@@ -425,7 +424,7 @@ def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signall
     if build == "native":
         if shutil.which("cc") is None:
             pytest.skip("no C compiler for the native build")
-        fmu_paths = _fmus_of(experiments.native_system_for("fig3-regulation"), tmp_path / "native")
+        fmu_paths = _fmus_of(experiments.ensure_built(native=True), tmp_path / "native")
     ssd = make_system(tmp_path / "system", fmu_paths, replace={"human": signalling_human})
     process = cli("run", str(ssp.DIR / "fig3-regulation.ssv"), "--system", str(ssd), "--set", "human.signal_time=1.2",
                   "--set",

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import pickle
-import re
 import shutil
 import subprocess
 import sys
@@ -16,8 +15,6 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 from quadcosim.fmus import FMUS, model, shim, slave_class
 from quadcosim.fmus.build import build_fmus
-from quadcosim.fmus.model import ParameterError
-from quadcosim.fmus.native import BAKED
 from quadcosim.orchestrator.component import Component, ComponentError
 
 STATES = list(model.STATE_NAMES)
@@ -61,7 +58,7 @@ def continuous_plant_response(segments, h, x0=None):
     [0, 0, -0.1, 0.3, 0, 0, 0],       # pitch- and yaw-rate steps
 ])
 def test_plant_step_responses_match_python_control(open_fmu, u):
-    plant = open_fmu("plant", QUIET, step=0.01)
+    plant = open_fmu("plant", QUIET)
     names = list(model.INPUT_NAMES + model.FORCE_NAMES)
     h, n = 0.01, 200
     got = run(plant, lambda t: dict(zip(names, u)), h, n, STATES)
@@ -70,7 +67,7 @@ def test_plant_step_responses_match_python_control(open_fmu, u):
 
 
 def test_plant_force_pulse_matches_python_control(open_fmu):
-    plant = open_fmu("plant", QUIET, step=0.005)
+    plant = open_fmu("plant", QUIET)
     h = 0.005
     pulse = lambda t: {"Fx": 3.0, "Fy": 1.0, "Fz": 0.0} if 0.5 - 1e-9 <= t < 1.5 - 1e-9 else \
         {"Fx": 0.0, "Fy": 0.0, "Fz": 0.0}
@@ -119,7 +116,7 @@ def identified_gain(estimator):
 
 
 def test_estimator_gain_and_poles_match_control_lqe(open_fmu):
-    estimator = open_fmu("estimator", {"W_force": 500.0, "V_attitude": 5.0}, step=1e-9)
+    estimator = open_fmu("estimator", {"W_force": 500.0, "V_attitude": 5.0})
     aug = model.augmented_model(**PLANT)
     W = np.diag([1000.0] * 15 + [500.0] * 3)
     V = np.diag([10.0] * 3 + [5.0] * 3)
@@ -162,7 +159,7 @@ def test_admittance_force_step_is_a_mass_spring_damper(open_fmu, K, track):
     # the reference starts at rest on X_d: at (xr0, yr0, zr0) by default, on X_d itself when tracking it
     start = {"xr0": 1.0, "yr0": -2.0, "zr0": 0.5} if not track else {}
     ad = open_fmu("admittance", {"Kx": K, "Ky": K, "Kz": K, "track_desired_motion": track, **start},
-                  inputs={"xd": 1.0, "yd": -2.0, "zd": 0.5}, step=0.01)
+                  inputs={"xd": 1.0, "yd": -2.0, "zd": 0.5})
     F = {"Fx": 3.0, "Fy": 1.0, "Fz": 0.5}
     h, n = 0.01, 1000
     got = run(ad, lambda t: F, h, n, ["xr", "yr", "zr"])
@@ -208,7 +205,7 @@ def test_admittance_per_axis_switches(open_fmu, mode, expected):
 
 def test_admittance_dwell_switch_is_the_ecc_2013_rule(open_fmu):
     h = 0.01
-    ad = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL, "dwell": 0.3, "threshold": 0.3}, step=h)
+    ad = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL, "dwell": 0.3, "threshold": 0.3})
     push = lambda t: {"Fx": 0.25, "Fy": 0.25} if t < 1.0 - 1e-9 else {"Fx": 0.0, "Fy": 0.0}
     applied = run(ad, push, h, 200, ["Fx_applied"])[:, 0]
     t = h * np.arange(201)
@@ -218,13 +215,13 @@ def test_admittance_dwell_switch_is_the_ecc_2013_rule(open_fmu):
     # below the threshold from t = 1 s: off once more than 0.3 s have passed
     assert not on[t > 1.31 + 1e-9].any()
     # short pulses never switch it on
-    ad2 = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL}, name="a2", step=h)
+    ad2 = open_fmu("admittance", {"switch_mode": model.SWITCH_DWELL}, name="a2")
     blip = lambda t: {"Fx": 1.0} if (t % 0.5) < 0.2 else {"Fx": 0.0}
     assert not run(ad2, blip, h, 200, ["Fx_applied"]).any()
 
 
 def test_admittance_bypass_passes_the_desired_trajectory(open_fmu):
-    ad = open_fmu("admittance", {"bypass": True}, step=0.01)
+    ad = open_fmu("admittance", {"bypass": True})
     values = dict(zip(model.DESIRED_NAMES, np.arange(1.0, 10.0))) | {"Fx": 5.0}
     ad.set(values)
     ad.step(0.0, 0.01)
@@ -264,7 +261,7 @@ def test_controller_outputs_are_the_report_equations(open_fmu, feedforward):
 
 
 def test_controller_gains_are_tunable_between_steps(open_fmu):
-    ctrl = open_fmu("controller", step=0.01)
+    ctrl = open_fmu("controller")
     ctrl.set({"z": 1.0})
     before = ctrl.get(["T"])[0]
     ctrl.step(0.0, 0.01)
@@ -278,7 +275,7 @@ def test_trajectory_point_and_spiral(open_fmu):
     point = open_fmu("trajectory", {"px": -3.0, "py": 3.0, "pz": 10.0, "yaw": 0.2})
     assert point.get(list(model.DESIRED_NAMES) + ["psid"]) == [-3, 3, 10, 0, 0, 0, 0, 0, 0, 0.2]
     spiral = open_fmu("trajectory", {"mode": 1, "climb": 2.0, "radius": 1.5, "omega": 0.5, "cx": 1.0},
-                      name="s", step=0.1)
+                      name="s")
     got = run(spiral, lambda t: None, 0.1, 100, model.DESIRED_NAMES)
     t = 0.1 * np.arange(101)
     R, w = 1.5, 0.5
@@ -303,8 +300,8 @@ def test_human_push_edges(open_fmu):
 # -- instances and state -----------------------------------------------------------------
 
 def test_two_instances_stay_independent(open_fmu):
-    a = open_fmu("plant", QUIET, name="a", step=0.01)
-    b = open_fmu("plant", {**QUIET, "x0": 1.0}, name="b", step=0.01)
+    a = open_fmu("plant", QUIET, name="a")
+    b = open_fmu("plant", {**QUIET, "x0": 1.0}, name="b")
     a.set({"T": -1.0})
     b.set({"Fx": 1.0})
     for k in range(100):
@@ -321,7 +318,7 @@ def test_two_instances_stay_independent(open_fmu):
     ("admittance", {"switch_mode": model.SWITCH_DWELL, "dwell": 0.05}, {"Fx": 1.0, "xd": 0.3}),
 ])
 def test_saved_state_reproduces_a_step_exactly(open_fmu, component, parameters, inputs):
-    c = open_fmu(component, parameters, step=0.01)
+    c = open_fmu(component, parameters)
     outputs = [v.name for v in c.variables.values() if v.causality == "output"]
     c.set(inputs)
     for k in range(10):
@@ -425,11 +422,6 @@ BAD_PARAMETERS = [
 
 @pytest.mark.parametrize("component, name, value", BAD_PARAMETERS)
 def test_bad_parameters_are_refused_with_their_name_and_value(open_fmu, component, name, value):
-    if open_fmu.build == "native" and name in BAKED[component]:
-        # compiled into the native FMU's matrices: refused when it is built
-        with pytest.raises(ParameterError, match=re.escape(f"parameter {component}.{name} = {value!r}")):
-            open_fmu(component, {name: value})
-        return
     c = open_fmu(component, {name: value}, initialize=False)
     with pytest.raises(ComponentError, match="fmi2ExitInitializationMode") as error:
         c.exit_initialization()
@@ -443,7 +435,7 @@ def test_bad_parameters_are_refused_with_their_name_and_value(open_fmu, componen
 ])
 @pytest.mark.parametrize("value", [float("nan"), float("inf")])
 def test_non_finite_inputs_are_refused(open_fmu, component, name, value):
-    c = open_fmu(component, step=0.01)
+    c = open_fmu(component)
     c.step(0.0, 0.01)
     c.set({name: value})
     with pytest.raises(ComponentError, match="fmi2DoStep") as error:
@@ -499,7 +491,7 @@ REFUSALS = {
 @pytest.mark.parametrize("case", list(REFUSALS))
 def test_refusals_are_fmi2error_with_a_message_whether_logging_is_on_or_off(open_fmu, case, logging):
     component, parameters, initialize, later, action, fragment = REFUSALS[case]
-    c = open_fmu(component, parameters, initialize=initialize, step=0.01, logging=logging)
+    c = open_fmu(component, parameters, initialize=initialize, logging=logging)
     if action is None:  # the set itself is refused
         with pytest.raises(ComponentError) as refused:
             c.set(later)
@@ -534,13 +526,10 @@ def test_fmpy_simulate_fmu_with_logging_off_stops_with_an_error(fmu_paths, case)
 
 
 def test_covariances_without_a_riccati_solution_are_refused_not_fatal(open_fmu):
-    """V_position = 1e-300 makes scipy's solver fail: the FMU refuses the parameters with fmi2Error."""
+    """V_position = 1e-300 makes scipy's solver fail, and the native one: the FMU refuses the parameters
+    with fmi2Error."""
     expected = "parameter W_state, W_force, V_position, V_attitude = (1.0, 1.0, 1e-300, 1.0) is refused"
     parameters = {"W_state": 1.0, "W_force": 1.0, "V_position": 1e-300, "V_attitude": 1.0}
-    if open_fmu.build == "native":  # compiled into the native FMU: refused when it is built
-        with pytest.raises(ParameterError, match=re.escape(expected)):
-            open_fmu("estimator", parameters)
-        return
     c = open_fmu("estimator", parameters, initialize=False)
     with pytest.raises(ComponentError) as error:
         c.exit_initialization()
@@ -593,7 +582,7 @@ def test_declared_feed_through_matches_behaviour(open_fmu):
 
 
 def test_serialized_state_restores_a_step(open_fmu):
-    plant = open_fmu("plant", {"seed": 5}, step=0.01)
+    plant = open_fmu("plant", {"seed": 5})
     plant.set({"Fx": 1.0})
     plant.step(0.0, 0.01)
     blob = plant.fmu.serializeFMUstate(plant.get_state())
@@ -622,7 +611,7 @@ def _deserialize_refused(c: Component, data: bytes) -> ComponentError:
 
 
 def test_serialized_state_is_plain_data_that_cannot_run_code(open_fmu, tmp_path):
-    plant = open_fmu("plant", step=0.01)
+    plant = open_fmu("plant")
     target = tmp_path / "created-by-unpickling"
     _deserialize_refused(plant, pickle.dumps(_CreatesAFile(target)))
     assert not target.exists()
@@ -631,7 +620,7 @@ def test_serialized_state_is_plain_data_that_cannot_run_code(open_fmu, tmp_path)
 
 @pytest.mark.parametrize("damage", ["other FMU", "truncated", "corrupt", "empty"])
 def test_serialized_state_of_another_fmu_or_damaged_is_refused(open_fmu, damage):
-    plant, human = open_fmu("plant", step=0.01), open_fmu("human", step=0.01)
+    plant, human = open_fmu("plant"), open_fmu("human")
     mine = plant.fmu.serializeFMUstate(plant.get_state())
     data = {"other FMU": human.fmu.serializeFMUstate(human.get_state()), "truncated": mine[:len(mine) // 2],
             "corrupt": mine[:-40] + b"\xff" * 40, "empty": b""}[damage]
@@ -642,7 +631,7 @@ def test_serialized_state_of_another_fmu_or_damaged_is_refused(open_fmu, damage)
 
 
 def test_in_memory_state_of_another_fmu_is_refused(open_fmu):
-    plant, human = open_fmu("plant", step=0.01), open_fmu("human", step=0.01)
+    plant, human = open_fmu("plant"), open_fmu("human")
     with pytest.raises(ComponentError, match="fmi2SetFMUstate") as error:
         plant.set_state(human.get_state())
     assert error.value.status == 3 and "state" in str(error.value)

@@ -1,10 +1,11 @@
-"""The native build: C FMUs generated from the model, with no Python at run time."""
+"""The native build: C FMUs with no Python at run time, held to the pythonfmu FMUs."""
 
 from __future__ import annotations
 
 import shutil
 import subprocess
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import fmpy
@@ -12,9 +13,9 @@ import numpy as np
 import pytest
 from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
-from quadcosim.fmus import FMUS
+from quadcosim.fmus import FMUS, model
 from quadcosim.orchestrator.cli import main
-from quadcosim.orchestrator.component import Component, ComponentError
+from quadcosim.orchestrator.component import Component
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 
@@ -27,11 +28,11 @@ def extract(fmu: Path, folder: Path) -> Path:
 
 @pytest.mark.parametrize("component", list(FMUS))
 def test_native_fmu_validates_and_needs_only_libc_and_libm(native_builds, tmp_path, component):
-    fmu = native_builds(component, 1e-3, {})
+    fmu = native_builds(component)
     assert validate_fmu(str(fmu)) == []
     md = fmpy.read_model_description(str(fmu))
     assert md.coSimulation.needsExecutionTool is False
-    assert md.coSimulation.canHandleVariableCommunicationStepSize is False
+    assert md.coSimulation.canHandleVariableCommunicationStepSize is True
     assert md.coSimulation.canGetAndSetFMUstate
     assert float(md.defaultExperiment.stepSize) == 1e-3
     binary = extract(fmu, tmp_path) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
@@ -49,20 +50,32 @@ def test_native_fmu_has_the_interface_of_the_pythonfmu_fmu(native_builds, fmu_pa
         structure = [[(u.variable.name, sorted(d.name for d in u.dependencies)) for u in unknowns]
                      for unknowns in (md.outputs, md.initialUnknowns)]
         return variables, structure
-    assert interface(native_builds(component, 1e-3, {})) == interface(fmu_paths[component])
+    assert interface(native_builds(component)) == interface(fmu_paths[component])
 
 
-def run_both(fmu: Path, component: str, inputs: dict[str, float], steps: int, h: float) -> np.ndarray:
+def drive(fmu: Path, component: str, steps: Sequence[float], inputs: Sequence[dict[str, float]],
+          parameters: dict[str, object] | None = None) -> np.ndarray:
+    """Every output at the start and after each step: ``inputs[0]`` set before initialisation ends,
+    ``inputs[k]`` before step k (of length ``steps[k]``)."""
     with Component(fmu, component) as c:
         outputs = [v.name for v in c.variables.values() if v.causality == "output"]
-        c.setup(0.0, parameters={"noise_variance": 0.0} if component.startswith("plant") else {})
-        c.set(inputs)
+        quiet = {"noise_variance": 0.0} if component.startswith("plant") else {}
+        c.setup(0.0, parameters={**quiet, **(parameters or {})})
+        c.set(inputs[0])
         c.exit_initialization()
-        rows = [c.get(outputs)]
-        for k in range(steps):
-            c.step(k * h, h)
+        rows, t = [c.get(outputs)], 0.0
+        for h, values in zip(steps, inputs):
+            c.set(values)
+            c.step(t, h)
+            t += h
             rows.append(c.get(outputs))
     return np.array(rows)
+
+
+def run_both(fmu: Path, component: str, inputs: dict[str, float], steps: int, h: float,
+             parameters: dict[str, object] | None = None) -> np.ndarray:
+    """`drive` with the inputs held and a constant step."""
+    return drive(fmu, component, [h] * steps, [inputs] * steps, parameters)
 
 
 @pytest.mark.parametrize("component", list(FMUS))
@@ -70,40 +83,68 @@ def test_native_outputs_equal_pythonfmu_outputs(native_builds, fmu_paths, compon
     md = fmpy.read_model_description(str(fmu_paths[component]))
     rng = np.random.default_rng(4)
     inputs = {v.name: float(rng.normal()) for v in md.modelVariables if v.causality == "input"}
-    native = run_both(native_builds(component, 1e-3, {}), component, inputs, 500, 1e-3)
+    native = run_both(native_builds(component), component, inputs, 500, 1e-3)
     python = run_both(fmu_paths[component], component, inputs, 500, 1e-3)
     np.testing.assert_allclose(native, python, rtol=1e-12, atol=1e-12)
 
 
-def test_native_fmu_refuses_another_step_size(native_builds):
-    with Component(native_builds("human", 1e-3, {}), "human") as c:
-        c.setup(0.0)
-        c.exit_initialization()
-        c.step(0.0, 1e-3)
-        with pytest.raises(ComponentError, match=r"fmi2DoStep .*fmi2Error: communication step size 0\.002 "
-                                                 r"is refused: this native FMU was built for 0\.001 s"):
-            c.step(1e-3, 2e-3)
+#: Parameters that the native FMUs compute their matrices from, changed from the defaults.
+CHANGED = {
+    "plant": {"m": 1.3, "Ix": 0.2, "T1": 0.004, "T2": 0.002, "g": 9.7},
+    "estimator": {"m": 2.4, "Iz": 1.4, "T2": 0.003, "W_state": 50.0, "W_force": 2000.0, "V_position": 0.5},
+    "admittance": {"Mx": 0.7, "My": 4.0, "Dz": 2.5, "Kx": 0.0, "Ky": 3.0, "track_desired_motion": True},
+    "plant_nonlinear": {"m": 2.2, "Iy": 0.4, "variant": 1, "Omega_r": 70.0, "max_substep": 2e-4},
+}
 
 
-def test_compiled_in_parameters_are_fixed_and_name_the_rebuild(native_builds):
-    fmu = native_builds("plant", 1e-3, {"m": 2.5})
-    with Component(fmu, "plant") as c:
-        c.setup(0.0, parameters={"m": 2.5, "noise_variance": 0.0})  # the built value is accepted
-        with pytest.raises(ComponentError, match=r"parameter m = 3\.0 is refused: this native FMU was built with "
-                                                 r"m = 2\.5; rebuild it with quadcosim build --native --set "
-                                                 r"plant\.m=VALUE"):
-            c.set({"m": 3.0})
-        c.set({"Fx": 5.0})
-        c.exit_initialization()
-        for k in range(1000):
-            c.step(k * 1e-3, 1e-3)
-        assert c.get(["x"])[0] == pytest.approx(5.0 / 2.5 / 2, rel=1e-9)  # x = F t^2 / (2 m)
+@pytest.mark.parametrize("component", list(CHANGED))
+@pytest.mark.parametrize("h", [1e-3, 4e-3])
+def test_native_fmu_takes_other_parameters_and_steps_with_the_pythonfmu_outputs(native_builds, fmu_paths,
+                                                                                component, h):
+    md = fmpy.read_model_description(str(fmu_paths[component]))
+    rng = np.random.default_rng(5)
+    inputs = {v.name: 0.1 * float(rng.normal()) for v in md.modelVariables if v.causality == "input"}
+    native = run_both(native_builds(component), component, inputs, 300, h, CHANGED[component])
+    python = run_both(fmu_paths[component], component, inputs, 300, h, CHANGED[component])
+    np.testing.assert_allclose(native, python, rtol=1e-10, atol=1e-10)
+
+
+def test_native_fmu_takes_a_step_that_changes_from_step_to_step(native_builds, fmu_paths):
+    """canHandleVariableCommunicationStepSize: each new step size gets its own discretisation."""
+    steps = np.random.default_rng(6).choice([1e-4, 1e-3, 2e-3, 7.5e-3], size=400)
+    times = np.concatenate([[0.0], np.cumsum(steps)])
+    rows = {}
+    for build, fmu in (("native", native_builds("estimator")), ("pythonfmu", fmu_paths["estimator"])):
+        with Component(fmu, "estimator") as c:
+            c.setup(0.0)
+            c.exit_initialization()
+            out = []
+            for k, h in enumerate(steps):
+                c.set({"T": np.sin(times[k]), "meas_x": 0.1 * times[k], "meas_theta": -0.01})
+                c.step(times[k], h)
+                out.append(c.get(["x", "vx", "theta", "Fx"]))
+        rows[build] = np.array(out)
+    np.testing.assert_allclose(rows["native"], rows["pythonfmu"], rtol=1e-10, atol=1e-10)
+
+
+def test_native_build_with_set_changes_the_default_only(native_builds):
+    fmu = native_builds("plant", {"m": 2.5})
+    [m] = [v for v in fmpy.read_model_description(str(fmu)).modelVariables if v.name == "m"]
+    assert float(m.start) == 2.5
+    for mass in (None, 3.0):
+        with Component(fmu, "plant") as c:
+            c.setup(0.0, parameters={"noise_variance": 0.0, **({"m": mass} if mass else {})})
+            c.set({"Fx": 5.0})
+            c.exit_initialization()
+            for k in range(1000):
+                c.step(k * 1e-3, 1e-3)
+            assert c.get(["x"])[0] == pytest.approx(5.0 / (mass or 2.5) / 2, rel=1e-9)  # x = F t^2 / (2 m)
 
 
 def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_path):
     if shutil.which("cmake") is None:
         pytest.skip("cmake is not installed")
-    original = native_builds("controller", 1e-3, {})
+    original = native_builds("controller")
     folder = extract(original, tmp_path / "unpacked")
     shutil.rmtree(folder / "binaries")
     (tmp_path / "cmake").mkdir()
@@ -118,15 +159,71 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
                                   run_both(original, "controller", inputs, 5, 1e-3))
 
 
-def test_run_native_builds_for_the_experiment_and_matches_pythonfmu(archive, cache, tmp_path, monkeypatch):
+def test_run_native_uses_one_build_for_every_experiment(archive, cache, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     quiet = ["--set", "plant.noise_variance=0", "--stop-time", "3"]
-    # fig6 needs K = 0, which the native admittance compiles in: --native builds it so
-    assert main(["run", "fig6-force-k0", "--native", *quiet, "--out", "native"]) == 0
-    assert len(list((cache / "native" / "fig6-force-k0").glob("*/quadcopter-native.ssp"))) == 1
+    for experiment in ("fig6-force-k0", "fig7-force-k09"):  # K = 0 and K = 0.9 from one archive
+        assert main(["run", experiment, "--native", *quiet, "--out", "native"]) == 0
+        assert main(["run", experiment, "--system", str(archive), *quiet, "--out", "python"]) == 0
+    assert [p.name for p in (cache / "native").glob("*.ssp")] != []
     assert not (tmp_path / "build").exists()  # nothing is built into the working folder unasked
-    assert main(["run", "fig6-force-k0", "--system", str(archive), *quiet, "--out", "python"]) == 0
-    [native], [python] = ((tmp_path / folder).glob("fig6-force-k0--*.csv") for folder in ("native", "python"))
-    native, python = (np.genfromtxt(csv, delimiter=",", names=True, deletechars="") for csv in (native, python))
-    for name in ("plant.x", "plant.y", "estimator.Fx", "admittance.xr"):
-        np.testing.assert_allclose(native[name], python[name], atol=1e-9, rtol=0)
+    for experiment in ("fig6-force-k0", "fig7-force-k09"):
+        [native], [python] = ((tmp_path / folder).glob(f"{experiment}--*.csv") for folder in ("native", "python"))
+        native, python = (np.genfromtxt(csv, delimiter=",", names=True, deletechars="") for csv in (native, python))
+        for name in ("plant.x", "plant.y", "estimator.Fx", "admittance.xr"):
+            np.testing.assert_allclose(native[name], python[name], atol=1e-9, rtol=0)
+
+
+# -- the rules written in both languages, driven over random inputs -------------------------
+
+@pytest.mark.parametrize("mode", [0, 1, 2])
+@pytest.mark.parametrize("seed", range(3))
+def test_switch_and_dwell_rules_are_the_same_in_both_builds(native_builds, fmu_paths, mode, seed):
+    """model.switch_force and model.DwellSwitch against admittance.c, with F^ hovering about the threshold."""
+    rng = np.random.default_rng(seed)
+    threshold, dwell = float(rng.uniform(0.1, 1.0)), float(rng.uniform(0.0, 0.02))
+    parameters = {"switch_mode": mode, "threshold": threshold, "dwell": dwell}
+    steps = rng.choice([5e-4, 1e-3, 3e-3], size=600)
+    F = np.zeros(3)
+    inputs = []
+    for _ in steps:
+        if rng.random() < 0.1:  # a new estimate now and then, near the threshold, of either sign
+            F = threshold * rng.normal(0.0, 1.2, size=3)
+        inputs.append(dict(zip(("Fx", "Fy", "Fz"), F.tolist())))
+    native = drive(native_builds("admittance"), "admittance", steps, inputs, parameters)
+    python = drive(fmu_paths["admittance"], "admittance", steps, inputs, parameters)
+    np.testing.assert_allclose(native, python, rtol=1e-10, atol=1e-12)
+    applied = python[:, -3:]
+    assert np.any(applied != 0) and np.any(applied == 0)  # the switch did switch
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_push_rule_is_the_same_in_both_builds(native_builds, fmu_paths, seed):
+    """model.push against human.c: edges on the time grid, or just off it within and beyond the tolerance."""
+    rng = np.random.default_rng(seed)
+    offsets = [0.0, 3e-10, -3e-10, 2e-6, -2e-6]
+    start = round(float(rng.uniform(0.01, 0.3)), 3) + float(rng.choice(offsets))
+    end = start + round(float(rng.uniform(0.01, 0.3)), 3) + float(rng.choice(offsets))
+    parameters = {"t_start": start, "t_end": end, "amplitude_x": float(rng.normal()), "amplitude_z": -1.0}
+    steps = rng.choice([5e-4, 1e-3, 2e-3], size=500)
+    inputs = [{}] * len(steps)
+    native = drive(native_builds("human"), "human", steps, inputs, parameters)
+    python = drive(fmu_paths["human"], "human", steps, inputs, parameters)
+    np.testing.assert_array_equal(native, python)
+    assert np.any(python[:, 2] != 0) and np.any(python[:, 2] == 0)
+
+
+@pytest.mark.parametrize("sample_time", [1e-3, 2.5e-3, 7e-3, 0.0101])
+def test_noise_sample_times_are_the_same_in_both_builds(native_builds, fmu_paths, sample_time):
+    """The native plant draws its own stream, not numpy's, but a new sample at the same instants."""
+    rng = np.random.default_rng(int(sample_time * 1e4))
+    steps = rng.choice([1e-3, 4e-3, 1.3e-3, 2.5e-3], size=400)
+    parameters = {"noise_variance": 1e-3, "noise_sample_time": sample_time, "seed": 3}
+    inputs = [{}] * len(steps)
+    changed = {}
+    for build, fmu in (("native", native_builds("plant")), ("pythonfmu", fmu_paths["plant"])):
+        rows = drive(fmu, "plant", steps, inputs, parameters)
+        noise = rows[:, model.N_STATES:] - rows[:, list(model.MEASURED_STATES)]
+        changed[build] = np.any(np.diff(noise, axis=0) != 0, axis=1)
+    np.testing.assert_array_equal(changed["native"], changed["pythonfmu"])
+    assert 0 < changed["pythonfmu"].sum() < len(steps) or sample_time == 1e-3

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from lxml import etree
 from quadcosim.fmus import model
-from quadcosim.fmus.native import compiled_in
 from quadcosim.orchestrator import experiments
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import parameters_with, simulate_reference
@@ -95,21 +94,17 @@ def test_each_ssv_holds_its_published_experiment(name, stop, values):
 
 
 @pytest.fixture(scope="session")
-def native_archives(tmp_path_factory):
-    """For each experiment, the native system built with its compiled-in parameters."""
+def native_archive(tmp_path_factory):
+    """The native system, one for every experiment."""
     if shutil.which("cc") is None:
         pytest.skip("no C compiler for the native build")
-    archives = {}
-    for name in EXPERIMENTS:
-        baked = compiled_in(read_ssv(ssp.DIR / f"{name}.ssv").values)
-        archives[name] = experiments.build_native_system(tmp_path_factory.mktemp(name), overrides=baked)["linear"]
-    return archives
+    return experiments.build_native_system(tmp_path_factory.mktemp("native"))["linear"]
 
 
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
 def test_archive_holds_the_ssd_fmus_and_ssvs(archive, request, tmp_path, build):
     if build == "native":
-        archive = request.getfixturevalue("native_archives")["fig7-force-k09"]
+        archive = request.getfixturevalue("native_archive")
         assert archive.name == "quadcopter-native.ssp"
     with zipfile.ZipFile(archive) as zf:
         names = set(zf.namelist())
@@ -340,10 +335,10 @@ def test_cosimulation_converges_to_the_continuous_loop_like_h(archive):
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
-def test_native_loop_equals_the_pythonfmu_loop(quiet_runs, native_archives, name):
+def test_native_loop_equals_the_pythonfmu_loop(quiet_runs, native_archive, name):
     """With the noise off: the native plant draws its noise from its own generator, not numpy's."""
     cosim, _ = quiet_runs[name]
-    native = simulate(native_archives[name], name, overrides=QUIET, progress=False)
+    native = simulate(native_archive, name, overrides=QUIET, progress=False)
     assert native.names == cosim.names
     for signal in cosim.names:
         np.testing.assert_allclose(native[signal], cosim[signal], atol=1e-9, rtol=0, err_msg=signal)
@@ -360,11 +355,18 @@ def test_differential_python_loop_equals_the_compiled_loop_bit_for_bit(archive, 
     np.testing.assert_array_equal(python.data, compiled.data)
 
 
-@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
-def test_native_system_built_for_another_step_runs_at_that_step(tmp_path):
-    archive = experiments.build_native_system(tmp_path, step=0.002)["linear"]
-    with zipfile.ZipFile(archive) as zf:
-        zf.extractall(tmp_path / "unpacked")
-    assert read_ssd(tmp_path / "unpacked" / "SystemStructure.ssd").step_size == 0.002
-    r = simulate(archive, "fig7-force-k09", stop_time=1.0, progress=False)
-    np.testing.assert_array_equal(r.time, 0.002 * np.arange(501))
+#: Changes that the native FMUs compute their matrices and gain for when initialisation ends.
+CHANGED = {"plant.m": 2.6, "estimator.m": 2.6, "controller.m": 2.6, "admittance.Mx": 1.3, "admittance.My": 3.0,
+           "admittance.Dx": 1.7, "admittance.Kx": 0.4, "admittance.Ky": 0.0, "estimator.W_force": 300.0}
+
+
+@pytest.mark.parametrize("step", [1e-3, 2.5e-3])
+def test_native_loop_equals_the_pythonfmu_loop_with_other_parameters_and_step(archive, native_archive, step):
+    """fig7 with the mass, M, D, K, a covariance and the step changed: the native FMUs recompute
+    the discretisation and the Kalman gain in C, the pythonfmu ones with scipy."""
+    changed = {**QUIET, **CHANGED}
+    python = simulate(archive, "fig7-force-k09", overrides=changed, step_size=step, progress=False)
+    native = simulate(native_archive, "fig7-force-k09", overrides=changed, step_size=step, progress=False)
+    np.testing.assert_array_equal(native.time, python.time)
+    for signal in python.names:
+        np.testing.assert_allclose(native[signal], python[signal], atol=1e-9, rtol=0, err_msg=signal)

@@ -1,8 +1,9 @@
 /*
  * quadcosim native FMUs: FMI 2.0 co-simulation functions over the generated
  * model (see runtime.h).  Behaviour follows the pythonfmu FMUs: refusals of
- * bad parameters, of non-finite inputs and of any step but the built one
- * return fmi2Error with a message naming the variable and its value.
+ * bad parameters and of non-finite inputs return fmi2Error with a message
+ * naming the variable and its value.  Every parameter can be set until
+ * initialisation ends, and the tunable ones after it; any step size is taken.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -15,7 +16,6 @@
 #include "runtime.h"
 #include "saved_states.h"
 
-#define EDGE_TOLERANCE 1e-9
 #define STATE_MAGIC 0x71636f73696d3031ULL
 
 typedef struct {
@@ -23,6 +23,10 @@ typedef struct {
     char name[256];
     const fmi2CallbackFunctions *callbacks;
     SavedStates saved;
+    /* model_prepare's results for the parameters in s, while prepared; discretised for step h */
+    Derived *derived;
+    int prepared;
+    double h;
 } Instance;
 
 /* A serialised state: STATE_MAGIC, MODEL_DIGEST (this FMU's sources), the State's checksum, then the State. */
@@ -39,7 +43,7 @@ static uint64_t checksum(const void *data, size_t size) {
 }
 
 /* Python's repr of a float, so that messages read as the pythonfmu FMUs' do. */
-static void repr(double x, char *buf, size_t size) {
+void format_real(double x, char *buf, size_t size) {
     int digits, exponent;
     if (isnan(x)) { snprintf(buf, size, "nan"); return; }
     if (isinf(x)) { snprintf(buf, size, x > 0 ? "inf" : "-inf"); return; }
@@ -136,7 +140,7 @@ static fmi2Status check(Instance *c, const Variable *v, double x) {
     else if (v->rule == NON_NEGATIVE && !(x >= 0)) rule = "it must be >= 0";
     if (!rule) return fmi2OK;
     if (v->type == INTEGER) return refuse(c, "parameter %s = %d is refused: %s", v->name, (int)x, rule);
-    repr(x, value, sizeof value);
+    format_real(x, value, sizeof value);
     return refuse(c, "parameter %s = %s is refused: %s", v->name, value, rule);
 }
 
@@ -147,8 +151,8 @@ static fmi2Status check_order(Instance *c) {
     for (k = 0; k < N_ORDERED; k++) {
         double a = c->s.v[ORDERED[k][0]], b = c->s.v[ORDERED[k][1]];
         if (a <= b) continue;
-        repr(a, first, sizeof first);
-        repr(b, second, sizeof second);
+        format_real(a, first, sizeof first);
+        format_real(b, second, sizeof second);
         return refuse(c, "parameter %s = %s is refused: it must be >= %s = %s", VARIABLES[ORDERED[k][1]].name, second,
                       VARIABLES[ORDERED[k][0]].name, first);
     }
@@ -160,9 +164,20 @@ static fmi2Status validate(Instance *c) {
     int vr;
     for (vr = 0; vr < N_VARIABLES; vr++) {
         const Variable *v = &VARIABLES[vr];
-        if (v->causality == PARAMETER && !v->baked && check(c, v, c->s.v[vr]) != fmi2OK) return fmi2Error;
+        if (v->causality == PARAMETER && check(c, v, c->s.v[vr]) != fmi2OK) return fmi2Error;
     }
     return check_order(c);
+}
+
+/* Validate the parameters and compute what they determine, unless that is done. */
+static fmi2Status prepare(Instance *c) {
+    char message[1024];
+    if (c->prepared) return fmi2OK;
+    if (validate(c) != fmi2OK) return fmi2Error;
+    if (!model_prepare(&c->s, c->derived, message, sizeof message)) return refuse(c, "%s", message);
+    c->prepared = 1;
+    c->h = 0.0; /* no step is discretised yet */
+    return fmi2OK;
 }
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -176,6 +191,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
 static void reset(Instance *c) {
     int vr;
     memset(&c->s, 0, sizeof c->s);
+    c->prepared = 0;
     for (vr = 0; vr < N_VARIABLES; vr++) c->s.v[vr] = VARIABLES[vr].start;
 }
 
@@ -186,6 +202,11 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     if (type != fmi2CoSimulation) return NULL;
     c = calloc(1, sizeof *c);
     if (!c) return NULL;
+    c->derived = calloc(1, DERIVED_SIZE);
+    if (!c->derived) {
+        free(c);
+        return NULL;
+    }
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
     c->callbacks = callbacks;
     reset(c);
@@ -198,6 +219,7 @@ void fmi2FreeInstance(fmi2Component c) {
     if (!i) return;
     for (k = 0; k < i->saved.n; k++) free(i->saved.items[k]);
     free(i->saved.items);
+    free(i->derived);
     free(i);
 }
 
@@ -214,8 +236,8 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Instance *i = c;
     if (i->s.initialized) return refuse(i, "fmi2ExitInitializationMode is refused: initialisation has already ended");
-    if (validate(i) != fmi2OK) return fmi2Error;
-    model_start(&i->s);
+    if (prepare(i) != fmi2OK) return fmi2Error;
+    model_start(&i->s, i->derived);
     i->s.initialized = 1;
     return fmi2OK;
 }
@@ -234,14 +256,14 @@ static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, doub
     for (k = 0; k < n; k++) {
         if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
         if (VARIABLES[vr[k]].causality == OUTPUT && !computed) {
+            if (prepare(c) != fmi2OK) return fmi2Error;
             if (c->s.initialized) {
-                model_outputs(&c->s, out);
+                model_outputs(&c->s, c->derived, out);
             } else {
                 /* before initialisation ends, outputs follow the values set so far */
                 State trial = c->s;
-                if (validate(c) != fmi2OK) return fmi2Error;
-                model_start(&trial);
-                model_outputs(&trial, out);
+                model_start(&trial, c->derived);
+                model_outputs(&trial, c->derived, out);
             }
             computed = 1;
         }
@@ -252,26 +274,23 @@ static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, doub
 
 static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, const double *values) {
     size_t k;
-    char value[64], baked[64];
+    char value[64];
     for (k = 0; k < n; k++) {
         const Variable *v;
         if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
         v = &VARIABLES[vr[k]];
         if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
-        if (v->causality == PARAMETER && c->s.initialized) { /* checked now: no later call would */
-            if (!v->tunable) {
-                repr(values[k], value, sizeof value);
-                return refuse(c, "parameter %s = %s is refused: %s is fixed once initialisation has ended",
-                              v->name, value, v->name);
+        if (v->causality == PARAMETER) {
+            if (c->s.initialized) { /* checked now: no later call would */
+                if (!v->tunable) {
+                    format_real(values[k], value, sizeof value);
+                    return refuse(c, "parameter %s = %s is refused: %s is fixed once initialisation has ended",
+                                  v->name, value, v->name);
+                }
+                if (check(c, v, values[k]) != fmi2OK) return fmi2Error;
+            } else {
+                c->prepared = 0; /* model_prepare reads the fixed parameters */
             }
-            if (check(c, v, values[k]) != fmi2OK) return fmi2Error;
-        }
-        if (v->baked && values[k] != v->start) {
-            repr(values[k], value, sizeof value);
-            repr(v->start, baked, sizeof baked);
-            return refuse(c, "parameter %s = %s is refused: this native FMU was built with %s = %s; rebuild "
-                          "it with quadcosim build --native --set %s.%s=VALUE", v->name, value, v->name,
-                          baked, c->name, v->name);
         }
         c->s.v[vr[k]] = values[k];
     }
@@ -336,38 +355,43 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     Instance *i = c;
-    char value[64], built[64], at[64];
+    char value[64], at[64];
     int vr;
     (void)noSetPrior;
     if (!i->s.initialized) return refuse(i, "cannot step: initialisation did not complete");
-    repr(t, at, sizeof at);
-    if (!isfinite(t)) return refuse(i, "communication point %s is refused: it must be finite", at);
-    repr(h, value, sizeof value);
-    if (!(h > 0) || !isfinite(h)) return refuse(i, "communication step size %s is refused: it must be > 0", value);
-    if (check_order(i) != fmi2OK) return fmi2Error; /* tunable parameters may have changed since initialisation */
-    if (fabs(h - STEP_SIZE) > 1e-9 * STEP_SIZE) {
-        repr(STEP_SIZE, built, sizeof built);
-        return refuse(i, "communication step size %s is refused: this native FMU was built for %s s "
-                      "(quadcosim build --native --step)", value, built);
+    /* values are formatted only for a message: Python's repr costs microseconds */
+    if (!isfinite(t)) {
+        format_real(t, at, sizeof at);
+        return refuse(i, "communication point %s is refused: it must be finite", at);
     }
+    if (!(h > 0) || !isfinite(h)) {
+        format_real(h, value, sizeof value);
+        return refuse(i, "communication step size %s is refused: it must be > 0", value);
+    }
+    if (check_order(i) != fmi2OK) return fmi2Error; /* tunable parameters may have changed since initialisation */
     for (vr = 0; vr < N_VARIABLES; vr++) {
         if (VARIABLES[vr].causality == INPUT && !isfinite(i->s.v[vr])) {
-            repr(i->s.v[vr], value, sizeof value);
-            repr(t, at, sizeof at);
+            format_real(i->s.v[vr], value, sizeof value);
+            format_real(t, at, sizeof at);
             return refuse(i, "input %s = %s at t = %s is refused: it must be finite", VARIABLES[vr].name, value, at);
         }
     }
     if (i->s.noise_sample_time > 0) {
         double samples = noise_index_at(&i->s, t + h) - (double)i->s.noise_index;
         if (samples > MAX_NOISE_SAMPLES_PER_STEP) {
-            repr(t + h, at, sizeof at);
-            repr(i->s.noise_sample_time, value, sizeof value);
+            format_real(t + h, at, sizeof at);
+            format_real(i->s.noise_sample_time, value, sizeof value);
             return refuse(i, "a step to t = %s would draw %.0f noise samples, more than %d in one step: "
                           "noise_sample_time = %s s is too short for this step, or the communication point jumped",
                           at, samples, MAX_NOISE_SAMPLES_PER_STEP, value);
         }
     }
-    model_advance(&i->s, h);
+    if (prepare(i) != fmi2OK) return fmi2Error; /* after fmi2SetFMUstate, again */
+    if (h != i->h) {
+        if (!model_discretize(&i->s, i->derived, h)) return refuse(i, "out of memory");
+        i->h = h;
+    }
+    model_advance(&i->s, i->derived, h);
     i->s.time = t + h;
     return fmi2OK;
 }
@@ -398,6 +422,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     Instance *i = c;
     if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SetFMUstate");
     i->s = *(State *)state;
+    i->prepared = 0; /* the state may hold other parameters */
     return fmi2OK;
 }
 

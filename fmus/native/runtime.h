@@ -1,12 +1,14 @@
 /*
  * quadcosim native FMUs: the FMI 2.0 co-simulation plumbing shared by every
- * component.  model.h and model.c are generated per component by
- * fmus/native/__init__.py from the Python model; this file and runtime.c
- * know nothing of the mathematics.
+ * component.  Each component's model is a C file of this folder (plant.c,
+ * estimator.c, ...) that implements the model_ functions below; model.h and
+ * model_equations.h are generated per component by fmus/native/__init__.py
+ * from fmus/model.py.  This file and runtime.c know nothing of the mathematics.
  */
 #ifndef QUADCOSIM_RUNTIME_H
 #define QUADCOSIM_RUNTIME_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "model.h"
@@ -20,7 +22,6 @@ typedef struct {
     int type;
     int causality;
     int rule;              /* for parameters: FINITE, POSITIVE or NON_NEGATIVE */
-    int baked;             /* the value is compiled into the model's matrices */
     int tunable;           /* a parameter that may change after initialisation */
     double start;
     int choices;           /* > 0: an Integer that must be in 0 .. choices - 1 */
@@ -49,13 +50,27 @@ extern const Variable VARIABLES[N_VARIABLES];
 extern const int N_ORDERED;
 extern const int ORDERED[][2];
 
-/* Generated: the initial state, the outputs in declaration order, one step. */
-void model_start(State *s);
-void model_outputs(State *s, double *out);
-void model_advance(State *s, double h);
+/*
+ * What a component's model computes from its fixed parameters (matrices, a
+ * gain), once they are all set; each component's C file defines it and sets
+ * DERIVED_SIZE = sizeof(Derived).  Tunable parameters are read from the State.
+ */
+typedef struct Derived Derived;
+extern const size_t DERIVED_SIZE;
 
-/* Helpers for the generated code. */
+/* The Derived of the parameters in s->v, each admissible on its own: 1, or 0 with the refusal in message. */
+int model_prepare(const State *s, Derived *d, char *message, size_t size);
+/* Discretise for a communication step h; called before the first step of each new h. 0 if memory ran out. */
+int model_discretize(const State *s, Derived *d, double h);
+/* The initial state; the outputs in declaration order; one step of length h. */
+void model_start(State *s, const Derived *d);
+void model_outputs(State *s, const Derived *d, double *out);
+void model_advance(State *s, const Derived *d, double h);
+
+/* Helpers for the models. */
+#define V(name) (s->v[VR_##name])
 void matvec(int rows, int cols, const double *M, const double *z, double *out);
+void format_real(double x, char *buf, size_t size); /* as Python's repr */
 void noise_start(State *s, double variance, double sample_time, double seed);
 const double *noise_at(State *s, double t, double variance, double sample_time);
 

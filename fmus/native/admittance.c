@@ -1,0 +1,116 @@
+/*
+ * The admittance controller (fmus/admittance.py): eq. (16), or eq. (15) with
+ * track_desired_motion, as the system of model.admittance_system
+ * (model_equations.h) with state (X_r, v_r) and input
+ * z = (X_d, Xd', Xd'', F~), integrated exactly for z held over each step.
+ * F~ is the estimated force after the switch of model.switch_force, with
+ * model.DwellSwitch for switch rule 2.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "linalg.h"
+#include "model_equations.h"
+
+#define NX 6           /* (X_r, v_r) */
+#define NZ 12          /* (X_d, Xd', Xd'', F~) */
+#define NOUT 9         /* (X_r, v_r, a_r) */
+
+struct Derived {
+    double A[NX * NX], B[NX * NZ], C[NOUT * NX], D[NOUT * NZ];
+    double out[NOUT * (NX + NZ)]; /* [C D] */
+    double step[NX * (NX + NZ)];  /* [Phi Gamma] for the current step */
+};
+const size_t DERIVED_SIZE = sizeof(Derived);
+
+int model_prepare(const State *s, Derived *d, char *message, size_t size) {
+    int i, j;
+    (void)message; (void)size;
+    memset(d, 0, sizeof *d);
+    admittance_system(s, d->A, d->B, d->C, d->D);
+    for (i = 0; i < NOUT; i++) {
+        for (j = 0; j < NX; j++) d->out[i * (NX + NZ) + j] = d->C[i * NX + j];
+        for (j = 0; j < NZ; j++) d->out[i * (NX + NZ) + NX + j] = d->D[i * NZ + j];
+    }
+    return 1;
+}
+
+int model_discretize(const State *s, Derived *d, double h) {
+    (void)s;
+    return zoh(NX, NZ, d->A, d->B, h, d->step);
+}
+
+/* The estimated force F^, the last three inputs. */
+static double estimated(const State *s, int axis) { return s->v[INPUTS_U_AD[9 + axis]]; }
+
+/* model.switch_force */
+static void applied_force(const State *s, double a[3]) {
+    const double threshold = V(threshold);
+    const int mode = (int)V(switch_mode);
+    int i;
+    for (i = 0; i < 3; i++) {
+        const double F = estimated(s, i);
+        int pass = mode == SWITCH_POSITIVE ? F > threshold : mode == SWITCH_ABSOLUTE ? fabs(F) > threshold
+                                                                                     : s->switch_on;
+        a[i] = pass ? F : 0.0;
+    }
+}
+
+/* (X_r, v_r, X_d, Xd', Xd'', F~): what the maps act on */
+static void operand(const State *s, double z[NX + NZ], double a[3]) {
+    int i;
+    applied_force(s, a);
+    for (i = 0; i < NX; i++) z[i] = s->x[i];
+    for (i = 0; i < 9; i++) z[NX + i] = s->v[INPUTS_U_AD[i]];
+    for (i = 0; i < 3; i++) z[NX + 9 + i] = a[i];
+}
+
+/* model.initial_reference */
+void model_start(State *s, const Derived *d) {
+    int i;
+    (void)d;
+    if (V(track_desired_motion) != 0.0) {
+        for (i = 0; i < NX; i++) s->x[i] = s->v[INPUTS_U_AD[i]];
+    } else {
+        s->x[0] = V(xr0);
+        s->x[1] = V(yr0);
+        s->x[2] = V(zr0);
+        s->x[3] = s->x[4] = s->x[5] = 0.0;
+    }
+    s->switch_on = 0;
+    s->elapsed = 0.0;
+}
+
+void model_outputs(State *s, const Derived *d, double *out) {
+    double z[NX + NZ], a[3];
+    int i;
+    if (V(bypass) != 0.0) { /* the desired trajectory passes straight through */
+        for (i = 0; i < NOUT; i++) out[i] = s->v[INPUTS_U_AD[i]];
+        for (i = 0; i < 3; i++) out[NOUT + i] = 0.0;
+        return;
+    }
+    operand(s, z, a);
+    matvec(NOUT, NX + NZ, d->out, z, out);
+    for (i = 0; i < 3; i++) out[NOUT + i] = a[i];
+}
+
+void model_advance(State *s, const Derived *d, double h) {
+    double z[NX + NZ], a[3], next[NX];
+    if (V(bypass) != 0.0) return;
+    operand(s, z, a);
+    matvec(NX, NX + NZ, d->step, z, next);
+    memcpy(s->x, next, sizeof next);
+    if ((int)V(switch_mode) == SWITCH_DWELL) { /* model.DwellSwitch.advance */
+        const double F[3] = {estimated(s, 0), estimated(s, 1), estimated(s, 2)};
+        const int above = sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]) > V(threshold);
+        if (above == s->switch_on) {
+            s->elapsed = 0.0;
+        } else {
+            s->elapsed += h;
+            if (s->elapsed > V(dwell)) {
+                s->switch_on = above;
+                s->elapsed = 0.0;
+            }
+        }
+    }
+}

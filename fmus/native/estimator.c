@@ -1,0 +1,93 @@
+/*
+ * The Kalman filter with the force-augmented state (fmus/estimator.py):
+ * d xi_k/dt = (Ak - L Ck) xi_k + Bk u + L y, eq. (23), integrated exactly for
+ * (u, y) held over each step.  Ak, Bk, Ck (model.augmented_model) and W, V
+ * (model.covariances) come from model_equations.h; the gain
+ * L = P Ck' V^-1 (model.kalman_gain) is computed here when initialisation
+ * ends, P solving Ak P + P Ak' - P Ck' V^-1 Ck P + W = 0.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "linalg.h"
+#include "model_equations.h"
+
+#define NA N_STATES       /* the augmented state: 15 vehicle states, then 3 forces */
+#define NU 4              /* u = (T, p_cmd, q_cmd, r_cmd) */
+#define NY N_MEASURED     /* y: position and attitude */
+#define NI N_INPUTS_UY    /* the inputs (u, y) */
+
+struct Derived {
+    double A[NA * NA], B[NA * NI]; /* the filter as a system with inputs (u, y) */
+    double step[NA * (NA + NI)];
+};
+const size_t DERIVED_SIZE = sizeof(Derived);
+
+int model_prepare(const State *s, Derived *d, char *message, size_t size) {
+    double Ak[NA * NA], Bk[NA * NU], Ck[NY * NA], W[NA * NA], Vy[NY * NY];
+    double a[NA * NA], G[NA * NA], P[NA * NA], VinvC[NY * NA], L[NA * NY];
+    const char *why = NULL;
+    int i, j, k;
+    memset(Ak, 0, sizeof Ak); memset(Bk, 0, sizeof Bk); memset(Ck, 0, sizeof Ck);
+    memset(W, 0, sizeof W); memset(Vy, 0, sizeof Vy);
+    augmented_system(s, Ak, Bk, Ck);
+    filter_covariances(s, W, Vy);
+    memcpy(VinvC, Ck, sizeof VinvC);
+    if (!solve(NY, Vy, VinvC, NA)) why = "V is singular";
+    for (i = 0; i < NA; i++)
+        for (j = 0; j < NA; j++) {
+            double sum = 0.0;
+            for (k = 0; k < NY; k++) sum += Ck[k * NA + i] * VinvC[k * NA + j];
+            G[i * NA + j] = sum; /* Ck' V^-1 Ck */
+            a[i * NA + j] = Ak[j * NA + i];
+        }
+    if (!why) why = care(NA, a, G, W, P);
+    if (why) {
+        char values[4][64];
+        for (k = 0; k < 4; k++) format_real(s->v[COVARIANCES[k]], values[k], sizeof values[k]);
+        /* as model.kalman_filter words it */
+        snprintf(message, size, "parameter %s = (%s, %s, %s, %s) is refused: the filter's Riccati equation has no "
+                 "finite stabilising solution for them (%s)", COVARIANCE_NAMES, values[0], values[1], values[2],
+                 values[3], why);
+        return 0;
+    }
+    for (i = 0; i < NA; i++)
+        for (j = 0; j < NY; j++) {
+            double sum = 0.0;
+            for (k = 0; k < NA; k++) sum += P[i * NA + k] * VinvC[j * NA + k];
+            L[i * NY + j] = sum; /* P Ck' V^-1, V symmetric */
+        }
+    /* model.estimator_system: A = Ak - L Ck, B = [Bk L] */
+    mat_mul(NA, NY, NA, L, Ck, d->A);
+    for (i = 0; i < NA * NA; i++) d->A[i] = Ak[i] - d->A[i];
+    for (i = 0; i < NA; i++) {
+        for (j = 0; j < NU; j++) d->B[i * NI + j] = Bk[i * NU + j];
+        for (j = 0; j < NY; j++) d->B[i * NI + NU + j] = L[i * NY + j];
+    }
+    return 1;
+}
+
+int model_discretize(const State *s, Derived *d, double h) {
+    (void)s;
+    return zoh(NA, NI, d->A, d->B, h, d->step);
+}
+
+void model_start(State *s, const Derived *d) {
+    (void)d;
+    memset(s->x, 0, sizeof s->x);
+}
+
+void model_outputs(State *s, const Derived *d, double *out) {
+    (void)d;
+    memcpy(out, s->x, sizeof(double) * NA);
+}
+
+void model_advance(State *s, const Derived *d, double h) {
+    double z[NA + NI], next[NA];
+    int i;
+    (void)h;
+    for (i = 0; i < NA; i++) z[i] = s->x[i];
+    for (i = 0; i < NI; i++) z[NA + i] = s->v[INPUTS_UY[i]];
+    matvec(NA, NA + NI, d->step, z, next);
+    memcpy(s->x, next, sizeof next);
+}
