@@ -28,8 +28,6 @@ int model_prepare(const State *s, Derived *d, char *message, size_t size) {
     double a[NA * NA], G[NA * NA], P[NA * NA], VinvC[NY * NA], L[NA * NY];
     const char *why = NULL;
     int i, j, k;
-    memset(Ak, 0, sizeof Ak); memset(Bk, 0, sizeof Bk); memset(Ck, 0, sizeof Ck);
-    memset(W, 0, sizeof W); memset(Vy, 0, sizeof Vy);
     augmented_system(s, Ak, Bk, Ck);
     filter_covariances(s, W, Vy);
     memcpy(VinvC, Ck, sizeof VinvC);
@@ -83,11 +81,6 @@ void model_outputs(State *s, const Derived *d, double *out) {
 }
 
 void model_advance(State *s, const Derived *d, double h) {
-    double z[NA + NI], next[NA];
-    int i;
     (void)h;
-    for (i = 0; i < NA; i++) z[i] = s->x[i];
-    for (i = 0; i < NI; i++) z[NA + i] = s->v[INPUTS_UY[i]];
-    matvec(NA, NA + NI, d->step, z, next);
-    memcpy(s->x, next, sizeof next);
+    advance_linear(s, NA, d->step, INPUTS_UY, N_INPUTS_UY);
 }

@@ -122,10 +122,12 @@ static const double PADE9[] = {17643225600.0, 8821612800.0, 2075673600.0, 302702
 static const double PADE13[] = {64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
                                 1187353796428800.0, 129060195264000.0, 10559470521600.0, 670442572800.0,
                                 33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0};
+static const double *const PADE[] = {PADE3, PADE5, PADE7, PADE9}; /* degrees 3, 5, 7, 9 */
 /* theta_m: the largest ||A|| for which the degree-m approximant is accurate to the unit roundoff
    (Al-Mohy and Higham 2009, Table 3.1; theta_13 as scipy takes it). */
-static const double THETA3 = 1.495585217958292e-2, THETA5 = 2.539398330063230e-1,
-                    THETA7 = 9.504178996162932e-1, THETA9 = 2.097847961257068, THETA13 = 4.25;
+static const double THETA[] = {1.495585217958292e-2, 2.539398330063230e-1, 9.504178996162932e-1,
+                               2.097847961257068};
+static const double THETA13 = 4.25;
 
 /* v = v |A|, a row vector times the elementwise absolute value of A, `times` times. */
 static void spin(int n, const double *A, double *v, double *work, int times) {
@@ -183,8 +185,8 @@ int expm(int n, const double *A, double *E) {
     const int nn = n * n;
     double *block = malloc(sizeof *block * (12 * nn + 3 * n));
     double *I, *A1, *A2, *A4, *A6, *A8, *U, *V, *T1, *T2, *T3, *T4, *v, *w;
-    double norm, d4, d6, d8, d10, eta1, eta2, power;
-    int *pivot, m, s = 0, i, k;
+    double norm, d6, d8 = 0.0, eta;
+    int *pivot, m = 0, s = 0, i, k;
     const double *P[5];
     if (!block) return 0;
     pivot = malloc(sizeof *pivot * n);
@@ -207,77 +209,53 @@ int expm(int n, const double *A, double *E) {
     mat_mul(n, n, n, A1, A1, A2);
     mat_mul(n, n, n, A2, A2, A4);
     mat_mul(n, n, n, A4, A2, A6);
-    d4 = pow(norm1(n, A4), 0.25);
     d6 = pow(norm1(n, A6), 1.0 / 6.0);
-    eta1 = fmax(d4, d6);
+    eta = fmax(pow(norm1(n, A4), 0.25), d6);
+    P[0] = I; P[1] = A2; P[2] = A4; P[3] = A6; P[4] = A8;
     for (i = 0; i < n; i++) v[i] = 1.0;
-    spin(n, A1, v, w, 7);
-    power = max_of(n, v); /* ||(|A|)^7||_1 */
-    P[0] = I; P[1] = A2; P[2] = A4; P[3] = A6;
-    m = 0;
-    if (eta1 < THETA3 && ell(3, power, norm) == 0) {
-        m = 3;
-        pade_odd_even(n, A1, P, 2, PADE3, U, V, T1);
-    }
-    if (!m) {
-        spin(n, A1, v, w, 4);
-        power = max_of(n, v); /* ^11 */
-        if (eta1 < THETA5 && ell(5, power, norm) == 0) {
-            m = 5;
-            pade_odd_even(n, A1, P, 3, PADE5, U, V, T1);
+    spin(n, A1, v, w, 1); /* v = 1' |A| */
+    for (k = 0; k < 4 && !m; k++) { /* the lowest degree 3, 5, 7, 9 that is accurate */
+        const int degree = 3 + 2 * k;
+        spin(n, A1, v, w, k == 0 ? 6 : 4); /* v = 1' |A|^(2 degree + 1) */
+        if (k == 2) { /* degrees 7 and 9 go by ||A^6||^(1/6) and ||A^8||^(1/8) */
+            mat_mul(n, n, n, A4, A4, A8);
+            d8 = pow(norm1(n, A8), 0.125);
+            eta = fmax(d6, d8);
+        }
+        if (eta < THETA[k] && ell(degree, max_of(n, v), norm) == 0) {
+            m = degree;
+            pade_odd_even(n, A1, P, k + 2, PADE[k], U, V, T1);
         }
     }
-    if (!m) {
-        mat_mul(n, n, n, A4, A4, A8);
-        d8 = pow(norm1(n, A8), 0.125);
-        eta2 = fmax(d6, d8);
-        spin(n, A1, v, w, 4);
-        power = max_of(n, v); /* ^15 */
-        if (eta2 < THETA7 && ell(7, power, norm) == 0) {
-            m = 7;
-            pade_odd_even(n, A1, P, 4, PADE7, U, V, T1);
+    if (!m) { /* degree 13 for 2^-s A */
+        const double *b = PADE13;
+        double s1, s2, s4, s6;
+        mat_mul(n, n, n, A6, A4, T1);
+        s = (int)ceil(log2(fmin(eta, fmax(d8, pow(norm1(n, T1), 0.1))) / THETA13));
+        if (s < 0) s = 0;
+        /* ell(2^-s A, 13), from ||(|A|)^27||_1 scaled by 2^(-27 s) */
+        spin(n, A1, v, w, 8);
+        s += ell(13, ldexp(max_of(n, v), -27 * s), ldexp(norm, -s));
+        s1 = ldexp(1.0, -s); s2 = s1 * s1; s4 = s2 * s2; s6 = s4 * s2;
+        for (i = 0; i < nn; i++) {
+            A1[i] *= s1;
+            A2[i] *= s2;
+            A4[i] *= s4;
+            A6[i] *= s6;
         }
-        if (!m) {
-            spin(n, A1, v, w, 4);
-            power = max_of(n, v); /* ^19 */
-            if (eta2 < THETA9 && ell(9, power, norm) == 0) {
-                m = 9;
-                P[4] = A8;
-                pade_odd_even(n, A1, P, 5, PADE9, U, V, T1);
-            }
+        /* U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I],
+           V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I */
+        for (i = 0; i < nn; i++) {
+            T1[i] = b[13] * A6[i] + b[11] * A4[i] + b[9] * A2[i];
+            T2[i] = b[12] * A6[i] + b[10] * A4[i] + b[8] * A2[i];
         }
-        if (!m) {
-            const double *b = PADE13;
-            double s1, s2, s4, s6;
-            mat_mul(n, n, n, A6, A4, T1);
-            d10 = pow(norm1(n, T1), 0.1);
-            s = (int)ceil(log2(fmin(eta2, fmax(d8, d10)) / THETA13));
-            if (s < 0) s = 0;
-            /* ell(2^-s A, 13), from ||(|A|)^27||_1 scaled by 2^(-27 s) */
-            spin(n, A1, v, w, 8);
-            s += ell(13, ldexp(max_of(n, v), -27 * s), ldexp(norm, -s));
-            m = 13;
-            s1 = ldexp(1.0, -s); s2 = s1 * s1; s4 = s2 * s2; s6 = s4 * s2;
-            for (i = 0; i < nn; i++) {
-                A1[i] *= s1;
-                A2[i] *= s2;
-                A4[i] *= s4;
-                A6[i] *= s6;
-            }
-            /* U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I],
-               V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I */
-            for (i = 0; i < nn; i++) {
-                T1[i] = b[13] * A6[i] + b[11] * A4[i] + b[9] * A2[i];
-                T2[i] = b[12] * A6[i] + b[10] * A4[i] + b[8] * A2[i];
-            }
-            mat_mul(n, n, n, A6, T1, T3);
-            mat_mul(n, n, n, A6, T2, T4);
-            for (i = 0; i < nn; i++) {
-                T3[i] += b[7] * A6[i] + b[5] * A4[i] + b[3] * A2[i] + b[1] * I[i];
-                V[i] = T4[i] + b[6] * A6[i] + b[4] * A4[i] + b[2] * A2[i] + b[0] * I[i];
-            }
-            mat_mul(n, n, n, A1, T3, U);
+        mat_mul(n, n, n, A6, T1, T3);
+        mat_mul(n, n, n, A6, T2, T4);
+        for (i = 0; i < nn; i++) {
+            T3[i] += b[7] * A6[i] + b[5] * A4[i] + b[3] * A2[i] + b[1] * I[i];
+            V[i] = T4[i] + b[6] * A6[i] + b[4] * A4[i] + b[2] * A2[i] + b[0] * I[i];
         }
+        mat_mul(n, n, n, A1, T3, U);
     }
     /* r_m = (V - U)^-1 (V + U), then squared s times */
     for (i = 0; i < nn; i++) {

@@ -4,8 +4,6 @@
  * for u held over each step; y = C xi + v (eq. 18).  A and B are
  * model.plant_matrices (model_equations.h).
  */
-#include <string.h>
-
 #include "linalg.h"
 #include "model_equations.h"
 #include "vehicle.h"
@@ -29,22 +27,7 @@ int model_discretize(const State *s, Derived *d, double h) {
     return zoh(N_STATES, N_INPUTS_U, d->A, d->B, h, d->step);
 }
 
-void model_start(State *s, const Derived *d) {
-    (void)d;
-    vehicle_start(s);
-}
-
-void model_outputs(State *s, const Derived *d, double *out) {
-    (void)d;
-    vehicle_outputs(s, out);
-}
-
 void model_advance(State *s, const Derived *d, double h) {
-    double z[N_ZOH], next[N_STATES];
-    int i;
     (void)h;
-    for (i = 0; i < N_STATES; i++) z[i] = s->x[i];
-    for (i = 0; i < N_INPUTS_U; i++) z[N_STATES + i] = s->v[INPUTS_U[i]];
-    matvec(N_STATES, N_ZOH, d->step, z, next);
-    memcpy(s->x, next, sizeof next);
+    advance_linear(s, N_STATES, d->step, INPUTS_U, N_INPUTS_U);
 }

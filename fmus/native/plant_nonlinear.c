@@ -11,16 +11,6 @@
 #define HAS_STATE
 #include "no_derived.h"
 
-void model_start(State *s, const Derived *d) {
-    (void)d;
-    vehicle_start(s);
-}
-
-void model_outputs(State *s, const Derived *d, double *out) {
-    (void)d;
-    vehicle_outputs(s, out);
-}
-
 static void derivative(const State *s, const double *x, const double *u, double *dx) {
     if ((int)V(variant) == NONLINEAR_AUTHORS) derivative_authors(s, x, u, dx);
     else derivative_rigid_body(s, x, u, dx);

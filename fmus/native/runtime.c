@@ -81,6 +81,15 @@ void matvec(int rows, int cols, const double *M, const double *z, double *out) {
     }
 }
 
+void advance_linear(State *s, int n, const double *step, const int *inputs, int m) {
+    double z[N_STATES + N_VARIABLES], next[N_STATES > 0 ? N_STATES : 1];
+    int i;
+    for (i = 0; i < n; i++) z[i] = s->x[i];
+    for (i = 0; i < m; i++) z[n + i] = s->v[inputs[i]];
+    matvec(n, n + m, step, z, next);
+    memcpy(s->x, next, sizeof(double) * n);
+}
+
 /* splitmix64 and the Box-Muller transform: reproducible for a seed, not numpy's stream. */
 #define SPLITMIX_GAMMA 0x9e3779b97f4a7c15ULL
 #define DRAWS_PER_SAMPLE 6 /* uniforms: three Box-Muller pairs */
