@@ -10,7 +10,7 @@ time; the Python loop's cost against the compiled one's; the
 whole-process time of ``quadcosim run``; where the co-simulation's time goes,
 from the compiled loop's own clock around each FMI call; and how the cost
 grows with the number of steps, with each step size's deviation from the
-finest.
+finest; and the same archives' speed in ecos and libcosim beside quadcosim's.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
@@ -29,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from quadcosim.orchestrator.experiments import build_native_system, build_system
 from quadcosim.orchestrator.loading import load
-from quadcosim.orchestrator.master import CoSimulation, group_parameters, steps_between
+from quadcosim.orchestrator.master import CoSimulation, group_parameters, simulate, steps_between
 from quadcosim.orchestrator.reference import simulate_reference
 from quadcosim.orchestrator.result import Result
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
@@ -96,6 +97,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--stop-time", type=float, default=40.0, help="simulated time [s] (default 40)")
     parser.add_argument("--repeat", type=int, default=3, help="repetitions for each median (default 3)")
+    parser.add_argument("--no-engines", action="store_true", help="skip the runs in ecos and libcosim")
     args = parser.parse_args()
     stop, h = args.stop_time, 1e-3
 
@@ -167,6 +169,93 @@ def main() -> None:
             pick = lambda r, name: np.interp(common, r.time, r[name])
             deviation = max(np.abs(pick(result, f"plant.{a}") - pick(finest, f"plant.{a}")).max() for a in "xy")
             print(f"  {step * 1e3:7g} {steps:7d} {wall:9.3f} {1e6 * wall / steps:8.1f} {deviation:26.2e}")
+
+
+        if not args.no_engines:
+            engines(systems, min(args.stop_time, 20.0), args.repeat, folder)
+
+
+#: The experiment the other engines run: every engine applies its parameter set from the archive's bindings.
+ENGINE_EXPERIMENT = "fig7-force-k09"
+
+
+def ecos_command(tmp: Path) -> Path | None:
+    """The ecos command line of the ecospy wheel, made executable (the wheel installs it without the bit)."""
+    try:
+        import ecospy
+    except (ImportError, OSError):  # not installed, or its library misses libtbb
+        return None
+    binary = tmp / "ecos-command"
+    if not binary.exists():
+        shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)
+        binary.chmod(0o755)
+    return binary
+
+
+def ecos_run(binary: Path, archive: Path, stop: float, out: Path, csv: bool) -> float:
+    """Wall time of ``ecos simulate`` (a whole process: loading, initialisation, the run, the CSV if any)."""
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    subprocess.run([str(binary), "simulate", "--path", str(archive), "--stepSize", "0.001", "--stopTime", repr(stop),
+                    "--parameterSet", ENGINE_EXPERIMENT, "--logLevel", "warn", *([] if csv else ["--noCsv"])],
+                   check=True, capture_output=True, cwd=out)
+    return time.perf_counter() - start
+
+
+def libcosim_run(archive: Path, stop: float, out: Path) -> float | None:
+    """Wall time of libcosim loading ``EXPERIMENT.ssd`` of the unpacked archive and running it."""
+    try:
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    except ImportError:
+        return None
+    folder = out / archive.stem
+    if not folder.exists():
+        with zipfile.ZipFile(archive) as zf:
+            zf.extractall(folder)
+    log_output_level(CosimLogLevel.ERROR)
+    start = time.perf_counter()
+    execution = CosimExecution.from_ssp_file(str(folder / f"{ENGINE_EXPERIMENT}.ssd"), step_size=1_000_000)
+    execution.simulate_until(round(stop * 1e9))
+    wall = time.perf_counter() - start
+    del execution
+    return wall
+
+
+def quadcosim_run(archive: Path, stop: float, algorithm: str) -> float:
+    """Wall time of `simulate` (loading, initialisation and the run), as the engines are timed."""
+    start = time.perf_counter()
+    simulate(archive, ENGINE_EXPERIMENT, stop_time=stop, progress=False, algorithm=algorithm)
+    return time.perf_counter() - start
+
+
+def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -> dict[str, Callable[[], float]]:
+    """Each engine's run of ``archive``, as a function that returns its wall time."""
+    runs = {f"quadcosim, {a}": (lambda a=a: quadcosim_run(archive, stop, a)) for a in ("ordered", "jacobi")}
+    if binary is not None:
+        runs["ecos command line, --noCsv"] = lambda: ecos_run(binary, archive, stop, folder / "ecos", False)
+        runs["ecos command line, its CSV of every variable"] = lambda: ecos_run(binary, archive, stop,
+                                                                               folder / "ecos", True)
+    if libcosim_run(archive, 0.01, folder / "libcosim") is not None:
+        runs["libcosim (libcosimpy)"] = lambda: libcosim_run(archive, stop, folder / "libcosim")
+    return runs
+
+
+def engines(systems: dict[str, Path], stop: float, repeat: int, folder: Path) -> None:
+    """The same archives in quadcosim, ecos and libcosim, measured in this run (noise on, as the archive binds
+    the experiment)."""
+    print()
+    print(f"other engines: {ENGINE_EXPERIMENT}, {stop:g} s simulated, h = 1 ms, the archive's parameter set; "
+          f"medians of {repeat}, loading included")
+    binary = ecos_command(folder)
+    print(f"  {'engine':44s} {'build':10s} {'wall [s]':>9s} {'x real time':>12s}")
+    for label in ("pythonfmu", "native"):
+        if label in systems:
+            for engine, run in engine_runs(systems[label], stop, binary, folder).items():
+                wall = median_of(repeat, run)
+                print(f"  {engine:44s} {label:10s} {wall:9.3f} {stop / wall:12.1f}")
+    if binary is None:
+        print("  ecos: not measured (pip install ecospy; it needs libtbb12)")
 
 
 if __name__ == "__main__":

@@ -59,8 +59,9 @@ SWITCH_ABSOLUTE = 1  # per axis, |F̂i| > threshold
 SWITCH_DWELL = 2  # ECC 2013: ‖F̂‖ > threshold for longer than the dwell time
 SWITCH_MODES = (SWITCH_POSITIVE, SWITCH_ABSOLUTE, SWITCH_DWELL)
 
-#: Time instants this close to a push edge count as the edge, so that rounding
-#: of t = t0 + k·h in different programs cannot move the edge by a step.
+#: Time instants this close (in seconds) to a push edge or a noise sample's start
+#: count as that instant, so that rounding of t = t0 + k·h in different programs
+#: (or a host that adds h to t at every step) cannot move it by a step.
 EDGE_TOLERANCE = 1e-9
 
 
@@ -524,7 +525,9 @@ MAX_NOISE_SAMPLES_PER_STEP = 1_000_000
 class MeasurementNoise:
     """Gaussian measurement noise v of eq. (18), held over each sample period.
 
-    Sample k covers [k·Ts, (k+1)·Ts) from the start time; the samples come
+    Sample k covers [k·Ts, (k+1)·Ts) from the start time, with the instants
+    just before its start: within `EDGE_TOLERANCE` seconds, or a millionth of
+    Ts where that is less.  The samples come
     from one seeded numpy generator in order, so a run is reproducible for a
     given seed whatever the communication step.
     """
@@ -532,13 +535,14 @@ class MeasurementNoise:
     def __init__(self, variance: float, sample_time: float, seed: int, start_time: float) -> None:
         self.std = math.sqrt(variance)
         self.sample_time = sample_time
+        self.tolerance = min(EDGE_TOLERANCE, 1e-6 * sample_time)
         self.start_time = start_time
         self.rng = np.random.default_rng(seed)
         self.index = 0
         self.value = self._draw()
 
     def _index(self, t: float) -> int:
-        return math.floor((t - self.start_time) / self.sample_time + EDGE_TOLERANCE)
+        return math.floor((t - self.start_time + self.tolerance) / self.sample_time)
 
     def _draw(self, n: int = 1) -> np.ndarray:
         """The last of the next ``n`` samples (numpy fills an array as it draws one sample after another)."""
@@ -564,7 +568,7 @@ class MeasurementNoise:
         Equal to calling `at` for each time in turn: the generator fills an
         array in the same order as it draws one sample after another.
         """
-        k = np.floor((times - self.start_time) / self.sample_time + EDGE_TOLERANCE).astype(int)
+        k = np.floor((times - self.start_time + self.tolerance) / self.sample_time).astype(int)
         if self.std == 0.0:
             return np.zeros((len(k), 6))
         later = self.std * self.rng.standard_normal((int(k[-1]) - self.index, 6))

@@ -17,7 +17,7 @@ from quadcosim.fmus import FMUS, PLANTS
 from quadcosim.orchestrator import describe, experiments, result, stepping
 from quadcosim.orchestrator.compiled import WITHOUT_THEM
 from quadcosim.orchestrator.errors import ConfigurationError, UserError
-from quadcosim.orchestrator.master import SimulationError, unknown_component
+from quadcosim.orchestrator.master import ALGORITHMS, DEFAULT_ALGORITHM, SimulationError, unknown_component
 
 
 def _assignment(text: str) -> tuple[str, str]:
@@ -86,6 +86,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="run the native FMUs (C, no Python), built once for every experiment")
     run.add_argument("--plant", choices=list(PLANTS), default="linear",
                      help="the vehicle: the linear near-hover model or the nonlinear rigid body (default linear)")
+    run.add_argument("--algorithm", choices=ALGORITHMS, default=DEFAULT_ALGORITHM,
+                     help="ordered (default): each output of a point is of that point's inputs; jacobi: as ecos "
+                     "and libcosim step, every input from the outputs read after the previous step")
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -163,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
                                                     bound=args.bound, native=args.native,
                                                     plant=args.plant, allow_external_fmus=args.allow_external_fmus,
                                                     output_interval=args.output_interval, outputs=args.outputs,
-                                                    file_format=args.file_format)
+                                                    file_format=args.file_format, algorithm=args.algorithm)
             for path in written:
                 print(path)
         elif args.command == "paper":

@@ -7,6 +7,7 @@ import math
 import os
 import shutil
 import sys
+import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -21,6 +22,7 @@ from quadcosim.fmus.model import ParameterError
 from quadcosim.orchestrator import figures
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import (
+    DEFAULT_ALGORITHM,
     DIVERGENCE_BOUND,
     SimulationError,
     convert_parameter,
@@ -58,14 +60,25 @@ def experiments() -> dict[str, str]:
 
 
 def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[str, Path]:
-    """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``."""
-    archives, parameter_sets = {}, sorted(ssp.DIR.glob("*.ssv"))
-    for plant, fmu in PLANTS.items():
-        ssd = write_ssd(SSD, out / "SystemStructure.ssd",
-                        {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)})
-        members = {**{name: fmus[name] for name in COMPONENTS if name != "plant"}, fmu: fmus[fmu]}
-        archives[plant] = write_archive(ssd, members, parameter_sets, out / archive_name(plant, native))
-        ssd.unlink()
+    """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``.
+
+    Each holds ``SystemStructure.ssd``, which binds every experiment as a named
+    parameter set on each component, and one ``EXPERIMENT.ssd`` per experiment
+    that binds only that experiment's values and states its stop time.
+    """
+    archives = {}
+    parameter_sets = {p.stem: read_ssv(p) for p in sorted(ssp.DIR.glob("*.ssv"))}
+    with tempfile.TemporaryDirectory(prefix="quadcosim_ssd_") as staging:
+        for plant, fmu in PLANTS.items():
+            sources = {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)}
+            by_component = {name: fmus[fmu if name == "plant" else name] for name in COMPONENTS}
+            ssds = {"SystemStructure.ssd": write_ssd(SSD, Path(staging) / "SystemStructure.ssd", sources,
+                                                     by_component, parameter_sets)}
+            for name, pset in parameter_sets.items():
+                ssds[f"{name}.ssd"] = write_ssd(SSD, Path(staging) / f"{name}.ssd", sources, by_component,
+                                                {name: pset}, pset.stop_time)
+            members = {**{name: fmus[name] for name in COMPONENTS if name != "plant"}, fmu: fmus[fmu]}
+            archives[plant] = write_archive(ssds, members, out / archive_name(plant, native))
     return archives
 
 
@@ -157,7 +170,7 @@ def ensure_built(out: Path | str | None = None, plant: str = "linear", native: b
 
 
 def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,
-                step_size: float | None = None, plant: str = "linear") -> str:
+                step_size: float | None = None, plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM) -> str:
     """The name of a run's CSV and figure: the experiment's, plus what the run changed.
 
     ``fig8-circle-force`` for the experiment as published; with ``--set``,
@@ -168,6 +181,7 @@ def result_name(experiment: str | Path, overrides: Mapping[str, object] | None =
     changes = [f"{key}={value}" for key, value in (overrides or {}).items()]
     changes += [f"step={step_size!r}"] if step_size is not None else []
     changes += [f"plant={plant}"] if plant != "linear" else []
+    changes += [f"algorithm={algorithm}"] if algorithm != DEFAULT_ALGORITHM else []
     stem = Path(experiment).stem
     if not changes:
         return stem
@@ -187,7 +201,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
                    bound: float = DIVERGENCE_BOUND, native: bool = False, plant: str = "linear",
                    name: str | None = None, allow_external_fmus: bool = False,
                    output_interval: float | None = None, outputs: Sequence[str] | None = None,
-                   file_format: str = "csv") -> tuple[Result, list[Path]]:
+                   file_format: str = "csv", algorithm: str = DEFAULT_ALGORITHM) -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.<file_format>`` and ``out/<name>.png`` (``name``: `result_name`).
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
@@ -201,7 +215,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     """
     if file_format not in FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(FORMATS)}")
-    name = name or result_name(experiment, overrides, step_size, plant)
+    name = name or result_name(experiment, overrides, step_size, plant, algorithm)
     out = Path(out)
     data = out / f"{name}.{file_format}"
     if system is None:
@@ -217,7 +231,8 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
 
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
-                          progress=progress, bound=bound, allow_external_fmus=allow_external_fmus, label=f"{name} ")
+                          progress=progress, bound=bound, allow_external_fmus=allow_external_fmus, label=f"{name} ",
+                          algorithm=algorithm)
     except SimulationError as error:
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file

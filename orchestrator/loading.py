@@ -25,8 +25,11 @@ class Loaded:
     parameter_set: ParameterSet | None
     folder: Path
 
-    def experiments(self) -> dict[str, Path]:
-        """The parameter sets beside the SSD (or in the archive's resources), by name."""
+    def experiments(self) -> dict[str, ParameterSet | Path]:
+        """The experiments by name: the SSD's parameter bindings, else the SSVs beside the SSD (or in the
+        archive's resources)."""
+        if self.structure.parameter_sets:
+            return dict(self.structure.parameter_sets)
         return {p.stem: p for folder in (self.folder, self.folder / "resources")
                 for p in sorted(folder.glob("*.ssv"))}
 
@@ -36,9 +39,10 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
          fmu_dir: Path | str | None = None, allow_external_fmus: bool = False) -> Iterator[Loaded]:
     """Read ``system`` (unpacking an archive into a temporary folder for the duration).
 
-    ``parameter_set`` is an SSV path, or the name of an SSV beside the SSD or in the
-    archive's resources.  An archive's components must have their FMUs inside it,
-    unless ``allow_external_fmus``.
+    ``parameter_set`` is an SSV path, or the name of a parameter set that the
+    SSD binds (quadcosim's archives bind each experiment), or of an SSV beside
+    the SSD or in the archive's resources.  An archive's components must have
+    their FMUs inside it, unless ``allow_external_fmus``.
     """
     system = Path(system)
     with tempfile.TemporaryDirectory(prefix="quadcosim_ssp_") as unpacked:
@@ -54,16 +58,17 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
                 spec.source = Path(fmu_dir) / spec.source.name
         loaded = Loaded(structure, None, ssd.parent)
         if parameter_set is not None:
-            loaded.parameter_set = read_ssv(_find_parameter_set(loaded, parameter_set))
+            loaded.parameter_set = _find_parameter_set(loaded, parameter_set)
         yield loaded
 
 
-def _find_parameter_set(loaded: Loaded, parameter_set: Path | str) -> Path:
+def _find_parameter_set(loaded: Loaded, parameter_set: Path | str) -> ParameterSet:
     path = Path(parameter_set)
     if path.suffix == ".ssv":
-        return path
+        return read_ssv(path)
     known = loaded.experiments()
     if str(parameter_set) not in known:
         raise ConfigurationError(f"unknown experiment {str(parameter_set)!r}; the experiments are "
                                  f"{', '.join(known) or 'none'}")
-    return known[str(parameter_set)]
+    found = known[str(parameter_set)]
+    return found if isinstance(found, ParameterSet) else read_ssv(found)

@@ -117,6 +117,11 @@ def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> li
     return order
 
 
+#: How the master steps the FMUs (see `CoSimulation._plan`).
+ALGORITHMS = ("ordered", "jacobi")
+DEFAULT_ALGORITHM = "ordered"
+
+
 class CoSimulation:
     """A system of FMUs instantiated from a `SystemStructure`, ready to run once."""
 
@@ -190,17 +195,32 @@ class CoSimulation:
         what = "initial outputs" if initial else "feed-through outputs"
         return _topological(list(self.components), edges, what), depends
 
-    def _plan(self, loop: str | None) -> tuple[list[str], CompiledLoop | PythonLoop]:
-        """The loop (see `make_loop`) over the members in feed-through order, and their names."""
-        order, depends = self._order(initial=False)
+    def _plan(self, loop: str | None, algorithm: str) -> tuple[list[str], CompiledLoop | PythonLoop]:
+        """The loop (see `make_loop`) over the members, and their names.
+
+        ``"ordered"``: at each point, the outputs that depend on no input are
+        read, then the members in feed-through order set the inputs their
+        other outputs depend on and read those, so that every output is of
+        the point's inputs; then the remaining inputs are set and every
+        member steps.  ``"jacobi"``: as ecos and libcosim step, every output
+        is read after the step, every input set from them, and every member
+        steps; an output that feeds through an input is then of the inputs
+        before the step.
+        """
+        check_algorithm(algorithm)
+        jacobi = algorithm == "jacobi"
+        order, depends = (list(self.components), None) if jacobi else self._order(initial=False)
         sources = self._sources()
         members = []
         for name in order:
             c = self.components[name]
             outputs = c.names("output")
-            state = [o for o in outputs if not depends[name][o]]
-            feed = [o for o in outputs if depends[name][o]]
-            feed_inputs = sorted(set().union(*depends[name].values()) & set(sources[name]))
+            if jacobi:
+                state, feed, feed_inputs = outputs, [], []
+            else:
+                state = [o for o in outputs if not depends[name][o]]
+                feed = [o for o in outputs if depends[name][o]]
+                feed_inputs = sorted(set().union(*depends[name].values()) & set(sources[name]))
             # inputs that feed an output were set in step 2 already
             inputs = sorted(set(sources[name]) - set(feed_inputs))
             # where each output goes, and where each input comes from
@@ -238,15 +258,17 @@ class CoSimulation:
     # -- the run ------------------------------------------------------------------
     def run(self, start_time: float, step_size: float, n_steps: int,
             bound: float = DIVERGENCE_BOUND, progress: bool | None = None,
-            timed: bool = False, loop: str | None = None, label: str | None = None) -> Result:
+            timed: bool = False, loop: str | None = None, label: str | None = None,
+            algorithm: str = DEFAULT_ALGORITHM) -> Result:
         """Step the initialised system ``n_steps`` times and record every output at every point.
 
         ``loop`` is one of `quadcosim.orchestrator.stepping.LOOPS`, by default the
-        compiled one where it was built.  With ``timed``, `call_seconds` then holds the wall time spent in each
-        component's FMI calls, by (component, call).
+        compiled one where it was built; ``algorithm`` one of `ALGORITHMS` (see
+        `_plan`).  With ``timed``, `call_seconds` then holds the wall time spent
+        in each component's FMI calls, by (component, call).
         """
         _check_memory(n_steps + 1, len(self.columns))
-        order, plan = self._plan(loop)
+        order, plan = self._plan(loop, algorithm)
         record = np.full((n_steps + 1, len(self.columns)), np.nan)
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
@@ -352,6 +374,12 @@ def unknown_parameter(component: str, name: str, parameters: Iterable[str]) -> C
                               f"('quadcosim describe {component}' lists them)")
 
 
+def check_algorithm(algorithm: str) -> None:
+    """Refuse an algorithm that is not one of `ALGORITHMS`."""
+    if algorithm not in ALGORITHMS:
+        raise ConfigurationError(f"unknown algorithm {algorithm!r}; the algorithms are {', '.join(ALGORITHMS)}")
+
+
 def check_step_size(step_size: float) -> None:
     """Refuse a communication step that is not finite and > 0."""
     if not (math.isfinite(step_size) and step_size > 0):
@@ -433,13 +461,15 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
              start_time: float | None = None, bound: float = DIVERGENCE_BOUND,
              progress: bool | None = None, log: LogSink | None = None,
              fmu_dir: Path | str | None = None, loop: str | None = None,
-             allow_external_fmus: bool = False, label: str | None = None) -> Result:
+             allow_external_fmus: bool = False, label: str | None = None,
+             algorithm: str = DEFAULT_ALGORITHM) -> Result:
     """Co-simulate an SSP system.
 
     Parameters
     ----------
     system : an ``.ssp`` archive or an SSD file
-    parameter_set : an SSV, or the name of one inside the archive (e.g. ``"fig6-force-k0"``)
+    parameter_set : an SSV, or the name of a parameter set the SSD binds or of an SSV in the
+        archive (e.g. ``"fig6-force-k0"``)
     stop_time, step_size, start_time : override the SSV's and SSD's values
     overrides : ``{"component.parameter": value}`` applied after the parameter set
     bound : every recorded signal must stay finite and within ±bound
@@ -454,6 +484,9 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     loop : the master's inner loop, ``"compiled"`` or ``"python"`` (by
         default the compiled one, where quadcosim was installed with a C
         compiler); both give the same results
+    algorithm : ``"ordered"`` (the default: every output of a point is of that point's
+        inputs) or ``"jacobi"`` (as ecos and libcosim step: inputs from the outputs
+        read after the previous step)
 
     Returns
     -------
@@ -465,6 +498,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     SimulationError
         When the run stops early; its ``result`` holds the points computed.
     """
+    check_algorithm(algorithm)
     with load(system, parameter_set, fmu_dir, allow_external_fmus) as loaded:
         structure, pset = loaded.structure, loaded.parameter_set
         start = structure.start_time if start_time is None else start_time
@@ -479,7 +513,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
             values = dict(pset.values) if pset else {}
             values.update(overrides or {})
             cosim.initialize(start, start + n_steps * h, group_parameters(cosim, values))
-            return cosim.run(start, h, n_steps, bound, progress, loop=loop, label=label)
+            return cosim.run(start, h, n_steps, bound, progress, loop=loop, label=label, algorithm=algorithm)
         finally:
             cosim.close()
 

@@ -7,8 +7,8 @@ file and the offending element.
 
 from __future__ import annotations
 
-import os
 import zipfile
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
@@ -73,8 +73,24 @@ class Connection:
 
 
 @dataclass
+class ParameterSet:
+    """An SSV, or the bindings of one name in an SSD: values by ``component.parameter`` name, and the
+    experiment's stop time."""
+
+    name: str
+    description: str
+    values: dict[str, float | int | bool | str] = field(default_factory=dict)
+    stop_time: float | None = None
+
+
+@dataclass
 class SystemStructure:
-    """What the master needs of an SSD."""
+    """What the master needs of an SSD.
+
+    ``parameter_sets`` are the components' ParameterBindings, by the name of
+    their parameter set: as ecos and libcosim read them, each name is one
+    alternative (an experiment), not a layer on the others.
+    """
 
     name: str
     components: dict[str, ComponentSpec]
@@ -82,16 +98,7 @@ class SystemStructure:
     start_time: float = 0.0
     stop_time: float | None = None
     step_size: float = DEFAULT_STEP
-
-
-@dataclass
-class ParameterSet:
-    """An SSV: values by ``component.parameter`` name, and the experiment's stop time."""
-
-    name: str
-    description: str
-    values: dict[str, float | int | bool | str] = field(default_factory=dict)
-    stop_time: float | None = None
+    parameter_sets: dict[str, ParameterSet] = field(default_factory=dict)
 
 
 def _parse(path: Path, schema: str, what: str) -> etree._Element:
@@ -121,7 +128,7 @@ def read_ssd(path: Path | str) -> SystemStructure:
     system = root.find("ssd:System", NS)
     if system.find("ssd:Elements/ssd:System", NS) is not None:
         raise StructureError(f"SSD {path}: nested systems are not supported")
-    components = {}
+    components, parameter_sets = {}, {}
     for element in system.findall("ssd:Elements/ssd:Component", NS):
         name = element.get("name")
         if name in components:
@@ -132,6 +139,7 @@ def read_ssd(path: Path | str) -> SystemStructure:
             connectors[c.get("name")] = Connector(c.get("name"), c.get("kind"),
                                                   real.get("unit") if real is not None else None)
         components[name] = ComponentSpec(name, path.parent / element.get("source"), connectors)
+        _read_bindings(path, element, parameter_sets)
     connections, fed = [], {}
     for c in system.findall("ssd:Connections/ssd:Connection", NS):
         if c.get("startElement") is None or c.get("endElement") is None:
@@ -153,7 +161,30 @@ def read_ssd(path: Path | str) -> SystemStructure:
             or DEFAULT_STEP)
     return SystemStructure(root.get("name"), components, connections,
                            start_time=_float(experiment, "startTime") or 0.0,
-                           stop_time=_float(experiment, "stopTime"), step_size=step)
+                           stop_time=_float(experiment, "stopTime"), step_size=step, parameter_sets=parameter_sets)
+
+
+def _read_bindings(path: Path, component: etree._Element, parameter_sets: dict[str, ParameterSet]) -> None:
+    """Add a component's ParameterBindings (inline, or an SSV by ``source``) to ``parameter_sets``."""
+    name = component.get("name")
+    for binding in component.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
+        where = f"SSD {path}: component {name}: ParameterBinding"
+        if binding.get("prefix") or binding.find("ssd:ParameterMapping", NS) is not None:
+            raise StructureError(f"{where}: prefixes and parameter mappings are not supported")
+        if binding.get("source"):
+            element = _parse(path.parent / binding.get("source"), "SystemStructureParameterValues.xsd", "SSV")
+        else:
+            element = binding.find("ssd:ParameterValues/ssv:ParameterSet", NS)
+            if element is None:
+                raise StructureError(f"{where} has neither a source nor an ssv:ParameterSet")
+        bound = _parameter_set(element, where)
+        merged = parameter_sets.setdefault(bound.name, ParameterSet(bound.name, bound.description,
+                                                                    stop_time=bound.stop_time))
+        if bound.stop_time is not None and merged.stop_time not in (None, bound.stop_time):
+            raise StructureError(f"{where}: parameter set {bound.name} has stop time {bound.stop_time!r} here and "
+                                 f"{merged.stop_time!r} on another component")
+        merged.stop_time = merged.stop_time if merged.stop_time is not None else bound.stop_time
+        merged.values.update({f"{name}.{key}": value for key, value in bound.values.items()})
 
 
 def _check_connection(path: Path, components: dict[str, ComponentSpec], connection: Connection) -> None:
@@ -177,7 +208,11 @@ def _check_connection(path: Path, components: dict[str, ComponentSpec], connecti
 def read_ssv(path: Path | str) -> ParameterSet:
     """Read an SSV parameter set, with the stop time of its quadcosim annotation if any."""
     path = Path(path)
-    root = _parse(path, "SystemStructureParameterValues.xsd", "SSV")
+    return _parameter_set(_parse(path, "SystemStructureParameterValues.xsd", "SSV"), f"SSV {path}")
+
+
+def _parameter_set(root: etree._Element, where: str) -> ParameterSet:
+    """An ``ssv:ParameterSet`` element's values, and the stop time of its quadcosim annotation if any."""
     values: dict[str, float | int | bool | str] = {}
     for p in root.findall("ssv:Parameters/ssv:Parameter", NS):
         value = p[0]
@@ -190,7 +225,7 @@ def read_ssv(path: Path | str) -> ParameterSet:
         elif kind == "Boolean":
             values[p.get("name")] = text in ("true", "1")
         else:
-            raise StructureError(f"SSV {path}: parameter {p.get('name')} is of unsupported type {kind}")
+            raise StructureError(f"{where}: parameter {p.get('name')} is of unsupported type {kind}")
     experiment = root.find("ssv:Annotations/ssc:Annotation/qc:Experiment", NS)
     return ParameterSet(root.get("name"), root.get("description") or "", values,
                         stop_time=_float(experiment, "stopTime"))
@@ -270,25 +305,106 @@ def place_in_archive(structure: SystemStructure, folder: Path, archive: Path, al
                                  "--allow-external-fmus (allow_external_fmus=True) to load it")
 
 
-def write_ssd(ssd: Path, out: Path, sources: dict[str, tuple[str, str]]) -> Path:
-    """Write a copy of an SSD with other component sources: ``sources`` maps a component's name to its
-    new ``(source, description)``."""
+#: The SSP connector type of each FMI variable type.
+_CONNECTOR_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "Enumeration": "Integer"}
+
+
+def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]], fmus: Mapping[str, Path],
+              parameter_sets: Mapping[str, ParameterSet], stop_time: float | None = None) -> Path:
+    """Write a copy of an SSD for the components' FMUs ``fmus``, with their parameters and experiments.
+
+    ``sources`` maps a component's name to its new ``(source, description)``.
+    Each component gets a ``kind="parameter"`` connector for every parameter
+    of its FMU, and an inline ParameterBinding for each of ``parameter_sets``
+    (its values for that component, named after the set).  ``stop_time``
+    replaces the DefaultExperiment's.
+    """
     tree = etree.parse(str(ssd))
     root = tree.getroot()
     for name, (source, description) in sources.items():
         component = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{name}']", NS)
         component.set("source", source)
         component.set("description", description)
+    units = root.find("ssd:Units", NS)
+    declared = {unit.get("name") for unit in units}
+    for name, fmu in fmus.items():
+        component = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{name}']", NS)
+        md = fmpy.read_model_description(str(fmu))
+        connectors = component.find("ssd:Connectors", NS)
+        for v in md.modelVariables:
+            if v.causality != "parameter":
+                continue
+            connector = etree.SubElement(connectors, f"{{{NS['ssd']}}}Connector", name=v.name, kind="parameter")
+            if v.description:
+                connector.set("description", v.description)
+            kind = etree.SubElement(connector, f"{{{NS['ssc']}}}{_CONNECTOR_TYPES[v.type]}")
+            if v.unit:
+                kind.set("unit", v.unit)
+                if v.unit not in declared:
+                    _declare_unit(units, next(u for u in md.unitDefinitions if u.name == v.unit))
+                    declared.add(v.unit)
+        _write_bindings(component, name, parameter_sets)
+    if stop_time is not None:
+        root.find("ssd:DefaultExperiment", NS).set("stopTime", repr(stop_time))
+    etree.indent(tree, space="  ")
     tree.write(str(out), xml_declaration=True, encoding="UTF-8")
     return out
 
 
-def write_archive(ssd: Path, fmus: dict[str, Path], parameter_sets: list[Path], out: Path) -> Path:
-    """Write an ``.ssp``: the SSD at the root, the FMUs and SSVs under ``resources/``; whole or not at all."""
+def _declare_unit(units: etree._Element, definition: object) -> None:
+    """An ``ssc:Unit`` for an FMU's unit definition (fmpy's), with its SI exponents."""
+    unit = etree.SubElement(units, f"{{{NS['ssc']}}}Unit", name=definition.name)
+    base = etree.SubElement(unit, f"{{{NS['ssc']}}}BaseUnit")
+    for si in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
+        exponent = getattr(definition.baseUnit, si, 0) if definition.baseUnit is not None else 0
+        if exponent:
+            base.set(si, str(exponent))
+
+
+_SSV_TYPES = {bool: "Boolean", int: "Integer", float: "Real"}
+
+
+def _write_bindings(component: etree._Element, name: str, parameter_sets: Mapping[str, ParameterSet]) -> None:
+    """One inline ParameterBinding per set, with its values for ``name`` (an empty set where it has none).
+
+    Every component binds every set, so that each name is a whole experiment in
+    ecos (``--parameterSet``) and libcosim, which take a component's first
+    binding as its default.
+    """
+    if not parameter_sets:
+        return
+    bindings = etree.Element(f"{{{NS['ssd']}}}ParameterBindings")
+    annotations = component.find("ssd:Annotations", NS)  # the schema puts the bindings before it
+    if annotations is not None:
+        annotations.addprevious(bindings)
+    else:
+        component.append(bindings)
+    for pset in parameter_sets.values():
+        values = etree.SubElement(etree.SubElement(bindings, f"{{{NS['ssd']}}}ParameterBinding"),
+                                  f"{{{NS['ssd']}}}ParameterValues")
+        element = etree.SubElement(values, f"{{{NS['ssv']}}}ParameterSet", version="1.0", name=pset.name)
+        if pset.description:
+            element.set("description", pset.description)
+        parameters = etree.SubElement(element, f"{{{NS['ssv']}}}Parameters")
+        for key, value in pset.values.items():
+            owner, _, parameter = key.partition(".")
+            if owner != name:
+                continue
+            p = etree.SubElement(parameters, f"{{{NS['ssv']}}}Parameter", name=parameter)
+            text = ("true" if value else "false") if isinstance(value, bool) else repr(value)
+            etree.SubElement(p, f"{{{NS['ssv']}}}{_SSV_TYPES[type(value)]}", value=text)
+        if pset.stop_time is not None:
+            annotation = etree.SubElement(etree.SubElement(element, f"{{{NS['ssv']}}}Annotations"),
+                                          f"{{{NS['ssc']}}}Annotation", type="org.quadcosim.experiment")
+            etree.SubElement(annotation, f"{{{NS['qc']}}}Experiment", stopTime=repr(pset.stop_time))
+
+
+def write_archive(ssds: Mapping[str, Path], fmus: Mapping[str, Path], out: Path) -> Path:
+    """Write an ``.ssp``: the SSDs at the root (``SystemStructure.ssd`` first), the FMUs under
+    ``resources/``; whole or not at all."""
     with replacing(out) as temporary, zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.write(ssd, "SystemStructure.ssd")
+        for name, ssd in ssds.items():
+            zf.write(ssd, name)
         for name, fmu in fmus.items():
             zf.write(fmu, f"resources/{name}.fmu")
-        for ssv in parameter_sets:
-            zf.write(ssv, f"resources/{os.path.basename(ssv)}")
     return out

@@ -15,7 +15,7 @@ import pytest
 from quadcosim.fmus import FMUS
 from quadcosim.fmus.native import build_native_fmu
 from quadcosim.orchestrator.component import Component
-from quadcosim.orchestrator.experiments import archive_name, cache_folder, ensure_built
+from quadcosim.orchestrator.experiments import archive_name, build_native_system, cache_folder, ensure_built
 
 BUILDS = ("pythonfmu", "native")
 
@@ -56,6 +56,14 @@ def fmu_paths(build_dir: Path) -> dict[str, Path]:
 @pytest.fixture(scope="session")
 def archive(build_dir: Path) -> Path:
     return build_dir / archive_name()
+
+
+@pytest.fixture(scope="session")
+def native_archive(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The native system (quadcopter-native.ssp), one for every experiment."""
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler for the native build")
+    return build_native_system(tmp_path_factory.mktemp("native-system"))["linear"]
 
 
 class NativeBuilds:

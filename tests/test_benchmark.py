@@ -17,7 +17,7 @@ def test_benchmark_runs_briefly_and_prints_its_figures():
     out = process.stdout
     headings = ["orchestrator, pythonfmu SSP, python loop", "monolithic reference (loop)",
                 "quadcosim run, whole process, pythonfmu", "where the time goes, pythonfmu SSP", "master",
-                "how cost grows"]
+                "how cost grows", "other engines"]
     if shutil.which("cc"):
         headings += ["orchestrator, native SSP, python loop", "where the time goes, native SSP"]
     if DEFAULT_LOOP == "compiled":

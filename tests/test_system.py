@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import shutil
 import zipfile
 from pathlib import Path
 
 import control
+import fmpy
 import numpy as np
 import pytest
 from lxml import etree
 from quadcosim.fmus import model
-from quadcosim.orchestrator import experiments
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import parameters_with, simulate_reference
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP
@@ -93,14 +92,6 @@ def test_each_ssv_holds_its_published_experiment(name, stop, values):
         assert pset.values[key] == value, key
 
 
-@pytest.fixture(scope="session")
-def native_archive(tmp_path_factory):
-    """The native system, one for every experiment."""
-    if shutil.which("cc") is None:
-        pytest.skip("no C compiler for the native build")
-    return experiments.build_native_system(tmp_path_factory.mktemp("native"))["linear"]
-
-
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
 def test_archive_holds_the_ssd_fmus_and_ssvs(archive, request, tmp_path, build):
     if build == "native":
@@ -112,10 +103,76 @@ def test_archive_holds_the_ssd_fmus_and_ssvs(archive, request, tmp_path, build):
     assert "SystemStructure.ssd" in names
     assert {f"resources/{c}.fmu" for c in ("plant", "estimator", "admittance", "controller", "trajectory",
                                           "human")} <= names
-    assert {f"resources/{e}.ssv" for e in EXPERIMENTS} <= names
-    assert validates(tmp_path / "SystemStructure.ssd", "SystemStructureDescription.xsd")
+    assert {f"{e}.ssd" for e in EXPERIMENTS} <= names
+    for ssd in ("SystemStructure", *EXPERIMENTS):
+        assert validates(tmp_path / f"{ssd}.ssd", "SystemStructureDescription.xsd"), ssd
     for spec in read_ssd(tmp_path / "SystemStructure.ssd").components.values():
         assert spec.source.is_file()
+
+
+@pytest.mark.parametrize("build", ["pythonfmu", "native"])
+def test_archive_ssd_declares_every_parameter_of_every_fmu_with_its_type_and_unit(archive, request, tmp_path,
+                                                                               build):
+    archive = request.getfixturevalue("native_archive") if build == "native" else archive
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path)
+    ssd = etree.parse(str(tmp_path / "SystemStructure.ssd"))
+    for spec in read_ssd(tmp_path / "SystemStructure.ssd").components.values():
+        md = fmpy.read_model_description(str(spec.source))
+        declared = {c.get("name"): c for c in ssd.findall(f".//ssd:Component[@name='{spec.name}']/ssd:Connectors/"
+                                                          "ssd:Connector[@kind='parameter']", NS)}
+        parameters = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+        assert set(declared) == set(parameters), spec.name
+        for name, v in parameters.items():
+            [kind] = list(declared[name])
+            assert etree.QName(kind).localname == v.type
+            assert kind.get("unit") == v.unit
+    units = {u.get("name") for u in ssd.findall("ssd:Units/ssc:Unit", NS)}
+    assert {c.get("unit") for c in ssd.findall(".//ssd:Connector/ssc:Real", NS)} <= units
+
+
+def _bindings(ssd: Path) -> dict[str, list[str]]:
+    """Each component's bound parameter set names, in order."""
+    tree = etree.parse(str(ssd))
+    return {c.get("name"): [p.get("name") for p in c.findall("ssd:ParameterBindings/ssd:ParameterBinding/"
+                                                             "ssd:ParameterValues/ssv:ParameterSet", NS)]
+            for c in tree.findall("ssd:System/ssd:Elements/ssd:Component", NS)}
+
+
+def test_archive_binds_every_experiment_as_a_named_parameter_set(archive, tmp_path):
+    """SystemStructure.ssd binds all five on each component, EXPERIMENT.ssd only its own, with its stop time;
+    the bindings hold exactly the experiment's values."""
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path)
+    assert all(names == EXPERIMENTS for names in _bindings(tmp_path / "SystemStructure.ssd").values())
+    every = read_ssd(tmp_path / "SystemStructure.ssd").parameter_sets
+    for name in EXPERIMENTS:
+        assert all(names == [name] for names in _bindings(tmp_path / f"{name}.ssd").values())
+        published = read_ssv(ssp.DIR / f"{name}.ssv")
+        one = read_ssd(tmp_path / f"{name}.ssd")
+        assert one.stop_time == published.stop_time
+        for bound in (every[name], one.parameter_sets[name]):
+            assert bound.values == published.values and bound.stop_time == published.stop_time
+
+
+def test_the_master_runs_an_experiment_from_the_archives_bindings_as_from_its_ssv(archive):
+    """Differential: the named binding and the published SSV give the same run, and --set goes on top."""
+    changed = {"admittance.Kx": 2.0}
+    by_name = simulate(archive, "fig7-force-k09", stop_time=2.0, overrides=changed, progress=False)
+    by_ssv = simulate(archive, ssp.DIR / "fig7-force-k09.ssv", stop_time=2.0, overrides=changed, progress=False)
+    np.testing.assert_array_equal(by_name.data, by_ssv.data)
+    unchanged = simulate(archive, "fig7-force-k09", stop_time=2.0, progress=False)
+    assert not np.array_equal(by_name["admittance.xr"], unchanged["admittance.xr"])
+
+
+def test_jacobi_stepping_differs_from_the_ordered_master_by_order_h(archive):
+    """Jacobi stepping delays each feed-through by a step: its difference from the ordered master is O(h)."""
+    deviation = {}
+    for h in (2e-3, 1e-3, 5e-4):
+        runs = [simulate(archive, "fig7-force-k09", stop_time=4.0, step_size=h, overrides=QUIET, progress=False,
+                         algorithm=algorithm) for algorithm in ("ordered", "jacobi")]
+        deviation[h] = float(np.abs(runs[0]["plant.x"] - runs[1]["plant.x"]).max())
+    assert 1.8 < deviation[2e-3] / deviation[1e-3] < 2.2 and 1.8 < deviation[1e-3] / deviation[5e-4] < 2.2, deviation
 
 
 # -- the experiments: co-simulation against the monolithic reference -------------------

@@ -119,9 +119,10 @@ void noise_start(State *s, double variance, double sample_time, double seed) {
     draw(s, variance);
 }
 
-/* The index of the noise sample that covers time t. */
+/* The index of the noise sample that covers time t (model.MeasurementNoise._index). */
 static double noise_index_at(const State *s, double t) {
-    return floor((t - s->start_time) / s->noise_sample_time + EDGE_TOLERANCE);
+    const double tolerance = fmin(EDGE_TOLERANCE, 1e-6 * s->noise_sample_time);
+    return floor((t - s->start_time + tolerance) / s->noise_sample_time);
 }
 
 const double *noise_at(State *s, double t, double variance, double sample_time) {
