@@ -147,6 +147,15 @@ def test_unknown_loop_is_refused(archive):
         simulate(archive, "fig6-force-k0", stop_time=0.1, loop="fast")
 
 
+def test_unknown_algorithm_is_refused_before_anything_is_loaded(archive, tmp_path):
+    with pytest.raises(ConfigurationError, match="unknown algorithm 'gauss-seidel'; the algorithms are ordered, "
+                                                 "jacobi"):
+        simulate(tmp_path / "no-such.ssp", "fig6-force-k0", algorithm="gauss-seidel")
+    process = cli("run", "fig6-force-k0", "--system", str(archive), "--algorithm", "gauss-seidel", cwd=tmp_path)
+    assert process.returncode == 2 and "Traceback" not in process.stderr
+    assert "argument --algorithm: invalid choice: 'gauss-seidel' (choose from" in process.stderr
+
+
 def test_version_says_which_loop_runs(capsys):
     with pytest.raises(SystemExit) as leaving:
         main(["--version"])
