@@ -18,6 +18,9 @@ from quadcosim.orchestrator import describe, experiments, result, stepping
 from quadcosim.orchestrator.compiled import WITHOUT_THEM
 from quadcosim.orchestrator.errors import ConfigurationError, UserError
 from quadcosim.orchestrator.master import ALGORITHMS, DEFAULT_ALGORITHM, SimulationError, unknown_component
+from quadcosim.orchestrator.metrics import METRICS
+from quadcosim.orchestrator.sweep import TABLE_FORMATS, SweepInterrupted, parse_vary
+from quadcosim.orchestrator.sweep import sweep as sweep_runs
 
 
 def _assignment(text: str) -> tuple[str, str]:
@@ -108,7 +111,50 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--native", action="store_true", help="run the native FMUs (C, no Python)")
     paper.add_argument("--plant", choices=list(PLANTS), default="linear",
                        help="the vehicle the figures show; the summary compares it with the other (default linear)")
+    sweep = commands.add_parser("sweep", help="run an experiment over a grid of parameters and noise seeds, on "
+                                "local cores or a Dask cluster; one row of metrics per run")
+    sweep.add_argument("experiment", help="an experiment name (see 'list')")
+    sweep.add_argument("--vary", action="append", default=[], metavar="COMPONENT.PARAM=VALUES",
+                       help="v1,v2,... or start:stop:count (both ends included); repeat for a full grid; "
+                       "join parameters with + to vary them together")
+    sweep.add_argument("--seeds", type=int, default=0, metavar="N",
+                       help="repeat every grid point with N noise seeds derived from --seed (default 0: the "
+                       "experiment's own noise, once)")
+    sweep.add_argument("--seed", type=int, default=0, help="the master seed the noise seeds come from (default 0)")
+    builds = sweep.add_mutually_exclusive_group()
+    builds.add_argument("--native", action="store_true", help="the native FMUs (the default)")
+    builds.add_argument("--pythonfmu", action="store_true", help="the pythonfmu FMUs instead")
+    builds.add_argument("--system", type=Path, help="an .ssp or SSD to sweep instead of the built one")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default: the cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="run on the dask.distributed scheduler at ADDRESS "
+                       "(tcp://host:8786)")
+    sweep.add_argument("--metrics", type=lambda text: [p.strip() for p in text.split(",") if p.strip()],
+                       metavar="NAME,...", help=f"the metrics (default all: {', '.join(METRICS)})")
+    sweep.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
+                       help="change a parameter in every run; may be repeated")
+    sweep.add_argument("--stop-time", type=float, help="stop time [s] (default: the experiment's)")
+    sweep.add_argument("--step", type=float, help="communication step [s] (default: the SSD's, 0.001)")
+    sweep.add_argument("--out", type=Path, default=Path("sweep"), help="output folder (default sweep)")
+    sweep.add_argument("--format", choices=TABLE_FORMATS, default="csv", dest="file_format",
+                       help="the table's format (default csv; parquet needs pyarrow)")
+    sweep.add_argument("--keep-series", action="store_true", help="also write every run's full time series")
     return parser
+
+
+def _sweep(args: argparse.Namespace) -> None:
+    """``quadcosim sweep``: the table and the figure, and how the runs ended."""
+    frame = sweep_runs(args.experiment, dict(parse_vary(v) for v in args.vary), args.seeds, args.seed,
+                       system=args.system, native=not args.pythonfmu, workers=args.workers,
+                       scheduler=args.scheduler, metrics=args.metrics, overrides=dict(args.set),
+                       stop_time=args.stop_time, step_size=args.step, out=args.out,
+                       keep_series=args.keep_series, file_format=args.file_format,
+                       progress=False if args.quiet else None)
+    counts = frame["status"].value_counts()
+    print(f"{len(frame)} runs: " + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("ok", "diverged", "error")))
+    for name in (f"sweep.{args.file_format}", "sweep.png"):
+        if (args.out / name).is_file():
+            print(args.out / name)
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *where: object) -> None:
@@ -169,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
                                                     file_format=args.file_format, algorithm=args.algorithm)
             for path in written:
                 print(path)
+        elif args.command == "sweep":
+            _sweep(args)
         elif args.command == "paper":
             print(experiments.paper(args.out, progress=False if args.quiet else None, native=args.native,
                                     plant=args.plant, output_interval=args.output_interval))
@@ -191,8 +239,11 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 1
     except KeyboardInterrupt as interrupt:
-        number = signal.SIGTERM if isinstance(interrupt, _Terminated) else signal.SIGINT
-        print(f"quadcosim: interrupted by {number.name}", file=sys.stderr)
+        terminated = isinstance(interrupt, _Terminated) or isinstance(interrupt.__cause__, _Terminated)
+        number = signal.SIGTERM if terminated else signal.SIGINT
+        kept = (f" ({interrupt}; the rows done are written, marked incomplete)"
+                if isinstance(interrupt, SweepInterrupted) else "")
+        print(f"quadcosim: interrupted by {number.name}{kept}", file=sys.stderr)
         return 128 + number
     return 0
 

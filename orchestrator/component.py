@@ -178,6 +178,11 @@ class Component:
         self._call("fmi2DoStep", lambda: self.fmu.doStep(currentCommunicationPoint=t,
                                                           communicationStepSize=h))
 
+    def reset(self) -> None:
+        """fmi2Reset: back to the state after instantiation, for another run of the same instance."""
+        self.messages.clear()
+        self._call("fmi2Reset", self.fmu.reset)
+
     def get_state(self) -> object:
         return self._call("fmi2GetFMUstate", self.fmu.getFMUstate)
 

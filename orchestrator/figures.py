@@ -260,3 +260,47 @@ def format_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
     widths = [max(len(r[i]) for r in [columns, *rows]) for i in range(len(columns))]
     line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths))
     return "\n".join([line(columns), "  ".join("-" * w for w in widths), *map(line, rows)])
+
+
+def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seeds: bool, out: Path) -> Path | None:
+    """A sweep's metrics: against one varied parameter (a band over the seeds), as a heatmap over two
+    (the mean over the seeds), or as a histogram over the seeds alone.  None for more than two parameters,
+    which no single figure shows."""
+    ok = frame[frame["status"] == "ok"]
+    if len(varied) > 2 or (not varied and not with_seeds) or not metrics:
+        return None
+    columns = min(4, len(metrics))
+    rows = -(-len(metrics) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows + 0.4), squeeze=False)
+    for ax in axes.flat[len(metrics):]:
+        ax.set_visible(False)
+    for ax, metric in zip(axes.flat, metrics):
+        if not varied:
+            ax.hist(ok[metric].dropna(), bins=max(5, min(30, len(ok) // 3)))
+            ax.set_xlabel(metric)
+            ax.set_ylabel("runs")
+        elif len(varied) == 1:
+            by = ok.groupby(varied[0])[metric]
+            mean, low, high = by.mean(), by.min(), by.max()
+            ax.plot(mean.index, mean.values, "o-", label="mean over the seeds" if with_seeds else None)
+            if with_seeds:
+                ax.fill_between(mean.index, low.values, high.values, alpha=0.25, label="min to max")
+                ax.legend(fontsize=7)
+            ax.set_xlabel(varied[0])
+            ax.set_ylabel(metric)
+            ax.grid(alpha=0.3)
+        else:
+            table = ok.pivot_table(index=varied[1], columns=varied[0], values=metric, aggfunc="mean").reindex(
+                index=sorted(frame[varied[1]].unique()), columns=sorted(frame[varied[0]].unique()))
+            image = ax.imshow(table.values, origin="lower", aspect="auto",
+                              extent=(-0.5, table.shape[1] - 0.5, -0.5, table.shape[0] - 0.5))
+            ax.set_xticks(range(table.shape[1]), [f"{v:g}" for v in table.columns], fontsize=7)
+            ax.set_yticks(range(table.shape[0]), [f"{v:g}" for v in table.index], fontsize=7)
+            ax.set_xlabel(varied[0])
+            ax.set_ylabel(varied[1])
+            ax.set_title(metric, fontsize=9)
+            fig.colorbar(image, ax=ax)
+    failed = len(frame) - len(ok)
+    caption = (f"{len(frame)} runs" + (f", of which {failed} diverged or failed and are left out" if failed else "")
+               + (": the band spans the noise seeds" if with_seeds and len(varied) == 1 else ""))
+    return _save(fig, out, caption=caption)

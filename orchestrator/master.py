@@ -37,7 +37,7 @@ from quadcosim.orchestrator.errors import ConfigurationError, UserError
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.result import Result
 from quadcosim.orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
-from quadcosim.orchestrator.structure import ComponentSpec, StructureError, SystemStructure, check_zip
+from quadcosim.orchestrator.structure import ComponentSpec, ParameterSet, StructureError, SystemStructure, check_zip
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
@@ -269,7 +269,7 @@ class CoSimulation:
         """
         _check_memory(n_steps + 1, len(self.columns))
         order, plan = self._plan(loop, algorithm)
-        record = np.full((n_steps + 1, len(self.columns)), np.nan)
+        record = np.empty((n_steps + 1, len(self.columns)))  # rows are exposed only once written
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
         bar = _progress_bar(n_steps, step_size, progress, label)
@@ -305,6 +305,11 @@ class CoSimulation:
             self.call_seconds = {(name, call): float(plan.seconds[j, i])
                                  for j, name in enumerate(order) for i, call in enumerate(CALLS)}
         return Result(self.columns, time, record)
+
+    def reset(self) -> None:
+        """fmi2Reset every FMU, so that the same instances can be initialised and run again."""
+        for c in self.components.values():
+            c.reset()
 
     def close(self) -> None:
         for c in self.components.values():
@@ -500,22 +505,27 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     """
     check_algorithm(algorithm)
     with load(system, parameter_set, fmu_dir, allow_external_fmus) as loaded:
-        structure, pset = loaded.structure, loaded.parameter_set
-        start = structure.start_time if start_time is None else start_time
-        stop = stop_time if stop_time is not None else (pset.stop_time if pset and pset.stop_time
-                                                        else structure.stop_time)
-        if stop is None:
-            raise ConfigurationError("no stop time: give one, or use an SSD with a DefaultExperiment")
-        h = structure.step_size if step_size is None else step_size
-        n_steps = steps_between(start, stop, h)
-        cosim = CoSimulation(structure, log if log is not None else _print_log)
+        start, h, n_steps = run_grid(loaded.structure, loaded.parameter_set, start_time, stop_time, step_size)
+        cosim = CoSimulation(loaded.structure, log if log is not None else _print_log)
         try:
-            values = dict(pset.values) if pset else {}
+            values = dict(loaded.parameter_set.values) if loaded.parameter_set else {}
             values.update(overrides or {})
             cosim.initialize(start, start + n_steps * h, group_parameters(cosim, values))
             return cosim.run(start, h, n_steps, bound, progress, loop=loop, label=label, algorithm=algorithm)
         finally:
             cosim.close()
+
+
+def run_grid(structure: SystemStructure, pset: ParameterSet | None, start_time: float | None,
+             stop_time: float | None, step_size: float | None) -> tuple[float, float, int]:
+    """A run's start time, step and number of steps: those given, else the parameter set's and the SSD's."""
+    start = structure.start_time if start_time is None else start_time
+    stop = stop_time if stop_time is not None else (pset.stop_time if pset and pset.stop_time
+                                                    else structure.stop_time)
+    if stop is None:
+        raise ConfigurationError("no stop time: give one, or use an SSD with a DefaultExperiment")
+    h = structure.step_size if step_size is None else step_size
+    return start, h, steps_between(start, stop, h)
 
 
 def _print_log(component: str, status: int, message: str) -> None:

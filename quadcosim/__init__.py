@@ -6,7 +6,8 @@ The installed package holds three subpackages, kept in the repository's top-leve
 - `quadcosim.orchestrator`: the master algorithm, the experiments and the command line;
 - `quadcosim.ssp`: the system structure and the experiments' parameter sets.
 
-``quadcosim.simulate`` co-simulates an SSP system; see `quadcosim.orchestrator.master.simulate`.
+``quadcosim.simulate`` co-simulates an SSP system (`quadcosim.orchestrator.master.simulate`);
+``quadcosim.sweep`` runs one over a grid of parameters and noise seeds (`quadcosim.orchestrator.sweep.sweep`).
 """
 
 from pathlib import Path
@@ -18,4 +19,13 @@ if not (Path(__file__).parent / "orchestrator").is_dir() and (_REPOSITORY / "orc
 
 from quadcosim.orchestrator import Result, SimulationError, simulate  # noqa: E402
 
-__all__ = ["Result", "SimulationError", "simulate"]
+__all__ = ["Result", "SimulationError", "simulate", "sweep"]
+
+
+def __getattr__(name: str) -> object:
+    """``quadcosim.sweep``, imported when first used (it needs pandas)."""
+    if name == "sweep":
+        from quadcosim.orchestrator.sweep import sweep
+
+        return sweep
+    raise AttributeError(f"module 'quadcosim' has no attribute {name!r}")

@@ -1,0 +1,423 @@
+"""Parameter sweeps and Monte Carlo: many runs of one experiment, on local cores or a Dask cluster.
+
+`sweep` runs an experiment for every point of a grid of parameter values
+(`parse_vary` reads ``--vary``), each repeated with noise seeds derived from
+one master seed, and returns one row per run: the values, the seed, the
+status, the wall time and the metrics of `quadcosim.orchestrator.metrics`.
+
+The runs go to a process pool (``workers``) or to a dask.distributed cluster
+(``scheduler``).  Each worker process keeps one loaded system and resets its
+FMUs (fmi2Reset) between runs, so a run costs its loop, not an unpacking and a
+load.  A run that fails is a row with its error; it never stops the sweep.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+import os
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from quadcosim.fmus.atomic import replacing
+from quadcosim.orchestrator import experiments, figures
+from quadcosim.orchestrator.describe import describe
+from quadcosim.orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator.loading import load
+from quadcosim.orchestrator.master import (
+    DIVERGENCE_BOUND,
+    CoSimulation,
+    SimulationError,
+    group_parameters,
+    on_a_terminal,
+    run_grid,
+    split_parameter,
+    unknown_parameter,
+)
+from quadcosim.orchestrator.metrics import METRICS, Metric
+from quadcosim.orchestrator.result import Result
+
+#: The column of a run's noise seed, and of the parameter it sets.
+SEED_COLUMN, SEED_PARAMETER = "seed", "plant.seed"
+#: The parameter the seeds go to must stay in FMI's Integer range.
+_SEED_LIMIT = 2**31 - 1
+#: How many runs are in flight per worker, so that a Ctrl-C leaves little to wait for.
+_IN_FLIGHT_PER_WORKER = 2
+#: How many batches of runs each Dask worker thread gets.
+_BATCHES_PER_THREAD = 4
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep: its index, its parameter values (``component.parameter``) and its seed."""
+
+    index: int
+    values: dict[str, object]
+    seed: int | None = None
+    varied: dict[str, object] = field(default_factory=dict)  # by --vary name, for the table
+
+
+def parse_vary(text: str) -> tuple[str, list[float]]:
+    """``component.parameter=v1,v2,...`` or ``component.parameter=start:stop:count`` (evenly spaced, both ends
+    included) as (name, values).  Parameters joined by ``+`` (``admittance.Dx+admittance.Dy=...``) take
+    the same values together."""
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    if not sep or "." not in name or not spec.strip():
+        raise ConfigurationError(f"--vary {text!r} is not of the form component.parameter=v1,v2,... or "
+                                 "component.parameter=start:stop:count")
+    try:
+        if ":" in spec:
+            start, stop, count = spec.split(":")
+            n = int(count)
+            if n < 1:
+                raise ValueError
+            return name, np.linspace(float(start), float(stop), n).tolist()
+        return name, [float(v) for v in spec.split(",")]
+    except ValueError:
+        raise ConfigurationError(f"--vary {text!r}: the values must be numbers, or start:stop:count with a "
+                                 "count of at least 1") from None
+
+
+def seeds_from(master: int, n: int) -> list[int]:
+    """``n`` noise seeds derived from ``master``, the same for the same master seed (numpy's SeedSequence)."""
+    states = np.random.SeedSequence(master).generate_state(n, dtype=np.uint64)
+    return [int(s % _SEED_LIMIT) for s in states]
+
+
+def grid(vary: Mapping[str, Sequence[object]], seeds: int = 0, seed: int = 0) -> list[Run]:
+    """Every combination of ``vary``'s values (a full grid, the first name varying slowest), each with
+    ``seeds`` derived noise seeds, or once with the experiment's own noise if ``seeds`` is 0."""
+    names = list(vary)
+    noise = seeds_from(seed, seeds) if seeds else [None]
+    runs = []
+    for values in itertools.product(*(vary[n] for n in names)):
+        for s in noise:
+            point = {parameter: value for name, value in zip(names, values) for parameter in name.split("+")}
+            if s is not None:
+                point[SEED_PARAMETER] = s
+            runs.append(Run(len(runs), point, s, dict(zip(names, values))))
+    return runs
+
+
+# -- one run, on a worker ---------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Job:
+    """What every run of a sweep shares: the system, the experiment and what to measure."""
+
+    system: str
+    experiment: str
+    overrides: dict[str, object] = field(default_factory=dict)
+    stop_time: float | None = None
+    step_size: float | None = None
+    bound: float = DIVERGENCE_BOUND
+    metrics: dict[str, Metric] = field(default_factory=dict)
+    series: str | None = None  # a folder for each run's full time series
+
+
+class _Loaded:
+    """A worker's system: the archive unpacked and its FMUs instantiated once, reset between runs."""
+
+    def __init__(self, job: Job) -> None:
+        self._context = load(job.system, job.experiment)
+        loaded = self._context.__enter__()
+        self.structure, self.parameter_set = loaded.structure, loaded.parameter_set
+        self.cosim = CoSimulation(self.structure, log=lambda *message: None)
+        self.used = False
+
+    def run(self, job: Job, run: Run) -> Result:
+        if self.used:
+            self.cosim.reset()
+        self.used = True
+        start, h, n_steps = run_grid(self.structure, self.parameter_set, None, job.stop_time, job.step_size)
+        values = {**(self.parameter_set.values if self.parameter_set else {}), **job.overrides, **run.values}
+        self.cosim.initialize(start, start + n_steps * h, group_parameters(self.cosim, values))
+        return self.cosim.run(start, h, n_steps, job.bound, progress=False)
+
+
+_WORKER = threading.local()
+
+
+def _loaded(job: Job) -> _Loaded:
+    """This thread's loaded system for ``job`` (one per worker thread: FMU instances are not shared)."""
+    key = (job.system, job.experiment)
+    cache = getattr(_WORKER, "systems", None)
+    if cache is None:
+        cache = _WORKER.systems = {}
+    if key not in cache:
+        cache[key] = _Loaded(job)
+    return cache[key]
+
+
+def run_one(job: Job, run: Run) -> dict[str, object]:
+    """One run as a row: its values, seed, status (ok, diverged or error), message, wall time and metrics."""
+    row: dict[str, object] = {"run": run.index, **run.varied, SEED_COLUMN: run.seed}
+    started = time.perf_counter()
+    result, status, message = None, "ok", ""
+    try:
+        result = _loaded(job).run(job, run)
+    except SimulationError as error:
+        status, message = ("diverged" if str(error).startswith("divergence") else "error"), str(error)
+        _WORKER.systems.pop((job.system, job.experiment), None)  # a failed FMU may not reset: load anew
+    except Exception as error:  # any failure is a row, never the end of the sweep
+        status, message = "error", f"{type(error).__name__}: {error}"
+        getattr(_WORKER, "systems", {}).pop((job.system, job.experiment), None)
+    for name, metric in job.metrics.items():
+        try:
+            row[name] = float(metric(result)) if result is not None else math.nan
+        except Exception as error:
+            row[name] = math.nan
+            status, message = "error", message or f"metric {name}: {type(error).__name__}: {error}"
+    if result is not None and job.series is not None:
+        result.write(Path(job.series) / f"run-{run.index:05d}.csv.gz")
+    row.update(status=status, message=message, wall_time=time.perf_counter() - started)
+    return row
+
+
+# -- shipping the system to a Dask cluster ------------------------------------------------
+
+def _materialised(archive: bytes, digest: str, suffix: str) -> str:
+    """The archive as a file on this worker, written once per worker process."""
+    path = Path(tempfile.gettempdir()) / f"quadcosim-sweep-{os.getpid()}-{digest}{suffix}"
+    if not path.is_file():
+        with replacing(path) as temporary:
+            temporary.write_bytes(archive)
+    return str(path)
+
+
+def _run_shipped(job: Job, runs: list[Run], archive: bytes, digest: str) -> list[dict[str, object]]:
+    """`run_one` on a Dask worker for a batch of runs, with the archive it was shipped (once per worker,
+    by ``Client.scatter``)."""
+    local = Job(**{**job.__dict__, "system": _materialised(archive, digest, Path(job.system).suffix)})
+    return [run_one(local, run) for run in runs]
+
+
+# -- the sweep --------------------------------------------------------------------------
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by Ctrl-C (or SIGTERM): ``frame`` holds the rows done, which `sweep` has written."""
+
+    def __init__(self, message: str, frame: object) -> None:
+        super().__init__(message)
+        self.frame = frame
+
+
+@dataclass
+class Outcome:
+    """The rows computed, in run order, and, if the sweep was stopped, the interruption."""
+
+    rows: list[dict[str, object]]
+    total: int
+    interrupted: KeyboardInterrupt | None = None
+
+
+def _local(job: Job, runs: list[Run], workers: int) -> Iterator[dict[str, object]]:
+    """Rows as the runs finish, from a pool of ``workers`` processes."""
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        pending: set[Future] = set()
+        queue = iter(runs)
+        try:
+            while True:
+                for run in itertools.islice(queue, max(0, workers * _IN_FLIGHT_PER_WORKER - len(pending))):
+                    pending.add(pool.submit(run_one, job, run))
+                if not pending:
+                    return
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _dask(job: Job, runs: list[Run], scheduler: str) -> Iterator[dict[str, object]]:
+    """Rows as the runs finish on the dask.distributed cluster at ``scheduler``."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise ConfigurationError("--scheduler needs dask.distributed: pip install 'quadcosim[sweep]'") from None
+    archive = Path(job.system).read_bytes()
+    digest = hashlib.sha1(archive).hexdigest()[:16]
+    try:
+        client = Client(scheduler, timeout=30)
+    except OSError as error:
+        raise ConfigurationError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
+    try:
+        shipped = client.scatter(archive, broadcast=True)
+        # batches of runs, a few per worker thread: one task per run would cost the scheduler more than a run
+        size = max(1, len(runs) // (_BATCHES_PER_THREAD * max(1, sum(client.nthreads().values()))))
+        batches = [runs[i:i + size] for i in range(0, len(runs), size)]
+        futures = [client.submit(_run_shipped, job, batch, shipped, digest, pure=False) for batch in batches]
+        try:
+            for future in as_completed(futures):
+                yield from future.result()
+        except BaseException:
+            client.cancel(futures)
+            raise
+    finally:
+        client.close()
+
+
+def execute(job: Job, runs: list[Run], workers: int | None = None, scheduler: str | None = None,
+            progress: bool | None = None) -> Outcome:
+    """Run ``runs`` and collect their rows; a Ctrl-C (or SIGTERM, through the CLI) keeps the rows done."""
+    if scheduler is not None:
+        rows = _dask(job, runs, scheduler)
+    else:
+        rows = _local(job, runs, workers or os.cpu_count() or 1)
+    bar = _bar(len(runs), progress)
+    outcome = Outcome([], len(runs))
+    try:
+        for row in rows:
+            outcome.rows.append(row)
+            if bar is not None:
+                bar.update(1)
+    except KeyboardInterrupt as interrupt:
+        outcome.interrupted = interrupt
+    finally:
+        if bar is not None:
+            bar.close()
+    outcome.rows.sort(key=lambda r: r["run"])
+    return outcome
+
+
+def _bar(total: int, progress: bool | None) -> object | None:
+    """A progress bar of runs, with runs/s and the time left (tqdm), where asked or on a terminal."""
+    if not (on_a_terminal() if progress is None else progress):
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", desc="sweep", file=sys.stderr)
+
+
+def chosen_metrics(metrics: Iterable[str | Metric] | None) -> dict[str, Metric]:
+    """Metrics by name: the built-in ones of `METRICS` by their names, and functions of your own by theirs."""
+    if metrics is None:
+        return dict(METRICS)
+    chosen = {}
+    for metric in metrics:
+        if callable(metric):
+            chosen[getattr(metric, "__name__", repr(metric))] = metric
+        elif metric in METRICS:
+            chosen[metric] = METRICS[metric]
+        else:
+            raise ConfigurationError(f"unknown metric {metric!r}; the metrics are {', '.join(METRICS)}")
+    return chosen
+
+
+def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, seeds: int = 0, seed: int = 0,
+          system: Path | str | None = None, native: bool = True, workers: int | None = None,
+          scheduler: str | None = None, metrics: Iterable[str | Metric] | None = None,
+          overrides: Mapping[str, object] | None = None, stop_time: float | None = None,
+          step_size: float | None = None, out: Path | str | None = None, keep_series: bool = False,
+          file_format: str = "csv", progress: bool | None = None):  # noqa: ANN201 - a pandas DataFrame
+    """Run ``experiment`` over a grid of parameter values and noise seeds; one row per run.
+
+    Parameters
+    ----------
+    experiment : an experiment of the system (e.g. ``"fig7-force-k09"``)
+    vary : ``{"component.parameter": values}``, combined as a full grid
+    seeds, seed : repeat every grid point with ``seeds`` noise seeds (``plant.seed``) derived from the
+        master ``seed``; with ``seeds`` = 0, each point runs once with the experiment's own noise
+    system : an ``.ssp`` or SSD; by default the built archive, native unless ``native`` is False
+    workers : processes of the local pool (default: the cores); ignored with ``scheduler``
+    scheduler : the address of a dask.distributed scheduler (``tcp://host:8786``) to run on instead
+    metrics : names of `quadcosim.orchestrator.metrics.METRICS` and functions ``f(result) -> float``
+        (default: every built-in metric)
+    overrides, stop_time, step_size : as for `quadcosim.simulate`, the same for every run
+    out : a folder for ``sweep.csv`` (or ``.parquet``) and ``sweep.png``; nothing is written without it
+    keep_series : also write every run's full time series, ``out/series/run-NNNNN.csv.gz``
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run, in grid order: ``run``, the varied parameters, ``seed``, the metrics,
+        ``status`` (ok, diverged or error), ``message`` and ``wall_time`` [s].
+
+    Raises
+    ------
+    SweepInterrupted
+        On Ctrl-C: its ``frame`` holds the rows done, with ``frame.attrs["incomplete"]`` saying so,
+        and they are written to ``out`` first.
+    """
+    import pandas as pd  # optional: pip install 'quadcosim[sweep]'
+
+    vary = dict(vary or {})
+    if seeds < 0:
+        raise ConfigurationError(f"seeds = {seeds} is refused: it must be >= 0")
+    if workers is not None and workers < 1:
+        raise ConfigurationError(f"workers = {workers} is refused: it must be >= 1")
+    if file_format not in TABLE_FORMATS:
+        raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(TABLE_FORMATS)}")
+    system = Path(system) if system is not None else experiments.ensure_built(native=native)
+    runs = grid(vary, seeds, seed)
+    chosen = chosen_metrics(metrics)
+    names = [p for name in vary for p in name.split("+")]
+    _check_names(system, experiment, [*names, *(overrides or {}), *([SEED_PARAMETER] if seeds else [])])
+    out = Path(out) if out is not None else None
+    series = None
+    if keep_series:
+        if out is None:
+            raise ConfigurationError("keep_series writes under out: give out too")
+        series = out / "series"
+        series.mkdir(parents=True, exist_ok=True)
+    job = Job(str(system), experiment, dict(overrides or {}), stop_time, step_size, DIVERGENCE_BOUND, chosen,
+              str(series) if series else None)
+    outcome = execute(job, runs, workers, scheduler, progress)
+    columns = ["run", *vary, SEED_COLUMN, *chosen, "status", "message", "wall_time"]
+    frame = pd.DataFrame(outcome.rows, columns=columns)
+    if outcome.interrupted is not None:
+        frame.attrs["incomplete"] = f"interrupted after {len(outcome.rows)} of {outcome.total} runs"
+    if out is not None:
+        write_table(frame, out / f"sweep.{file_format}")
+        figures.sweep_figure(frame, list(vary), list(chosen), seeds > 0, out / "sweep.png")
+    if outcome.interrupted is not None:
+        raise SweepInterrupted(frame.attrs["incomplete"], frame) from outcome.interrupted
+    return frame
+
+
+def _check_names(system: Path, experiment: str, names: Sequence[str]) -> None:
+    """Refuse, before any run, an unknown experiment, component or parameter."""
+    with load(system, experiment):
+        pass
+    components = describe(system)
+    for key in names:
+        component, name = split_parameter(key, components)
+        parameters = [v["name"] for v in components[component]["variables"] if v["causality"] == "parameter"]
+        if name not in parameters:
+            raise unknown_parameter(component, name, parameters)
+
+
+#: The file formats a sweep's table can be written in.
+TABLE_FORMATS = ("csv", "parquet")
+
+
+def write_table(frame: object, path: Path) -> Path:
+    """Write a sweep's table whole or not at all; an incomplete one says so (a ``#`` line, or
+    ``attrs["incomplete"]`` in the parquet file's pandas metadata)."""
+    note = frame.attrs.get("incomplete")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    suffix = path.suffix.lstrip(".")
+    if suffix not in TABLE_FORMATS:
+        raise ConfigurationError(f"unknown format {suffix!r}; the formats are {', '.join(TABLE_FORMATS)}")
+    with replacing(path) as temporary:
+        if suffix == "parquet":
+            frame.to_parquet(temporary)
+        else:
+            with open(temporary, "w", newline="") as file:
+                if note:
+                    file.write(f"# incomplete sweep: {note}\n")
+                frame.to_csv(file, index=False)
+    return path
+
