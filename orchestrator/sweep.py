@@ -143,6 +143,10 @@ class _Loaded:
         self.cosim.initialize(start, start + n_steps * h, group_parameters(self.cosim, values))
         return self.cosim.run(start, h, n_steps, job.bound, progress=False)
 
+    def close(self) -> None:
+        self.cosim.close()
+        self._context.__exit__(None, None, None)
+
 
 _WORKER = threading.local()
 
@@ -158,6 +162,13 @@ def _loaded(job: Job) -> _Loaded:
     return cache[key]
 
 
+def _forget(job: Job) -> None:
+    """Close this thread's loaded system for ``job``: after a failure its FMUs are loaded anew."""
+    loaded = getattr(_WORKER, "systems", {}).pop((job.system, job.experiment), None)
+    if loaded is not None:
+        loaded.close()
+
+
 def run_one(job: Job, run: Run) -> dict[str, object]:
     """One run as a row: its values, seed, status (ok, diverged or error), message, wall time and metrics."""
     row: dict[str, object] = {"run": run.index, **run.varied, SEED_COLUMN: run.seed}
@@ -167,10 +178,10 @@ def run_one(job: Job, run: Run) -> dict[str, object]:
         result = _loaded(job).run(job, run)
     except SimulationError as error:
         status, message = ("diverged" if str(error).startswith("divergence") else "error"), str(error)
-        _WORKER.systems.pop((job.system, job.experiment), None)  # a failed FMU may not reset: load anew
+        _forget(job)  # an FMU that failed may not reset
     except Exception as error:  # any failure is a row, never the end of the sweep
         status, message = "error", f"{type(error).__name__}: {error}"
-        getattr(_WORKER, "systems", {}).pop((job.system, job.experiment), None)
+        _forget(job)
     for name, metric in job.metrics.items():
         try:
             row[name] = float(metric(result)) if result is not None else math.nan
@@ -334,7 +345,8 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     workers : processes of the local pool (default: the cores); ignored with ``scheduler``
     scheduler : the address of a dask.distributed scheduler (``tcp://host:8786``) to run on instead
     metrics : names of `quadcosim.orchestrator.metrics.METRICS` and functions ``f(result) -> float``
-        (default: every built-in metric)
+        (default: every built-in metric); a function of your own must be importable by the workers
+        (defined in a module, not a lambda) for the local pool, which pickles it
     overrides, stop_time, step_size : as for `quadcosim.simulate`, the same for every run
     out : a folder for ``sweep.csv`` (or ``.parquet``) and ``sweep.png``; nothing is written without it
     keep_series : also write every run's full time series, ``out/series/run-NNNNN.csv.gz``

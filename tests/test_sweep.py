@@ -182,6 +182,20 @@ def test_dask_sweep_on_a_local_cluster_equals_the_local_one(local_table, native_
     identical_tables(table, local_table[0])
 
 
+def highest_altitude(result: Result) -> float:
+    """A metric of the user's own: the highest altitude −z reached."""
+    return float(-result["plant.z"].min())
+
+
+def test_a_metric_of_ones_own_is_a_column(native_archive):
+    table = sweep(EXPERIMENT, {"admittance.Dx": [1.0]}, system=native_archive, workers=1, stop_time=2.0,
+                  metrics=["peak_displacement", highest_altitude], progress=False)
+    result = simulate(native_archive, EXPERIMENT, stop_time=2.0, overrides={"admittance.Dx": 1.0}, progress=False)
+    assert list(table.columns) == ["run", "admittance.Dx", "seed", "peak_displacement", "highest_altitude", "status",
+                                   "message", "wall_time"]
+    assert table["highest_altitude"][0] == highest_altitude(result)
+
+
 # -- the command line -------------------------------------------------------------------
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
