@@ -23,6 +23,7 @@ import threading
 import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -231,25 +232,46 @@ class Outcome:
     interrupted: KeyboardInterrupt | None = None
 
 
+def _lost(run: Run, error: BaseException) -> dict[str, object]:
+    """The row of a run whose worker failed (a crashed process, a lost Dask worker)."""
+    return {"run": run.index, **run.varied, SEED_COLUMN: run.seed, "status": "error",
+            "message": f"the worker failed: {type(error).__name__}: {error}", "wall_time": math.nan}
+
+
 def _local(job: Job, runs: list[Run], workers: int) -> Iterator[dict[str, object]]:
-    """Rows as the runs finish, from a pool of ``workers`` processes."""
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        pending: set[Future] = set()
-        queue = iter(runs)
-        try:
-            while True:
-                for run in itertools.islice(queue, max(0, workers * _IN_FLIGHT_PER_WORKER - len(pending))):
-                    pending.add(pool.submit(run_one, job, run))
-                if not pending:
-                    return
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
+    """Rows as the runs finish, from a pool of ``workers`` processes.
+
+    A worker process that dies takes its pool with it: the runs in flight then are rows with the
+    error, and the others go on in a new pool.
+    """
+    pool = ProcessPoolExecutor(max_workers=workers)
+    pending: dict[Future, Run] = {}
+    queue = iter(runs)
+    try:
+        while True:
+            for run in itertools.islice(queue, max(0, workers * _IN_FLIGHT_PER_WORKER - len(pending))):
+                pending[pool.submit(run_one, job, run)] = run
+            if not pending:
+                return
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            broken = False
+            for future in done:
+                run = pending.pop(future)
+                try:
                     yield future.result()
-        except BaseException:
-            for future in pending:
-                future.cancel()
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+                except Exception as error:
+                    broken = broken or isinstance(error, BrokenProcessPool)
+                    yield _lost(run, error)
+            if broken:
+                for run in pending.values():
+                    yield _lost(run, BrokenProcessPool("a worker process of the pool died"))
+                pending.clear()
+                pool.shutdown(wait=False, cancel_futures=True)
+                pool = ProcessPoolExecutor(max_workers=workers)
+    finally:
+        for future in pending:
+            future.cancel()
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _dask(job: Job, runs: list[Run], scheduler: str) -> Iterator[dict[str, object]]:
@@ -269,12 +291,17 @@ def _dask(job: Job, runs: list[Run], scheduler: str) -> Iterator[dict[str, objec
         # batches of runs, a few per worker thread: one task per run would cost the scheduler more than a run
         size = max(1, len(runs) // (_BATCHES_PER_THREAD * max(1, sum(client.nthreads().values()))))
         batches = [runs[i:i + size] for i in range(0, len(runs), size)]
-        futures = [client.submit(_run_shipped, job, batch, shipped, digest, pure=False) for batch in batches]
+        futures = {client.submit(_run_shipped, job, batch, shipped, digest, pure=False): batch
+                   for batch in batches}
         try:
             for future in as_completed(futures):
-                yield from future.result()
+                try:
+                    rows = future.result()
+                except Exception as error:  # e.g. a worker that died: its runs are rows with the error
+                    rows = [_lost(run, error) for run in futures[future]]
+                yield from rows
         except BaseException:
-            client.cancel(futures)
+            client.cancel(list(futures))
             raise
     finally:
         client.close()

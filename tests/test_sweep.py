@@ -196,6 +196,28 @@ def test_a_metric_of_ones_own_is_a_column(native_archive):
     assert table["highest_altitude"][0] == highest_altitude(result)
 
 
+def dies_once(result: Result) -> float:
+    """A metric that kills its worker process the first time it runs (a marker file says it has)."""
+    import os
+
+    marker = Path(os.environ["QUADCOSIM_TEST_MARKER"])
+    if not marker.exists():
+        marker.write_text("died")
+        os._exit(3)
+    return 0.0
+
+
+def test_a_worker_that_dies_costs_its_runs_not_the_sweep(native_archive, tmp_path, monkeypatch):
+    monkeypatch.setenv("QUADCOSIM_TEST_MARKER", str(tmp_path / "marker"))
+    table = sweep(EXPERIMENT, {"admittance.Dx": [0.5, 1.0, 1.5, 2.0, 2.5]}, system=native_archive, workers=1,
+                  stop_time=1.0, metrics=[dies_once], progress=False)
+    assert list(table["run"]) == list(range(5))
+    lost = table["status"] == "error"
+    assert lost.iloc[0] and 1 <= lost.sum() <= 2  # the run that died, and the one queued beside it
+    assert table.loc[lost, "message"].str.startswith("the worker failed: BrokenProcessPool").all()
+    assert (table.loc[~lost, "status"] == "ok").all() and (table.loc[~lost, "dies_once"] == 0.0).all()
+
+
 # -- the command line -------------------------------------------------------------------
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
