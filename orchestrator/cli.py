@@ -144,7 +144,10 @@ def _parser() -> argparse.ArgumentParser:
 
 def _sweep(args: argparse.Namespace) -> None:
     """``quadcosim sweep``: the table and the figure, and how the runs ended."""
-    frame = sweep_runs(args.experiment, dict(parse_vary(v) for v in args.vary), args.seeds, args.seed,
+    vary = dict(parse_vary(v) for v in args.vary)
+    if len(vary) != len(args.vary):
+        raise ConfigurationError("a parameter is varied twice with --vary")
+    frame = sweep_runs(args.experiment, vary, args.seeds, args.seed,
                        system=args.system, native=not args.pythonfmu, workers=args.workers,
                        scheduler=args.scheduler, metrics=args.metrics, overrides=dict(args.set),
                        stop_time=args.stop_time, step_size=args.step, out=args.out,

@@ -13,6 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from fmpy import read_model_description
 from pythonfmu.enums import Fmi2Causality
 from quadcosim.fmus import COMPONENTS, FMUS, PLANTS, shim, slave_class
 from quadcosim.fmus.atomic import locked, replacing
@@ -68,10 +69,11 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[s
     """
     archives = {}
     parameter_sets = {p.stem: read_ssv(p) for p in sorted(ssp.DIR.glob("*.ssv"))}
+    descriptions = {name: read_model_description(str(path)) for name, path in fmus.items()}
     with tempfile.TemporaryDirectory(prefix="quadcosim_ssd_") as staging:
         for plant, fmu in PLANTS.items():
             sources = {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)}
-            by_component = {name: fmus[fmu if name == "plant" else name] for name in COMPONENTS}
+            by_component = {name: descriptions[fmu if name == "plant" else name] for name in COMPONENTS}
             ssds = {"SystemStructure.ssd": write_ssd(SSD, Path(staging) / "SystemStructure.ssd", sources,
                                                      by_component, parameter_sets)}
             for name, pset in parameter_sets.items():

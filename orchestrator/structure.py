@@ -309,15 +309,17 @@ def place_in_archive(structure: SystemStructure, folder: Path, archive: Path, al
 _CONNECTOR_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "Enumeration": "Integer"}
 
 
-def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]], fmus: Mapping[str, Path],
+def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],
+              descriptions: Mapping[str, fmpy.model_description.ModelDescription],
               parameter_sets: Mapping[str, ParameterSet], stop_time: float | None = None) -> Path:
-    """Write a copy of an SSD for the components' FMUs ``fmus``, with their parameters and experiments.
+    """Write a copy of an SSD for the components' FMUs, with their parameters and experiments.
 
-    ``sources`` maps a component's name to its new ``(source, description)``.
-    Each component gets a ``kind="parameter"`` connector for every parameter
-    of its FMU, and an inline ParameterBinding for each of ``parameter_sets``
-    (its values for that component, named after the set).  ``stop_time``
-    replaces the DefaultExperiment's.
+    ``sources`` maps a component's name to its new ``(source, description)``;
+    ``descriptions`` each component's FMU model description (fmpy's).  Each
+    component gets a ``kind="parameter"`` connector for every parameter of its
+    FMU, and an inline ParameterBinding for each of ``parameter_sets`` (its
+    values for that component, named after the set).  ``stop_time`` replaces
+    the DefaultExperiment's.
     """
     tree = etree.parse(str(ssd))
     root = tree.getroot()
@@ -327,9 +329,8 @@ def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]], fmus
         component.set("description", description)
     units = root.find("ssd:Units", NS)
     declared = {unit.get("name") for unit in units}
-    for name, fmu in fmus.items():
+    for name, md in descriptions.items():
         component = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{name}']", NS)
-        md = fmpy.read_model_description(str(fmu))
         connectors = component.find("ssd:Connectors", NS)
         for v in md.modelVariables:
             if v.causality != "parameter":

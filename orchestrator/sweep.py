@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from fmpy import read_model_description
 from quadcosim.fmus.atomic import replacing
 from quadcosim.orchestrator import experiments, figures
-from quadcosim.orchestrator.describe import describe
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.master import (
@@ -428,14 +428,14 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
 
 def _check_names(system: Path, experiment: str, names: Sequence[str]) -> None:
     """Refuse, before any run, an unknown experiment, component or parameter."""
-    with load(system, experiment):
-        pass
-    components = describe(system)
+    with load(system, experiment) as loaded:
+        parameters = {component: [v.name for v in read_model_description(str(spec.source)).modelVariables
+                                  if v.causality == "parameter"]
+                      for component, spec in loaded.structure.components.items()}
     for key in names:
-        component, name = split_parameter(key, components)
-        parameters = [v["name"] for v in components[component]["variables"] if v["causality"] == "parameter"]
-        if name not in parameters:
-            raise unknown_parameter(component, name, parameters)
+        component, name = split_parameter(key, parameters)
+        if name not in parameters[component]:
+            raise unknown_parameter(component, name, parameters[component])
 
 
 #: The file formats a sweep's table can be written in.

@@ -244,6 +244,7 @@ def test_sweep_command_writes_the_table_and_the_figure(native_archive, tmp_path)
     (["--vary", "drone.m=1,2"], "unknown component 'drone'"),
     (["--metrics", "peak_height"], "unknown metric 'peak_height'"),
     (["--seeds", "-1"], "seeds = -1 is refused"),
+    (["--vary", "admittance.Dx=1,2", "--vary", "admittance.Dx=3"], "a parameter is varied twice with --vary"),
 ])
 def test_sweep_command_refuses_bad_input_in_one_line(native_archive, tmp_path, args, fragment):
     process = cli("sweep", EXPERIMENT, "--system", str(native_archive), *args, cwd=tmp_path)
