@@ -12,7 +12,6 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import numpy as np
 from fmpy import read_model_description
 from pythonfmu.enums import Fmi2Causality
 from quadcosim.fmus import COMPONENTS, FMUS, PLANTS, shim, slave_class
@@ -20,7 +19,7 @@ from quadcosim.fmus.atomic import locked, replacing
 from quadcosim.fmus.build import HERE as FMU_SOURCES
 from quadcosim.fmus.build import build_fmus
 from quadcosim.fmus.model import ParameterError
-from quadcosim.orchestrator import figures
+from quadcosim.orchestrator import figures, metrics
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import (
     DEFAULT_ALGORITHM,
@@ -260,10 +259,9 @@ def _steps_per_output(interval: float, step: float) -> int:
 
 
 def push_start(result: Result) -> float | None:
-    """The first time the human pushes, if ever."""
-    force = np.column_stack([result[f"human.F{a}"] for a in "xyz"])
-    pushing = np.flatnonzero(np.abs(force).max(axis=1) > 0)
-    return float(result.time[pushing[0]]) if pushing.size else None
+    """The first time the human pushes, if ever (`metrics.push_window`)."""
+    window = metrics.push_window(result)
+    return window[0] if window is not None else None
 
 
 def figure(result: Result, title: str, out: Path) -> Path:

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from quadcosim.fmus import model  # noqa: E402
 from quadcosim.fmus.atomic import replacing  # noqa: E402
+from quadcosim.orchestrator import metrics  # noqa: E402
 from quadcosim.orchestrator.result import Result  # noqa: E402
 
 #: Marks the end of a curve, so that one that stays at a point (a fixed reference) still shows.
@@ -159,9 +160,8 @@ def summarize(name: str, result: Result, push_start: float | None) -> tuple[str,
     k = int(np.argmax(force))
     delay = "-"
     if push_start is not None:
-        applied = np.column_stack([result[f"admittance.F{a}_applied"] for a in "xyz"])
-        on = np.flatnonzero((np.abs(applied).max(axis=1) > 0) & (t >= push_start))
-        delay = f"{t[on[0]] - push_start:.3f}" if on.size else "never"
+        seconds = metrics.switch_delay(result)
+        delay = "never" if np.isnan(seconds) else f"{seconds:.3f}"
     return (name, final, f"({peak_x:.2f}, {peak_y:.2f})", f"{force[k]:.2f}", f"{t[k]:.2f}", delay)
 
 

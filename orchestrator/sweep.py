@@ -163,6 +163,11 @@ def _loaded(job: Job) -> _Loaded:
     return cache[key]
 
 
+def _identity(run: Run) -> dict[str, object]:
+    """The columns that say which run a row is: its index, its varied values and its seed."""
+    return {"run": run.index, **run.varied, SEED_COLUMN: run.seed}
+
+
 def _forget(job: Job) -> None:
     """Close this thread's loaded system for ``job``: after a failure its FMUs are loaded anew."""
     loaded = getattr(_WORKER, "systems", {}).pop((job.system, job.experiment), None)
@@ -172,7 +177,7 @@ def _forget(job: Job) -> None:
 
 def run_one(job: Job, run: Run) -> dict[str, object]:
     """One run as a row: its values, seed, status (ok, diverged or error), message, wall time and metrics."""
-    row: dict[str, object] = {"run": run.index, **run.varied, SEED_COLUMN: run.seed}
+    row = _identity(run)
     started = time.perf_counter()
     result, status, message = None, "ok", ""
     try:
@@ -234,8 +239,8 @@ class Outcome:
 
 def _lost(run: Run, error: BaseException) -> dict[str, object]:
     """The row of a run whose worker failed (a crashed process, a lost Dask worker)."""
-    return {"run": run.index, **run.varied, SEED_COLUMN: run.seed, "status": "error",
-            "message": f"the worker failed: {type(error).__name__}: {error}", "wall_time": math.nan}
+    return {**_identity(run), "status": "error", "message": f"the worker failed: {type(error).__name__}: {error}",
+            "wall_time": math.nan}
 
 
 def _local(job: Job, runs: list[Run], workers: int) -> Iterator[dict[str, object]]:
