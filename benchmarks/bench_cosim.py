@@ -192,12 +192,13 @@ def ecos_command(tmp: Path) -> Path | None:
     return binary
 
 
-def ecos_run(binary: Path, archive: Path, stop: float, out: Path, csv: bool) -> float:
-    """Wall time of ``ecos simulate`` (a whole process: loading, initialisation, the run, the CSV if any)."""
+def ecos_run(binary: Path, archive: Path, stop: float, out: Path, *options: str) -> float:
+    """Wall time of ``ecos simulate`` with ``options`` (a whole process: loading, initialisation, the run, the CSV
+    unless ``--noCsv``)."""
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     subprocess.run([str(binary), "simulate", "--path", str(archive), "--stepSize", "0.001", "--stopTime", repr(stop),
-                    "--parameterSet", ENGINE_EXPERIMENT, "--logLevel", "warn", *([] if csv else ["--noCsv"])],
+                    "--parameterSet", ENGINE_EXPERIMENT, "--logLevel", "warn", *options],
                    check=True, capture_output=True, cwd=out)
     return time.perf_counter() - start
 
@@ -233,9 +234,10 @@ def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -
     """Each engine's run of ``archive``, as a function that returns its wall time."""
     runs = {f"quadcosim, {a}": (lambda a=a: quadcosim_run(archive, stop, a)) for a in ("ordered", "jacobi")}
     if binary is not None:
-        runs["ecos command line, --noCsv"] = lambda: ecos_run(binary, archive, stop, folder / "ecos", False)
-        runs["ecos command line, its CSV of every variable"] = lambda: ecos_run(binary, archive, stop,
-                                                                               folder / "ecos", True)
+        for label, options in (("--noCsv", ["--noCsv"]), ("its CSV of every variable (the default)", []),
+                               ("its CSV, --noParallel", ["--noParallel"])):
+            runs[f"ecos command line, {label}"] = lambda options=options: ecos_run(binary, archive, stop,
+                                                                                  folder / "ecos", *options)
     if libcosim_run(archive, 0.01, folder / "libcosim") is not None:
         runs["libcosim (libcosimpy)"] = lambda: libcosim_run(archive, stop, folder / "libcosim")
     return runs
@@ -248,12 +250,12 @@ def engines(systems: dict[str, Path], stop: float, repeat: int, folder: Path) ->
     print(f"other engines: {ENGINE_EXPERIMENT}, {stop:g} s simulated, h = 1 ms, the archive's parameter set; "
           f"medians of {repeat}, loading included")
     binary = ecos_command(folder)
-    print(f"  {'engine':44s} {'build':10s} {'wall [s]':>9s} {'x real time':>12s}")
+    print(f"  {'engine':58s} {'build':10s} {'wall [s]':>9s} {'x real time':>12s}")
     for label in ("pythonfmu", "native"):
         if label in systems:
             for engine, run in engine_runs(systems[label], stop, binary, folder).items():
                 wall = median_of(repeat, run)
-                print(f"  {engine:44s} {label:10s} {wall:9.3f} {stop / wall:12.1f}")
+                print(f"  {engine:58s} {label:10s} {wall:9.3f} {stop / wall:12.1f}")
     if binary is None:
         print("  ecos: not measured (pip install ecospy; it needs libtbb12)")
 

@@ -13,10 +13,10 @@ what a complete, self-describing FMU needs and pythonfmu does not write:
 * a deep copy of the whole instance in `fmi2GetFMUstate` and its restore, so a
   master can roll a step back and redo it bit for bit; a state restores only
   into the FMU it came from, and serialises as plain data (``state.py``);
-* the Python half of the binary's fast path (``shim/status_shim.c``): Real
-  inputs and outputs live in two buffers shared with the binary, so a
+* the Python half of the binary's fast path (``shim/status_shim.c``): every
+  variable's value lives in buffers shared with the binary, so a
   communication step costs one or two calls into Python instead of one per
-  FMI call.
+  FMI call, whichever variables a host reads.
 
 A subclass declares its variables in ``__init__`` with `parameter`, `inputs`
 and `output`, computes what depends on the parameters in `start`, and
@@ -308,51 +308,75 @@ class QuadcosimSlave(Fmi2Slave):
         return None
 
     # -- the binary's fast path (shim/status_shim.c) ---------------------------
-    STATUS, OUTPUTS, STEP = 1, 2, 3
-    INPUTS_FINITE = 2
-    REFUSED, LOGGED, INITIALIZED, OUTPUTS_STALE = 1, 2, 4, 8
+    #: What `_shim_exchange` is asked to do (bits): step, refresh the outputs, refresh the parameters.
+    STEP, OUTPUTS, PARAMETERS = 1, 2, 4
+    #: What it is told (bits): the inputs are all finite.
+    INPUTS_FINITE = 1
+    #: Bits of its answer.
+    REFUSED, LOGGED, INITIALIZED = 1, 2, 4
+
+    def _shim_groups(self) -> list[list[int]]:
+        """The value references the binary serves from its buffers, in buffer order.
+
+        Real inputs, Real outputs, Real parameters, Integer parameters and
+        Boolean parameters: every variable the FMUs have.  Any other the binary
+        forwards to Python.
+        """
+        parameters = [(vr, v) for vr, v in self.vars.items() if v.causality == Fmi2Causality.parameter]
+        return [list(self._meta.input_slots), list(self._meta.output_slots),
+                *([vr for vr, v in parameters if isinstance(v, kind)] for kind in (Real, Integer, Boolean))]
 
     def _shim_layout(self) -> bytes:
-        """uint32: the number of Real inputs and outputs, then their value references in buffer order."""
-        inputs, outputs = list(self._meta.input_slots), list(self._meta.output_slots)
-        return np.array([len(inputs), len(outputs), *inputs, *outputs], dtype=np.uint32).tobytes()
+        """uint32: the size of each of the five `_shim_groups`, their value references, then for each
+        output 1 if it depends on an input (feed-through), else 0."""
+        groups = self._shim_groups()
+        feedthrough = [int(bool(self._meta.depends[self.vars[vr].name])) for vr in groups[1]]
+        return np.array([*map(len, groups), *(vr for group in groups for vr in group), *feedthrough],
+                        dtype=np.uint32).tobytes()
 
-    def _shim_attach(self, inputs: memoryview, outputs: memoryview) -> None:
-        """Keep the binary's buffers; the input arrays become views of ``inputs``, as declared."""
+    def _shim_attach(self, reals: memoryview, integers: memoryview, booleans: memoryview) -> None:
+        """Keep the binary's buffers.
+
+        ``reals`` holds the Real inputs, outputs and parameters, in that order;
+        the input arrays become views of it, as declared.  ``integers`` and
+        ``booleans`` hold the Integer and Boolean parameters, as fmi2Integer and
+        fmi2Boolean (C ``int``).
+        """
         meta = self._meta
-        buffer, start = np.frombuffer(inputs), 0
+        inputs, outputs, *parameters = self._shim_groups()
+        buffer, start = np.frombuffer(reals), 0
         for attribute, names in meta.input_arrays:
             view = buffer[start:start + len(names)]
             view[:] = getattr(self, attribute)
             setattr(self, attribute, view)
             start += len(names)
-        meta.shim_outputs = np.frombuffer(outputs)
-        # Outputs are refreshed after a step only if some depend on no input; the others
-        # would be read only after new inputs anyway.
-        meta.shim_eager = any(not depends for depends in meta.depends.values())
+        meta.shim_outputs = buffer[len(inputs):len(inputs) + len(outputs)]
+        arrays = (buffer[len(inputs) + len(outputs):], np.frombuffer(integers, dtype=np.intc),
+                  np.frombuffer(booleans, dtype=np.intc))
+        # as pythonfmu's get_real, get_integer and get_boolean convert them
+        meta.shim_parameters = [(array, [self.vars[vr].getter for vr in group], convert)
+                                for array, group, convert in zip(arrays, parameters, (float, int, bool))]
 
     def _shim_exchange(self, what: int, t: float, h: float, flags: int) -> int:
-        """One call from the binary: `STATUS`, `OUTPUTS` or `STEP`.
+        """One call from the binary: what it asks, as `STEP`, `OUTPUTS` and `PARAMETERS` bits.
 
         ``flags`` may say that the inputs are all finite (`INPUTS_FINITE`: a
         step need not check them).  The answer's bits are `REFUSED` (the step
-        was), `LOGGED` (messages wait), `INITIALIZED` and `OUTPUTS_STALE` (the
-        output buffer was not refreshed).
+        was, and the outputs were not refreshed), `LOGGED` (messages wait) and
+        `INITIALIZED`.
         """
         meta = self._meta
-        answer = self.OUTPUTS_STALE
-        if what == self.STEP:
+        answer = 0
+        if what & self.STEP:
             meta.inputs_finite = bool(flags & self.INPUTS_FINITE)
-            stepped = self.do_step(t, h)
+            if not self.do_step(t, h):
+                answer, what = self.REFUSED, 0
             meta.inputs_finite = False
-            if not stepped:
-                answer |= self.REFUSED
-            elif meta.shim_eager:
-                meta.shim_outputs[:] = self.outputs()
-                answer = 0
-        elif what == self.OUTPUTS:
+        if what & self.OUTPUTS:
             meta.shim_outputs[:] = self.outputs()
-            answer = 0
+        if what & self.PARAMETERS:
+            for array, getters, convert in meta.shim_parameters:
+                array[:] = [convert(get()) for get in getters]
         return answer | (self.LOGGED if self.log_queue else 0) | (self.INITIALIZED if self.initialized else 0)
 
     # -- deep state save and restore ------------------------------------------

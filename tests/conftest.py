@@ -49,6 +49,16 @@ def cache(build_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> P
 
 
 @pytest.fixture(scope="session")
+def ecos_cli(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The ecos command line that ships in the ecospy wheel (which installs it without its execute bit)."""
+    ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed (pip install '.[test]')")
+    binary = tmp_path_factory.mktemp("ecos") / "ecos"
+    shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)
+    binary.chmod(0o755)
+    return binary
+
+
+@pytest.fixture(scope="session")
 def fmu_paths(build_dir: Path) -> dict[str, Path]:
     return {name: build_dir / f"{name}.fmu" for name in FMUS}
 

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
+import sys
+import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -84,6 +87,157 @@ def test_refusal_in_a_c_host_is_fmi2_error(host, fmu_paths, tmp_path):
     assert process.returncode == 1
     assert "parameter m = -1.0 is refused" in process.stderr
     assert "fmi2ExitInitializationMode(c) returned 3" in process.stderr  # fmi2Error
+
+
+# -- the interpreter a pythonfmu FMU starts in a host that is not a Python process --------------------------
+
+needs_libpython = pytest.mark.skipif(shim.shared_libpython() is None,
+                                     reason="this Python has no shared libpython for a C host to load")
+
+
+def another_python3() -> Path | None:
+    """A python3 of another installation than the one that built the FMUs (Debian's, say), of the same minor
+    version if there is one: the installation whose standard library an interpreter that trusted PATH would take."""
+    ours = Path(sys.base_prefix).resolve()
+    found = {}
+    for folder in ["/usr/bin", "/usr/local/bin", *os.environ.get("PATH", "").split(os.pathsep)]:
+        candidate = Path(folder) / "python3"
+        if candidate.is_file() and os.access(candidate, os.X_OK) and candidate.resolve() not in found.values():
+            probe = subprocess.run([str(candidate), "-c", "import sys; print(sys.base_prefix, *sys.version_info[:2])"],
+                                   capture_output=True, text=True, timeout=60, env={})
+            prefix, *version = probe.stdout.split() or ["", ""]
+            if probe.returncode == 0 and Path(prefix).resolve() != ours:
+                found[tuple(map(int, version)) == sys.version_info[:2]] = candidate.resolve()
+    return found.get(True, found.get(False))
+
+
+def python3_without_a_standard_library(folder: Path) -> Path:
+    """An executable python3 in a prefix with the landmark of a standard library (os.py) and nothing else."""
+    library = folder / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}"
+    (library / "lib-dynload").mkdir(parents=True)
+    (library / "os.py").write_text("")
+    (folder / "bin").mkdir()
+    program = folder / "bin" / "python3"
+    program.write_text("#!/bin/sh\nexit 1\n")
+    program.chmod(0o755)
+    return program
+
+
+def hostile_environment(case: str, folder: Path) -> dict[str, str]:
+    """The environment of a host in which the FMUs must still start the Python that built them."""
+    system_path = "/usr/bin:/bin"
+    if case == "another python3 first on PATH":
+        other = another_python3()
+        if other is None:
+            pytest.skip("no other python3 on this machine")
+        return {"PATH": f"{other.parent}:{system_path}"}
+    if case == "a python3 without a standard library first on PATH":
+        return {"PATH": f"{python3_without_a_standard_library(folder / 'fake').parent}:{system_path}"}
+    if case == "PYTHONHOME wrong":
+        return {"PATH": system_path, "PYTHONHOME": str(folder / "nowhere")}
+    broken = folder / "site" / "numpy"  # PYTHONPATH wrong: a numpy that cannot be imported comes first
+    broken.mkdir(parents=True)
+    (broken / "__init__.py").write_text("raise ImportError('the numpy of PYTHONPATH')\n")
+    return {"PATH": system_path, "PYTHONPATH": str(broken.parent), "PYTHONHOME": str(folder / "nowhere")}
+
+
+HOSTILE = ["another python3 first on PATH", "a python3 without a standard library first on PATH", "PYTHONHOME wrong",
+           "PYTHONPATH wrong"]
+
+
+@needs_libpython
+@pytest.mark.parametrize("case", HOSTILE)
+def test_pythonfmu_fmu_starts_the_python_that_built_it_whatever_the_environment(host, fmu_paths, tmp_path, case):
+    """The estimator (numpy and scipy) in the C host: the same numbers as with an empty environment."""
+    md = fmpy.read_model_description(str(fmu_paths["estimator"]))
+    inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(md.modelVariables) if v.causality == "input"}
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    clean = run_in_c(host, fmu_paths["estimator"], tmp_path / "fmu", 50, 1e-3, inputs, outputs)
+    hostile = run_in_c(host, fmu_paths["estimator"], tmp_path / "fmu", 50, 1e-3, inputs, outputs,
+                       env=hostile_environment(case, tmp_path))
+    assert clean.returncode == 0, clean.stderr[-1000:]
+    assert hostile.returncode == 0, hostile.stderr[-1000:]
+    assert hostile.stdout == clean.stdout
+
+
+@needs_libpython
+@pytest.mark.parametrize("case", HOSTILE)
+def test_pythonfmu_archive_runs_in_the_ecos_command_line_whatever_the_environment(ecos_cli, archive, tmp_path, case):
+    """All six pythonfmu FMUs in ecos, fig. 7's first 50 ms: the same CSV as with an empty environment."""
+    csvs = []
+    for label, env in (("clean", {}), ("hostile", hostile_environment(case, tmp_path))):
+        folder = tmp_path / label
+        folder.mkdir()
+        process = subprocess.run([str(ecos_cli), "simulate", "--path", str(archive), "--stepSize", "0.001",
+                                  "--stopTime", "0.05", "--parameterSet", "fig7-force-k09", "--logLevel", "warn"],
+                                 capture_output=True, text=True, timeout=300, cwd=folder, env=env)
+        assert process.returncode == 0, (label, process.stdout[-1000:], process.stderr[-1000:])
+        csvs.append((folder / f"{archive.stem}.csv").read_text())
+    assert csvs[1] == csvs[0]
+
+
+def runtime_with(folder: Path, key: str, value: str | None) -> None:
+    """Change line ``key`` of the unpacked FMU's python-runtime.txt to ``value``; None removes the file."""
+    runtime = folder / "resources" / shim.PYTHON_RUNTIME
+    if value is None:
+        runtime.unlink()
+        return
+    lines = [f"{key} {value}" if line.split(" ", 1)[0] == key else line for line in runtime.read_text().splitlines()]
+    runtime.write_text("\n".join(lines) + "\n")
+
+
+@needs_libpython
+@pytest.mark.parametrize("key, value, message", [
+    ("executable", "/nonexistent/bin/python3",
+     "the Python that built this FMU is missing: /nonexistent/bin/python3 (No such file or directory)"),
+    ("library", "/nonexistent/lib/libpython3.so",
+     "the Python library that built this FMU cannot be loaded: /nonexistent/lib/libpython3.so"),
+    ("executable", "FAKE", "did not start: init_fs_encoding"),
+    ("library", "", "names no Python library"),
+    (None, None, f"resources/{shim.PYTHON_RUNTIME}, which names the Python that built this FMU, cannot be read"),
+])
+def test_a_missing_python_fails_instantiation_with_a_message_naming_it(host, fmu_paths, tmp_path, key, value,
+                                                                       message):
+    folder = tmp_path / "fmu"
+    with zipfile.ZipFile(fmu_paths["plant"]) as zf:
+        zf.extractall(folder)
+    if value == "FAKE":
+        value = str(python3_without_a_standard_library(tmp_path / "fake"))
+    runtime_with(folder, key, value)
+    process = run_in_c(host, fmu_paths["plant"], folder, 10, 1e-3, {}, [])
+    assert process.returncode == 1, process.stderr[-2000:]  # the host's own failure, not a crash
+    assert "fmi2Instantiate failed: " in process.stderr and message in process.stderr, process.stderr[-2000:]
+
+
+@needs_libpython
+def test_a_missing_python_is_named_in_the_ecos_log(ecos_cli, fmu_paths, tmp_path):
+    """ecos logs the failed instantiation (at debug level) and goes on without the FMU; it does not crash."""
+    folder = tmp_path / "plant"
+    with zipfile.ZipFile(fmu_paths["plant"]) as zf:
+        zf.extractall(folder)
+    runtime_with(folder, "executable", "/nonexistent/bin/python3")
+    fmu = tmp_path / "plant.fmu"
+    with zipfile.ZipFile(fmu, "w") as zf:
+        for path in sorted(folder.rglob("*")):
+            zf.write(path, path.relative_to(folder).as_posix())
+    process = subprocess.run([str(ecos_cli), "simulate", "--path", str(fmu), "--stepSize", "0.001", "--stopTime",
+                              "0.01", "--noCsv", "--logLevel", "debug"],
+                             capture_output=True, text=True, timeout=300, cwd=tmp_path, env={})
+    assert process.returncode >= 0, process.returncode  # not killed by a signal
+    assert "the Python that built this FMU is missing: /nonexistent/bin/python3" in process.stdout + process.stderr
+
+
+@pytest.mark.skipif(not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file(),
+                    reason="this Python's headers are not installed")
+def test_the_shims_room_for_a_pyconfig_holds_this_pythons(tmp_path):
+    """The shim hands CPython a PyConfig of its own size, without CPython's headers: it must be large enough."""
+    room = int(re.search(r"#define PYCONFIG_ROOM (\d+)", shim.SOURCE.read_text()).group(1))
+    source = tmp_path / "size.c"
+    source.write_text('#include <Python.h>\n#include <stdio.h>\nint main(void) { printf("%zu", sizeof(PyConfig)); }\n')
+    subprocess.run(["cc", f"-I{sysconfig.get_paths()['include']}", str(source), "-o", str(tmp_path / "size")],
+                   check=True)
+    size = int(subprocess.run([str(tmp_path / "size")], capture_output=True, text=True, check=True).stdout)
+    assert size <= room // 4, (size, room)  # with room to spare for the versions to come
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import os
-import shutil
 import subprocess
 import zipfile
 from pathlib import Path
@@ -64,15 +63,6 @@ def quadcosim(archive: Path, experiment: str, stop: float, as_ecos_records: bool
     fed_through = {("admittance", "xr"): "trajectory.xd", ("admittance", "yr"): "trajectory.yd"}
     return np.column_stack([result[fed_through[signal] if bypassed and signal in fed_through else ".".join(signal)]
                             for signal in SIGNALS])
-
-
-@pytest.fixture(scope="session")
-def ecos_cli(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The ecos command line that ships in the ecospy wheel (which installs it without its execute bit)."""
-    binary = tmp_path_factory.mktemp("ecos") / "ecos"
-    shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)
-    binary.chmod(0o755)
-    return binary
 
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import math
 import pickle
 import shutil
@@ -338,11 +339,19 @@ def test_saved_state_reproduces_a_step_exactly(open_fmu, component, parameters, 
     assert c.get(outputs) == first[0]
 
 
+def live_instance(component: str, instance_name: str):
+    """The Python instance behind an FMU that fmpy loaded into this process (its binary holds the only reference
+    the test does not have)."""
+    return next(o for o in gc.get_objects() if type(o).__name__ == slave_class(component).__name__
+                and getattr(o, "instance_name", None) == instance_name)
+
+
 @pytest.mark.parametrize("component", list(FMUS))
 def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, component):
-    """Random interleavings of set, get, step, tune and state restore, through the FMU's
-    binary (which buffers Real inputs and outputs once stepping) and on the Python class
-    called directly: every value read is the same, bit for bit."""
+    """Random interleavings of set, get, step, parameter changes (admissible and refused) and state restore,
+    through the FMU's binary (which serves every variable from its buffers once stepping) and on the Python class
+    called directly: every value read, of every Real, Integer and Boolean variable, is the same, bit for bit.
+    And the binary did serve them: no read reached pythonfmu's get_* after initialisation."""
     rng = np.random.default_rng(11)
     truth = slave_class(component)(instance_name="truth")
     truth.setup_experiment(0.0)
@@ -351,25 +360,38 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
     fmu = Component(fmu_paths[component], "fast")
     fmu.setup(0.0)
     fmu.exit_initialization()
-    by_kind = {kind: [v for v in fmu.variables.values() if v.causality == kind] for kind in ("input", "output")}
+    forwarded = []
+    instance = live_instance(component, "fast")
+    for kind in ("real", "integer", "boolean"):
+        python_get = getattr(instance, f"get_{kind}")
+        setattr(instance, f"get_{kind}", lambda vrs, get=python_get: forwarded.append(vrs) or get(vrs))
+    variables = list(fmu.variables.values())
+    of_type = {kind: [v.valueReference for v in variables if v.type == kind] for kind in ("Real", "Integer", "Boolean")}
+    inputs = [v.valueReference for v in variables if v.causality == "input"]
     ordered = {name for pair in truth._meta.ordered for name in pair}  # tuning those at random breaks their order
-    tunable = [v for v in fmu.variables.values() if v.variability == "tunable" and v.type == "Real"
+    tunable = [v.valueReference for v in variables if v.variability == "tunable" and v.type == "Real"
                and v.name not in ordered]
-    readable = by_kind["input"] + by_kind["output"]
-    pick = lambda pool: [pool[i].valueReference for i in rng.choice(len(pool), rng.integers(1, len(pool) + 1),
-                                                                      replace=False)]
+    fixed = {kind: [v.valueReference for v in variables if v.variability == "fixed" and v.type == kind]
+             for kind in of_type}
+    pick = lambda pool: [int(vr) for vr in rng.choice(pool, rng.integers(1, len(pool) + 1), replace=False)]
+    getters = {"Real": (fmu.fmu.getReal, truth.get_real), "Integer": (fmu.fmu.getInteger, truth.get_integer),
+               "Boolean": (fmu.fmu.getBoolean, truth.get_boolean)}
+    setters = {"Real": (fmu.fmu.setReal, truth.set_real), "Integer": (fmu.fmu.setInteger, truth.set_integer),
+               "Boolean": (fmu.fmu.setBoolean, truth.set_boolean)}
     t, h, saved = 0.0, 0.01, None
-    for _ in range(400):
-        action = rng.choice(["set", "get", "get outputs", "get outputs", "step", "save", "restore", "tune"])
-        if action == "set" and by_kind["input"]:
-            refs = pick(by_kind["input"])
+    for _ in range(500):
+        action = rng.choice(["set", "get", "get", "get", "step", "step", "save", "restore", "tune", "tune with inputs",
+                             "refused"])
+        if action == "set" and inputs:
+            refs = pick(inputs)
             values = list(rng.normal(0.0, 0.5, len(refs)))
             fmu.fmu.setReal(refs, values)
             truth.set_real(refs, values)
-        elif action.startswith("get"):
-            # outputs alone are what the binary serves from its buffer
-            refs = pick(by_kind["output"] if action == "get outputs" else readable)
-            assert fmu.fmu.getReal(refs) == truth.get_real(refs), (component, action, refs, t)
+        elif action == "get":
+            kind = rng.choice([k for k, pool in of_type.items() if pool])
+            refs = pick(of_type[kind])
+            served, expected = getters[kind][0](refs), getters[kind][1](refs)
+            assert served == [type(x)(e) for x, e in zip(served, expected)], (component, kind, refs, t)
         elif action == "step":
             fmu.step(t, h)
             assert truth.do_step(t, h)
@@ -380,11 +402,20 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
             fmu.set_state(saved[0])
             truth._set_fmu_state(saved[1])
             t = saved[2]
-        elif action == "tune" and tunable:
-            refs = pick(tunable)[:1]
-            value = [float(rng.uniform(0.1, 2.0))]
-            fmu.fmu.setReal(refs, value)
-            truth.set_real(refs, value)
+        elif action.startswith("tune") and tunable:
+            refs = pick(tunable)[:1] + (pick(inputs) if action == "tune with inputs" and inputs else [])
+            values = [float(rng.uniform(0.1, 2.0)) for _ in refs]
+            fmu.fmu.setReal(refs, values)
+            truth.set_real(refs, values)
+        elif action == "refused" and any(fixed.values()):  # a fixed parameter set between steps: refused
+            kind = rng.choice([k for k, pool in fixed.items() if pool])
+            refs = pick(fixed[kind])[:1]
+            value = {"Real": 3.5, "Integer": 1, "Boolean": True}[kind]
+            with pytest.raises(FMICallException):
+                setters[kind][0](refs, [value])
+            setters[kind][1](refs, [value])
+            truth.log_queue.clear()
+    assert forwarded == [[]] * len(forwarded), "a read went to Python instead of the buffers"
     fmu.close()
 
 

@@ -1,9 +1,10 @@
 """The FMI status shim that is the binary of every pythonfmu FMU (see ``status_shim.c``).
 
-It returns fmi2Error where the Python side refused a call, loads Python in
-hosts that lack it, and once stepping passes Real inputs and outputs through
-buffers it shares with the Python instance, so a step costs one or two calls
-into Python.
+It returns fmi2Error where the Python side refused a call, starts the
+building Python in hosts that lack one (configured by the FMU, not by the
+host's environment), and once stepping serves every variable from buffers it
+shares with the Python instance, so a step costs one or two calls into
+Python.
 
 ``python -m quadcosim.fmus.shim`` recompiles the committed ``linux64/status_shim.so``
 from the source with the system C compiler.
@@ -14,6 +15,7 @@ from __future__ import annotations
 import os
 import site
 import subprocess
+import sys
 import sysconfig
 from pathlib import Path
 
@@ -42,14 +44,16 @@ def shared_libpython() -> str | None:
 
 
 def python_runtime() -> str:
-    """The text of `PYTHON_RUNTIME` for the running interpreter.
+    """The text of `PYTHON_RUNTIME` for the running interpreter: one ``key value`` per line.
 
-    Line 1: the path of its shared libpython (empty if it has none).  Line 2: a
-    statement putting its site-packages on ``sys.path``, where numpy and scipy are.
+    ``library``: its shared libpython (empty if it has none); ``executable``:
+    the program, which fixes the embedded interpreter's prefix and standard
+    library as it fixed the build's; ``site``: each of its site-packages
+    folders, where numpy and scipy are.
     """
-    library = shared_libpython() or ""
     folders = [p for p in [*site.getsitepackages(), site.getusersitepackages()] if os.path.isdir(p)]
-    return f"{library}\nimport sys; sys.path.extend(p for p in {folders!r} if p not in sys.path)\n"
+    lines = [f"library {shared_libpython() or ''}", f"executable {sys.executable}", *(f"site {p}" for p in folders)]
+    return "\n".join(lines) + "\n"
 
 
 def compile_shim(out: Path = BINARY, compiler: str | None = None) -> Path:

@@ -22,32 +22,51 @@
  * late destructor then has nothing to free.
  *
  * In a host that is not a Python process, pythonfmu's library cannot load:
- * it expects the Python C-API to be there already.  The shim then loads the
- * libpython named on the first line of resources/PYTHON_RUNTIME (written at
- * build time) into the global scope, initialises the interpreter and runs
- * the second line, which puts the builder's site-packages on sys.path.  The
- * interpreter is never finalised, so no FMU's Python objects are torn down
- * under another FMU that still uses them.
+ * it expects the Python C-API to be there already.  The shim then starts the
+ * Python that built the FMU, as resources/PYTHON_RUNTIME (written at build
+ * time) names it: it loads that `library` into the global scope and
+ * initialises it with CPython's initialisation configuration API, from an
+ * isolated PyConfig whose program is the build's `executable`.  So the
+ * interpreter's home, prefix and module paths come from the build, never
+ * from PATH, PYTHONHOME or PYTHONPATH; then each `site` folder of the build
+ * is added with site.addsitedir.  What is missing (the file, the library,
+ * the executable) is named in the fmi2Instantiate failure's log message.
+ * The interpreter is never finalised, so no FMU's Python objects are torn
+ * down under another FMU that still uses them.  Each host thread that calls
+ * into Python keeps its Python thread state for good: PyGILState_Release
+ * would free it after every call, and the next call would allocate it
+ * again.
  *
  * Fast path.  Each call through pythonfmu crosses into Python once, with
- * per-call conversions.  The shim keeps the FMU's Real inputs and outputs in
- * two C buffers that the Python instance shares (`QuadcosimSlave._shim_*` in
- * fmus/slave.py): its input arrays are views of the input buffer.  Once
+ * per-call conversions.  The shim keeps the value of every variable of the
+ * FMU (Real inputs, outputs and parameters, Integer and Boolean parameters)
+ * in C buffers that the Python instance shares (`QuadcosimSlave._shim_*` in
+ * fmus/slave.py): its input arrays are views of the Real buffer.  Once
  * initialisation has ended,
- *   - fmi2SetReal of inputs only writes the input buffer;
- *   - fmi2DoStep is one Python call that steps and, for an FMU with outputs
- *     that depend on no input, refreshes the output buffer;
- *   - fmi2GetReal of outputs reads the output buffer, after one Python call
- *     to refresh it if inputs were set since.
- * Every other call is forwarded.  An instance that does not offer the
- * buffers is forwarded throughout.
+ *   - fmi2SetReal of inputs only writes the buffer, and marks the outputs
+ *     that depend on an input (feed-through) as stale;
+ *   - fmi2DoStep is one Python call that steps and, if the host read an
+ *     output after the last step before it set an input, refreshes the
+ *     outputs;
+ *   - fmi2GetReal, fmi2GetInteger and fmi2GetBoolean read the buffers, after
+ *     one Python call that refreshes the stale outputs and, after any call
+ *     that was forwarded, the parameters.
+ * Every other call is forwarded.  A call naming a variable the buffers do
+ * not hold is forwarded, and an instance that does not offer the buffers is
+ * forwarded throughout.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <errno.h>
 #include <math.h>
+#include <pthread.h>
+#include <sched.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
+#include <unistd.h>
 
 #include "fmi2Functions.h"
 #include "saved_states.h"
@@ -79,6 +98,8 @@ typedef void PyObject;
 static struct {
     int (*gil_ensure)(void);
     void (*gil_release)(int);
+    int (*gil_check)(void);
+    void *(*save_thread)(void);
     PyObject *(*sys_get)(const char *);
     unsigned long (*thread_ident)(void);
     PyObject *none;
@@ -91,45 +112,47 @@ static struct {
     long (*as_long)(PyObject *);
     void (*decref)(PyObject *);
     void (*print_error)(void);
+    PyObject *(*capsule_new)(void *, const char *, void *);
+    void *(*capsule_pointer)(PyObject *, const char *);
+    int (*sys_set)(const char *, PyObject *);
 } py;
 
-/* sys attribute where QuadcosimSlave.__init__ files each new instance under its thread's ident */
-#define NEW_SLAVES "_quadcosim_new_slaves"
-#define PYBUF_READ 0x100
-#define PYBUF_WRITE 0x200
-/* What `QuadcosimSlave._shim_exchange` is asked to do. */
-enum { EXCHANGE_STATUS = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_STEP = 3 };
-/* What it is told: the inputs are all finite. */
-enum { FLAG_INPUTS_FINITE = 2 };
-/* Bits of its answer. */
-enum { ANSWER_REFUSED = 1, ANSWER_LOGGED = 2, ANSWER_INITIALIZED = 4, ANSWER_OUTPUTS_STALE = 8 };
+/* -- starting Python in a host that has none ----------------------------------------------------------------- */
 
+/* CPython's PyStatus (cpython/initconfig.h; the same from 3.8 on). */
 typedef struct {
-    PyObject *slave;    /* the Python instance; NULL: every call is forwarded */
-    PyObject *exchange; /* its bound method _shim_exchange */
-    int *slot;          /* by value reference: input i as i + 1, output i as -(i + 1), else 0 */
-    size_t n_slots;
-    size_t n_inputs;
-    double *inputs, *outputs;
-    int stepping;       /* initialisation has ended: the buffers are in use */
-    int outputs_valid;  /* the output buffer holds the current outputs */
-} Fast;
+    int type; /* 0: ok, 1: error, 2: exit */
+    const char *func;
+    const char *err_msg;
+    int exitcode;
+} PythonStatus;
 
+/* Room for a PyConfig, which the shim only hands to CPython's functions, never reads: 448 bytes in 3.13 (a test
+   holds this to the building Python's sizeof(PyConfig)). */
+#define PYCONFIG_ROOM 4096
+typedef union {
+    void *pointer;
+    long double number;
+    unsigned char bytes[PYCONFIG_ROOM];
+} PythonConfig;
+
+#define MAX_SITES 16
+/* What resources/PYTHON_RUNTIME says: one "key value" per line. */
 typedef struct {
-    fmi2Component component;
-    const fmi2CallbackFunctions *host;
-    fmi2CallbackFunctions callbacks;
-    int error_logged;
-    int host_logging; /* the host's loggingOn, as last set */
-    Fast fast;
-    SavedStates saved; /* the FMU states pythonfmu made for this instance */
-    char name[256];
-} Shim;
+    char *text; /* the file, split in place */
+    const char *library, *executable;
+    const char *sites[MAX_SITES];
+    int n_sites;
+} Runtime;
 
-static void (*inner_finalize)(void);
+static char failure[8192]; /* why the FMU cannot be instantiated in this process */
 
-static void finalize_inner(void) {
-    if (inner_finalize) inner_finalize();
+static int fail(const char *format, ...) {
+    va_list args;
+    va_start(args, format);
+    vsnprintf(failure, sizeof failure, format, args);
+    va_end(args);
+    return 0;
 }
 
 /* The folder of a file: URI, percent-decoded, into out. */
@@ -149,50 +172,211 @@ static void uri_to_path(const char *uri, char *out, size_t size) {
     out[n] = '\0';
 }
 
-/* Make the Python C-API available in a host that does not have it; 0 and a reason on failure. */
-static int ensure_python(const char *resources, const char **reason) {
-    char path[4096], library[4096], *statement = NULL;
-    size_t capacity = 0;
+static int read_runtime(const char *resources, Runtime *r) {
+    char path[4096];
     FILE *file;
-    void *python;
-    int (*is_initialized)(void);
-    void (*initialize)(int);
-    int (*run)(const char *);
-    void *(*save_thread)(void);
-
-    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized")) return 1;
-    uri_to_path(resources, path, sizeof path - sizeof PYTHON_RUNTIME - 1);
+    long size;
+    char *line, *next;
+    memset(r, 0, sizeof *r);
+    uri_to_path(resources ? resources : "", path, sizeof path - sizeof PYTHON_RUNTIME - 1);
     strcat(path, "/" PYTHON_RUNTIME);
-    file = fopen(path, "r");
-    if (!file || !fgets(library, sizeof library, file)) {
-        if (file) fclose(file);
-        *reason = "the host has no Python C-API and resources/" PYTHON_RUNTIME " names no libpython";
-        return 0;
-    }
-    library[strcspn(library, "\n")] = '\0';
-    python = dlopen(library, RTLD_NOW | RTLD_GLOBAL);
-    if (!python) {
+    file = fopen(path, "rb");
+    if (!file) return fail("the host has no Python, and %s, which names the Python that built this FMU, "
+                                  "cannot be read: %s", path, strerror(errno));
+    if (fseek(file, 0, SEEK_END) != 0 || (size = ftell(file)) < 0 || fseek(file, 0, SEEK_SET) != 0
+        || !(r->text = calloc((size_t)size + 1, 1)) || fread(r->text, 1, (size_t)size, file) != (size_t)size) {
         fclose(file);
-        *reason = dlerror();
-        return 0;
-    }
-    *(void **)&is_initialized = dlsym(python, "Py_IsInitialized");
-    *(void **)&initialize = dlsym(python, "Py_InitializeEx");
-    *(void **)&run = dlsym(python, "PyRun_SimpleString");
-    *(void **)&save_thread = dlsym(python, "PyEval_SaveThread");
-    if (!is_initialized || !initialize || !run || !save_thread) {
-        fclose(file);
-        *reason = "the libpython named in resources/" PYTHON_RUNTIME " lacks the C-API";
-        return 0;
-    }
-    if (!is_initialized()) {
-        initialize(0);
-        if (getline(&statement, &capacity, file) > 0) run(statement);
-        free(statement);
-        save_thread();  /* release the GIL: pythonfmu takes it per call */
+        return fail("%s cannot be read", path);
     }
     fclose(file);
+    for (line = r->text; line && *line; line = next) {
+        char *value;
+        next = strchr(line, '\n');
+        if (next) *next++ = '\0';
+        value = strchr(line, ' ');
+        if (!value) continue;
+        *value++ = '\0';
+        if (strcmp(line, "library") == 0) r->library = value;
+        else if (strcmp(line, "executable") == 0) r->executable = value;
+        else if (strcmp(line, "site") == 0 && r->n_sites < MAX_SITES) r->sites[r->n_sites++] = value;
+    }
+    if (!r->library || !*r->library)
+        return fail("%s names no Python library: the FMU was built by a Python without a shared libpython, "
+                           "which a host that is not a Python process cannot load", path);
+    if (!r->executable || !*r->executable) return fail("%s names no Python executable", path);
     return 1;
+}
+
+/* Find the C-API function `name` of `library` into *function; 0 and a reason if it lacks it. */
+static int find_python(void *library, const char *name, void **function, const char *library_name) {
+    *function = dlsym(library, name);
+    if (*function) return 1;
+    return fail("the Python library %s lacks %s: it is not CPython 3.10 or later", library_name, name);
+}
+
+/* Initialise the interpreter of `library` as the build's Python, isolated from the environment. */
+static int configure_python(void *library, const Runtime *r) {
+    void (*init_isolated)(PythonConfig *);
+    PythonStatus (*set_argv)(PythonConfig *, ssize_t, char *const *);
+    PythonStatus (*initialize)(const PythonConfig *);
+    void (*clear)(PythonConfig *);
+    PyObject *(*import)(const char *);
+    PythonConfig config;
+    PythonStatus status;
+    char *argv[1];
+    PyObject *site;
+    int i;
+    if (!find_python(library, "PyConfig_InitIsolatedConfig", (void **)&init_isolated, r->library)
+        || !find_python(library, "PyConfig_SetBytesArgv", (void **)&set_argv, r->library)
+        || !find_python(library, "Py_InitializeFromConfig", (void **)&initialize, r->library)
+        || !find_python(library, "PyConfig_Clear", (void **)&clear, r->library)
+        || !find_python(library, "PyImport_ImportModule", (void **)&import, r->library))
+        return 0;
+    if (access(r->executable, X_OK) != 0)
+        return fail("the Python that built this FMU is missing: %s (%s)", r->executable, strerror(errno));
+    /* Isolated: no environment variable and no user site.  The program, with its path, fixes the prefix. */
+    init_isolated(&config);
+    argv[0] = (char *)r->executable;
+    status = set_argv(&config, 1, argv);
+    if (status.type == 0) status = initialize(&config);
+    clear(&config);
+    if (status.type != 0)
+        return fail("Python %s (library %s) did not start: %s%s%s", r->executable, r->library,
+                           status.func ? status.func : "", status.func ? ": " : "",
+                           status.err_msg ? status.err_msg : "exit");
+    site = import("site");
+    for (i = 0; site && i < r->n_sites; i++) {
+        PyObject *done = py.call_method(site, "addsitedir", "s", r->sites[i]);
+        if (done) py.decref(done);
+        else py.print_error();
+    }
+    if (site) py.decref(site);
+    else py.print_error();
+    py.save_thread(); /* release the GIL: each call takes it (python_enter) */
+    return 1;
+}
+
+static int load_python_api(void *library);
+
+/* Make the Python C-API available in a host that does not have it; 0 and `failure` if it cannot be. */
+static int ensure_python(const char *resources) {
+    static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+    static int done = 0; /* 1: Python runs, -1: it cannot be started */
+    int (*is_initialized)(void);
+    Runtime runtime = {0};
+    void *library = RTLD_DEFAULT;
+    pthread_mutex_lock(&lock);
+    if (done) goto out;
+    done = -1;
+    *(void **)&is_initialized = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (!is_initialized) { /* a host that is not a Python process */
+        if (!read_runtime(resources, &runtime)) goto out;
+        library = dlopen(runtime.library, RTLD_NOW | RTLD_GLOBAL);
+        if (!library) {
+            fail("the Python library that built this FMU cannot be loaded: %s", dlerror());
+            goto out;
+        }
+        if (!find_python(library, "Py_IsInitialized", (void **)&is_initialized, runtime.library)) goto out;
+    }
+    if (!load_python_api(library)) {
+        fail("the Python library %s lacks the C-API", runtime.library ? runtime.library : "of the host");
+        goto out;
+    }
+    if (is_initialized()) {
+        done = 1;
+    } else if (!runtime.text && !read_runtime(resources, &runtime)) {
+        goto out; /* a host with libpython that has not started it */
+    } else if (configure_python(library, &runtime)) {
+        done = 1;
+    }
+out:
+    free(runtime.text);
+    pthread_mutex_unlock(&lock);
+    return done > 0;
+}
+
+static int load_python_api(void *library) {
+    int loaded = 1;
+#define FIND(member, symbol) *(void **)&py.member = dlsym(library, symbol); if (!py.member) loaded = 0;
+    FIND(gil_ensure, "PyGILState_Ensure") FIND(gil_release, "PyGILState_Release") FIND(gil_check, "PyGILState_Check")
+    FIND(save_thread, "PyEval_SaveThread")
+    FIND(sys_get, "PySys_GetObject") FIND(thread_ident, "PyThread_get_thread_ident") FIND(none, "_Py_NoneStruct")
+    FIND(call_method, "PyObject_CallMethod") FIND(call_function, "PyObject_CallFunction")
+    FIND(get_attribute, "PyObject_GetAttrString") FIND(bytes_data, "PyBytes_AsString")
+    FIND(bytes_size, "PyBytes_Size") FIND(memory_view, "PyMemoryView_FromMemory")
+    FIND(as_long, "PyLong_AsLong") FIND(decref, "Py_DecRef")
+    FIND(print_error, "PyErr_Print") FIND(capsule_new, "PyCapsule_New")
+    FIND(capsule_pointer, "PyCapsule_GetPointer") FIND(sys_set, "PySys_SetObject")
+#undef FIND
+    return loaded;
+}
+
+/* Host threads take turns to call into Python: a thread that finds another's call under way spins, yielding its
+   processor now and then, instead of sleeping on the GIL, which would cost two trips through the kernel per call
+   (ecos steps its FMUs on a thread pool).  Every FMU's binary is its own copy of this library, so the turn is
+   shared through sys (TURN); until an instance is attached, calls take no turn. */
+#define TURN "_quadcosim_python_turn"
+static int *turn;
+
+typedef struct {
+    int gil;   /* PyGILState_Ensure's answer; -1: the thread held the GIL already */
+    int *turn; /* the turn taken, if any */
+} PythonCall;
+
+/* Take the turn and the GIL; python_leave gives them back.  A host thread without a Python thread state gets one
+   on its first call, and keeps it. */
+static PythonCall python_enter(void) {
+    static __thread int kept;
+    PythonCall call = {-1, NULL};
+    unsigned int spins = 0;
+    if (py.gil_check()) return call; /* called with the GIL held: taking a turn could deadlock */
+    if (!kept) { /* an Ensure never released: the state outlives each call's Release */
+        py.gil_ensure();
+        py.save_thread();
+        kept = 1;
+    }
+    call.turn = turn;
+    while (call.turn && __atomic_exchange_n(call.turn, 1, __ATOMIC_ACQUIRE))
+        if (++spins % 64 == 0) sched_yield();
+    call.gil = py.gil_ensure();
+    return call;
+}
+
+static void python_leave(PythonCall call) {
+    if (call.gil == -1) return;
+    py.gil_release(call.gil);
+    if (call.turn) __atomic_store_n(call.turn, 0, __ATOMIC_RELEASE);
+}
+
+/* With the GIL: find the process's turn in sys, or make it.  Without one (memory is short), calls take none. */
+static void find_turn(void) {
+    PyObject *shared = py.sys_get(TURN);
+    char *name;
+    if (shared) {
+        if (!(turn = py.capsule_pointer(shared, TURN))) py.print_error();
+        return;
+    }
+    /* the capsule outlives this copy of the library, which a host may unload: so must its name */
+    name = strdup(TURN);
+    turn = calloc(1, sizeof *turn);
+    if (!name || !turn) {
+        turn = NULL;
+        return;
+    }
+    shared = py.capsule_new(turn, name, NULL);
+    if (!shared || py.sys_set(TURN, shared) != 0) {
+        turn = NULL;
+        py.print_error();
+    }
+    if (shared) py.decref(shared);
+}
+
+/* -- pythonfmu's library ---------------------------------------------------------------------------------------- */
+
+static void (*inner_finalize)(void);
+
+static void finalize_inner(void) {
+    if (inner_finalize) inner_finalize();
 }
 
 static int load_inner(void) {
@@ -201,20 +385,74 @@ static int load_inner(void) {
     char path[4096];
     char *slash;
     if (library) return 1;
-    if (!dladdr((void *)&load_inner, &self) || !self.dli_fname) return 0;
+    if (!dladdr((void *)&load_inner, &self) || !self.dli_fname) return fail("the shim cannot find itself");
     strncpy(path, self.dli_fname, sizeof path - sizeof INNER_NAME - 1);
     path[sizeof path - sizeof INNER_NAME - 1] = '\0';
     slash = strrchr(path, '/');
     strcpy(slash ? slash + 1 : path, INNER_NAME);
     library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!library) return 0;
-#define BIND(name) *(void **)&inner.name = dlsym(library, #name); if (!inner.name) return 0;
+    if (!library) return fail("cannot load " INNER_NAME " beside the FMU binary: %s", dlerror());
+#define BIND(name) *(void **)&inner.name = dlsym(library, #name); \
+    if (!inner.name) return fail(INNER_NAME " lacks " #name);
     FMI2_API(BIND)
 #undef BIND
     *(void **)&inner_finalize = dlsym(library, "finalizePythonInterpreter");
     if (inner_finalize) atexit(finalize_inner);
     return 1;
 }
+
+/* -- the fast path ------------------------------------------------------------------------------------------------ */
+
+/* sys attribute where QuadcosimSlave.__init__ files each new instance under its thread's ident */
+#define NEW_SLAVES "_quadcosim_new_slaves"
+#define PYBUF_READ 0x100
+#define PYBUF_WRITE 0x200
+/* What `QuadcosimSlave._shim_exchange` is asked to do (bits; none: only answer). */
+enum { EXCHANGE_STEP = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_PARAMETERS = 4 };
+/* What it is told: the inputs are all finite. */
+enum { FLAG_INPUTS_FINITE = 1 };
+/* Bits of its answer. */
+enum { ANSWER_REFUSED = 1, ANSWER_LOGGED = 2, ANSWER_INITIALIZED = 4 };
+
+/* The groups of `QuadcosimSlave._shim_groups`, in its order; a variable the buffers do not hold is SERVED_NOT. */
+enum { SERVED_NOT, SERVED_INPUT, SERVED_OUTPUT, SERVED_REAL_PARAMETER, SERVED_INTEGER, SERVED_BOOLEAN, GROUPS = 5 };
+#define READS_REAL ((1u << SERVED_INPUT) | (1u << SERVED_OUTPUT) | (1u << SERVED_REAL_PARAMETER))
+
+typedef struct {
+    unsigned char group;
+    unsigned char feedthrough; /* an output that depends on an input */
+    unsigned int index;        /* in the buffer of its type */
+} Slot;
+
+typedef struct {
+    PyObject *slave;    /* the Python instance; NULL: every call is forwarded */
+    PyObject *exchange; /* its bound method _shim_exchange */
+    Slot *slot;         /* by value reference */
+    size_t n_slots;
+    size_t n_inputs;
+    fmi2Real *reals;    /* inputs, outputs, then Real parameters */
+    fmi2Integer *integers;
+    fmi2Boolean *booleans;
+    int stepping;       /* initialisation has ended: the buffers are in use */
+    int direct_valid;   /* the buffer holds the current outputs that depend on no input */
+    int through_valid;  /* ... and those that depend on one */
+    int parameters_valid;
+    /* A step refreshes the outputs if the host, after the last step, read an output before it set an input (a
+       Jacobi host does; an ordered one sets the inputs of a feed-through FMU first). */
+    int eager;
+    int after_step;     /* since the last step, the host has neither read an output nor set an input */
+} Fast;
+
+typedef struct {
+    fmi2Component component;
+    const fmi2CallbackFunctions *host;
+    fmi2CallbackFunctions callbacks;
+    int error_logged;
+    int host_logging; /* the host's loggingOn, as last set */
+    Fast fast;
+    SavedStates saved; /* the FMU states pythonfmu made for this instance */
+    char name[256];
+} Shim;
 
 static void log_through(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                         fmi2String category, fmi2String message, ...) {
@@ -229,32 +467,17 @@ static fmi2Status settle(Shim *s, fmi2Status status) {
     return status;
 }
 
-static int load_python_api(void) {
-    static int loaded = 0;
-    if (loaded) return loaded > 0;
-#define FIND(member, symbol) *(void **)&py.member = dlsym(RTLD_DEFAULT, symbol); if (!py.member) loaded = -1;
-    FIND(gil_ensure, "PyGILState_Ensure") FIND(gil_release, "PyGILState_Release")
-    FIND(sys_get, "PySys_GetObject") FIND(thread_ident, "PyThread_get_thread_ident") FIND(none, "_Py_NoneStruct")
-    FIND(call_method, "PyObject_CallMethod") FIND(call_function, "PyObject_CallFunction")
-    FIND(get_attribute, "PyObject_GetAttrString") FIND(bytes_data, "PyBytes_AsString")
-    FIND(bytes_size, "PyBytes_Size") FIND(memory_view, "PyMemoryView_FromMemory")
-    FIND(as_long, "PyLong_AsLong") FIND(decref, "Py_DecRef")
-    FIND(print_error, "PyErr_Print")
-#undef FIND
-    if (!loaded) loaded = 1;
-    return loaded > 0;
-}
-
 static void fast_detach(Fast *f) {
     if (f->slave) {
-        int gil = py.gil_ensure();
+        PythonCall call = python_enter();
         if (f->exchange) py.decref(f->exchange);
         py.decref(f->slave);
-        py.gil_release(gil);
+        python_leave(call);
     }
     free(f->slot);
-    free(f->inputs);
-    free(f->outputs);
+    free(f->reals);
+    free(f->integers);
+    free(f->booleans);
     memset(f, 0, sizeof *f);
 }
 
@@ -273,45 +496,64 @@ static PyObject *take_new_slave(void) {
 /* Before pythonfmu creates an instance: no earlier one may be taken for it. */
 static void fast_expect(void) {
     PyObject *stale;
-    int gil;
-    if (!load_python_api()) return;
-    gil = py.gil_ensure();
+    PythonCall call = python_enter();
     stale = take_new_slave();
     if (stale) py.decref(stale);
-    py.gil_release(gil);
+    python_leave(call);
+}
+
+/* Lay out the buffers as `QuadcosimSlave._shim_layout` says; 0 if it says nonsense or memory is short. */
+static int fast_lay_out(Fast *f, const unsigned int *refs, size_t n_refs) {
+    size_t size[GROUPS], offset[GROUPS] = {0}, total = 0, g, i, k = GROUPS;
+    if (n_refs < GROUPS) return 0;
+    for (g = 0; g < GROUPS; g++) total += size[g] = refs[g];
+    if (n_refs != GROUPS + total + size[1]) return 0;
+    f->eager = 1;
+    for (i = GROUPS; i < GROUPS + total; i++)
+        if (refs[i] + 1 > f->n_slots) f->n_slots = refs[i] + 1;
+    offset[1] = size[0];
+    offset[2] = size[0] + size[1]; /* the Real groups share one buffer */
+    f->slot = calloc(f->n_slots ? f->n_slots : 1, sizeof *f->slot);
+    f->reals = calloc(offset[2] + size[2] + 1, sizeof *f->reals);
+    f->integers = calloc(size[3] + 1, sizeof *f->integers);
+    f->booleans = calloc(size[4] + 1, sizeof *f->booleans);
+    if (!f->slot || !f->reals || !f->integers || !f->booleans) return 0;
+    f->n_inputs = size[0];
+    for (g = 0; g < GROUPS; g++)
+        for (i = 0; i < size[g]; i++, k++) {
+            Slot *slot = &f->slot[refs[k]];
+            slot->group = (unsigned char)(g + 1);
+            slot->index = (unsigned int)(offset[g] + i);
+            if (g == 1) slot->feedthrough = refs[GROUPS + total + i] != 0;
+        }
+    return 1;
 }
 
 /* Take the instance pythonfmu just created and share the value buffers with it. */
 static void fast_attach(Fast *f) {
-    PyObject *slave, *layout = NULL, *inputs = NULL, *outputs = NULL, *done = NULL;
+    PyObject *slave, *layout = NULL, *reals = NULL, *integers = NULL, *booleans = NULL, *done = NULL;
+    long bytes;
+    size_t n_reals, n_integers, n_booleans;
     const unsigned int *refs;
-    size_t n_in, n_out, i;
-    int gil, failed = 0;
-    if (!load_python_api()) return;
-    gil = py.gil_ensure();
+    PythonCall call = python_enter();
+    int failed = 0;
     slave = take_new_slave();
     if (!slave) goto out;
     f->slave = slave;
+    if (!turn) find_turn();
     layout = py.call_method(slave, "_shim_layout", NULL);
     if (!layout) goto fail;
     refs = (const unsigned int *)py.bytes_data(layout);
-    if (!refs || py.bytes_size(layout) < 8) goto fail;
-    n_in = refs[0];
-    n_out = refs[1];
-    if ((size_t)py.bytes_size(layout) != (2 + n_in + n_out) * sizeof *refs) goto fail;
-    for (i = 2; i < 2 + n_in + n_out; i++)
-        if (refs[i] + 1 > f->n_slots) f->n_slots = refs[i] + 1;
-    f->slot = calloc(f->n_slots ? f->n_slots : 1, sizeof *f->slot);
-    f->inputs = calloc(n_in ? n_in : 1, sizeof *f->inputs);
-    f->outputs = calloc(n_out ? n_out : 1, sizeof *f->outputs);
-    if (!f->slot || !f->inputs || !f->outputs) goto fail;
-    f->n_inputs = n_in;
-    for (i = 0; i < n_in; i++) f->slot[refs[2 + i]] = (int)i + 1;
-    for (i = 0; i < n_out; i++) f->slot[refs[2 + n_in + i]] = -(int)i - 1;
-    inputs = py.memory_view((char *)f->inputs, (long)(n_in * sizeof(double)), PYBUF_WRITE);
-    outputs = py.memory_view((char *)f->outputs, (long)(n_out * sizeof(double)), PYBUF_WRITE);
-    if (!inputs || !outputs) goto fail;
-    done = py.call_method(slave, "_shim_attach", "(OO)", inputs, outputs);
+    bytes = py.bytes_size(layout);
+    if (!refs || bytes < 0 || !fast_lay_out(f, refs, (size_t)bytes / sizeof *refs)) goto fail;
+    n_reals = (size_t)refs[0] + refs[1] + refs[2];
+    n_integers = refs[3];
+    n_booleans = refs[4];
+    reals = py.memory_view((char *)f->reals, (long)(n_reals * sizeof *f->reals), PYBUF_WRITE);
+    integers = py.memory_view((char *)f->integers, (long)(n_integers * sizeof *f->integers), PYBUF_WRITE);
+    booleans = py.memory_view((char *)f->booleans, (long)(n_booleans * sizeof *f->booleans), PYBUF_WRITE);
+    if (!reals || !integers || !booleans) goto fail;
+    done = py.call_method(slave, "_shim_attach", "(OOO)", reals, integers, booleans);
     if (!done) goto fail;
     f->exchange = py.get_attribute(slave, "_shim_exchange");
     if (!f->exchange) goto fail;
@@ -321,10 +563,11 @@ fail:
     failed = 1;
 out:
     if (done) py.decref(done);
-    if (inputs) py.decref(inputs);
-    if (outputs) py.decref(outputs);
+    if (reals) py.decref(reals);
+    if (integers) py.decref(integers);
+    if (booleans) py.decref(booleans);
     if (layout) py.decref(layout);
-    py.gil_release(gil);
+    python_leave(call);
     if (failed) fast_detach(f);
 }
 
@@ -333,30 +576,31 @@ static int fast_exchange(Shim *s, int what, double t, double h) {
     Fast *f = &s->fast;
     PyObject *answer;
     long bits;
-    int gil, flags = 0;
+    PythonCall call;
+    int flags = 0;
     size_t i;
-    if (what == EXCHANGE_STEP) { /* only a step checks its inputs */
-        for (i = 0; i < f->n_inputs && isfinite(f->inputs[i]); i++) continue;
+    if (what & EXCHANGE_STEP) { /* only a step checks its inputs */
+        for (i = 0; i < f->n_inputs && isfinite(f->reals[i]); i++) continue;
         if (i == f->n_inputs) flags |= FLAG_INPUTS_FINITE;
     }
-    gil = py.gil_ensure();
+    call = python_enter();
     answer = py.call_function(f->exchange, "(iddi)", what, t, h, flags);
     if (!answer) {
         py.print_error();
-        py.gil_release(gil);
+        python_leave(call);
         return -1;
     }
     bits = py.as_long(answer);
     py.decref(answer);
-    py.gil_release(gil);
+    python_leave(call);
     /* pythonfmu passes the messages Python logged on to the host at the end of each of its calls */
     if (bits & ANSWER_LOGGED) inner.fmi2GetReal(s->component, NULL, 0, NULL);
     return (int)bits;
 }
 
-/* Before a call that is forwarded: it may change what the outputs are. */
+/* Before a call that is forwarded: it may change any value. */
 static void fast_leave(Shim *s) {
-    s->fast.outputs_valid = 0;
+    s->fast.direct_valid = s->fast.through_valid = s->fast.parameters_valid = 0;
 }
 
 /* Start (or stop) using the buffers, as Python's own state says. */
@@ -364,17 +608,57 @@ static void fast_follow_state(Shim *s) {
     int bits;
     s->fast.stepping = 0;
     if (!s->fast.slave) return;
-    bits = fast_exchange(s, EXCHANGE_STATUS, 0.0, 0.0);
+    bits = fast_exchange(s, 0, 0.0, 0.0);
     s->fast.stepping = bits >= 0 && (bits & ANSWER_INITIALIZED);
-    s->fast.outputs_valid = 0;
+    fast_leave(s);
 }
 
-/* Whether every reference is an input (sign 1) or every one an output (sign -1). */
-static int all_slots(const Fast *f, const fmi2ValueReference vr[], size_t n, int sign) {
+/* A bit of what fast_needs finds besides: an output is among the references. */
+#define NAMES_OUTPUT 8
+
+/* What must be refreshed before the buffers can serve these references (EXCHANGE_OUTPUTS, EXCHANGE_PARAMETERS;
+   and NAMES_OUTPUT), or -1 if they cannot: a reference is not of a group in `groups` (bits 1 << SERVED_*). */
+static int fast_needs(const Fast *f, const fmi2ValueReference vr[], size_t n, unsigned int groups) {
+    int needs = 0;
     size_t i;
-    if (!f->stepping) return 0;
+    if (!f->stepping) return -1;
+    for (i = 0; i < n; i++) {
+        const Slot *slot;
+        if (vr[i] >= f->n_slots) return -1;
+        slot = &f->slot[vr[i]];
+        if (!(groups & (1u << slot->group))) return -1;
+        if (slot->group == SERVED_OUTPUT)
+            needs |= NAMES_OUTPUT | ((slot->feedthrough ? f->through_valid : f->direct_valid) ? 0 : EXCHANGE_OUTPUTS);
+        else if (slot->group >= SERVED_REAL_PARAMETER && !f->parameters_valid)
+            needs |= EXCHANGE_PARAMETERS;
+    }
+    return needs;
+}
+
+/* Serve a read of `size`-byte values from `buffer`: 1 and *status, or 0 if the call must be forwarded. */
+static int fast_read(Shim *s, const fmi2ValueReference vr[], size_t n, unsigned int groups, const void *buffer,
+                     size_t size, void *values, fmi2Status *status) {
+    Fast *f = &s->fast;
+    int needs = fast_needs(f, vr, n, groups);
+    size_t i;
+    if (needs < 0) return 0;
+    s->error_logged = 0;
+    if (f->after_step && (needs & NAMES_OUTPUT)) {
+        f->eager = 1;
+        f->after_step = 0;
+    }
+    needs &= ~NAMES_OUTPUT;
+    if (needs) {
+        if (fast_exchange(s, needs, 0.0, 0.0) < 0) {
+            *status = fmi2Fatal;
+            return 1;
+        }
+        if (needs & EXCHANGE_OUTPUTS) f->direct_valid = f->through_valid = 1;
+        if (needs & EXCHANGE_PARAMETERS) f->parameters_valid = 1;
+    }
     for (i = 0; i < n; i++)
-        if (vr[i] >= f->n_slots || f->slot[vr[i]] * sign <= 0) return 0;
+        memcpy((char *)values + i * size, (const char *)buffer + f->slot[vr[i]].index * size, size);
+    *status = settle(s, fmi2OK);
     return 1;
 }
 
@@ -385,11 +669,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String resources, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     Shim *s;
-    const char *reason = NULL;
-    if (!ensure_python(resources, &reason) || !load_inner()) {
+    if (!ensure_python(resources) || !load_inner()) {
         if (functions && functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal",
-                              "cannot load " INNER_NAME " beside the FMU binary: %s", reason ? reason : dlerror());
+                              "fmi2Instantiate failed: %s", failure);
         return NULL;
     }
     s = calloc(1, sizeof *s);
@@ -450,9 +733,9 @@ FORWARD_STATIC(fmi2Terminate, (fmi2Component c), (s->component))
 FORWARD_STATIC(fmi2Reset, (fmi2Component c), (s->component))
 FORWARD_STATIC(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
+FORWARD_STATIC(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]),
+FORWARD_STATIC(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]),
         (s->component, vr, n, v))
 FORWARD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
         (s->component, vr, n, v))
@@ -567,7 +850,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
     if (s->fast.slave) {
         PyObject *view, *answer = NULL;
         long refused = 1;
-        int gil = py.gil_ensure();
+        PythonCall call = python_enter();
         view = py.memory_view((char *)bytes, (long)size, PYBUF_READ);
         if (view) answer = py.call_method(s->fast.slave, "_shim_check_state", "(O)", view);
         if (answer) {
@@ -577,7 +860,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
             py.print_error();
         }
         if (view) py.decref(view);
-        py.gil_release(gil);
+        python_leave(call);
         inner.fmi2GetReal(s->component, NULL, 0, NULL); /* pass on what Python logged */
         if (refused) return fmi2Error;
     }
@@ -598,24 +881,34 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
     Shim *s = (Shim *)c;
     size_t i;
-    if (!s || !all_slots(&s->fast, vr, n, 1)) return forward_fmi2SetReal(c, vr, n, v);
-    for (i = 0; i < n; i++) s->fast.inputs[s->fast.slot[vr[i]] - 1] = v[i];
-    s->fast.outputs_valid = 0;
+    if (!s || fast_needs(&s->fast, vr, n, 1u << SERVED_INPUT) < 0) return forward_fmi2SetReal(c, vr, n, v);
+    for (i = 0; i < n; i++) s->fast.reals[s->fast.slot[vr[i]].index] = v[i];
+    s->fast.through_valid = 0;
+    if (s->fast.after_step) {
+        s->fast.eager = 0;
+        s->fast.after_step = 0;
+    }
     return fmi2OK;
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    Shim *s = (Shim *)c;
-    size_t i;
-    if (!s || !all_slots(&s->fast, vr, n, -1)) return forward_fmi2GetReal(c, vr, n, v);
-    s->error_logged = 0;
-    if (!s->fast.outputs_valid) {
-        int bits = fast_exchange(s, EXCHANGE_OUTPUTS, 0.0, 0.0);
-        if (bits < 0) return fmi2Fatal;
-        s->fast.outputs_valid = 1;
-    }
-    for (i = 0; i < n; i++) v[i] = s->fast.outputs[-s->fast.slot[vr[i]] - 1];
-    return settle(s, fmi2OK);
+    fmi2Status status;
+    if (c && fast_read((Shim *)c, vr, n, READS_REAL, ((Shim *)c)->fast.reals, sizeof *v, v, &status)) return status;
+    return forward_fmi2GetReal(c, vr, n, v);
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
+    fmi2Status status;
+    if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_INTEGER, ((Shim *)c)->fast.integers, sizeof *v, v, &status))
+        return status;
+    return forward_fmi2GetInteger(c, vr, n, v);
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
+    fmi2Status status;
+    if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_BOOLEAN, ((Shim *)c)->fast.booleans, sizeof *v, v, &status))
+        return status;
+    return forward_fmi2GetBoolean(c, vr, n, v);
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
@@ -623,10 +916,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     int bits;
     if (!s || !s->fast.stepping) return forward_fmi2DoStep(c, t, h, noSetPrior);
     s->error_logged = 0;
-    s->fast.outputs_valid = 0;
-    bits = fast_exchange(s, EXCHANGE_STEP, t, h);
+    s->fast.direct_valid = s->fast.through_valid = 0;
+    bits = fast_exchange(s, EXCHANGE_STEP | (s->fast.eager ? EXCHANGE_OUTPUTS : 0), t, h);
     if (bits < 0) return fmi2Fatal;
-    /* Python refreshed the outputs, unless it refused the step or they depend on inputs */
-    s->fast.outputs_valid = !(bits & (ANSWER_REFUSED | ANSWER_OUTPUTS_STALE));
+    /* Python refreshed the outputs if it was asked to, unless it refused the step */
+    s->fast.direct_valid = s->fast.through_valid = s->fast.eager && !(bits & ANSWER_REFUSED);
+    s->fast.after_step = 1;
     return settle(s, (bits & ANSWER_REFUSED) ? fmi2Error : fmi2OK);
 }
