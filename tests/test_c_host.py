@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import shutil
@@ -209,22 +210,52 @@ def test_a_missing_python_fails_instantiation_with_a_message_naming_it(host, fmu
     assert "fmi2Instantiate failed: " in process.stderr and message in process.stderr, process.stderr[-2000:]
 
 
+def with_runtime(fmu: bytes, folder: Path, key: str, value: str) -> bytes:
+    """The FMU ``fmu`` (its bytes) with line ``key`` of its python-runtime.txt changed to ``value``."""
+    with zipfile.ZipFile(io.BytesIO(fmu)) as zf:
+        zf.extractall(folder)
+    runtime_with(folder, key, value)
+    changed = io.BytesIO()
+    with zipfile.ZipFile(changed, "w") as zf:
+        for path in sorted(folder.rglob("*")):
+            zf.write(path, path.relative_to(folder).as_posix())
+    return changed.getvalue()
+
+
+def ecos_log(ecos_cli: Path, path: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([str(ecos_cli), "simulate", "--path", str(path), "--stepSize", "0.001", "--stopTime", "0.01",
+                           "--noCsv", "--logLevel", "debug", "--parameterSet", "fig7-force-k09"],
+                          capture_output=True, text=True, timeout=300, cwd=path.parent, env={})
+
+
 @needs_libpython
 def test_a_missing_python_is_named_in_the_ecos_log(ecos_cli, fmu_paths, tmp_path):
     """ecos logs the failed instantiation (at debug level) and goes on without the FMU; it does not crash."""
-    folder = tmp_path / "plant"
-    with zipfile.ZipFile(fmu_paths["plant"]) as zf:
-        zf.extractall(folder)
-    runtime_with(folder, "executable", "/nonexistent/bin/python3")
     fmu = tmp_path / "plant.fmu"
-    with zipfile.ZipFile(fmu, "w") as zf:
-        for path in sorted(folder.rglob("*")):
-            zf.write(path, path.relative_to(folder).as_posix())
-    process = subprocess.run([str(ecos_cli), "simulate", "--path", str(fmu), "--stepSize", "0.001", "--stopTime",
-                              "0.01", "--noCsv", "--logLevel", "debug"],
-                             capture_output=True, text=True, timeout=300, cwd=tmp_path, env={})
+    fmu.write_bytes(with_runtime(fmu_paths["plant"].read_bytes(), tmp_path / "plant", "executable",
+                                 "/nonexistent/bin/python3"))
+    process = ecos_log(ecos_cli, fmu)
     assert process.returncode >= 0, process.returncode  # not killed by a signal
     assert "the Python that built this FMU is missing: /nonexistent/bin/python3" in process.stdout + process.stderr
+
+
+@needs_libpython
+def test_after_a_python_that_did_not_start_the_other_fmus_say_so(ecos_cli, archive, tmp_path):
+    """The archive's six FMUs each name a python3 without a standard library: the first FMU that tries says why
+    Python did not start; the others do not start it again, and say that another FMU could not."""
+    fake = str(python3_without_a_standard_library(tmp_path / "fake"))
+    changed = tmp_path / archive.name
+    with zipfile.ZipFile(archive) as source, zipfile.ZipFile(changed, "w") as target:
+        for info in source.infolist():
+            data = source.read(info)
+            if info.filename.endswith(".fmu"):
+                data = with_runtime(data, tmp_path / info.filename, "executable", fake)
+            target.writestr(info.filename, data)
+    process = ecos_log(ecos_cli, changed)
+    log = process.stdout + process.stderr
+    assert process.returncode >= 0, process.returncode
+    assert log.count("did not start: init_fs_encoding") == 1, log[-3000:]
+    assert log.count("another FMU could not start it") == 5, log[-3000:]
 
 
 @pytest.mark.skipif(not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file(),

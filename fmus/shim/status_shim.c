@@ -264,31 +264,23 @@ static int ensure_python(const char *resources) {
     static int done = 0; /* 1: Python runs, -1: it cannot be started */
     int (*is_initialized)(void);
     Runtime runtime = {0};
-    void *library = RTLD_DEFAULT;
+    void *library;
     pthread_mutex_lock(&lock);
     if (done) goto out;
     done = -1;
     *(void **)&is_initialized = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
-    if (!is_initialized) { /* a host that is not a Python process */
-        if (!read_runtime(resources, &runtime)) goto out;
-        library = dlopen(runtime.library, RTLD_NOW | RTLD_GLOBAL);
-        if (!library) {
-            fail("the Python library that built this FMU cannot be loaded: %s", dlerror());
-            goto out;
-        }
-        if (!find_python(library, "Py_IsInitialized", (void **)&is_initialized, runtime.library)) goto out;
-    }
-    if (!load_python_api(library)) {
-        fail("the Python library %s lacks the C-API", runtime.library ? runtime.library : "of the host");
+    if (is_initialized) { /* a Python host, or one where another FMU has started Python */
+        if (!load_python_api(RTLD_DEFAULT)) fail("the Python library of this process lacks the C-API");
+        else if (is_initialized()) done = 1;
+        else fail("the Python library of this process is not running: another FMU could not start it (its log "
+                  "says why), or the host loaded it without starting it");
         goto out;
     }
-    if (is_initialized()) {
-        done = 1;
-    } else if (!runtime.text && !read_runtime(resources, &runtime)) {
-        goto out; /* a host with libpython that has not started it */
-    } else if (configure_python(library, &runtime)) {
-        done = 1;
-    }
+    if (!read_runtime(resources, &runtime)) goto out;
+    library = dlopen(runtime.library, RTLD_NOW | RTLD_GLOBAL);
+    if (!library) fail("the Python library that built this FMU cannot be loaded: %s", dlerror());
+    else if (!load_python_api(library)) fail("the Python library %s lacks the C-API", runtime.library);
+    else if (configure_python(library, &runtime)) done = 1;
 out:
     free(runtime.text);
     pthread_mutex_unlock(&lock);
@@ -319,7 +311,7 @@ static int load_python_api(void *library) {
 static int *turn;
 
 typedef struct {
-    int gil;   /* PyGILState_Ensure's answer; -1: the thread held the GIL already */
+    int gil;   /* PyGILState_Ensure's answer */
     int *turn; /* the turn taken, if any */
 } PythonCall;
 
@@ -327,9 +319,12 @@ typedef struct {
    on its first call, and keeps it. */
 static PythonCall python_enter(void) {
     static __thread int kept;
-    PythonCall call = {-1, NULL};
+    PythonCall call = {0, NULL};
     unsigned int spins = 0;
-    if (py.gil_check()) return call; /* called with the GIL held: taking a turn could deadlock */
+    if (py.gil_check()) { /* called with the GIL held: waiting for a turn could deadlock */
+        call.gil = py.gil_ensure();
+        return call;
+    }
     if (!kept) { /* an Ensure never released: the state outlives each call's Release */
         py.gil_ensure();
         py.save_thread();
@@ -343,7 +338,6 @@ static PythonCall python_enter(void) {
 }
 
 static void python_leave(PythonCall call) {
-    if (call.gil == -1) return;
     py.gil_release(call.gil);
     if (call.turn) __atomic_store_n(call.turn, 0, __ATOMIC_RELEASE);
 }
