@@ -97,7 +97,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--stop-time", type=float, default=40.0, help="simulated time [s] (default 40)")
     parser.add_argument("--repeat", type=int, default=3, help="repetitions for each median (default 3)")
-    parser.add_argument("--no-engines", action="store_true", help="skip the runs in ecos and libcosim")
+    engine_runs = parser.add_mutually_exclusive_group()
+    engine_runs.add_argument("--no-engines", action="store_true", help="skip the runs in ecos and libcosim")
+    engine_runs.add_argument("--engines-only", action="store_true", help="only the runs in quadcosim, ecos and "
+                             "libcosim (the last section)")
     args = parser.parse_args()
     stop, h = args.stop_time, 1e-3
 
@@ -105,14 +108,17 @@ def main() -> None:
         folder = Path(folder)
         built = build_system(folder)
         archive = built["linear"]
-        n = steps_between(0.0, stop, h)
-        print(f"{EXPERIMENT}: {stop:g} s simulated, h = {h * 1e3:g} ms, {n} communication steps, six FMUs, "
-              f"noise off; medians of {args.repeat}")
 
         systems = {"pythonfmu": archive, "pythonfmu nonlinear": built["nonlinear"]}
         if shutil.which("cc"):
             native = build_native_system(folder / "native")
             systems.update({"native": native["linear"], "native nonlinear": native["nonlinear"]})
+        if args.engines_only:
+            engines(systems, min(args.stop_time, 20.0), args.repeat, folder)
+            return
+        n = steps_between(0.0, stop, h)
+        print(f"{EXPERIMENT}: {stop:g} s simulated, h = {h * 1e3:g} ms, {n} communication steps, six FMUs, "
+              f"noise off; medians of {args.repeat}")
 
         reference = median_of(args.repeat, lambda: reference_loop(stop, h)[0])
         loops = [loop for loop in LOOPS if loop != "compiled" or DEFAULT_LOOP == "compiled"]

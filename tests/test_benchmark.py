@@ -25,3 +25,11 @@ def test_benchmark_runs_briefly_and_prints_its_figures():
     for heading in headings:
         assert heading in out
     assert "     0.5" in out  # the finest step of the sweep
+
+
+def test_benchmark_runs_the_other_engines_alone():
+    process = subprocess.run([sys.executable, str(BENCH), "--engines-only", "--stop-time", "0.2", "--repeat", "1"],
+                             capture_output=True, text=True, timeout=600)
+    assert process.returncode == 0, process.stderr
+    assert "other engines" in process.stdout and "quadcosim, ordered" in process.stdout
+    assert "monolithic reference" not in process.stdout
