@@ -256,7 +256,22 @@ static int configure_python(void *library, const Runtime *r) {
     return 1;
 }
 
-static int load_python_api(void *library);
+/* Find the C-API functions the shim calls (py) in `library`; 0 if it lacks one. */
+static int load_python_api(void *library) {
+    int loaded = 1;
+#define FIND(member, symbol) *(void **)&py.member = dlsym(library, symbol); if (!py.member) loaded = 0;
+    FIND(gil_ensure, "PyGILState_Ensure") FIND(gil_release, "PyGILState_Release") FIND(gil_check, "PyGILState_Check")
+    FIND(save_thread, "PyEval_SaveThread")
+    FIND(sys_get, "PySys_GetObject") FIND(thread_ident, "PyThread_get_thread_ident") FIND(none, "_Py_NoneStruct")
+    FIND(call_method, "PyObject_CallMethod") FIND(call_function, "PyObject_CallFunction")
+    FIND(get_attribute, "PyObject_GetAttrString") FIND(bytes_data, "PyBytes_AsString")
+    FIND(bytes_size, "PyBytes_Size") FIND(memory_view, "PyMemoryView_FromMemory")
+    FIND(as_long, "PyLong_AsLong") FIND(decref, "Py_DecRef")
+    FIND(print_error, "PyErr_Print") FIND(capsule_new, "PyCapsule_New")
+    FIND(capsule_pointer, "PyCapsule_GetPointer") FIND(sys_set, "PySys_SetObject")
+#undef FIND
+    return loaded;
+}
 
 /* Make the Python C-API available in a host that does not have it; 0 and `failure` if it cannot be. */
 static int ensure_python(const char *resources) {
@@ -287,21 +302,6 @@ out:
     return done > 0;
 }
 
-static int load_python_api(void *library) {
-    int loaded = 1;
-#define FIND(member, symbol) *(void **)&py.member = dlsym(library, symbol); if (!py.member) loaded = 0;
-    FIND(gil_ensure, "PyGILState_Ensure") FIND(gil_release, "PyGILState_Release") FIND(gil_check, "PyGILState_Check")
-    FIND(save_thread, "PyEval_SaveThread")
-    FIND(sys_get, "PySys_GetObject") FIND(thread_ident, "PyThread_get_thread_ident") FIND(none, "_Py_NoneStruct")
-    FIND(call_method, "PyObject_CallMethod") FIND(call_function, "PyObject_CallFunction")
-    FIND(get_attribute, "PyObject_GetAttrString") FIND(bytes_data, "PyBytes_AsString")
-    FIND(bytes_size, "PyBytes_Size") FIND(memory_view, "PyMemoryView_FromMemory")
-    FIND(as_long, "PyLong_AsLong") FIND(decref, "Py_DecRef")
-    FIND(print_error, "PyErr_Print") FIND(capsule_new, "PyCapsule_New")
-    FIND(capsule_pointer, "PyCapsule_GetPointer") FIND(sys_set, "PySys_SetObject")
-#undef FIND
-    return loaded;
-}
 
 /* Host threads take turns to call into Python: a thread that finds another's call under way spins, yielding its
    processor now and then, instead of sleeping on the GIL, which would cost two trips through the kernel per call
