@@ -330,7 +330,7 @@ static PythonCall python_enter(void) {
         py.save_thread();
         kept = 1;
     }
-    call.turn = turn;
+    call.turn = __atomic_load_n(&turn, __ATOMIC_ACQUIRE);
     while (call.turn && __atomic_exchange_n(call.turn, 1, __ATOMIC_ACQUIRE))
         if (++spins % 64 == 0) sched_yield();
     call.gil = py.gil_ensure();
@@ -342,27 +342,24 @@ static void python_leave(PythonCall call) {
     if (call.turn) __atomic_store_n(call.turn, 0, __ATOMIC_RELEASE);
 }
 
-/* With the GIL: find the process's turn in sys, or make it.  Without one (memory is short), calls take none. */
+/* With the GIL: find the process's turn in sys, or make it.  Without one (memory is short), calls take none.
+   Other threads read `turn` without the GIL, so it is published atomically. */
 static void find_turn(void) {
     PyObject *shared = py.sys_get(TURN);
+    int *found = NULL;
     char *name;
     if (shared) {
-        if (!(turn = py.capsule_pointer(shared, TURN))) py.print_error();
-        return;
+        if (!(found = py.capsule_pointer(shared, TURN))) py.print_error();
+    } else if ((name = strdup(TURN)) && (found = calloc(1, sizeof *found))) {
+        /* the capsule outlives this copy of the library, which a host may unload: so must its name */
+        shared = py.capsule_new(found, name, NULL);
+        if (!shared || py.sys_set(TURN, shared) != 0) {
+            found = NULL;
+            py.print_error();
+        }
+        if (shared) py.decref(shared);
     }
-    /* the capsule outlives this copy of the library, which a host may unload: so must its name */
-    name = strdup(TURN);
-    turn = calloc(1, sizeof *turn);
-    if (!name || !turn) {
-        turn = NULL;
-        return;
-    }
-    shared = py.capsule_new(turn, name, NULL);
-    if (!shared || py.sys_set(TURN, shared) != 0) {
-        turn = NULL;
-        py.print_error();
-    }
-    if (shared) py.decref(shared);
+    __atomic_store_n(&turn, found, __ATOMIC_RELEASE);
 }
 
 /* -- pythonfmu's library ---------------------------------------------------------------------------------------- */
@@ -534,7 +531,7 @@ static void fast_attach(Fast *f) {
     slave = take_new_slave();
     if (!slave) goto out;
     f->slave = slave;
-    if (!turn) find_turn();
+    if (!__atomic_load_n(&turn, __ATOMIC_ACQUIRE)) find_turn();
     layout = py.call_method(slave, "_shim_layout", NULL);
     if (!layout) goto fail;
     refs = (const unsigned int *)py.bytes_data(layout);
