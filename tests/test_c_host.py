@@ -136,14 +136,14 @@ def hostile_environment(case: str, folder: Path) -> dict[str, str]:
         return {"PATH": f"{python3_without_a_standard_library(folder / 'fake').parent}:{system_path}"}
     if case == "PYTHONHOME wrong":
         return {"PATH": system_path, "PYTHONHOME": str(folder / "nowhere")}
-    broken = folder / "site" / "numpy"  # PYTHONPATH wrong: a numpy that cannot be imported comes first
+    broken = folder / "site" / "numpy"  # a numpy that cannot be imported first on PYTHONPATH
     broken.mkdir(parents=True)
     (broken / "__init__.py").write_text("raise ImportError('the numpy of PYTHONPATH')\n")
     return {"PATH": system_path, "PYTHONPATH": str(broken.parent), "PYTHONHOME": str(folder / "nowhere")}
 
 
 HOSTILE = ["another python3 first on PATH", "a python3 without a standard library first on PATH", "PYTHONHOME wrong",
-           "PYTHONPATH wrong"]
+           "PYTHONPATH and PYTHONHOME wrong"]
 
 
 @needs_libpython
