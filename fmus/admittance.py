@@ -75,7 +75,9 @@ class Admittance(QuadcosimSlave):
     def start(self) -> None:
         system = model.admittance_system(self.per_axis("M{}"), self.per_axis("D{}"), self.per_axis("K{}"),
                                          self.track_desired_motion)
-        self._meta.output_map = np.hstack([system.C, system.D])
+        # [C D] on (ξ_ad, u_ad), and rows that pass the switched force through: every output in one product
+        passed = np.hstack([np.zeros((3, 15)), np.eye(3)])
+        self._meta.output_map = np.vstack([np.hstack([system.C, system.D]), passed])
         self._meta.zoh = model.ZohCache(system.A, system.B)
         self._meta.operand = np.empty(18)
         self.xi_ad = model.initial_reference(self.u_ad[0:6], self.per_axis("{}r0"), self.track_desired_motion)
@@ -100,12 +102,11 @@ class Admittance(QuadcosimSlave):
         """(X_r, v_r, a_r) and the switched force; a_r is fed through from the current inputs."""
         if self.bypass:
             return np.concatenate((self.u_ad[0:9], np.zeros(3)))
-        applied = self.applied_force()
-        return np.concatenate((self._meta.output_map @ self.operand(applied), applied))
+        return np.dot(self._meta.output_map, self.operand(self.applied_force()))
 
     def advance(self, t: float, h: float) -> None:
         if self.bypass:
             return
-        self.xi_ad = self._meta.zoh(h) @ self.operand(self.applied_force())
+        self.xi_ad = np.dot(self._meta.zoh(h), self.operand(self.applied_force()))
         if self.switch_mode == model.SWITCH_DWELL:
             self.switch.advance(self.u_ad[9:12], self.threshold, self.dwell, h)

@@ -61,4 +61,4 @@ class Controller(QuadcosimSlave):
             values = [getattr(self, n) for n in model.GAIN_NAMES]
             self.gains = np.hstack(model.controller_gains(*values, self.m, self.g, self.acc_feedforward))
             self.gains_for = self.parameter_changes
-        return self.gains @ self.xi_r
+        return np.dot(self.gains, self.xi_r)

@@ -56,4 +56,4 @@ class Estimator(QuadcosimSlave):
         return self.xi_hat
 
     def advance(self, t: float, h: float) -> None:
-        self.xi_hat = self._meta.zoh(h) @ np.concatenate((self.xi_hat, self.uy))
+        self.xi_hat = np.dot(self._meta.zoh(h), np.concatenate((self.xi_hat, self.uy)))

@@ -26,5 +26,5 @@ class Human(QuadcosimSlave):
         self.default_run(stop_time=20.0)
 
     def outputs(self) -> np.ndarray:
-        amplitude = np.array([self.amplitude_x, self.amplitude_y, self.amplitude_z])
+        amplitude = (self.amplitude_x, self.amplitude_y, self.amplitude_z)
         return model.push(self.time, amplitude, self.t_start, self.t_end)

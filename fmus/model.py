@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import importlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -509,17 +509,21 @@ def desired_trajectory(t: float | np.ndarray, mode: int, point: np.ndarray, cent
     ])
 
 
-def push(t: float | np.ndarray, amplitude: np.ndarray, t_start: float, t_end: float) -> np.ndarray:
+def push(t: float | np.ndarray, amplitude: Sequence[float], t_start: float, t_end: float) -> np.ndarray:
     """The human's push: ``amplitude`` for t_start ≤ t < t_end, else zero; (3,) or (3, n).
 
     Times within `EDGE_TOLERANCE` of an edge count as that edge.
     """
     on = (t >= t_start - EDGE_TOLERANCE) & (t < t_end - EDGE_TOLERANCE)
+    if isinstance(on, bool):  # one time: a numpy product with a bool costs more than the choice
+        return np.array(amplitude, dtype=float) if on else np.zeros(3)
     return np.multiply.outer(np.asarray(amplitude, dtype=float), on)
 
 
 #: The most noise samples one communication step may draw; a step that needs more is refused.
 MAX_NOISE_SAMPLES_PER_STEP = 1_000_000
+#: Noise samples drawn from the generator at once: a draw of 32 costs little more than a draw of one.
+NOISE_BLOCK = 32
 
 
 class MeasurementNoise:
@@ -529,7 +533,9 @@ class MeasurementNoise:
     just before its start: within `EDGE_TOLERANCE` seconds, or a millionth of
     Ts where that is less.  The samples come
     from one seeded numpy generator in order, so a run is reproducible for a
-    given seed whatever the communication step.
+    given seed whatever the communication step.  They are drawn `NOISE_BLOCK`
+    at a time, which gives the same samples: numpy fills an array as it draws
+    one sample after another.
     """
 
     def __init__(self, variance: float, sample_time: float, seed: int, start_time: float) -> None:
@@ -538,6 +544,7 @@ class MeasurementNoise:
         self.tolerance = min(EDGE_TOLERANCE, 1e-6 * sample_time)
         self.start_time = start_time
         self.rng = np.random.default_rng(seed)
+        self.drawn = np.zeros((0, 6))  # samples drawn from rng and not used yet, times std
         self.index = 0
         self.value = self._draw()
 
@@ -545,10 +552,14 @@ class MeasurementNoise:
         return math.floor((t - self.start_time + self.tolerance) / self.sample_time)
 
     def _draw(self, n: int = 1) -> np.ndarray:
-        """The last of the next ``n`` samples (numpy fills an array as it draws one sample after another)."""
+        """The last of the next ``n`` samples."""
         if self.std == 0.0:
             return np.zeros(6)
-        return self.std * self.rng.standard_normal((n, 6))[-1]
+        if n > len(self.drawn):
+            n -= len(self.drawn)
+            self.drawn = self.std * self.rng.standard_normal((max(n, NOISE_BLOCK), 6))
+        value, self.drawn = self.drawn[n - 1], self.drawn[n:]
+        return value
 
     def samples_until(self, t: float) -> int:
         """How many new samples `at` (t) would draw."""
@@ -571,8 +582,9 @@ class MeasurementNoise:
         k = np.floor((times - self.start_time + self.tolerance) / self.sample_time).astype(int)
         if self.std == 0.0:
             return np.zeros((len(k), 6))
-        later = self.std * self.rng.standard_normal((int(k[-1]) - self.index, 6))
-        return np.vstack([self.value[None, :], later])[k - self.index]
+        n = int(k[-1]) - self.index
+        later = self.std * self.rng.standard_normal((max(n - len(self.drawn), 0), 6))
+        return np.vstack([self.value[None, :], self.drawn[:n], later])[k - self.index]
 
 
 # --------------------------------------------------------------------------

@@ -73,4 +73,4 @@ class Plant(QuadcosimSlave):
         return problem
 
     def advance(self, t: float, h: float) -> None:
-        self.xi = self._meta.zoh(h) @ np.concatenate((self.xi, self.u))
+        self.xi = np.dot(self._meta.zoh(h), np.concatenate((self.xi, self.u)))  # np.dot: less overhead than @

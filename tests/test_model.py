@@ -1,5 +1,7 @@
 """The model module against the report's equations, written out independently here."""
 
+import math
+
 import numpy as np
 import pytest
 from quadcosim.fmus import model
@@ -98,6 +100,16 @@ def test_noise_samples_at_once_equal_samples_one_by_one():
     expected = np.array([one_by_one.at(t) for t in times])
     np.testing.assert_array_equal(model.MeasurementNoise(0.001, 0.002, 9, 0.0).samples(times), expected)
     assert np.all(model.MeasurementNoise(0.0, 0.001, 9, 0.0).samples(times) == 0)
+
+
+def test_noise_sample_k_is_the_generators_kth_draw():
+    """Sample k is the k-th row numpy's generator draws for the seed, times the standard deviation, however many
+    samples a step skips (the blocks of `NOISE_BLOCK` are invisible)."""
+    variance, seed = 0.004, 5
+    rows = math.sqrt(variance) * np.random.default_rng(seed).standard_normal((500, 6))
+    noise = model.MeasurementNoise(variance, 0.01, seed, 0.0)
+    for k in (0, 1, 2, 31, 32, 33, 95, 96, 97, 98, 140, 141, 499):  # steps of 1 and 2, over block edges, and longer
+        np.testing.assert_array_equal(noise.at(k * 0.01), rows[k])
 
 
 def test_sources_give_the_same_values_for_one_time_or_many():
