@@ -16,6 +16,7 @@ finest; and the same archives' speed in ecos and libcosim beside quadcosim's.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import statistics
 import subprocess
@@ -201,11 +202,12 @@ def ecos_command(tmp: Path) -> Path | None:
 def ecos_run(binary: Path, archive: Path, stop: float, out: Path, *options: str) -> float:
     """Wall time of ``ecos simulate`` with ``options`` (a whole process: loading, initialisation, the run, the CSV
     unless ``--noCsv``)."""
-    out.mkdir(parents=True, exist_ok=True)
+    (out / "tmp").mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     subprocess.run([str(binary), "simulate", "--path", str(archive), "--stepSize", "0.001", "--stopTime", repr(stop),
                     "--parameterSet", ENGINE_EXPERIMENT, "--logLevel", "warn", *options],
-                   check=True, capture_output=True, cwd=out)
+                   check=True, capture_output=True, cwd=out,
+                   env={**os.environ, "TMPDIR": str(out / "tmp")})  # where ecos leaves the SSP it unpacks
     return time.perf_counter() - start
 
 

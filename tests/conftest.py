@@ -7,6 +7,7 @@ and the native FMU.
 from __future__ import annotations
 
 import os
+import shlex
 import shutil
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -50,12 +51,21 @@ def cache(build_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> P
 
 @pytest.fixture(scope="session")
 def ecos_cli(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The ecos command line that ships in the ecospy wheel (which installs it without its execute bit)."""
+    """The ecos command line that ships in the ecospy wheel (which installs it without its execute bit).
+
+    ecos unpacks each SSP into ``$TMPDIR`` and leaves it there: the command is a script that points ``TMPDIR`` into
+    the tests' folder, whatever environment a test gives it.
+    """
     ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed (pip install '.[test]')")
-    binary = tmp_path_factory.mktemp("ecos") / "ecos"
+    folder = tmp_path_factory.mktemp("ecos")
+    binary, command = folder / "ecos-binary", folder / "ecos"
     shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)
-    binary.chmod(0o755)
-    return binary
+    (folder / "tmp").mkdir()
+    unpacked = shlex.quote(str(folder / "tmp"))
+    command.write_text(f'#!/bin/sh\nexport TMPDIR={unpacked}\nexec {shlex.quote(str(binary))} "$@"\n')
+    for path in (binary, command):
+        path.chmod(0o755)
+    return command
 
 
 @pytest.fixture(scope="session")

@@ -90,8 +90,9 @@ def test_ecos_command_line_runs_each_experiment_as_quadcosim_does(build, ecos_cl
 
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
-def test_ecospy_equals_quadcosims_jacobi_algorithm(build, experiment):
+def test_ecospy_equals_quadcosims_jacobi_algorithm(build, experiment, tmp_path, monkeypatch):
     """Through ecospy, at full precision."""
+    monkeypatch.setenv("TMPDIR", str(tmp_path))  # where ecos leaves the SSP it unpacks
     kind, archive = build
     stop = stop_time(kind, experiment)
     simulation = ecospy.EcosSimulation(ssp_path=str(archive), step_size=STEP)
