@@ -25,7 +25,7 @@ import tempfile
 import time
 import zipfile
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -199,13 +199,13 @@ def ecos_command(tmp: Path) -> Path | None:
     return binary
 
 
-def ecos_run(binary: Path, archive: Path, stop: float, out: Path, *options: str) -> float:
+def ecos_run(binary: Path, archive: Path, stop: float, out: Path, *options: str, launcher: Sequence[str] = ()) -> float:
     """Wall time of ``ecos simulate`` with ``options`` (a whole process: loading, initialisation, the run, the CSV
-    unless ``--noCsv``)."""
+    unless ``--noCsv``), started through ``launcher`` (such as ``taskset -c 0``) if given."""
     (out / "tmp").mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    subprocess.run([str(binary), "simulate", "--path", str(archive), "--stepSize", "0.001", "--stopTime", repr(stop),
-                    "--parameterSet", ENGINE_EXPERIMENT, "--logLevel", "warn", *options],
+    subprocess.run([*launcher, str(binary), "simulate", "--path", str(archive), "--stepSize", "0.001",
+                    "--stopTime", repr(stop), "--parameterSet", ENGINE_EXPERIMENT, "--logLevel", "warn", *options],
                    check=True, capture_output=True, cwd=out,
                    env={**os.environ, "TMPDIR": str(out / "tmp")})  # where ecos leaves the SSP it unpacks
     return time.perf_counter() - start
@@ -246,6 +246,9 @@ def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -
                                ("its CSV, --noParallel", ["--noParallel"])):
             runs[f"ecos command line, {label}"] = lambda options=options: ecos_run(binary, archive, stop,
                                                                                   folder / "ecos", *options)
+        if shutil.which("taskset"):  # the same process on one core: the interpreter then never moves between cores
+            runs["ecos command line, its CSV, on one core (taskset -c 0)"] = lambda: ecos_run(
+                binary, archive, stop, folder / "ecos", launcher=("taskset", "-c", "0"))
     if libcosim_run(archive, 0.01, folder / "libcosim") is not None:
         runs["libcosim (libcosimpy)"] = lambda: libcosim_run(archive, stop, folder / "libcosim")
     return runs
@@ -258,12 +261,12 @@ def engines(systems: dict[str, Path], stop: float, repeat: int, folder: Path) ->
     print(f"other engines: {ENGINE_EXPERIMENT}, {stop:g} s simulated, h = 1 ms, the archive's parameter set; "
           f"medians of {repeat}, loading included")
     binary = ecos_command(folder)
-    print(f"  {'engine':58s} {'build':10s} {'wall [s]':>9s} {'x real time':>12s}")
+    print(f"  {'engine':62s} {'build':10s} {'wall [s]':>9s} {'x real time':>12s}")
     for label in ("pythonfmu", "native"):
         if label in systems:
             for engine, run in engine_runs(systems[label], stop, binary, folder).items():
                 wall = median_of(repeat, run)
-                print(f"  {engine:58s} {label:10s} {wall:9.3f} {stop / wall:12.1f}")
+                print(f"  {engine:62s} {label:10s} {wall:9.3f} {stop / wall:12.1f}")
     if binary is None:
         print("  ecos: not measured (pip install ecospy; it needs libtbb12)")
 
