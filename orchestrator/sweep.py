@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import math
+import multiprocessing.util
 import os
 import sys
 import tempfile
@@ -24,6 +25,7 @@ import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -129,11 +131,14 @@ class _Loaded:
     """A worker's system: the archive unpacked and its FMUs instantiated once, reset between runs."""
 
     def __init__(self, job: Job) -> None:
-        self._context = load(job.system, job.experiment)
-        loaded = self._context.__enter__()
+        context = load(job.system, job.experiment)
+        loaded = context.__enter__()
         self.structure, self.parameter_set = loaded.structure, loaded.parameter_set
         self.cosim = CoSimulation(self.structure, log=lambda *message: None)
         self.used = False
+        # Closed by `close`, or else when the worker process exits (multiprocessing runs these finalizers, not
+        # atexit, in a forked worker): the unpacked archive and the FMUs' folders are removed either way.
+        self.close = multiprocessing.util.Finalize(self, _close_system, (self.cosim, context), exitpriority=0)
 
     def run(self, job: Job, run: Run) -> Result:
         if self.used:
@@ -144,9 +149,11 @@ class _Loaded:
         self.cosim.initialize(start, start + n_steps * h, group_parameters(self.cosim, values))
         return self.cosim.run(start, h, n_steps, job.bound, progress=False)
 
-    def close(self) -> None:
-        self.cosim.close()
-        self._context.__exit__(None, None, None)
+
+
+def _close_system(cosim: CoSimulation, context: AbstractContextManager) -> None:
+    cosim.close()
+    context.__exit__(None, None, None)
 
 
 _WORKER = threading.local()
@@ -208,6 +215,7 @@ def _materialised(archive: bytes, digest: str, suffix: str) -> str:
     if not path.is_file():
         with replacing(path) as temporary:
             temporary.write_bytes(archive)
+        multiprocessing.util.Finalize(None, path.unlink, kwargs={"missing_ok": True}, exitpriority=0)
     return str(path)
 
 
@@ -276,7 +284,8 @@ def _local(job: Job, runs: list[Run], workers: int) -> Iterator[dict[str, object
     finally:
         for future in pending:
             future.cancel()
-        pool.shutdown(wait=False, cancel_futures=True)
+        # at the end, wait for the workers to exit (and remove what they unpacked); if stopped, do not
+        pool.shutdown(wait=not pending, cancel_futures=True)
 
 
 def _dask(job: Job, runs: list[Run], scheduler: str) -> Iterator[dict[str, object]]:

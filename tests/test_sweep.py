@@ -8,6 +8,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -194,6 +195,18 @@ def test_a_metric_of_ones_own_is_a_column(native_archive):
     assert list(table.columns) == ["run", "admittance.Dx", "seed", "peak_displacement", "highest_altitude", "status",
                                    "message", "wall_time"]
     assert table["highest_altitude"][0] == highest_altitude(result)
+
+
+def test_a_sweep_leaves_nothing_in_the_temporary_folder(native_archive, tmp_path, monkeypatch):
+    """Each worker unpacks the archive and its FMUs once; they are removed when the worker exits."""
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setenv("TMPDIR", str(temporary))
+    monkeypatch.setattr(tempfile, "tempdir", str(temporary))  # forked workers inherit it
+    table = sweep(EXPERIMENT, {"admittance.Dx": [0.5, 1.0, 1.5]}, system=native_archive, workers=2, stop_time=0.5,
+                  progress=False)
+    assert (table["status"] == "ok").all()
+    assert sorted(p.name for p in temporary.iterdir()) == []
 
 
 def dies_once(result: Result) -> float:
