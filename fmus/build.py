@@ -42,9 +42,10 @@ def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BI
 def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
     """Build one FMU from a pythonfmu slave module that imports ``fmus``.
 
-    The FMU holds the module and the shared modules `SUPPORT_MODULES` under
-    ``resources/``, both importing the package as `vendored_package`, and for
-    linux64 the status shim as its binary, with pythonfmu's library beside it.
+    The FMU holds the module (named after it and its digest) and the shared
+    modules `SUPPORT_MODULES` under ``resources/``, both importing the package
+    as `vendored_package`, and for linux64 the status shim as its binary, with
+    pythonfmu's library beside it.
     The file appears whole, or not at all (`replacing`).
     """
     fmu.parent.mkdir(parents=True, exist_ok=True)
@@ -60,8 +61,11 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
         modules = ", ".join(Path(name).stem for name in SUPPORT_MODULES if name != "__init__.py")
         with open(support / "__init__.py", "a") as init:
             init.write(f"\nfrom . import {modules}  # noqa: E402\n")
-        script = Path(staging) / source.name
-        script.write_text(vendor(source.read_text()))
+        # pythonfmu imports the slave module by its name, and a process keeps the first module of a name it
+        # imports: the name carries a digest of the module, so another build's module is never taken for it.
+        text = vendor(source.read_text())
+        script = Path(staging) / f"{source.stem}_{hashlib.sha1(text.encode()).hexdigest()[:12]}.py"
+        script.write_text(text)
         folder = Path(staging) / "built"  # a folder: pythonfmu names the FMU after the model
         FmuBuilder.build_FMU(script, dest=folder, project_files=[support],
                              canGetAndSetFMUstate=True, canSerializeFMUstate=True)

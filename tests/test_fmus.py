@@ -8,6 +8,7 @@ import pickle
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import control
 import numpy as np
@@ -15,7 +16,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 from quadcosim.fmus import FMUS, model, shim, slave_class
-from quadcosim.fmus.build import build_fmus
+from quadcosim.fmus.build import build_fmu, build_fmus
 from quadcosim.orchestrator.component import Component, ComponentError
 
 STATES = list(model.STATE_NAMES)
@@ -667,6 +668,21 @@ def test_in_memory_state_of_another_fmu_is_refused(open_fmu):
         plant.set_state(human.get_state())
     assert error.value.status == 3 and "state" in str(error.value)
     plant.set_state(plant.get_state())
+
+
+def test_two_builds_of_one_fmu_in_one_process_each_run_their_own_code(fmu_paths, tmp_path):
+    """pythonfmu imports an FMU's slave module by its name, and a process keeps the first module of a name: a
+    build whose source differs (here the start of m) must not run another build's class."""
+    source = (Path(model.__file__).parent / "plant.py").read_text()
+    changed = source.replace('self.parameter("m", 2.0,', 'self.parameter("m", 4.0,')
+    assert changed != source
+    (tmp_path / "plant.py").write_text(changed)
+    other = build_fmu(tmp_path / "plant.py", tmp_path / "built" / "plant.fmu")
+    with Component(fmu_paths["plant"], "first") as first, Component(other, "second") as second:
+        for component in (first, second):
+            component.setup(0.0)
+            component.exit_initialization()
+        assert first.get(["m"]) == [2.0] and second.get(["m"]) == [4.0]
 
 
 def test_the_committed_shim_is_built_from_its_source(tmp_path):
