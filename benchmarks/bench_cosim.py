@@ -10,7 +10,8 @@ time; the Python loop's cost against the compiled one's; the
 whole-process time of ``quadcosim run``; where the co-simulation's time goes,
 from the compiled loop's own clock around each FMI call; and how the cost
 grows with the number of steps, with each step size's deviation from the
-finest; and the same archives' speed in ecos and libcosim beside quadcosim's.
+finest; and the same archives' speed in ecos and libcosim beside quadcosim's,
+with the floor of the pythonfmu archive in ecos with its CSV.
 """
 
 from __future__ import annotations
@@ -256,19 +257,48 @@ def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -
 
 def engines(systems: dict[str, Path], stop: float, repeat: int, folder: Path) -> None:
     """The same archives in quadcosim, ecos and libcosim, measured in this run (noise on, as the archive binds
-    the experiment)."""
+    the experiment), and the floor of the pythonfmu archive in ecos with its CSV."""
     print()
     print(f"other engines: {ENGINE_EXPERIMENT}, {stop:g} s simulated, h = 1 ms, the archive's parameter set; "
           f"medians of {repeat}, loading included")
     binary = ecos_command(folder)
     print(f"  {'engine':62s} {'build':10s} {'wall [s]':>9s} {'x real time':>12s}")
+    wall: dict[tuple[str, str], float] = {}
     for label in ("pythonfmu", "native"):
         if label in systems:
             for engine, run in engine_runs(systems[label], stop, binary, folder).items():
-                wall = median_of(repeat, run)
-                print(f"  {engine:62s} {label:10s} {wall:9.3f} {stop / wall:12.1f}")
+                wall[engine, label] = median_of(repeat, run)
+                print(f"  {engine:62s} {label:10s} {wall[engine, label]:9.3f} {stop / wall[engine, label]:12.1f}")
     if binary is None:
         print("  ecos: not measured (pip install ecospy; it needs libtbb12)")
+    elif "native" in systems:
+        ecos_floor(systems, stop, repeat, binary, folder, wall)
+
+
+def ecos_floor(systems: dict[str, Path], stop: float, repeat: int, binary: Path, folder: Path,
+               wall: dict[tuple[str, str], float]) -> None:
+    """What the pythonfmu archive would take in ecos with its CSV if ecos added nothing to its FMUs' Python:
+    ecos's own time (its run of the native archive, whose FMUs cost about nothing), plus the pythonfmu FMUs'
+    start-up in ecos (an interpreter, numpy and scipy; a run of 10 ms, pythonfmu minus native), plus their
+    Python work a step as quadcosim's Jacobi loop measures it (the run less one of 10 ms, pythonfmu minus native),
+    which ecos, with two more calls a step, can only exceed."""
+    short = 0.01
+
+    def difference(run: Callable[[Path], float]) -> float:
+        return median_of(repeat, lambda: run(systems["pythonfmu"])) - median_of(repeat, lambda: run(systems["native"]))
+
+    start_up = difference(lambda a: ecos_run(binary, a, short, folder / "ecos", "--noCsv"))
+    python_work = (wall["quadcosim, jacobi", "pythonfmu"] - wall["quadcosim, jacobi", "native"]
+                   - difference(lambda a: quadcosim_run(a, short, "jacobi")))
+    print(f"  floor of the pythonfmu archive in ecos with its CSV: ecos's run of the native archive + the pythonfmu "
+          f"start-up in ecos ({start_up:.3f} s) + their Python work a step, in quadcosim "
+          f"({python_work:.3f} s)")
+    for mode in ("its CSV of every variable (the default)", "its CSV, on one core (taskset -c 0)"):
+        engine = f"ecos command line, {mode}"
+        if (engine, "native") in wall:
+            floor = wall[engine, "native"] + start_up + python_work
+            print(f"    {mode:58s} floor {floor:6.3f} s ({stop / floor:4.1f}x real time), measured "
+                  f"{wall[engine, 'pythonfmu']:6.3f} s, {wall[engine, 'pythonfmu'] / floor:4.2f}x the floor")
 
 
 if __name__ == "__main__":

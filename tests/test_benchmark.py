@@ -33,3 +33,5 @@ def test_benchmark_runs_the_other_engines_alone():
     assert process.returncode == 0, process.stderr
     assert "other engines" in process.stdout and "quadcosim, ordered" in process.stdout
     assert "monolithic reference" not in process.stdout
+    if shutil.which("cc") and "ecos: not measured" not in process.stdout:
+        assert "floor of the pythonfmu archive in ecos" in process.stdout
