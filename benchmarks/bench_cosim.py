@@ -185,6 +185,8 @@ def main() -> None:
 
 #: The experiment the other engines run: every engine applies its parameter set from the archive's bindings.
 ENGINE_EXPERIMENT = "fig7-force-k09"
+#: ecos's run with its CSV of every variable, as it starts by default and as it starts on one core.
+ECOS_CSV, ECOS_CSV_ONE_CORE = "its CSV of every variable (the default)", "its CSV, on one core (taskset -c 0)"
 
 
 def ecos_command(tmp: Path) -> Path | None:
@@ -243,12 +245,12 @@ def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -
     """Each engine's run of ``archive``, as a function that returns its wall time."""
     runs = {f"quadcosim, {a}": (lambda a=a: quadcosim_run(archive, stop, a)) for a in ("ordered", "jacobi")}
     if binary is not None:
-        for label, options in (("--noCsv", ["--noCsv"]), ("its CSV of every variable (the default)", []),
+        for label, options in (("--noCsv", ["--noCsv"]), (ECOS_CSV, []),
                                ("its CSV, --noParallel", ["--noParallel"])):
             runs[f"ecos command line, {label}"] = lambda options=options: ecos_run(binary, archive, stop,
                                                                                   folder / "ecos", *options)
         if shutil.which("taskset"):  # the same process on one core: the interpreter then never moves between cores
-            runs["ecos command line, its CSV, on one core (taskset -c 0)"] = lambda: ecos_run(
+            runs[f"ecos command line, {ECOS_CSV_ONE_CORE}"] = lambda: ecos_run(
                 binary, archive, stop, folder / "ecos", launcher=("taskset", "-c", "0"))
     if libcosim_run(archive, 0.01, folder / "libcosim") is not None:
         runs["libcosim (libcosimpy)"] = lambda: libcosim_run(archive, stop, folder / "libcosim")
@@ -293,7 +295,7 @@ def ecos_floor(systems: dict[str, Path], stop: float, repeat: int, binary: Path,
     print(f"  floor of the pythonfmu archive in ecos with its CSV: ecos's run of the native archive + the pythonfmu "
           f"start-up in ecos ({start_up:.3f} s) + their Python work a step, in quadcosim "
           f"({python_work:.3f} s)")
-    for mode in ("its CSV of every variable (the default)", "its CSV, on one core (taskset -c 0)"):
+    for mode in (ECOS_CSV, ECOS_CSV_ONE_CORE):
         engine = f"ecos command line, {mode}"
         if (engine, "native") in wall:
             floor = wall[engine, "native"] + start_up + python_work
