@@ -33,6 +33,10 @@ class Controller(QuadcosimSlave):
         self.boolean_parameter("acc_feedforward", False,
                                "Add the feed-forward terms of eqs. (9), (13), (14) as printed "
                                "(off in the authors' code)")
+        self.boolean_parameter("reference_rate", False,
+                               "Feed the reference's rate into the velocity errors, eqs. (9) and (13) as printed "
+                               "(on for the controller tested alone, Fig. 4); off: eq. (24) with X_r alone, "
+                               "the vehicle's own velocity damped, as the authors ran Figs. 6-8")
 
         reference_units = model.TRAJECTORY_UNITS + ("rad",)
         self.inputs("xi_r", model.STATE_NAMES + model.CONTROLLER_REFERENCE_NAMES,
@@ -42,7 +46,8 @@ class Controller(QuadcosimSlave):
                     + ("Yaw reference psi_r",))
 
         # Dependencies are structural: the non-zeros of eq. (24) for any gains.
-        K_xi, K_r = model.controller_gains(*([1.0] * 9), m=1.0, g=1.0, acc_feedforward=True)
+        K_xi, K_r = model.controller_gains(*([1.0] * 9), m=1.0, g=1.0, acc_feedforward=True,
+                                          reference_rate=True)
         pattern = np.hstack([K_xi, K_r]) != 0
         inputs = model.STATE_NAMES + model.CONTROLLER_REFERENCE_NAMES
         texts = ("Thrust deviation T, eq. (9)", "Roll rate command p_cmd",
@@ -50,7 +55,7 @@ class Controller(QuadcosimSlave):
         for row, (name, unit, text) in enumerate(zip(model.INPUT_NAMES, model.INPUT_UNITS, texts)):
             depends = tuple(n for n, used in zip(inputs, pattern[row]) if used)
             self.output(name, unit, text, depends=depends,
-                        initial_depends=(*model.GAIN_NAMES, "m", "g", "acc_feedforward"))
+                        initial_depends=(*model.GAIN_NAMES, "m", "g", "acc_feedforward", "reference_rate"))
         self.gains_for = None
         self.gains = np.zeros((4, len(inputs)))
         self.default_run(stop_time=20.0)
@@ -59,6 +64,7 @@ class Controller(QuadcosimSlave):
         """u = K_ξ ξ̂ + K_r r, eq. (24)."""
         if self.gains_for != self.parameter_changes:
             values = [getattr(self, n) for n in model.GAIN_NAMES]
-            self.gains = np.hstack(model.controller_gains(*values, self.m, self.g, self.acc_feedforward))
+            self.gains = np.hstack(model.controller_gains(*values, self.m, self.g, self.acc_feedforward,
+                                                                self.reference_rate))
             self.gains_for = self.parameter_changes
         return np.dot(self.gains, self.xi_r)

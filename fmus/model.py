@@ -428,10 +428,11 @@ CONTROLLER_REFERENCE_NAMES = REFERENCE_NAMES + ("psir",)
 
 def controller_gains(kxp: float, kyp: float, kzp: float, kxd: float, kyd: float,
                      kzd: float, kphi: float, ktheta: float, kpsi: float,
-                     m: float, g: float, acc_feedforward: bool) -> tuple[np.ndarray, np.ndarray]:
+                     m: float, g: float, acc_feedforward: bool,
+                     reference_rate: bool) -> tuple[np.ndarray, np.ndarray]:
     """Gain matrices of eq. (24), u = K_ξ ξ̂ + K_r r, with r = (X_r, v_r, a_r, ψ_r).
 
-    The laws, with e_x = x_r − x etc.:
+    The laws, with e_x = x_r − x and e_ẋ = ρ ẋ_r − ẋ etc.:
 
     * eq. (9):  T = −m [kzp e_z + kzd e_ż + f z̈_r]
     * eq. (10): r_cmd = kψ (ψ_r − ψ)
@@ -440,13 +441,20 @@ def controller_gains(kxp: float, kyp: float, kzp: float, kxd: float, kyd: float,
     * roll (the authors' files, ``docs/model.md``): φ_r = +(1/g)[kyp e_y + kyd e_ẏ + f ÿ_r] and
       p_cmd = kφ (φ_r − φ) + f φ̇_r, because ÿ = +gφ.
 
+    ρ = 1 with ``reference_rate``: the velocity errors take the reference's
+    rate v_r, eq. (13) as printed (the controller tested alone, Figs. 3 and 4).
+    ρ = 0 without: the controller is fed X_r alone, u = K_ξ ξ̂ + K_r X_r of
+    eq. (24) with y_ad = X_r, so it damps the vehicle's absolute velocity
+    (e_ẋ = −ẋ), as the authors ran the interaction loop (Figs. 6–8).
     f = 1 with ``acc_feedforward`` (the equations as printed), 0 without (the
     authors' code, which reproduces the figures).  With feed-forward, θ̇_r and
     φ̇_r are differentiated along the model (ẍ = −gθ, ÿ = +gφ, eq. 11) with
-    zero reference jerk; ψ̇_r, absent from the inputs, is taken as zero (the
-    φ̇_r printed in eq. 10 is read as ψ̇_r).
+    zero reference jerk, the reference's rate entering as ρ v_r and ρ a_r;
+    ψ̇_r, absent from the inputs, is taken as zero (the φ̇_r printed in eq. 10
+    is read as ψ̇_r).
     """
     f = 1.0 if acc_feedforward else 0.0
+    rho = 1.0 if reference_rate else 0.0
     # Symbolic gains (sympy) give the expressions that the native build compiles.
     dtype = float if isinstance(kxp, (int, float)) else object
     K_xi = np.zeros((4, N_STATES), dtype=dtype)
@@ -455,26 +463,26 @@ def controller_gains(kxp: float, kyp: float, kzp: float, kxd: float, kyd: float,
     xr, yr, zr, vxr, vyr, vzr, axr, ayr, azr, psir = range(10)
     # eq. (9)
     K_xi[0, z], K_xi[0, vz] = m * kzp, m * kzd
-    K_r[0, zr], K_r[0, vzr], K_r[0, azr] = -m * kzp, -m * kzd, -m * f
+    K_r[0, zr], K_r[0, vzr], K_r[0, azr] = -m * kzp, -rho * m * kzd, -m * f
     # eq. (10)
     K_xi[3, psi], K_r[3, psir] = -kpsi, kpsi
     # eqs. (13), (14): q_cmd = kθ θ_r − kθ θ + f θ̇_r
     K_xi[2, x], K_xi[2, vx] = ktheta * kxp / g, ktheta * kxd / g
-    K_r[2, xr], K_r[2, vxr], K_r[2, axr] = -ktheta * kxp / g, -ktheta * kxd / g, -ktheta * f / g
+    K_r[2, xr], K_r[2, vxr], K_r[2, axr] = -ktheta * kxp / g, -rho * ktheta * kxd / g, -ktheta * f / g
     K_xi[2, theta] = -ktheta
-    # θ̇_r = −(1/g)[kxp (ẋ_r − ẋ) + kxd (ẍ_r + gθ)]
-    K_r[2, vxr] += -f * kxp / g
+    # θ̇_r = −(1/g)[kxp (ρ ẋ_r − ẋ) + kxd (ρ ẍ_r + gθ)]
+    K_r[2, vxr] += -f * rho * kxp / g
     K_xi[2, vx] += f * kxp / g
-    K_r[2, axr] += -f * kxd / g
+    K_r[2, axr] += -f * rho * kxd / g
     K_xi[2, theta] += -f * kxd
     # roll channel: p_cmd = kφ φ_r − kφ φ + f φ̇_r
     K_xi[1, y], K_xi[1, vy] = -kphi * kyp / g, -kphi * kyd / g
-    K_r[1, yr], K_r[1, vyr], K_r[1, ayr] = kphi * kyp / g, kphi * kyd / g, kphi * f / g
+    K_r[1, yr], K_r[1, vyr], K_r[1, ayr] = kphi * kyp / g, rho * kphi * kyd / g, kphi * f / g
     K_xi[1, phi] = -kphi
-    # φ̇_r = (1/g)[kyp (ẏ_r − ẏ) + kyd (ÿ_r − gφ)]
-    K_r[1, vyr] += f * kyp / g
+    # φ̇_r = (1/g)[kyp (ρ ẏ_r − ẏ) + kyd (ρ ÿ_r − gφ)]
+    K_r[1, vyr] += f * rho * kyp / g
     K_xi[1, vy] += -f * kyp / g
-    K_r[1, ayr] += f * kyd / g
+    K_r[1, ayr] += f * rho * kyd / g
     K_xi[1, phi] += -f * kyd
     return K_xi, K_r
 

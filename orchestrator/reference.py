@@ -76,7 +76,8 @@ def loop_matrices(P: Mapping[str, Mapping[str, float]], step_size: float) -> tup
     admittance = model.admittance_system(_axes(ad, "M"), _axes(ad, "D"), _axes(ad, "K"),
                                          bool(ad["track_desired_motion"]))
     gains = [co[n] for n in model.GAIN_NAMES]
-    K = np.hstack(model.controller_gains(*gains, co["m"], co["g"], bool(co["acc_feedforward"])))
+    K = np.hstack(model.controller_gains(*gains, co["m"], co["g"], bool(co["acc_feedforward"]),
+                                        bool(co["reference_rate"])))
 
     y = plant.C @ z["xi"] + z["noise"]
     u_ad = np.vstack([z["desired"], z["applied"]])

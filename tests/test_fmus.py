@@ -233,33 +233,50 @@ def test_admittance_bypass_passes_the_desired_trajectory(open_fmu):
 
 # -- controller ---------------------------------------------------------------------
 
-def controller_by_equations(s, r, k, m, g, ff):
-    """Eqs. (9), (10), (13), (14) and the roll channel of docs/model.md, written out."""
+def controller_by_equations(s, r, k, m, g, ff, rate):
+    """Eqs. (9), (10), (13), (14) and the roll channel of docs/model.md, written out.
+
+    Without the reference's rate (eq. 24 with y_ad = X_r), the velocity errors are 0 − ẋ: the
+    reference's rate, and its derivative in θ̇_r and φ̇_r, are zero.
+    """
     x, y, z, vx, vy, vz, phi, theta, psi = s[:9]
     xr, yr, zr, vxr, vyr, vzr, axr, ayr, azr, psir = r
+    if not rate:
+        vxr = vyr = vzr = 0.0
     f = 1.0 if ff else 0.0
     T = -m * (k["kzp"] * (zr - z) + k["kzd"] * (vzr - vz) + f * azr)
     r_cmd = k["kpsi"] * (psir - psi)
     theta_r = -(k["kxp"] * (xr - x) + k["kxd"] * (vxr - vx) + f * axr) / g
-    theta_r_dot = -(k["kxp"] * (vxr - vx) + k["kxd"] * (axr - (-g * theta))) / g
+    # d/dt of vxr - vx along the model: axr + gθ with the rate fed, gθ without
+    theta_r_dot = -(k["kxp"] * (vxr - vx) + k["kxd"] * ((axr if rate else 0.0) - (-g * theta))) / g
     q_cmd = k["ktheta"] * (theta_r - theta) + f * theta_r_dot
     phi_r = (k["kyp"] * (yr - y) + k["kyd"] * (vyr - vy) + f * ayr) / g
-    phi_r_dot = (k["kyp"] * (vyr - vy) + k["kyd"] * (ayr - g * phi)) / g
+    phi_r_dot = (k["kyp"] * (vyr - vy) + k["kyd"] * ((ayr if rate else 0.0) - g * phi)) / g
     p_cmd = k["kphi"] * (phi_r - phi) + f * phi_r_dot
     return [T, p_cmd, q_cmd, r_cmd]
 
 
 @pytest.mark.parametrize("feedforward", [False, True])
-def test_controller_outputs_are_the_report_equations(open_fmu, feedforward):
+@pytest.mark.parametrize("rate", [False, True])
+def test_controller_outputs_are_the_report_equations(open_fmu, feedforward, rate):
     rng = np.random.default_rng(3)
     gains = dict(zip(["kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi"],
                      rng.uniform(0.5, 30, size=9)))
-    ctrl = open_fmu("controller", gains | {"m": 1.7, "g": 9.7, "acc_feedforward": feedforward})
+    ctrl = open_fmu("controller", gains | {"m": 1.7, "g": 9.7, "acc_feedforward": feedforward,
+                                           "reference_rate": rate})
     for _ in range(5):
         s, r = rng.normal(size=15), rng.normal(size=10)
         ctrl.set(dict(zip(model.STATE_NAMES + model.CONTROLLER_REFERENCE_NAMES, np.concatenate([s, r]))))
-        expected = controller_by_equations(s, r, gains, 1.7, 9.7, feedforward)
+        expected = controller_by_equations(s, r, gains, 1.7, 9.7, feedforward, rate)
         np.testing.assert_allclose(ctrl.get(model.INPUT_NAMES), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_controller_is_fed_the_reference_position_alone_by_default(open_fmu):
+    """Eq. (24) with y_ad = X_r: by default no output moves with the reference's rate."""
+    ctrl = open_fmu("controller")
+    before = ctrl.get(model.INPUT_NAMES)
+    ctrl.set({"vxr": 1.0, "vyr": -2.0, "vzr": 0.5})
+    assert ctrl.get(model.INPUT_NAMES) == before
 
 
 def test_controller_gains_are_tunable_between_steps(open_fmu):

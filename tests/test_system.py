@@ -198,6 +198,17 @@ def test_cosimulation_equals_the_monolithic_reference(quiet_runs, name):
         np.testing.assert_allclose(cosim[signal], reference[signal], atol=1e-9, rtol=0, err_msg=signal)
 
 
+@pytest.mark.parametrize("name", ["fig4-spiral", "fig8-circle-force"])
+def test_cosimulation_equals_the_monolithic_reference_with_the_other_controller_form(archive, name):
+    """Fig. 4 without the reference's rate, Fig. 8 with it: the two forms of eq. (24) both agree."""
+    pset = read_ssv(ssp.DIR / f"{name}.ssv")
+    flipped = {**QUIET, "controller.reference_rate": not pset.values.get("controller.reference_rate", False)}
+    cosim = simulate(archive, name, stop_time=10.0, overrides=flipped, progress=False)
+    reference = simulate_reference(10.0, 1e-3, {**pset.values, **flipped})
+    for signal in set(reference) - {"time"}:
+        np.testing.assert_allclose(cosim[signal], reference[signal], atol=1e-9, rtol=0, err_msg=signal)
+
+
 def test_noise_streams_agree_too(archive):
     pset = read_ssv(ssp.DIR / "fig7-force-k09.ssv")
     cosim = simulate(archive, "fig7-force-k09", stop_time=2.0, overrides={"plant.seed": 11}, progress=False)
@@ -242,6 +253,29 @@ def test_fig7_moves_towards_3_1_and_returns(quiet_runs):
     x, y = r["plant.x"], r["plant.y"]
     assert abs(x.max() - 3) < 0.5 and abs(y.max() - 1) < 0.2
     assert abs(x[-1]) < 0.1 * x.max() and abs(y[-1]) < 0.1 * y.max()
+
+
+def test_fig7_vehicle_lags_its_reference_as_published(quiet_runs):
+    """Fed X_r alone, the controller damps the vehicle's own velocity: the published Fig. 7 peaks about
+    0.6 s after x_r, and on the way back the vehicle stays above x_r."""
+    r, _ = quiet_runs["fig7-force-k09"]
+    t, x, xr = r.time, r["plant.x"], r["admittance.xr"]
+    assert 0.4 <= t[x.argmax()] - t[xr.argmax()] <= 0.8
+    at_12 = np.searchsorted(t, 12.0)
+    assert x[at_12] - xr[at_12] > 0
+
+
+def test_fig4_spiral_runs_just_outside_the_desired_circle_only_with_the_reference_rate(quiet_runs, archive):
+    """The published spiral lies just outside the circle of radius 1: the controller fed Ẋ_d (eq. 13)
+    gives that; fed X_d alone it runs inside."""
+    def radius(r):
+        late = r.time >= 10.0
+        return np.hypot(r["plant.x"][late], r["plant.y"][late])
+    with_rate, _ = quiet_runs["fig4-spiral"]
+    assert 1.0 < radius(with_rate).min() and radius(with_rate).max() < 1.1
+    without = simulate(archive, "fig4-spiral", stop_time=20.0, progress=False,
+                       overrides={**QUIET, "controller.reference_rate": False})
+    assert radius(without).max() < 1.0
 
 
 def test_fig3_reaches_the_goal(quiet_runs):
@@ -303,7 +337,8 @@ def test_fig8_default_admittance_is_eq_16_closed_with_python_control(quiet_runs)
     vehicle = [pl[n] for n in model.VEHICLE_PARAMETERS]
     plant = model.plant_matrices(*vehicle)
     estimator = model.kalman_filter(*(es[n] for n in model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS))
-    K_xi, K_r = model.controller_gains(*(co[n] for n in model.GAIN_NAMES), co["m"], co["g"], False)
+    K_xi, K_r = model.controller_gains(*(co[n] for n in model.GAIN_NAMES), co["m"], co["g"], False,
+                                        co["reference_rate"])
     I3, Z3 = np.eye(3), np.zeros((3, 3))
     # (X_r, v_r) driven by X_d; outputs (X_r, v_r, a_r)
     A_ad = np.block([[Z3, I3], [-K / M * I3, -D / M * I3]])
@@ -346,7 +381,7 @@ def continuous_loop(parameters):
     est = model.estimator_system(aug, model.kalman_gain(aug.A, aug.C, W, V))
     adm = model.admittance_system(*(np.array([ad[f"{k}{a}"] for a in "xyz"]) for k in "MDK"))
     gains = [co[n] for n in ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")]
-    K_xi, K_r = model.controller_gains(*gains, co["m"], co["g"], False)
+    K_xi, K_r = model.controller_gains(*gains, co["m"], co["g"], False, co["reference_rate"])
 
     u_names = list(model.INPUT_NAMES)
     sys_plant = control.ss(plant.A, plant.B, np.vstack([plant.C, np.eye(15)[:2]]), 0,

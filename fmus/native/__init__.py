@@ -107,33 +107,37 @@ def _function(name: str, arguments: str, body: str) -> str:
     return f"static inline void {name}(const State *s, {arguments}) {{\n    (void)s;\n{body}\n}}\n"
 
 
-def _on_flag(flag: str, when_set: str, otherwise: str) -> str:
+def _on_flag(flag: str, when_set: str, otherwise: str, indent: str = "    ") -> str:
     """C choosing between two bodies on a Boolean or Integer parameter's test ``flag``."""
-    return f"    if ({flag}) {{\n{when_set}\n    }} else {{\n{otherwise}\n    }}"
+    return f"{indent}if ({flag}) {{\n{when_set}\n{indent}}} else {{\n{otherwise}\n{indent}}}"
 
 
-def _matrices(name: str, V: _Names, system: Callable[[bool], Mapping[str, np.ndarray]], flag: str | None = None) -> str:
-    """A generated function setting the arrays of ``system(...)``: for a Boolean ``flag``, both of its forms."""
-    arrays = system(False)
-    arguments = ", ".join(f"double *{a}" for a in arrays)
-    if flag is None:
-        return _function(name, arguments, _assignments(V, arrays))
-    return _function(name, arguments, _on_flag(f"V({flag}) != 0.0", _assignments(V, system(True), " " * 8),
-                                               _assignments(V, arrays, " " * 8)))
+def _matrices(name: str, V: _Names, system: Callable[..., Mapping[str, np.ndarray]],
+              flags: tuple[str, ...] = ()) -> str:
+    """A generated function setting the arrays of ``system(*forms)``: one form for each combination of the
+    Boolean parameters ``flags``, chosen by nested tests."""
+    def chosen(forms: tuple[bool, ...], indent: str) -> str:
+        if len(forms) == len(flags):
+            return _assignments(V, system(*forms), indent)
+        inner = indent + "    "
+        return _on_flag(f"V({flags[len(forms)]}) != 0.0", chosen((*forms, True), inner),
+                        chosen((*forms, False), inner), indent)
+    arguments = ", ".join(f"double *{a}" for a in system(*(False,) * len(flags)))
+    return _function(name, arguments, chosen((), "    "))
 
 
 def _plant_equations(V: _Names) -> str:
     """`model.plant_matrices`: A and B of ξ̇ = A ξ + B u."""
     S = model.plant_matrices(*V.symbols(model.VEHICLE_PARAMETERS))
-    return _matrices("plant_system", V, lambda _: {"A": S.A, "B": S.B})
+    return _matrices("plant_system", V, lambda: {"A": S.A, "B": S.B})
 
 
 def _estimator_equations(V: _Names) -> str:
     """`model.augmented_model` (Ak, Bk, Ck) and `model.covariances` (W, V)."""
     S = model.augmented_model(*V.symbols(model.VEHICLE_PARAMETERS))
     W, Vy = model.covariances(*V.symbols(model.COVARIANCE_PARAMETERS))
-    return (_matrices("augmented_system", V, lambda _: {"Ak": S.A, "Bk": S.B, "Ck": S.C})
-            + _matrices("filter_covariances", V, lambda _: {"W": W, "Vy": Vy}))
+    return (_matrices("augmented_system", V, lambda: {"Ak": S.A, "Bk": S.B, "Ck": S.C})
+            + _matrices("filter_covariances", V, lambda: {"W": W, "Vy": Vy}))
 
 
 def _admittance_equations(V: _Names) -> str:
@@ -143,15 +147,17 @@ def _admittance_equations(V: _Names) -> str:
     def system(track: bool) -> dict[str, np.ndarray]:
         S = model.admittance_system(*per_axis, track_desired_motion=track)
         return {"A": S.A, "B": S.B, "C": S.C, "D": S.D}
-    return _matrices("admittance_system", V, system, "track_desired_motion")
+    return _matrices("admittance_system", V, system, ("track_desired_motion",))
 
 
 def _controller_equations(V: _Names) -> str:
-    """`model.controller_gains`: K = [K_ξ K_r] of eq. (24), with and without the feed-forward."""
+    """`model.controller_gains`: K = [K_ξ K_r] of eq. (24), with and without the feed-forward and the
+    reference's rate."""
     gains = V.symbols((*model.GAIN_NAMES, "m", "g"))
-    return _matrices("controller_gains", V,
-                     lambda feedforward: {"K": np.hstack(model.controller_gains(*gains, acc_feedforward=feedforward))},
-                     "acc_feedforward")
+
+    def system(feedforward: bool, rate: bool) -> dict[str, np.ndarray]:
+        return {"K": np.hstack(model.controller_gains(*gains, acc_feedforward=feedforward, reference_rate=rate))}
+    return _matrices("controller_gains", V, system, ("acc_feedforward", "reference_rate"))
 
 
 def _trajectory_equations(V: _Names) -> str:
