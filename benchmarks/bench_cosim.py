@@ -183,8 +183,8 @@ def main() -> None:
             engines(systems, min(args.stop_time, 20.0), args.repeat, folder)
 
 
-#: The experiment the other engines run: every engine applies its parameter set from the archive's bindings.
-ENGINE_EXPERIMENT = "fig7-force-k09"
+#: The experiment the other engines run: the archive's default, which its SystemStructure.ssd binds (ecos by name).
+ENGINE_EXPERIMENT = ssp.DEFAULT_EXPERIMENT
 #: ecos's run with its CSV of every variable, as it starts by default and as it starts on one core.
 ECOS_CSV, ECOS_CSV_ONE_CORE = "its CSV of every variable (the default)", "its CSV, on one core (taskset -c 0)"
 

@@ -193,6 +193,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(folder / f"{name}.fmu")
             for archive in archives.values():
                 print(archive)
+                for one in experiments.experiment_archives(archive).values():
+                    print(one)
         elif args.command == "describe":
             components = describe.describe(args.system or experiments.ensure_built(plant=args.plant))
             if args.component is not None:

@@ -33,7 +33,7 @@ from quadcosim.orchestrator.master import (
 )
 from quadcosim.orchestrator.reference import default_parameters
 from quadcosim.orchestrator.result import Result
-from quadcosim.orchestrator.structure import read_ssv, write_archive, write_ssd
+from quadcosim.orchestrator.structure import read_ssv, write_archive, write_ssd, write_ssv
 
 from quadcosim import ssp
 
@@ -59,27 +59,48 @@ def experiments() -> dict[str, str]:
     return {p.stem: read_ssv(p).description for p in sorted(ssp.DIR.glob("*.ssv"))}
 
 
-def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[str, Path]:
-    """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``.
+def variant_name(experiment: str) -> str:
+    """The name of an experiment's SSD in an archive (``fig3_regulation``): distinct from the root SSD's
+    ``quadcopter``, as OMSimulator keys the SSDs of an archive by name, and a name it takes (letters, digits
+    and ``_``)."""
+    return experiment.replace("-", "_")
 
-    Each holds ``SystemStructure.ssd``, which binds every experiment as a named
-    parameter set on each component, and one ``EXPERIMENT.ssd`` per experiment
-    that binds only that experiment's values and states its stop time.
+
+def experiment_archives(archive: Path) -> dict[str, Path]:
+    """The archives of one experiment each beside ``archive``: ``quadcopter-native/fig3-regulation.ssp``."""
+    return {name: archive.parent / archive.stem / f"{name}.ssp" for name in experiments()}
+
+
+def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[str, Path]:
+    """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``, and
+    beside it the archives of one experiment each (`experiment_archives`).
+
+    An archive's ``SystemStructure.ssd`` binds one experiment, `ssp.DEFAULT_EXPERIMENT`, so that
+    every tool reads it alike; ``EXPERIMENT.ssd`` binds that experiment instead (named
+    `variant_name`) and ``resources/EXPERIMENT.ssv`` holds it as a parameter set.  An experiment's
+    own archive binds it in its ``SystemStructure.ssd``: for the tools that read that SSD alone
+    (OMSimulator's command line, ecos).
     """
     archives = {}
     parameter_sets = {p.stem: read_ssv(p) for p in sorted(ssp.DIR.glob("*.ssv"))}
     descriptions = {name: read_model_description(str(path)) for name, path in fmus.items()}
     with tempfile.TemporaryDirectory(prefix="quadcosim_ssd_") as staging:
+        folder = Path(staging)
+        ssvs = {f"{name}.ssv": write_ssv(pset, folder / f"{name}.ssv") for name, pset in parameter_sets.items()}
         for plant, fmu in PLANTS.items():
             sources = {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)}
             by_component = {name: descriptions[fmu if name == "plant" else name] for name in COMPONENTS}
-            ssds = {"SystemStructure.ssd": write_ssd(SSD, Path(staging) / "SystemStructure.ssd", sources,
-                                                     by_component, parameter_sets)}
-            for name, pset in parameter_sets.items():
-                ssds[f"{name}.ssd"] = write_ssd(SSD, Path(staging) / f"{name}.ssd", sources, by_component,
-                                                {name: pset}, pset.stop_time)
-            members = {**{name: fmus[name] for name in COMPONENTS if name != "plant"}, fmu: fmus[fmu]}
-            archives[plant] = write_archive(ssds, members, out / archive_name(plant, native))
+            members = {**{f"{name}.fmu": fmus[name] for name in COMPONENTS if name != "plant"},
+                       f"{fmu}.fmu": fmus[fmu]}
+            ssds = {file: write_ssd(SSD, folder / file, sources, by_component, parameter_sets[experiment], ssd_name)
+                    for file, experiment, ssd_name in [
+                        ("SystemStructure.ssd", ssp.DEFAULT_EXPERIMENT, None),
+                        *((f"{name}.ssd", name, variant_name(name)) for name in parameter_sets)]}
+            archives[plant] = write_archive(ssds, {**members, **ssvs}, out / archive_name(plant, native))
+            for name, path in experiment_archives(archives[plant]).items():
+                path.parent.mkdir(exist_ok=True)
+                write_archive({"SystemStructure.ssd": ssds[f"{name}.ssd"]},
+                              {**members, f"{name}.ssv": ssvs[f"{name}.ssv"]}, path)
     return archives
 
 
@@ -166,7 +187,8 @@ def ensure_built(out: Path | str | None = None, plant: str = "linear", native: b
         out = Path(out) if out is not None else cache_folder() / "fmus"
         sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
         wanted, build = _digest(sources, sys.version, shim.python_runtime()), lambda: build_system(out)
-    _build_once(out, wanted, [out / archive_name(vehicle, native) for vehicle in PLANTS], build)
+    archives = [out / archive_name(vehicle, native) for vehicle in PLANTS]
+    _build_once(out, wanted, [*archives, *(p for a in archives for p in experiment_archives(a).values())], build)
     return out / archive_name(plant, native)
 
 

@@ -26,12 +26,10 @@ class Loaded:
     folder: Path
 
     def experiments(self) -> dict[str, ParameterSet | Path]:
-        """The experiments by name: the SSD's parameter bindings, else the SSVs beside the SSD (or in the
-        archive's resources)."""
-        if self.structure.parameter_sets:
-            return dict(self.structure.parameter_sets)
-        return {p.stem: p for folder in (self.folder, self.folder / "resources")
-                for p in sorted(folder.glob("*.ssv"))}
+        """The experiments by name: the parameter sets the SSD binds, and the SSVs beside the SSD and in the
+        archive's resources."""
+        ssvs = {p.stem: p for folder in (self.folder, self.folder / "resources") for p in sorted(folder.glob("*.ssv"))}
+        return {**ssvs, **self.structure.parameter_sets}
 
 
 @contextmanager
@@ -40,8 +38,11 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
     """Read ``system`` (unpacking an archive into a temporary folder for the duration).
 
     ``parameter_set`` is an SSV path, or the name of a parameter set that the
-    SSD binds (quadcosim's archives bind each experiment), or of an SSV beside
-    the SSD or in the archive's resources.  An archive's components must have
+    SSD binds or of an SSV beside the SSD or in the archive's resources
+    (quadcosim's archives hold each experiment there).  It is the experiment
+    run *instead of* what the SSD binds, as choosing one of an archive's SSDs
+    would be; without it, the SSD's bindings are the experiment, read as SSP
+    specifies (`SystemStructure.bindings`).  An archive's components must have
     their FMUs inside it, unless ``allow_external_fmus``.
     """
     system = Path(system)
@@ -56,7 +57,7 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
         if fmu_dir is not None:
             for spec in structure.components.values():
                 spec.source = Path(fmu_dir) / spec.source.name
-        loaded = Loaded(structure, None, ssd.parent)
+        loaded = Loaded(structure, structure.bindings, ssd.parent)
         if parameter_set is not None:
             loaded.parameter_set = _find_parameter_set(loaded, parameter_set)
         yield loaded

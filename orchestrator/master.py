@@ -474,7 +474,9 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     ----------
     system : an ``.ssp`` archive or an SSD file
     parameter_set : an SSV, or the name of a parameter set the SSD binds or of an SSV in the
-        archive (e.g. ``"fig6-force-k0"``)
+        archive (e.g. ``"fig6-force-k0"``): the experiment run instead of what the SSD binds.
+        By default, what the SSD binds, every binding in document order (an archive's
+        default experiment)
     stop_time, step_size, start_time : override the SSV's and SSD's values
     overrides : ``{"component.parameter": value}`` applied after the parameter set
     bound : every recorded signal must stay finite and within ±bound

@@ -87,9 +87,11 @@ class ParameterSet:
 class SystemStructure:
     """What the master needs of an SSD.
 
-    ``parameter_sets`` are the components' ParameterBindings, by the name of
-    their parameter set: as ecos and libcosim read them, each name is one
-    alternative (an experiment), not a layer on the others.
+    ``bindings`` is what the SSD binds, read as SSP specifies: every
+    ParameterBinding of every component applied in document order, a later
+    value of a parameter replacing an earlier one.  ``parameter_sets`` are the
+    same bindings by the name of their parameter set, as ecos's
+    ``--parameterSet`` selects them.
     """
 
     name: str
@@ -99,6 +101,7 @@ class SystemStructure:
     stop_time: float | None = None
     step_size: float = DEFAULT_STEP
     parameter_sets: dict[str, ParameterSet] = field(default_factory=dict)
+    bindings: ParameterSet | None = None
 
 
 def _parse(path: Path, schema: str, what: str) -> etree._Element:
@@ -128,7 +131,7 @@ def read_ssd(path: Path | str) -> SystemStructure:
     system = root.find("ssd:System", NS)
     if system.find("ssd:Elements/ssd:System", NS) is not None:
         raise StructureError(f"SSD {path}: nested systems are not supported")
-    components, parameter_sets = {}, {}
+    components, parameter_sets, bound = {}, {}, []
     for element in system.findall("ssd:Elements/ssd:Component", NS):
         name = element.get("name")
         if name in components:
@@ -139,7 +142,7 @@ def read_ssd(path: Path | str) -> SystemStructure:
             connectors[c.get("name")] = Connector(c.get("name"), c.get("kind"),
                                                   real.get("unit") if real is not None else None)
         components[name] = ComponentSpec(name, path.parent / element.get("source"), connectors)
-        _read_bindings(path, element, parameter_sets)
+        bound += _read_bindings(path, element, parameter_sets)
     connections, fed = [], {}
     for c in system.findall("ssd:Connections/ssd:Connection", NS):
         if c.get("startElement") is None or c.get("endElement") is None:
@@ -161,12 +164,18 @@ def read_ssd(path: Path | str) -> SystemStructure:
             or DEFAULT_STEP)
     return SystemStructure(root.get("name"), components, connections,
                            start_time=_float(experiment, "startTime") or 0.0,
-                           stop_time=_float(experiment, "stopTime"), step_size=step, parameter_sets=parameter_sets)
+                           stop_time=_float(experiment, "stopTime"), step_size=step, parameter_sets=parameter_sets,
+                           bindings=_in_document_order(root.get("name"), bound))
 
 
-def _read_bindings(path: Path, component: etree._Element, parameter_sets: dict[str, ParameterSet]) -> None:
-    """Add a component's ParameterBindings (inline, or an SSV by ``source``) to ``parameter_sets``."""
+def _read_bindings(path: Path, component: etree._Element,
+                   parameter_sets: dict[str, ParameterSet]) -> list[ParameterSet]:
+    """Add a component's ParameterBindings (inline, or an SSV by ``source``) to ``parameter_sets``.
+
+    Returns them in document order, their values named ``component.parameter``.
+    """
     name = component.get("name")
+    bound_here = []
     for binding in component.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
         where = f"SSD {path}: component {name}: ParameterBinding"
         if binding.get("prefix") or binding.find("ssd:ParameterMapping", NS) is not None:
@@ -178,13 +187,29 @@ def _read_bindings(path: Path, component: etree._Element, parameter_sets: dict[s
             if element is None:
                 raise StructureError(f"{where} has neither a source nor an ssv:ParameterSet")
         bound = _parameter_set(element, where)
+        bound.values = {f"{name}.{key}": value for key, value in bound.values.items()}
+        bound_here.append(bound)
         merged = parameter_sets.setdefault(bound.name, ParameterSet(bound.name, bound.description,
                                                                     stop_time=bound.stop_time))
         if bound.stop_time is not None and merged.stop_time not in (None, bound.stop_time):
             raise StructureError(f"{where}: parameter set {bound.name} has stop time {bound.stop_time!r} here and "
                                  f"{merged.stop_time!r} on another component")
         merged.stop_time = merged.stop_time if merged.stop_time is not None else bound.stop_time
-        merged.values.update({f"{name}.{key}": value for key, value in bound.values.items()})
+        merged.values.update(bound.values)
+    return bound_here
+
+
+def _in_document_order(name: str, bound: list[ParameterSet]) -> ParameterSet | None:
+    """The bindings ``bound`` applied in document order, a later value replacing an earlier one; None if
+    there are none.  Named after the parameter set where all bear one name, else after the SSD ``name``."""
+    if not bound:
+        return None
+    names = {b.name for b in bound}
+    reading = ParameterSet(bound[0].name if len(names) == 1 else name, bound[0].description)
+    for b in bound:
+        reading.values.update(b.values)
+        reading.stop_time = b.stop_time if b.stop_time is not None else reading.stop_time
+    return reading
 
 
 def _check_connection(path: Path, components: dict[str, ComponentSpec], connection: Connection) -> None:
@@ -311,15 +336,21 @@ _CONNECTOR_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", 
 
 def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],
               descriptions: Mapping[str, fmpy.model_description.ModelDescription],
-              parameter_sets: Mapping[str, ParameterSet], stop_time: float | None = None) -> Path:
-    """Write a copy of an SSD for the components' FMUs, with their parameters and experiments.
+              experiment: ParameterSet | None = None, ssd_name: str | None = None) -> Path:
+    """Write a copy of an SSD for the components' FMUs, with their parameters and one experiment.
 
     ``sources`` maps a component's name to its new ``(source, description)``;
     ``descriptions`` each component's FMU model description (fmpy's).  Each
     component gets a ``kind="parameter"`` connector for every parameter of its
-    FMU, and an inline ParameterBinding for each of ``parameter_sets`` (its
-    values for that component, named after the set).  ``stop_time`` replaces
-    the DefaultExperiment's.
+    FMU and, with ``experiment``, one inline ParameterBinding: its values for
+    that component, in a parameter set named after the experiment.  The SSD's
+    DefaultExperiment then takes the experiment's stop time, and its
+    description says what it binds.  ``ssd_name`` renames the SSD (the variant
+    name that OMSimulator keys an archive's SSDs by).
+
+    One experiment at most: SSP applies every binding, in order, so an SSD
+    that bound several would be read as one mixture of them by a strict
+    reader, as the last by OMSimulator and as the first by libcosim.
     """
     tree = etree.parse(str(ssd))
     root = tree.getroot()
@@ -344,9 +375,16 @@ def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],
                 if v.unit not in declared:
                     _declare_unit(units, next(u for u in md.unitDefinitions if u.name == v.unit))
                     declared.add(v.unit)
-        _write_bindings(component, name, parameter_sets)
-    if stop_time is not None:
-        root.find("ssd:DefaultExperiment", NS).set("stopTime", repr(stop_time))
+        if experiment is not None:
+            _write_binding(component, name, experiment)
+    if ssd_name is not None:
+        root.set("name", ssd_name)
+    if experiment is not None:
+        root.set("description", f"{root.get('description')}; binds experiment {experiment.name}: "
+                                f"{experiment.description}")
+        if experiment.stop_time is not None:
+            root.find("ssd:DefaultExperiment", NS).set("stopTime", repr(experiment.stop_time))
+    etree.cleanup_namespaces(tree)
     etree.indent(tree, space="  ")
     tree.write(str(out), xml_declaration=True, encoding="UTF-8")
     return out
@@ -363,49 +401,59 @@ def _declare_unit(units: etree._Element, definition: object) -> None:
 
 
 _SSV_TYPES = {bool: "Boolean", int: "Integer", float: "Real"}
+#: The namespaces of an SSV written alone.
+_SSV_NSMAP = {key: NS[key] for key in ("ssv", "ssc", "qc")}
 
 
-def _write_bindings(component: etree._Element, name: str, parameter_sets: Mapping[str, ParameterSet]) -> None:
-    """One inline ParameterBinding per set, with its values for ``name`` (an empty set where it has none).
-
-    Every component binds every set, so that each name is a whole experiment in
-    ecos (``--parameterSet``) and libcosim, which take a component's first
-    binding as its default.
-    """
-    if not parameter_sets:
-        return
+def _write_binding(component: etree._Element, name: str, experiment: ParameterSet) -> None:
+    """An inline ParameterBinding of the experiment's values for component ``name`` (an empty set where it has
+    none, so that ecos's ``--parameterSet`` finds the name on every component)."""
     bindings = etree.Element(f"{{{NS['ssd']}}}ParameterBindings")
     annotations = component.find("ssd:Annotations", NS)  # the schema puts the bindings before it
     if annotations is not None:
         annotations.addprevious(bindings)
     else:
         component.append(bindings)
-    for pset in parameter_sets.values():
-        values = etree.SubElement(etree.SubElement(bindings, f"{{{NS['ssd']}}}ParameterBinding"),
-                                  f"{{{NS['ssd']}}}ParameterValues")
-        element = etree.SubElement(values, f"{{{NS['ssv']}}}ParameterSet", version="1.0", name=pset.name)
-        if pset.description:
-            element.set("description", pset.description)
-        parameters = etree.SubElement(element, f"{{{NS['ssv']}}}Parameters")
-        for key, value in pset.values.items():
-            owner, _, parameter = key.partition(".")
-            if owner != name:
-                continue
-            p = etree.SubElement(parameters, f"{{{NS['ssv']}}}Parameter", name=parameter)
-            text = ("true" if value else "false") if isinstance(value, bool) else repr(value)
-            etree.SubElement(p, f"{{{NS['ssv']}}}{_SSV_TYPES[type(value)]}", value=text)
-        if pset.stop_time is not None:
-            annotation = etree.SubElement(etree.SubElement(element, f"{{{NS['ssv']}}}Annotations"),
-                                          f"{{{NS['ssc']}}}Annotation", type="org.quadcosim.experiment")
-            etree.SubElement(annotation, f"{{{NS['qc']}}}Experiment", stopTime=repr(pset.stop_time))
+    values = etree.SubElement(etree.SubElement(bindings, f"{{{NS['ssd']}}}ParameterBinding"),
+                              f"{{{NS['ssd']}}}ParameterValues")
+    values.append(_ssv_element(experiment, f"{name}."))
 
 
-def write_archive(ssds: Mapping[str, Path], fmus: Mapping[str, Path], out: Path) -> Path:
-    """Write an ``.ssp``: the SSDs at the root (``SystemStructure.ssd`` first), the FMUs under
-    ``resources/``; whole or not at all."""
+def _ssv_element(experiment: ParameterSet, prefix: str = "") -> etree._Element:
+    """An ``ssv:ParameterSet`` of the experiment's values whose names start with ``prefix`` (without it), and
+    its stop time as quadcosim's annotation."""
+    element = etree.Element(f"{{{NS['ssv']}}}ParameterSet", version="1.0", name=experiment.name, nsmap=_SSV_NSMAP)
+    if experiment.description:
+        element.set("description", experiment.description)
+    parameters = etree.SubElement(element, f"{{{NS['ssv']}}}Parameters")
+    for key, value in experiment.values.items():
+        if not key.startswith(prefix):
+            continue
+        p = etree.SubElement(parameters, f"{{{NS['ssv']}}}Parameter", name=key[len(prefix):])
+        text = ("true" if value else "false") if isinstance(value, bool) else repr(value)
+        etree.SubElement(p, f"{{{NS['ssv']}}}{_SSV_TYPES[type(value)]}", value=text)
+    if experiment.stop_time is not None:
+        annotation = etree.SubElement(etree.SubElement(element, f"{{{NS['ssv']}}}Annotations"),
+                                      f"{{{NS['ssc']}}}Annotation", type="org.quadcosim.experiment")
+        etree.SubElement(annotation, f"{{{NS['qc']}}}Experiment", stopTime=repr(experiment.stop_time))
+    return element
+
+
+def write_ssv(experiment: ParameterSet, out: Path) -> Path:
+    """Write the experiment as an SSV file, whole or not at all."""
+    tree = etree.ElementTree(_ssv_element(experiment))
+    etree.indent(tree, space="  ")
+    with replacing(out) as temporary:
+        tree.write(str(temporary), xml_declaration=True, encoding="UTF-8")
+    return out
+
+
+def write_archive(ssds: Mapping[str, Path], resources: Mapping[str, Path], out: Path) -> Path:
+    """Write an ``.ssp``: the SSDs at the root (``SystemStructure.ssd`` first), and ``resources`` (FMUs and
+    SSVs, by their names under ``resources/``); whole or not at all."""
     with replacing(out) as temporary, zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as zf:
         for name, ssd in ssds.items():
             zf.write(ssd, name)
-        for name, fmu in fmus.items():
-            zf.write(fmu, f"resources/{name}.fmu")
+        for name, resource in resources.items():
+            zf.write(resource, f"resources/{name}")
     return out

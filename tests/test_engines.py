@@ -1,9 +1,14 @@
 """The archives in two third-party SSP engines: ecos (its C++ command line, and ecospy) and libcosim
 (libcosimpy).
 
-Each experiment is run from the archive's own parameter bindings: in ecos by
-``--parameterSet EXPERIMENT`` on ``SystemStructure.ssd``, in libcosim from
-``EXPERIMENT.ssd``.  Both step Jacobi-style (every input from the outputs read
+Each experiment is run from the archives' own parameter bindings: in ecos from the
+experiment's own archive (``quadcopter/EXPERIMENT.ssp``) with ``--parameterSet
+EXPERIMENT``, in libcosim from ``EXPERIMENT.ssd`` in the archive; and the archive's
+default experiment from its ``SystemStructure.ssd`` in each.  OMSimulator, where it
+is installed (``QUADCOSIM_OMSIMULATOR`` names its installation folder), runs the
+default and each experiment too, by its command line and its Python API.
+
+ecos and libcosim step Jacobi-style (every input from the outputs read
 after the previous step), so they are held to quadcosim's ``jacobi`` algorithm,
 noise on (the same seeded streams): to 1e-9 through their APIs, and to the six
 decimals of ecos's CSV.  (quadcosim's default ordered algorithm differs from
@@ -21,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from quadcosim.orchestrator.experiments import experiments
+from quadcosim.orchestrator.experiments import experiment_archives, experiments, variant_name
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.structure import read_ssv
 
@@ -49,7 +54,7 @@ def stop_time(build: str, experiment: str) -> float:
     return min(full, PYTHONFMU_STOP) if build == "pythonfmu" else full
 
 
-def quadcosim(archive: Path, experiment: str, stop: float, as_ecos_records: bool = False) -> np.ndarray:
+def quadcosim(archive: Path, experiment: str | None, stop: float, as_ecos_records: bool = False) -> np.ndarray:
     """`SIGNALS` from quadcosim's Jacobi run.
 
     Each point's outputs are read after the step, before the next inputs are
@@ -59,34 +64,43 @@ def quadcosim(archive: Path, experiment: str, stop: float, as_ecos_records: bool
     ecos records it, X_d of the point.
     """
     result = simulate(archive, experiment, stop_time=stop, progress=False, algorithm="jacobi")
-    bypassed = as_ecos_records and read_ssv(ssp.DIR / f"{experiment}.ssv").values.get("admittance.bypass", False)
+    pset = read_ssv(ssp.DIR / f"{experiment or ssp.DEFAULT_EXPERIMENT}.ssv")
+    bypassed = as_ecos_records and pset.values.get("admittance.bypass", False)
     fed_through = {("admittance", "xr"): "trajectory.xd", ("admittance", "yr"): "trajectory.yd"}
     return np.column_stack([result[fed_through[signal] if bypassed and signal in fed_through else ".".join(signal)]
                             for signal in SIGNALS])
 
 
-@pytest.mark.parametrize("experiment", EXPERIMENTS)
-def test_ecos_command_line_runs_each_experiment_as_quadcosim_does(build, ecos_cli, tmp_path, experiment):
-    """A C++ process as the host: its CSV, printed with six decimals, against quadcosim's Jacobi run."""
-    kind, archive = build
-    stop = stop_time(kind, experiment)
+def ecos_command_line(ecos_cli: Path, archive: Path, parameter_set: str, stop: float, folder: Path) -> np.ndarray:
+    """`SIGNALS` at t = 0 .. stop − h from the CSV (six decimals) of ecos's run of an archive."""
     process = subprocess.run([str(ecos_cli), "simulate", "--path", str(archive), "--stepSize", repr(STEP),
-                              "--stopTime", repr(stop), "--parameterSet", experiment, "--logLevel", "warn"],
-                             cwd=tmp_path, capture_output=True, text=True, timeout=600)
+                              "--stopTime", repr(stop), "--parameterSet", parameter_set, "--logLevel", "warn"],
+                             cwd=folder, capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr[-2000:] + process.stdout[-2000:]
-    with open(tmp_path / f"{archive.stem}.csv") as file:
+    with open(folder / f"{archive.stem}.csv") as file:
         rows = list(csv.reader(file))
     header = [name.strip() for name in rows[0]]
     columns = [header.index(f"{c}::{v}[REAL]") for c, v in SIGNALS]
     # the CSV holds t = 0 .. stop - h, and one point more where ecos's time, a sum of steps, falls short of stop
     steps = round(stop / STEP)
     assert len(rows) - 1 in (steps, steps + 1)
-    ecos = np.array([[float(row[i]) for i in columns] for row in rows[1:steps + 1]])
     times = np.array([float(row[header.index("time")]) for row in rows[1:steps + 1]])
     np.testing.assert_allclose(times, STEP * np.arange(steps), rtol=0, atol=1e-6)
-    # the CSV's rounding to six decimals, on the API's agreement
-    np.testing.assert_allclose(ecos, quadcosim(archive, experiment, stop, as_ecos_records=True)[:steps], rtol=0,
-                               atol=5e-7 + 1e-9)
+    return np.array([[float(row[i]) for i in columns] for row in rows[1:steps + 1]])
+
+
+#: The agreement of ecos's CSV: its rounding to six decimals, on the API's agreement.
+ECOS_CSV = 5e-7 + 1e-9
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_ecos_command_line_runs_each_experiment_as_quadcosim_does(build, ecos_cli, tmp_path, experiment):
+    """A C++ process as the host, on the experiment's own archive."""
+    kind, archive = build
+    stop = stop_time(kind, experiment)
+    ecos = ecos_command_line(ecos_cli, experiment_archives(archive)[experiment], experiment, stop, tmp_path)
+    np.testing.assert_allclose(ecos, quadcosim(archive, experiment, stop, as_ecos_records=True)[:len(ecos)], rtol=0,
+                               atol=ECOS_CSV)
 
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
@@ -95,7 +109,7 @@ def test_ecospy_equals_quadcosims_jacobi_algorithm(build, experiment, tmp_path, 
     monkeypatch.setenv("TMPDIR", str(tmp_path))  # where ecos leaves the SSP it unpacks
     kind, archive = build
     stop = stop_time(kind, experiment)
-    simulation = ecospy.EcosSimulation(ssp_path=str(archive), step_size=STEP)
+    simulation = ecospy.EcosSimulation(ssp_path=str(experiment_archives(archive)[experiment]), step_size=STEP)
     try:
         simulation.init(parameter_set=experiment)
         rows = [[simulation.get_real(f"{c}::{v}") for c, v in SIGNALS]]
@@ -109,20 +123,15 @@ def test_ecospy_equals_quadcosims_jacobi_algorithm(build, experiment, tmp_path, 
     np.testing.assert_allclose(ecos, quadcosim(archive, experiment, stop, as_ecos_records=True), rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("experiment", EXPERIMENTS)
-def test_libcosim_runs_each_experiment_ssd_as_quadcosim_does(build, tmp_path, experiment):
-    """libcosim applies a component's first binding: EXPERIMENT.ssd binds only that experiment."""
+def libcosim(ssd: Path, stop: float) -> np.ndarray:
+    """`SIGNALS` at t = 0 .. stop − h from libcosim's run of an SSD (or of a folder's SystemStructure.ssd)."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
-    kind, archive = build
-    stop = stop_time(kind, experiment)
-    with zipfile.ZipFile(archive) as zf:
-        zf.extractall(tmp_path)
     log_output_level(CosimLogLevel.ERROR)
-    execution = CosimExecution.from_ssp_file(str(tmp_path / f"{experiment}.ssd"), step_size=round(STEP * 1e9))
+    execution = CosimExecution.from_ssp_file(str(ssd), step_size=round(STEP * 1e9))
     steps = round(stop / STEP)
     series = CosimObserver.create_time_series(buffer_size=steps + 10)
     execution.add_observer(series)
@@ -136,9 +145,38 @@ def test_libcosim_runs_each_experiment_ssd_as_quadcosim_does(build, tmp_path, ex
     # (times in ns, step numbers, values); the samples are of t = 0 .. stop - h
     samples = [series.time_series_real_samples(i, r, 0, steps + 5) for i, r in references]
     assert list(samples[0][1]) == list(range(steps))
-    libcosim = np.column_stack([s[2] for s in samples])
-    np.testing.assert_allclose(libcosim, quadcosim(archive, experiment, stop)[:steps], rtol=0, atol=1e-9)
     del execution
+    return np.column_stack([s[2] for s in samples])
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_libcosim_runs_each_experiment_ssd_as_quadcosim_does(build, tmp_path, experiment):
+    """libcosim reads the SSD it is given: EXPERIMENT.ssd binds that experiment alone."""
+    kind, archive = build
+    stop = stop_time(kind, experiment)
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path)
+    np.testing.assert_allclose(libcosim(tmp_path / f"{experiment}.ssd", stop),
+                               quadcosim(archive, experiment, stop)[:round(stop / STEP)], rtol=0, atol=1e-9)
+
+
+def test_ecos_and_libcosim_run_the_archives_default_experiment_as_quadcosim_does(native_archive, ecos_cli,
+                                                                                 tmp_path):
+    """Told no experiment, each reads what SystemStructure.ssd binds: `ssp.DEFAULT_EXPERIMENT`.
+
+    ecos applies a binding only by name (``--parameterSet``), and the root SSD binds one name.
+    """
+    stop = 2.0
+    expected = quadcosim(native_archive, None, stop)
+    assert np.array_equal(expected, quadcosim(native_archive, ssp.DEFAULT_EXPERIMENT, stop))
+    with zipfile.ZipFile(native_archive) as zf:
+        zf.extractall(tmp_path / "unpacked")
+    np.testing.assert_allclose(libcosim(tmp_path / "unpacked", stop), expected[:round(stop / STEP)], rtol=0,
+                               atol=1e-9)
+
+    ecos = ecos_command_line(ecos_cli, native_archive, ssp.DEFAULT_EXPERIMENT, stop, tmp_path)
+    np.testing.assert_allclose(ecos, quadcosim(native_archive, None, stop, as_ecos_records=True)[:len(ecos)],
+                               rtol=0, atol=ECOS_CSV)
 
 
 def test_the_engines_see_every_parameter_of_every_fmu(native_archive, tmp_path):
@@ -160,3 +198,69 @@ def test_the_engines_see_every_parameter_of_every_fmu(native_archive, tmp_path):
         assert parameters and parameters <= names, component
     del execution
     assert os.path.isfile(tmp_path / "fig7-force-k09.ssd")
+
+
+# -- OMSimulator: where it is installed (it is built from source: README, "Running in other tools") -------------
+
+@pytest.fixture(scope="session")
+def omsimulator() -> Path:
+    """OMSimulator's installation folder, from ``QUADCOSIM_OMSIMULATOR``."""
+    prefix = os.environ.get("QUADCOSIM_OMSIMULATOR")
+    if not prefix:
+        pytest.skip("OMSimulator is not installed here: QUADCOSIM_OMSIMULATOR names its installation folder")
+    return Path(prefix)
+
+
+def omsimulator_result(csv_file: Path) -> np.ndarray:
+    """`SIGNALS` at every communication point of an OMSimulator result file (the last row of each time: after
+    its events)."""
+    with open(csv_file) as file:
+        rows = list(csv.reader(file))
+    header = [name.strip().strip('"') for name in rows[0]]
+    columns = [next(i for i, name in enumerate(header) if name.endswith(f".{c}.{v}")) for c, v in SIGNALS]
+    by_time = {float(row[0]): row for row in rows[1:]}
+    return np.array([[float(by_time[t][i]) for i in columns] for t in sorted(by_time)])
+
+
+def ordered(archive: Path, experiment: str | None) -> np.ndarray:
+    """`SIGNALS` from quadcosim's default (ordered) master, which OMSimulator's steps as."""
+    result = simulate(archive, experiment, progress=False)
+    return np.column_stack([result[".".join(signal)] for signal in SIGNALS])
+
+
+@pytest.mark.parametrize("experiment", [None, *EXPERIMENTS])
+def test_omsimulator_command_line_runs_the_default_and_each_experiment_as_quadcosim_does(omsimulator,
+                                                                                        native_archive, tmp_path,
+                                                                                        experiment):
+    """The archive alone runs the default experiment; an experiment's own archive runs that experiment."""
+    archive = native_archive if experiment is None else experiment_archives(native_archive)[experiment]
+    stop = read_ssv(ssp.DIR / f"{experiment or ssp.DEFAULT_EXPERIMENT}.ssv").stop_time
+    process = subprocess.run([str(omsimulator / "bin" / "OMSimulator"), str(archive.resolve()), f"--stopTime={stop}",
+                              f"--stepSize={STEP}", "--resultFile=result.csv"], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=600)
+    assert process.returncode == 0 and "error:" not in process.stdout, process.stdout[-2000:]
+    np.testing.assert_allclose(omsimulator_result(tmp_path / "result.csv"), ordered(native_archive, experiment),
+                               rtol=0, atol=1e-9)
+
+
+def test_omsimulator_python_api_lists_each_experiment_as_a_variant_and_runs_it(omsimulator, native_archive,
+                                                                               tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(next((omsimulator / "lib").glob("*/OMSimulator")).parent))
+    from OMSimulator import SSP
+
+    for experiment in [None, *EXPERIMENTS]:
+        model = SSP(str(native_archive), temp_dir=str(tmp_path / "oms"))
+        assert set(model.variants) == {"quadcopter", *map(variant_name, EXPERIMENTS)}
+        assert model.activeVariantName == "quadcopter"
+        if experiment is not None:
+            model.activeVariantName = variant_name(experiment)
+        instance = model.instantiate()
+        instance.setResultFile(str(tmp_path / "result.csv"))
+        instance.setStopTime(read_ssv(ssp.DIR / f"{experiment or ssp.DEFAULT_EXPERIMENT}.ssv").stop_time)
+        instance.setFixedStepSize(STEP)
+        instance.initialize()
+        instance.simulate()
+        instance.terminate()
+        instance.delete()
+        np.testing.assert_allclose(omsimulator_result(tmp_path / "result.csv"), ordered(native_archive, experiment),
+                                   rtol=0, atol=1e-9, err_msg=str(experiment))

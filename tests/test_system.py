@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from lxml import etree
 from quadcosim.fmus import model
+from quadcosim.orchestrator.experiments import experiment_archives
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import parameters_with, simulate_reference
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP
@@ -104,6 +105,7 @@ def test_archive_holds_the_ssd_fmus_and_ssvs(archive, request, tmp_path, build):
     assert {f"resources/{c}.fmu" for c in ("plant", "estimator", "admittance", "controller", "trajectory",
                                           "human")} <= names
     assert {f"{e}.ssd" for e in EXPERIMENTS} <= names
+    assert {f"resources/{e}.ssv" for e in EXPERIMENTS} <= names
     for ssd in ("SystemStructure", *EXPERIMENTS):
         assert validates(tmp_path / f"{ssd}.ssd", "SystemStructureDescription.xsd"), ssd
     for spec in read_ssd(tmp_path / "SystemStructure.ssd").components.values():
@@ -139,30 +141,83 @@ def _bindings(ssd: Path) -> dict[str, list[str]]:
             for c in tree.findall("ssd:System/ssd:Elements/ssd:Component", NS)}
 
 
-def test_archive_binds_every_experiment_as_a_named_parameter_set(archive, tmp_path):
-    """SystemStructure.ssd binds all five on each component, EXPERIMENT.ssd only its own, with its stop time;
-    the bindings hold exactly the experiment's values."""
+def _conflicts(ssd: Path) -> list[str]:
+    """The parameters that one component's bindings set to different values, straight from the XML."""
+    conflicting = []
+    for component in etree.parse(str(ssd)).findall("ssd:System/ssd:Elements/ssd:Component", NS):
+        seen = {}
+        for p in component.findall("ssd:ParameterBindings/ssd:ParameterBinding//ssv:Parameter", NS):
+            value = p[0].get("value")
+            if seen.setdefault(p.get("name"), value) != value:
+                conflicting.append(f"{component.get('name')}.{p.get('name')}")
+    return conflicting
+
+
+@pytest.mark.parametrize("build", ["pythonfmu", "native"])
+def test_every_ssd_of_an_archive_binds_one_experiment_under_a_name_of_its_own(archive, request, tmp_path, build):
+    """SystemStructure.ssd binds the default experiment alone and EXPERIMENT.ssd its own, so that a strict reader
+    (every binding in order), OMSimulator (the last) and libcosim (the first) read one experiment alike; the
+    SSDs' names, which OMSimulator keys an archive's SSDs by, are distinct; each experiment's own archive binds
+    it in its SystemStructure.ssd.  The bindings and resources/EXPERIMENT.ssv hold the published values."""
+    archive = request.getfixturevalue("native_archive") if build == "native" else archive
     with zipfile.ZipFile(archive) as zf:
-        zf.extractall(tmp_path)
-    assert all(names == EXPERIMENTS for names in _bindings(tmp_path / "SystemStructure.ssd").values())
-    every = read_ssd(tmp_path / "SystemStructure.ssd").parameter_sets
+        zf.extractall(tmp_path / "archive")
+    ssds = {"SystemStructure": ssp.DEFAULT_EXPERIMENT, **{name: name for name in EXPERIMENTS}}
+    names = [etree.parse(str(tmp_path / "archive" / f"{ssd}.ssd")).getroot().get("name") for ssd in ssds]
+    assert len(set(names)) == len(names) and names[0] == "quadcopter"
+    own = experiment_archives(archive)
+    assert set(own) == set(EXPERIMENTS)
     for name in EXPERIMENTS:
-        assert all(names == [name] for names in _bindings(tmp_path / f"{name}.ssd").values())
-        published = read_ssv(ssp.DIR / f"{name}.ssv")
-        one = read_ssd(tmp_path / f"{name}.ssd")
-        assert one.stop_time == published.stop_time
-        for bound in (every[name], one.parameter_sets[name]):
-            assert bound.values == published.values and bound.stop_time == published.stop_time
+        with zipfile.ZipFile(own[name]) as zf:
+            zf.extractall(tmp_path / name)
+    read_by_default = [(tmp_path / "archive" / f"{ssd}.ssd", experiment) for ssd, experiment in ssds.items()]
+    read_by_default += [(tmp_path / name / "SystemStructure.ssd", name) for name in EXPERIMENTS]
+    for ssd, experiment in read_by_default:
+        assert all(bound == [experiment] for bound in _bindings(ssd).values()), ssd
+        assert _conflicts(ssd) == [], ssd
+        published = read_ssv(ssp.DIR / f"{experiment}.ssv")
+        structure = read_ssd(ssd)
+        assert structure.stop_time == published.stop_time
+        assert structure.bindings.name == experiment and structure.bindings.values == published.values
+        carried = read_ssv(ssd.parent / "resources" / f"{experiment}.ssv")
+        assert (carried.name, carried.values, carried.stop_time) == (experiment, published.values,
+                                                                      published.stop_time)
 
 
-def test_the_master_runs_an_experiment_from_the_archives_bindings_as_from_its_ssv(archive):
-    """Differential: the named binding and the published SSV give the same run, and --set goes on top."""
-    changed = {"admittance.Kx": 2.0}
-    by_name = simulate(archive, "fig7-force-k09", stop_time=2.0, overrides=changed, progress=False)
-    by_ssv = simulate(archive, ssp.DIR / "fig7-force-k09.ssv", stop_time=2.0, overrides=changed, progress=False)
-    np.testing.assert_array_equal(by_name.data, by_ssv.data)
-    unchanged = simulate(archive, "fig7-force-k09", stop_time=2.0, progress=False)
-    assert not np.array_equal(by_name["admittance.xr"], unchanged["admittance.xr"])
+def test_bindings_are_read_in_document_order_as_ssp_specifies(tmp_path):
+    """A component bound twice: the later value of a parameter replaces the earlier one, the others add up."""
+    ssd = etree.parse(str(ssp.DIR / "SystemStructure.ssd"))
+    human = ssd.find("ssd:System/ssd:Elements/ssd:Component[@name='human']", NS)
+    bindings = etree.SubElement(human, f"{{{NS['ssd']}}}ParameterBindings")
+    for set_name, values in (("first", {"t_start": "1.0", "t_end": "6.0"}), ("second", {"t_start": "2.0"})):
+        pset = etree.SubElement(etree.SubElement(etree.SubElement(bindings, f"{{{NS['ssd']}}}ParameterBinding"),
+                                                 f"{{{NS['ssd']}}}ParameterValues"),
+                                f"{{{NS['ssv']}}}ParameterSet", version="1.0", name=set_name)
+        parameters = etree.SubElement(pset, f"{{{NS['ssv']}}}Parameters")
+        for key, value in values.items():
+            etree.SubElement(etree.SubElement(parameters, f"{{{NS['ssv']}}}Parameter", name=key),
+                             f"{{{NS['ssv']}}}Real", value=value)
+    ssd.write(str(tmp_path / "twice.ssd"))
+    structure = read_ssd(tmp_path / "twice.ssd")
+    assert structure.bindings.values == {"human.t_start": 2.0, "human.t_end": 6.0}
+    assert structure.bindings.name == structure.name  # two names: the reading is the SSD's own
+    assert structure.parameter_sets["first"].values == {"human.t_start": 1.0, "human.t_end": 6.0}
+
+
+def test_the_master_runs_the_archives_default_and_its_experiments_as_their_ssvs(archive):
+    """Differential: told nothing, the master runs what SystemStructure.ssd binds, the default experiment; a
+    named experiment (from the archive's resources) replaces it, as its SSV does; --set goes on top."""
+    def run(experiment, **overrides):
+        return simulate(archive, experiment, stop_time=2.0, overrides=overrides, progress=False)
+    default = run(None)
+    np.testing.assert_array_equal(default.data, run(ssp.DIR / f"{ssp.DEFAULT_EXPERIMENT}.ssv").data)
+    assert default["human.Fx"].max() == 3.0
+    regulation = run("fig3-regulation")
+    np.testing.assert_array_equal(regulation.data, run(ssp.DIR / "fig3-regulation.ssv").data)
+    assert regulation["human.Fx"].max() == 0.0 and regulation["trajectory.zd"][0] == 10.0
+    changed = run("fig7-force-k09", **{"admittance.Kx": 2.0})
+    np.testing.assert_array_equal(changed.data, run(ssp.DIR / "fig7-force-k09.ssv", **{"admittance.Kx": 2.0}).data)
+    assert not np.array_equal(changed["admittance.xr"], default["admittance.xr"])
 
 
 def test_jacobi_stepping_differs_from_the_ordered_master_by_order_h(archive):
