@@ -161,7 +161,15 @@ def _sweep(args: argparse.Namespace) -> None:
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *where: object) -> None:
-    print(f"quadcosim: warning: {message}", file=sys.stderr)
+    """A warning to the user (a UserWarning: a unit assumed, a stop time off the grid) as one line; a library's
+    deprecation notice, for its programmers, as Python shows it wherever its filters let it through."""
+    if issubclass(category, UserWarning):
+        print(f"quadcosim: warning: {message}", file=sys.stderr)
+    else:
+        _PYTHONS_SHOWWARNING(message, category, *where)
+
+
+_PYTHONS_SHOWWARNING = warnings.showwarning
 
 
 class _Terminated(KeyboardInterrupt):

@@ -9,6 +9,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -161,6 +162,21 @@ def test_version_says_which_loop_runs(capsys):
         main(["--version"])
     assert leaving.value.code == 0
     assert f"master loop: {DEFAULT_LOOP}" in capsys.readouterr().out
+
+
+def test_the_command_line_prints_warnings_to_the_user_in_one_line_and_no_librarys_deprecations(monkeypatch,
+                                                                                                capsys):
+    def listing_that_warns():
+        warnings.warn("a library's notice to its programmers", DeprecationWarning, stacklevel=1)
+        warnings.warn("stop time 1.5 is not a whole number of steps", UserWarning, stacklevel=1)
+        return {}
+    monkeypatch.setattr(experiments, "experiments", listing_that_warns)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")  # as a user's PYTHONWARNINGS=always would
+        assert main(["list"]) == 0
+    error = capsys.readouterr().err
+    assert "quadcosim: warning: stop time 1.5 is not a whole number of steps\n" in error
+    assert "quadcosim: warning: a library's" not in error
 
 
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
