@@ -10,7 +10,7 @@ time; the Python loop's cost against the compiled one's; the
 whole-process time of ``quadcosim run``; where the co-simulation's time goes,
 from the compiled loop's own clock around each FMI call; and how the cost
 grows with the number of steps, with each step size's deviation from the
-finest; and the same archives' speed in ecos and libcosim beside quadcosim's,
+finest; and the same archives' speed in ecos, libcosim and fmpy's SSP master beside quadcosim's,
 with the floor of the pythonfmu archive in ecos with its CSV.
 """
 
@@ -100,9 +100,9 @@ def main() -> None:
     parser.add_argument("--stop-time", type=float, default=40.0, help="simulated time [s] (default 40)")
     parser.add_argument("--repeat", type=int, default=3, help="repetitions for each median (default 3)")
     engine_runs = parser.add_mutually_exclusive_group()
-    engine_runs.add_argument("--no-engines", action="store_true", help="skip the runs in ecos and libcosim")
-    engine_runs.add_argument("--engines-only", action="store_true", help="only the runs in quadcosim, ecos and "
-                             "libcosim (the last section)")
+    engine_runs.add_argument("--no-engines", action="store_true", help="skip the runs in the other engines")
+    engine_runs.add_argument("--engines-only", action="store_true", help="only the runs in quadcosim and the "
+                             "other engines (the last section)")
     args = parser.parse_args()
     stop, h = args.stop_time, 1e-3
 
@@ -234,6 +234,17 @@ def libcosim_run(archive: Path, stop: float, out: Path) -> float | None:
     return wall
 
 
+def fmpy_run(archive: Path, stop: float) -> float:
+    """Wall time of fmpy's own SSP master on the archive, given the experiment's SSV from its resources."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssv as fmpy_read_ssv
+
+    start = time.perf_counter()
+    simulate_ssp(str(archive), stop_time=stop, step_size=1e-3,
+                 parameter_set=fmpy_read_ssv(str(archive), f"resources/{ENGINE_EXPERIMENT}.ssv"))
+    return time.perf_counter() - start
+
+
 def quadcosim_run(archive: Path, stop: float, algorithm: str) -> float:
     """Wall time of `simulate` (loading, initialisation and the run), as the engines are timed."""
     start = time.perf_counter()
@@ -254,12 +265,13 @@ def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -
                 binary, archive, stop, folder / "ecos", launcher=("taskset", "-c", "0"))
     if libcosim_run(archive, 0.01, folder / "libcosim") is not None:
         runs["libcosim (libcosimpy)"] = lambda: libcosim_run(archive, stop, folder / "libcosim")
+    runs["fmpy.ssp.simulation.simulate_ssp"] = lambda: fmpy_run(archive, stop)
     return runs
 
 
 def engines(systems: dict[str, Path], stop: float, repeat: int, folder: Path) -> None:
-    """The same archives in quadcosim, ecos and libcosim, measured in this run (noise on, as the archive binds
-    the experiment), and the floor of the pythonfmu archive in ecos with its CSV."""
+    """The same archives in quadcosim, ecos, libcosim and fmpy's SSP master, measured in this run (noise on, as
+    the archive binds the experiment), and the floor of the pythonfmu archive in ecos with its CSV."""
     print()
     print(f"other engines: {ENGINE_EXPERIMENT}, {stop:g} s simulated, h = 1 ms, the archive's parameter set; "
           f"medians of {repeat}, loading included")
