@@ -14,13 +14,21 @@ from importlib import metadata
 from pathlib import Path
 
 from quadcosim.fmus import FMUS, PLANTS
-from quadcosim.orchestrator import describe, experiments, result, stepping
-from quadcosim.orchestrator.compiled import WITHOUT_THEM
-from quadcosim.orchestrator.errors import ConfigurationError, UserError
-from quadcosim.orchestrator.master import ALGORITHMS, DEFAULT_ALGORITHM, SimulationError, unknown_component
-from quadcosim.orchestrator.metrics import METRICS
-from quadcosim.orchestrator.sweep import TABLE_FORMATS, SweepInterrupted, parse_vary
-from quadcosim.orchestrator.sweep import sweep as sweep_runs
+from quadcosim.orchestrator.compiled import WITHOUT_THEM, library
+from quadcosim.orchestrator.errors import ConfigurationError, SimulationError, SweepInterrupted, UserError
+from quadcosim.orchestrator.options import (
+    ALGORITHMS,
+    DEFAULT_ALGORITHM,
+    DEFAULT_BUILD,
+    DEFAULT_NATIVE_BUILD,
+    FORMATS,
+    METRICS,
+    PAPER_OUTPUT_INTERVAL,
+    TABLE_FORMATS,
+)
+
+# The parser, --version and --help load only the modules above, none of which imports numpy; each command
+# imports what it runs.
 
 
 def _assignment(text: str) -> tuple[str, str]:
@@ -46,10 +54,10 @@ def _version() -> str:
         number = metadata.version("quadcosim")
     except metadata.PackageNotFoundError:  # a source tree that is not installed
         number = "(not installed)"
-    csv = "compiled" if result.COMPILED_CSV else "python"
-    text = f"quadcosim {number} (master loop: {stepping.DEFAULT_LOOP}, CSV writer: {csv})"
-    return text if stepping.DEFAULT_LOOP == "compiled" else f"{text}; no C compiler was found at install: " \
-        + WITHOUT_THEM
+    loop = "compiled" if library("_stepping") is not None else "python"  # as stepping.DEFAULT_LOOP is chosen
+    csv = "compiled" if library("_csv") is not None else "python"  # and result.COMPILED_CSV
+    text = f"quadcosim {number} (master loop: {loop}, CSV writer: {csv})"
+    return text if loop == "compiled" else f"{text}; no C compiler was found at install: " + WITHOUT_THEM
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -61,8 +69,8 @@ def _parser() -> argparse.ArgumentParser:
 
     build = commands.add_parser("build", help="build the FMUs and an archive per vehicle (quadcopter.ssp, "
                                 "quadcopter-nonlinear.ssp)")
-    build.add_argument("--out", type=Path, help=f"output folder (default {experiments.DEFAULT_BUILD}, "
-                       f"or {experiments.DEFAULT_NATIVE_BUILD} with --native)")
+    build.add_argument("--out", type=Path, help=f"output folder (default {DEFAULT_BUILD}, "
+                       f"or {DEFAULT_NATIVE_BUILD} with --native)")
     build.add_argument("--native", action="store_true",
                        help="build C FMUs that need no Python, and quadcopter-native.ssp")
     build.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
@@ -99,14 +107,17 @@ def _parser() -> argparse.ArgumentParser:
                      help="write every point DT seconds apart, a multiple of the step (default: every step)")
     run.add_argument("--outputs", type=lambda text: [p.strip() for p in text.split(",") if p.strip()],
                      metavar="NAME,...", help="write only these outputs; glob patterns allowed (plant.*,estimator.F?)")
-    run.add_argument("--format", choices=experiments.FORMATS, default="csv", dest="file_format",
+    run.add_argument("--format", choices=FORMATS, default="csv", dest="file_format",
                      help="the file format (default csv; parquet needs pyarrow)")
+    run.add_argument("--no-figure", action="store_false", dest="draw",
+                     help="write the data file alone, without drawing the figure (for scripts: matplotlib is not "
+                     "even loaded)")
     run.add_argument("--allow-external-fmus", action="store_true",
                      help="load the FMUs of an archive's components whose source lies outside the archive")
 
     paper = commands.add_parser("paper", help="run all experiments: Figs. 3-8 and a summary table")
     paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
-    paper.add_argument("--output-interval", type=float, default=experiments.PAPER_OUTPUT_INTERVAL, metavar="DT",
+    paper.add_argument("--output-interval", type=float, default=PAPER_OUTPUT_INTERVAL, metavar="DT",
                        help="the CSVs hold every point DT seconds apart (default 0.01; the figures use every step)")
     paper.add_argument("--native", action="store_true", help="run the native FMUs (C, no Python)")
     paper.add_argument("--plant", choices=list(PLANTS), default="linear",
@@ -144,6 +155,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def _sweep(args: argparse.Namespace) -> None:
     """``quadcosim sweep``: the table and the figure, and how the runs ended."""
+    from quadcosim.orchestrator.sweep import parse_vary
+    from quadcosim.orchestrator.sweep import sweep as sweep_runs
+
     vary = dict(parse_vary(v) for v in args.vary)
     if len(vary) != len(args.vary):
         raise ConfigurationError("a parameter is varied twice with --vary")
@@ -186,15 +200,17 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     try:
+        if args.command in ("build", "describe", "run", "paper"):
+            from quadcosim.orchestrator import experiments
         if args.command == "build":
             if args.native:
-                archives = experiments.build_native_system(args.out or experiments.DEFAULT_NATIVE_BUILD,
+                archives = experiments.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
                                                            dict(args.set), progress=False if args.quiet else None)
                 print(_platforms(), file=sys.stderr)
             elif args.set:
                 raise ConfigurationError("--set applies to native builds only: add --native")
             else:
-                archives = experiments.build_system(args.out or experiments.DEFAULT_BUILD,
+                archives = experiments.build_system(args.out or DEFAULT_BUILD,
                                                     progress=False if args.quiet else None)
             folder = next(iter(archives.values())).parent
             for name in FMUS:
@@ -204,6 +220,9 @@ def main(argv: list[str] | None = None) -> int:
                 for one in experiments.experiment_archives(archive).values():
                     print(one)
         elif args.command == "describe":
+            from quadcosim.orchestrator import describe
+            from quadcosim.orchestrator.master import unknown_component
+
             components = describe.describe(args.system or experiments.ensure_built(plant=args.plant))
             if args.component is not None:
                 if args.component not in components:
@@ -211,7 +230,9 @@ def main(argv: list[str] | None = None) -> int:
                 components = {args.component: components[args.component]}
             print(json.dumps(components, indent=2) if args.format == "json" else describe.as_text(components))
         elif args.command == "list":
-            for name, description in experiments.experiments().items():
+            from quadcosim.orchestrator.catalogue import experiments as listed
+
+            for name, description in listed().items():
                 print(f"{name:20s} {description}")
         elif args.command == "run":
             overrides = dict(args.set)
@@ -225,7 +246,8 @@ def main(argv: list[str] | None = None) -> int:
                                                     bound=args.bound, native=args.native,
                                                     plant=args.plant, allow_external_fmus=args.allow_external_fmus,
                                                     output_interval=args.output_interval, outputs=args.outputs,
-                                                    file_format=args.file_format, algorithm=args.algorithm)
+                                                    file_format=args.file_format, algorithm=args.algorithm,
+                                                    draw=args.draw)
             for path in written:
                 print(path)
         elif args.command == "sweep":

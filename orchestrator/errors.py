@@ -7,3 +7,23 @@ class UserError(Exception):
 
 class ConfigurationError(UserError, ValueError):
     """An unknown experiment, component or parameter, a bad value, or a bad step or stop time."""
+
+
+class SimulationError(UserError, RuntimeError):
+    """A run that stopped early.  ``result`` (a `quadcosim.orchestrator.result.Result`) holds what was
+    computed up to then.
+
+    ``signal`` is the number of the signal (SIGINT, SIGTERM) that interrupted it, if one did.
+    """
+
+    def __init__(self, message: str, result: object, signal: int | None = None) -> None:
+        super().__init__(message)
+        self.result, self.signal = result, signal
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by Ctrl-C (or SIGTERM): ``frame`` holds the rows done, which the sweep has written."""
+
+    def __init__(self, message: str, frame: object) -> None:
+        super().__init__(message)
+        self.frame = frame

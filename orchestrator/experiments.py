@@ -18,20 +18,24 @@ from quadcosim.fmus import COMPONENTS, FMUS, PLANTS, shim, slave_class
 from quadcosim.fmus.atomic import locked, replacing
 from quadcosim.fmus.build import HERE as FMU_SOURCES
 from quadcosim.fmus.build import build_fmus
-from quadcosim.fmus.model import ParameterError
-from quadcosim.orchestrator import figures, metrics
-from quadcosim.orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator import metrics
+from quadcosim.orchestrator.catalogue import experiments
+from quadcosim.orchestrator.errors import ConfigurationError, SimulationError
 from quadcosim.orchestrator.master import (
-    DEFAULT_ALGORITHM,
     DIVERGENCE_BOUND,
-    SimulationError,
     convert_parameter,
     on_a_terminal,
     simulate,
     split_parameter,
     unknown_parameter,
 )
-from quadcosim.orchestrator.reference import default_parameters
+from quadcosim.orchestrator.options import (
+    DEFAULT_ALGORITHM,
+    DEFAULT_BUILD,
+    DEFAULT_NATIVE_BUILD,
+    FORMATS,
+    PAPER_OUTPUT_INTERVAL,
+)
 from quadcosim.orchestrator.result import Result
 from quadcosim.orchestrator.structure import read_ssv, write_archive, write_ssd, write_ssv
 
@@ -39,9 +43,6 @@ from quadcosim import ssp
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
-#: Where ``quadcosim build`` writes, unless told otherwise.
-DEFAULT_BUILD = Path("build/fmus")
-DEFAULT_NATIVE_BUILD = Path("build/native")
 
 
 def cache_folder() -> Path:
@@ -52,11 +53,6 @@ def cache_folder() -> Path:
 def archive_name(plant: str = "linear", native: bool = False) -> str:
     """The archive of one vehicle of `PLANTS`: ``quadcopter[-nonlinear][-native].ssp``."""
     return "quadcopter" + ("" if plant == "linear" else f"-{plant}") + ("-native" if native else "") + ".ssp"
-
-
-def experiments() -> dict[str, str]:
-    """Each experiment's name and one-line description, in the report's order."""
-    return {p.stem: read_ssv(p).description for p in sorted(ssp.DIR.glob("*.ssv"))}
 
 
 def variant_name(experiment: str) -> str:
@@ -128,6 +124,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
     stays settable, as in the pythonfmu FMUs.
     """
     from quadcosim.fmus import native  # imports sympy, which costs start-up time that only native builds need
+    from quadcosim.fmus.model import ParameterError  # and scipy
 
     out = Path(out)
     by_component: dict[str, dict[str, object]] = {}
@@ -214,8 +211,6 @@ def result_name(experiment: str | Path, overrides: Mapping[str, object] | None =
     return f"{stem}--{summary}"
 
 
-#: The file formats a run can be written in, by their name's ending.
-FORMATS = ("csv", "csv.gz", "parquet")
 
 
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
@@ -224,8 +219,10 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
                    bound: float = DIVERGENCE_BOUND, native: bool = False, plant: str = "linear",
                    name: str | None = None, allow_external_fmus: bool = False,
                    output_interval: float | None = None, outputs: Sequence[str] | None = None,
-                   file_format: str = "csv", algorithm: str = DEFAULT_ALGORITHM) -> tuple[Result, list[Path]]:
-    """Run one experiment and write ``out/<name>.<file_format>`` and ``out/<name>.png`` (``name``: `result_name`).
+                   file_format: str = "csv", algorithm: str = DEFAULT_ALGORITHM,
+                   draw: bool = True) -> tuple[Result, list[Path]]:
+    """Run one experiment and write ``out/<name>.<file_format>`` and, with ``draw``, ``out/<name>.png``
+    (``name``: `result_name`).
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
     (by default the archive of vehicle ``plant``, of the native FMUs with ``native``,
@@ -259,11 +256,13 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     except SimulationError as error:
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file
-        if len(error.result) > 1:
+        if draw and len(error.result) > 1:
             figure(error.result, f"{title_of(experiment, overrides)} (incomplete)", out / f"{name}.png")
-        else:
+        elif draw:
             (out / f"{name}.png").unlink(missing_ok=True)
         raise
+    if not draw:
+        return result, [written(result).write(data)]
     # The CSV is formatted in C without the GIL, so the figure is drawn meanwhile.
     with ThreadPoolExecutor(max_workers=1) as pool:
         file = pool.submit(written(result).write, data)
@@ -288,6 +287,8 @@ def push_start(result: Result) -> float | None:
 
 def figure(result: Result, title: str, out: Path) -> Path:
     """The report-style figure for a run: interaction plots if the human pushes, else the 3-D path."""
+    from quadcosim.orchestrator import figures  # matplotlib, loaded only to draw
+
     if push_start(result) is None:
         return figures.path_figure(result, title, out)
     return figures.interaction_figure(result, title, out)
@@ -308,8 +309,6 @@ CIRCLE = "fig8-circle-force"
 OVERLAID = ("fig7-force-k09", CIRCLE)
 
 
-#: The CSVs of `paper` hold one point every 10 ms: a tenth of the size, and what a figure needs.
-PAPER_OUTPUT_INTERVAL = 0.01
 
 
 def paper(out: Path | str = Path("results"), progress: bool | None = None, native: bool = False,
@@ -323,6 +322,9 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     The CSVs hold a point every ``output_interval`` seconds (None: every step);
     the figures and the summary are computed from every step.
     """
+    from quadcosim.orchestrator import figures  # matplotlib, loaded only to draw
+    from quadcosim.orchestrator.reference import default_parameters  # scipy, for Fig. 5's filter
+
     out = Path(out)
     listed = experiments()
     system = {vehicle: ensure_built(plant=vehicle, native=native) for vehicle in PLANTS}

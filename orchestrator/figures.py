@@ -133,17 +133,66 @@ def estimator_poles(p: Mapping[str, float]) -> np.ndarray:
     return np.linalg.eigvals(filter_.A)
 
 
+#: The resolution the figures are written at.
+DPI = 110
+#: Whether `_save` draws each line with only the points its pixels need (off: every point, for comparison).
+PER_PIXEL = True
+
+
 def _save(fig: plt.Figure, out: Path, caption: str, tight: bool = True) -> Path:
     """Write ``fig`` with ``caption`` under it (whole or not at all), and close it."""
     try:
         if tight:
             fig.tight_layout(rect=(0, 0.06, 1, 1))
         fig.text(0.5, 0.012, caption, ha="center", va="bottom", fontsize=8, wrap=True)
+        if PER_PIXEL:
+            for ax in fig.axes:
+                _thin_lines(ax, ax.bbox.width * DPI / fig.dpi, ax.bbox.height * DPI / fig.dpi)
         with replacing(out) as temporary:
-            fig.savefig(temporary, dpi=110)
+            fig.savefig(temporary, dpi=DPI)
     finally:
         plt.close(fig)
     return out
+
+
+def _thin_lines(ax: plt.Axes, width: float, height: float) -> None:
+    """Keep of each line of ``ax`` (``width`` × ``height`` pixels) only the points its pixels need.
+
+    A line against a rising x (time) keeps, in each pixel column, its first, last, lowest and
+    highest points, so every peak and every vertical stroke stays; any other line (a path in
+    the plane or in 3-D) keeps a point after each half pixel of its travel, and its last point.
+    """
+    if ax.name == "3d":
+        x0, x1, y0, y1, z0, z1 = ax.get_w_lims()
+        scale = np.array([(x1 - x0), (y1 - y0), (z1 - z0)]) / max(width, height)
+    else:
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        scale = np.array([(x1 - x0) / width, (y1 - y0) / height])
+    for line in ax.get_lines():
+        points = np.column_stack(line.get_data_3d() if ax.name == "3d" else line.get_data()).astype(float)
+        if len(points) <= 4 * width or not np.isfinite(points).all() or not np.all(scale > 0):
+            continue
+        if ax.name != "3d" and np.all(np.diff(points[:, 0]) > 0):
+            keep = _per_column(np.floor((points[:, 0] - x0) / scale[0]).astype(np.int64), points[:, 1])
+        else:
+            travel = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0) / scale, axis=1))])
+            keep = np.union1d(np.unique(np.floor(2 * travel), return_index=True)[1], [len(points) - 1])
+        if ax.name == "3d":
+            line.set_data_3d(*points[keep].T)
+        else:
+            line.set_data(*points[keep].T)
+
+
+def _per_column(column: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The indices of the first, last, lowest and highest point of each run of equal ``column`` values."""
+    starts = np.flatnonzero(np.diff(column, prepend=column[0] - 1))
+    ends = np.append(starts[1:], len(y)) - 1
+    group = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, len(y))))
+    by_value = np.lexsort((y, group))  # sorted by group, then by y
+    first_in_group = np.searchsorted(group[by_value], np.arange(len(starts)))
+    lowest = by_value[first_in_group]
+    highest = by_value[np.append(first_in_group[1:], len(y)) - 1]
+    return np.unique(np.concatenate([starts, ends, lowest, highest]))
 
 
 SUMMARY_COLUMNS = ("experiment", "final x, y, z [m]", "peak x, y [m]", "peak |F_hat| [N]",

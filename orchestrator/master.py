@@ -33,8 +33,9 @@ from pathlib import Path
 import numpy as np
 from quadcosim.orchestrator.component import Component, LogSink
 from quadcosim.orchestrator.describe import suggest
-from quadcosim.orchestrator.errors import ConfigurationError, UserError
+from quadcosim.orchestrator.errors import ConfigurationError, SimulationError, UserError
 from quadcosim.orchestrator.loading import load
+from quadcosim.orchestrator.options import ALGORITHMS, DEFAULT_ALGORITHM
 from quadcosim.orchestrator.result import Result
 from quadcosim.orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
 from quadcosim.orchestrator.structure import ComponentSpec, ParameterSet, StructureError, SystemStructure, check_zip
@@ -43,17 +44,6 @@ from quadcosim.orchestrator.structure import ComponentSpec, ParameterSet, Struct
 DIVERGENCE_BOUND = 1e6
 #: Communication points per call of the loop, between progress updates.
 _CHUNK = 1000
-
-
-class SimulationError(UserError, RuntimeError):
-    """A run that stopped early.  ``result`` holds what was computed up to then.
-
-    ``signal`` is the number of the signal (SIGINT, SIGTERM) that interrupted it, if one did.
-    """
-
-    def __init__(self, message: str, result: Result, signal: int | None = None) -> None:
-        super().__init__(message)
-        self.result, self.signal = result, signal
 
 
 class Interrupted(UserError):
@@ -115,11 +105,6 @@ def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> li
         order.extend(ready)
         remaining = [n for n in remaining if n not in ready]
     return order
-
-
-#: How the master steps the FMUs (see `CoSimulation._plan`).
-ALGORITHMS = ("ordered", "jacobi")
-DEFAULT_ALGORITHM = "ordered"
 
 
 class CoSimulation:

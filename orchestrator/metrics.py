@@ -26,11 +26,15 @@ human's push and F̂ the estimator's estimate of it:
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
-from quadcosim.orchestrator.result import Result
+from quadcosim.orchestrator.options import METRICS as METRIC_NAMES
 
-Metric = Callable[[Result], float]
+if TYPE_CHECKING:  # the command line lists the metrics without loading results
+    from quadcosim.orchestrator.result import Result
+
+Metric = Callable[["Result"], float]
 
 #: The band of `settling_time`, as a fraction of the peak displacement.
 SETTLING_BAND = 0.05
@@ -106,6 +110,5 @@ def settling_time(result: Result) -> float:
 
 
 #: The built-in metrics, by name, in the order a sweep's table lists them.
-METRICS: dict[str, Metric] = {f.__name__: f for f in (
-    peak_displacement, final_displacement, rms_tracking_error, switch_delay, peak_force_estimate,
-    force_estimation_rms, settling_time)}
+#: The built-in metrics, by the names `quadcosim.orchestrator.options.METRICS` lists.
+METRICS: dict[str, Metric] = {name: globals()[name] for name in METRIC_NAMES}

@@ -7,17 +7,22 @@ file and the offending element.
 
 from __future__ import annotations
 
+import importlib.util
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
+from typing import TYPE_CHECKING
 
-import fmpy
 from lxml import etree
 from quadcosim.fmus.atomic import replacing
 from quadcosim.orchestrator.errors import UserError
 
-SCHEMA_DIR = Path(fmpy.__file__).parent / "ssp" / "schema"
+if TYPE_CHECKING:
+    from fmpy.model_description import ModelDescription
+
+# found without importing fmpy (and numpy), so that reading an SSV is quick
+SCHEMA_DIR = Path(importlib.util.find_spec("fmpy").submodule_search_locations[0]) / "ssp" / "schema"
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -335,7 +340,7 @@ _CONNECTOR_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", 
 
 
 def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],
-              descriptions: Mapping[str, fmpy.model_description.ModelDescription],
+              descriptions: Mapping[str, ModelDescription],
               experiment: ParameterSet | None = None, ssd_name: str | None = None) -> Path:
     """Write a copy of an SSD for the components' FMUs, with their parameters and one experiment.
 

@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 from quadcosim.fmus.atomic import replacing
-from quadcosim.orchestrator import experiments, figures
-from quadcosim.orchestrator.errors import ConfigurationError
+from quadcosim.orchestrator import experiments
+from quadcosim.orchestrator.errors import ConfigurationError, SweepInterrupted
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.master import (
     DIVERGENCE_BOUND,
@@ -46,6 +46,7 @@ from quadcosim.orchestrator.master import (
     unknown_parameter,
 )
 from quadcosim.orchestrator.metrics import METRICS, Metric
+from quadcosim.orchestrator.options import TABLE_FORMATS
 from quadcosim.orchestrator.result import Result
 
 #: The column of a run's noise seed, and of the parameter it sets.
@@ -227,14 +228,6 @@ def _run_shipped(job: Job, runs: list[Run], archive: bytes, digest: str) -> list
 
 
 # -- the sweep --------------------------------------------------------------------------
-
-class SweepInterrupted(KeyboardInterrupt):
-    """A sweep stopped by Ctrl-C (or SIGTERM): ``frame`` holds the rows done, which `sweep` has written."""
-
-    def __init__(self, message: str, frame: object) -> None:
-        super().__init__(message)
-        self.frame = frame
-
 
 @dataclass
 class Outcome:
@@ -434,6 +427,8 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
         frame.attrs["incomplete"] = f"interrupted after {len(outcome.rows)} of {outcome.total} runs"
     if out is not None:
         write_table(frame, out / f"sweep.{file_format}")
+        from quadcosim.orchestrator import figures  # matplotlib, loaded only to draw
+
         figures.sweep_figure(frame, list(vary), list(chosen), seeds > 0, out / "sweep.png")
     if outcome.interrupted is not None:
         raise SweepInterrupted(frame.attrs["incomplete"], frame) from outcome.interrupted
@@ -450,10 +445,6 @@ def _check_names(system: Path, experiment: str, names: Sequence[str]) -> None:
         component, name = split_parameter(key, parameters)
         if name not in parameters[component]:
             raise unknown_parameter(component, name, parameters[component])
-
-
-#: The file formats a sweep's table can be written in.
-TABLE_FORMATS = ("csv", "parquet")
 
 
 def write_table(frame: object, path: Path) -> Path:

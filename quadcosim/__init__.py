@@ -17,15 +17,18 @@ _REPOSITORY = Path(__file__).resolve().parent.parent
 if not (Path(__file__).parent / "orchestrator").is_dir() and (_REPOSITORY / "orchestrator" / "master.py").is_file():
     __path__.append(str(_REPOSITORY))  # noqa: F821 - a package's own __path__
 
-from quadcosim.orchestrator import Result, SimulationError, simulate  # noqa: E402
-
 __all__ = ["Result", "SimulationError", "simulate", "sweep"]
 
 
 def __getattr__(name: str) -> object:
-    """``quadcosim.sweep``, imported when first used (it needs pandas)."""
+    """The API, imported when first used: ``import quadcosim`` alone costs nothing (the command line's
+    ``--version`` and ``list`` need none of it), and ``quadcosim.sweep`` needs pandas."""
     if name == "sweep":
         from quadcosim.orchestrator.sweep import sweep
 
         return sweep
+    if name in __all__:
+        from quadcosim import orchestrator
+
+        return getattr(orchestrator, name)
     raise AttributeError(f"module 'quadcosim' has no attribute {name!r}")

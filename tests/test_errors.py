@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from quadcosim.fmus.build import build_fmu
-from quadcosim.orchestrator import experiments
+from quadcosim.orchestrator import catalogue, experiments
 from quadcosim.orchestrator.cli import main
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import SimulationError, UnitWarning, simulate
@@ -170,7 +170,7 @@ def test_the_command_line_prints_warnings_to_the_user_in_one_line_and_no_library
         warnings.warn("a library's notice to its programmers", DeprecationWarning, stacklevel=1)
         warnings.warn("stop time 1.5 is not a whole number of steps", UserWarning, stacklevel=1)
         return {}
-    monkeypatch.setattr(experiments, "experiments", listing_that_warns)
+    monkeypatch.setattr(catalogue, "experiments", listing_that_warns)
     with warnings.catch_warnings():
         warnings.simplefilter("always")  # as a user's PYTHONWARNINGS=always would
         assert main(["list"]) == 0
