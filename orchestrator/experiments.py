@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import shutil
 import sys
 import tempfile
@@ -21,6 +20,7 @@ from quadcosim.fmus.build import build_fmus
 from quadcosim.orchestrator import metrics
 from quadcosim.orchestrator.catalogue import experiments
 from quadcosim.orchestrator.errors import ConfigurationError, SimulationError
+from quadcosim.orchestrator.loading import cache_folder
 from quadcosim.orchestrator.master import (
     DIVERGENCE_BOUND,
     convert_parameter,
@@ -43,11 +43,6 @@ from quadcosim import ssp
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
-
-
-def cache_folder() -> Path:
-    """Where ``run`` and ``paper`` keep the builds they need: ``$XDG_CACHE_HOME/quadcosim`` (~/.cache)."""
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "quadcosim"
 
 
 def archive_name(plant: str = "linear", native: bool = False) -> str:

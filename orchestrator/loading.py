@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -11,12 +14,64 @@ from pathlib import Path
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.structure import (
     ParameterSet,
+    StructureError,
     SystemStructure,
     extract_archive,
     place_in_archive,
     read_ssd,
     read_ssv,
 )
+
+
+def cache_folder() -> Path:
+    """Where quadcosim keeps the builds that runs need and the archives it has unpacked:
+    ``$XDG_CACHE_HOME/quadcosim`` (~/.cache)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "quadcosim"
+
+
+#: How many unpacked archives the cache keeps: the most recently loaded.
+KEPT_UNPACKED = 8
+#: The file that marks an unpacked archive as whole and checked.
+_UNPACKED_MARK = "unpacked-by-quadcosim"
+
+
+def unpacked(archive: Path) -> Path:
+    """The SSD of ``archive`` in its unpacked copy in the cache, unpacked and checked once per content.
+
+    The copy is named after the SHA-1 of the archive's bytes, so an archive that changes is unpacked
+    anew. It is unpacked under a temporary name and renamed when whole (a copy cut short is never
+    used, and of two processes unpacking one archive, the first to finish is kept). Loading a copy
+    marks it as used; beyond the `KEPT_UNPACKED` most recently used, copies are removed.
+    """
+    digest = hashlib.sha1()
+    try:
+        with open(archive, "rb") as file:
+            while chunk := file.read(1 << 20):
+                digest.update(chunk)
+    except OSError as error:
+        raise StructureError(f"cannot read SSP archive {archive}: {error}") from None
+    root = cache_folder() / "unpacked"
+    folder = root / digest.hexdigest()
+    if not (folder / _UNPACKED_MARK).is_file():
+        root.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=".unpacking-", dir=root))
+        try:
+            extract_archive(archive, staging)
+            (staging / _UNPACKED_MARK).write_text(f"{archive}\n")
+            if not (folder / _UNPACKED_MARK).is_file():  # else another process finished first
+                shutil.rmtree(folder, ignore_errors=True)  # what is left of a copy being removed
+                try:
+                    os.rename(staging, folder)
+                except OSError:
+                    if not (folder / _UNPACKED_MARK).is_file():  # not another process's whole copy
+                        raise
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+    (folder / _UNPACKED_MARK).touch()
+    copies = sorted(root.glob("*/" + _UNPACKED_MARK), key=lambda mark: mark.stat().st_mtime, reverse=True)
+    for mark in copies[KEPT_UNPACKED:]:
+        shutil.rmtree(mark.parent, ignore_errors=True)
+    return folder / "SystemStructure.ssd"
 
 
 @dataclass
@@ -35,7 +90,7 @@ class Loaded:
 @contextmanager
 def load(system: Path | str, parameter_set: Path | str | None = None,
          fmu_dir: Path | str | None = None, allow_external_fmus: bool = False) -> Iterator[Loaded]:
-    """Read ``system`` (unpacking an archive into a temporary folder for the duration).
+    """Read ``system`` (an archive from its copy in the cache, unpacked if it is not there: `unpacked`).
 
     ``parameter_set`` is an SSV path, or the name of a parameter set that the
     SSD binds or of an SSV beside the SSD or in the archive's resources
@@ -46,21 +101,17 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
     their FMUs inside it, unless ``allow_external_fmus``.
     """
     system = Path(system)
-    with tempfile.TemporaryDirectory(prefix="quadcosim_ssp_") as unpacked:
-        if system.suffix == ".ssp":
-            ssd = extract_archive(system, unpacked)
-        else:
-            ssd = system
-        structure = read_ssd(ssd)
-        if system.suffix == ".ssp":
-            place_in_archive(structure, Path(unpacked), system, allow_external_fmus)
-        if fmu_dir is not None:
-            for spec in structure.components.values():
-                spec.source = Path(fmu_dir) / spec.source.name
-        loaded = Loaded(structure, structure.bindings, ssd.parent)
-        if parameter_set is not None:
-            loaded.parameter_set = _find_parameter_set(loaded, parameter_set)
-        yield loaded
+    ssd = unpacked(system) if system.suffix == ".ssp" else system
+    structure = read_ssd(ssd)
+    if system.suffix == ".ssp":
+        place_in_archive(structure, ssd.parent, system, allow_external_fmus)
+    if fmu_dir is not None:
+        for spec in structure.components.values():
+            spec.source = Path(fmu_dir) / spec.source.name
+    loaded = Loaded(structure, structure.bindings, ssd.parent)
+    if parameter_set is not None:
+        loaded.parameter_set = _find_parameter_set(loaded, parameter_set)
+    yield loaded
 
 
 def _find_parameter_set(loaded: Loaded, parameter_set: Path | str) -> ParameterSet:

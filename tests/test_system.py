@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import zipfile
 from pathlib import Path
 
@@ -517,3 +518,34 @@ def test_native_loop_equals_the_pythonfmu_loop_with_other_parameters_and_step(ar
     np.testing.assert_array_equal(native.time, python.time)
     for signal in python.names:
         np.testing.assert_allclose(native[signal], python[signal], atol=1e-9, rtol=0, err_msg=signal)
+
+
+# -- loading: an archive is unpacked once per content ---------------------------------------
+
+def test_an_archive_is_unpacked_and_checked_once_per_content(archive, tmp_path, monkeypatch):
+    """The second load reuses the copy in the cache; a changed archive, or a copy cut short, is unpacked anew;
+    the cache keeps the most recently used copies."""
+    from quadcosim.orchestrator import loading
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    unpackings = []
+    real_extract = loading.extract_archive
+    monkeypatch.setattr(loading, "extract_archive", lambda a, d: unpackings.append(a) or real_extract(a, d))
+    first = simulate(archive, "fig7-force-k09", stop_time=0.01, progress=False)
+    again = simulate(archive, "fig7-force-k09", stop_time=0.01, progress=False)
+    assert len(unpackings) == 1 and np.array_equal(first.data, again.data)
+    copies = list((tmp_path / "cache" / "quadcosim" / "unpacked").iterdir())
+    assert len(copies) == 1
+    (copies[0] / "unpacked-by-quadcosim").unlink()  # as a copy that was never finished
+    simulate(archive, "fig7-force-k09", stop_time=0.01, progress=False)
+    assert len(unpackings) == 2
+    for k in range(loading.KEPT_UNPACKED + 1):  # changed archives: another entry each
+        changed = tmp_path / f"changed-{k}.ssp"
+        shutil.copy(archive, changed)
+        with zipfile.ZipFile(changed, "a") as zf:
+            zf.writestr("resources/note.txt", f"copy {k}")
+        with loading.load(changed) as loaded:
+            assert loaded.folder.is_relative_to(tmp_path / "cache")
+    assert len(unpackings) == loading.KEPT_UNPACKED + 3
+    kept = list((tmp_path / "cache" / "quadcosim" / "unpacked").iterdir())
+    assert len(kept) == loading.KEPT_UNPACKED
