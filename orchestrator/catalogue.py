@@ -1,12 +1,28 @@
-"""The experiments quadcosim ships: the parameter sets of `quadcosim.ssp`, by name."""
+"""The experiments quadcosim ships: the parameter sets of `quadcosim.ssp`, by name, in the report's order."""
 
 from __future__ import annotations
 
-from quadcosim.orchestrator.structure import read_ssv
+from pathlib import Path
+
+from quadcosim.orchestrator.structure import ParameterSet, read_ssv
 
 from quadcosim import ssp
 
 
+def _files() -> list[Path]:
+    return sorted(ssp.DIR.glob("*.ssv"))
+
+
+def names() -> list[str]:
+    """The experiments' names, without reading their files."""
+    return [p.stem for p in _files()]
+
+
+def parameter_sets() -> dict[str, ParameterSet]:
+    """Each experiment's parameter set, read and checked."""
+    return {p.stem: read_ssv(p) for p in _files()}
+
+
 def experiments() -> dict[str, str]:
-    """Each experiment's name and one-line description, in the report's order."""
-    return {p.stem: read_ssv(p).description for p in sorted(ssp.DIR.glob("*.ssv"))}
+    """Each experiment's name and one-line description."""
+    return {name: pset.description for name, pset in parameter_sets().items()}

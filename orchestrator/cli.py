@@ -230,9 +230,9 @@ def main(argv: list[str] | None = None) -> int:
                 components = {args.component: components[args.component]}
             print(json.dumps(components, indent=2) if args.format == "json" else describe.as_text(components))
         elif args.command == "list":
-            from quadcosim.orchestrator.catalogue import experiments as listed
+            from quadcosim.orchestrator import catalogue
 
-            for name, description in listed().items():
+            for name, description in catalogue.experiments().items():
                 print(f"{name:20s} {description}")
         elif args.command == "run":
             overrides = dict(args.set)

@@ -17,8 +17,7 @@ from quadcosim.fmus import COMPONENTS, FMUS, PLANTS, shim, slave_class
 from quadcosim.fmus.atomic import locked, replacing
 from quadcosim.fmus.build import HERE as FMU_SOURCES
 from quadcosim.fmus.build import build_fmus
-from quadcosim.orchestrator import metrics
-from quadcosim.orchestrator.catalogue import experiments
+from quadcosim.orchestrator import catalogue, metrics
 from quadcosim.orchestrator.errors import ConfigurationError, SimulationError
 from quadcosim.orchestrator.loading import cache_folder
 from quadcosim.orchestrator.master import (
@@ -37,7 +36,7 @@ from quadcosim.orchestrator.options import (
     PAPER_OUTPUT_INTERVAL,
 )
 from quadcosim.orchestrator.result import Result
-from quadcosim.orchestrator.structure import read_ssv, write_archive, write_ssd, write_ssv
+from quadcosim.orchestrator.structure import write_archive, write_ssd, write_ssv
 
 from quadcosim import ssp
 
@@ -59,7 +58,7 @@ def variant_name(experiment: str) -> str:
 
 def experiment_archives(archive: Path) -> dict[str, Path]:
     """The archives of one experiment each beside ``archive``: ``quadcopter-native/fig3-regulation.ssp``."""
-    return {name: archive.parent / archive.stem / f"{name}.ssp" for name in experiments()}
+    return {name: archive.parent / archive.stem / f"{name}.ssp" for name in catalogue.names()}
 
 
 def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[str, Path]:
@@ -73,7 +72,7 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[s
     (OMSimulator's command line, ecos).
     """
     archives = {}
-    parameter_sets = {p.stem: read_ssv(p) for p in sorted(ssp.DIR.glob("*.ssv"))}
+    parameter_sets = catalogue.parameter_sets()
     descriptions = {name: read_model_description(str(path)) for name, path in fmus.items()}
     with tempfile.TemporaryDirectory(prefix="quadcosim_ssd_") as staging:
         folder = Path(staging)
@@ -206,8 +205,6 @@ def result_name(experiment: str | Path, overrides: Mapping[str, object] | None =
     return f"{stem}--{summary}"
 
 
-
-
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
                    stop_time: float | None = None, step_size: float | None = None,
                    overrides: Mapping[str, object] | None = None, progress: bool | None = None,
@@ -292,7 +289,7 @@ def figure(result: Result, title: str, out: Path) -> Path:
 def title_of(experiment: str | Path, overrides: Mapping[str, object] | None = None) -> str:
     """An experiment's description, with the values that ``overrides`` changed."""
     stem = Path(experiment).stem
-    title = experiments().get(stem, stem)
+    title = catalogue.experiments().get(stem, stem)
     if overrides:
         title += " [" + ", ".join(f"{key} = {value}" for key, value in overrides.items()) + "]"
     return title
@@ -302,8 +299,6 @@ def title_of(experiment: str | Path, overrides: Mapping[str, object] | None = No
 CIRCLE = "fig8-circle-force"
 #: What `paper` overlays of the two vehicles.
 OVERLAID = ("fig7-force-k09", CIRCLE)
-
-
 
 
 def paper(out: Path | str = Path("results"), progress: bool | None = None, native: bool = False,
@@ -321,7 +316,7 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     from quadcosim.orchestrator.reference import default_parameters  # scipy, for Fig. 5's filter
 
     out = Path(out)
-    listed = experiments()
+    listed = catalogue.experiments()
     system = {vehicle: ensure_built(plant=vehicle, native=native) for vehicle in PLANTS}
 
     runs, rows, stopped = {}, [], []

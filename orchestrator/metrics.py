@@ -109,6 +109,6 @@ def settling_time(result: Result) -> float:
     return float(last_outside - window[1])
 
 
-#: The built-in metrics, by name, in the order a sweep's table lists them.
-#: The built-in metrics, by the names `quadcosim.orchestrator.options.METRICS` lists.
+#: The built-in metrics, by the names `quadcosim.orchestrator.options.METRICS` lists, in the order a sweep's table
+#: lists them.
 METRICS: dict[str, Metric] = {name: globals()[name] for name in METRIC_NAMES}

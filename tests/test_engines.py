@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from quadcosim.orchestrator.experiments import experiment_archives, experiments, variant_name
+from quadcosim.orchestrator import catalogue
+from quadcosim.orchestrator.experiments import experiment_archives, variant_name
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.structure import read_ssv
 
@@ -35,7 +36,7 @@ from quadcosim import ssp
 ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed (pip install '.[test]')")
 libcosimpy = pytest.importorskip("libcosimpy", reason="libcosimpy is not installed (pip install '.[test]')")
 
-EXPERIMENTS = list(experiments())
+EXPERIMENTS = catalogue.names()
 SIGNALS = [("plant", "x"), ("plant", "y"), ("admittance", "xr"), ("admittance", "yr"), ("estimator", "Fx"),
            ("estimator", "Fy")]
 STEP = 1e-3

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, read_ssv
-from quadcosim.orchestrator.experiments import experiments
+from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.master import simulate
 
-EXPERIMENTS = list(experiments())
+EXPERIMENTS = catalogue.names()
 #: States of the loop, which the first step's zeros perturb by O(h) (an output fed through, such as the
 #: admittance's X_r under bypass, is 0 at fmpy's first row instead of X_d).
 STATES = ["plant.x", "plant.y", "plant.z", "estimator.Fx", "estimator.Fy"]

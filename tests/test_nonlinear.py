@@ -8,12 +8,12 @@ import shutil
 import numpy as np
 import pytest
 from quadcosim.fmus import model
-from quadcosim.orchestrator import experiments
+from quadcosim.orchestrator import catalogue, experiments
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import default_parameters
 from scipy.integrate import solve_ivp
 
-EXPERIMENTS = list(experiments.experiments())
+EXPERIMENTS = catalogue.names()
 QUIET = {"plant.noise_variance": 0.0}
 VEHICLE = default_parameters("plant_nonlinear")
 
