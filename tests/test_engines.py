@@ -201,7 +201,7 @@ def test_the_engines_see_every_parameter_of_every_fmu(native_archive, tmp_path):
     assert os.path.isfile(tmp_path / "fig7-force-k09.ssd")
 
 
-# -- OMSimulator: where it is installed (it is built from source: README, "Running in other tools") -------------
+# -- OMSimulator: where it is installed (it is built from source: docs/other-tools.md) -------------
 
 @pytest.fixture(scope="session")
 def omsimulator() -> Path:

@@ -299,9 +299,9 @@ def test_every_connector_mismatch_is_reported_at_once(fmu_paths, tmp_path):
     assert "; did you mean " in str(error.value)
 
 
-def test_the_readmes_stock_pythonfmu_push_source_swaps_in_for_the_human(archive, tmp_path):
-    """The README's example, as written there: built with stock pythonfmu (no units, no shim)."""
-    text = (Path(__file__).parents[1] / "README.md").read_text()
+def test_the_swapping_pages_stock_pythonfmu_push_source_swaps_in_for_the_human(archive, tmp_path):
+    """docs/swapping.md's example, as written there: built with stock pythonfmu (no units, no shim)."""
+    text = (Path(__file__).parents[1] / "docs" / "swapping.md").read_text()
     source = re.search(r"Save this as\n`push_source.py`:\n\n```python\n(.*?)```", text, re.S).group(1)
     (tmp_path / "push_source.py").write_text(source)
     subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "push_source.py"], cwd=tmp_path, check=True,
