@@ -3,8 +3,9 @@
 from typing import Any
 
 import numpy as np
-from quadcosim.fmus import model
-from quadcosim.fmus.slave import QuadcosimSlave
+
+from . import declarations, model
+from .slave import QuadcosimSlave
 
 
 class Admittance(QuadcosimSlave):
@@ -20,57 +21,11 @@ class Admittance(QuadcosimSlave):
     on the desired trajectory, X_r(t0) = X_d(t0), Ẋ_r(t0) = Ẋ_d(t0).
     """
 
-    description = "Admittance controller, eqs. (15), (16) and (25)-(28) of the report"
+    interface = declarations.ADMITTANCE
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        for axis in "xyz":
-            self.parameter(f"M{axis}", 2.0, "kg", f"Apparent inertia along {axis}", "> 0")
-        for axis in "xyz":
-            self.parameter(f"D{axis}", 0.9, "N.s/m", f"Desired damping along {axis}", ">= 0")
-        for axis in "xyz":
-            self.parameter(f"K{axis}", 0.9, "N/m", f"Desired stiffness along {axis} (0: no return)", ">= 0")
-        self.parameter("threshold", 0.3, "N", "Force threshold of the switch", ">= 0", tunable=True)
-        self.integer_parameter("switch_mode", model.SWITCH_POSITIVE,
-                               "Switch rule: 0 per axis F_i > threshold (authors' code); "
-                               "1 per axis |F_i| > threshold; 2 norm above threshold for longer "
-                               "than dwell (ECC 2013), same rule to switch off",
-                               choices=model.SWITCH_MODES)
-        self.parameter("dwell", 0.3, "s", "Dwell time of switch rule 2", ">= 0", tunable=True)
-        self.boolean_parameter("bypass", False, "Pass the desired trajectory straight through (Figs. 3, 4)")
-        self.boolean_parameter("track_desired_motion", False,
-                               "Eq. (15) with the desired velocity and acceleration, starting on X_d; "
-                               "off: eq. (16) with Xd' = Xd'' = 0, as the authors ran it")
-        for axis in "xyz":
-            self.parameter(f"{axis}r0", 0.0, "m", f"Initial reference {axis}_r(t0) without track_desired_motion: "
-                           "the vehicle's initial position")
-
-        self.inputs("u_ad", model.DESIRED_NAMES + model.FORCE_NAMES, model.TRAJECTORY_UNITS + ("N",) * 3,
-                    tuple(f"Desired trajectory {n[:-1]}" for n in model.DESIRED_NAMES)
-                    + tuple(f"Estimated external force {n}" for n in model.FORCE_NAMES))
-
         self.xi_ad = np.zeros(6)
-        for i, (name, unit) in enumerate(zip(model.REFERENCE_NAMES, model.TRAJECTORY_UNITS)):
-            axis = i % 3
-            desired = model.DESIRED_NAMES[i]
-            if i < 6:
-                # State-like, but equal to its input under bypass; at t0 it starts on X_d.
-                depends = (desired,)
-            else:
-                depends = tuple(model.DESIRED_NAMES[axis::3]) + (model.FORCE_NAMES[axis],)
-            self.output(name, unit, f"Modified reference {name[:-1]}", depends=depends,
-                        initial_depends=self._parameters_of(axis, "bypass"))
-        for name in model.FORCE_NAMES:
-            self.output(f"{name}_applied", "N", f"Force {name} after the switch, seen by the admittance",
-                        depends=(name,), initial_depends=("threshold", "switch_mode", "bypass"))
-        self.default_run(stop_time=20.0)
-
-    @staticmethod
-    def _parameters_of(axis: int, *others: str) -> tuple[str, ...]:
-        """The parameters an initial output along ``axis`` depends on."""
-        name = "xyz"[axis]
-        return (f"M{name}", f"D{name}", f"K{name}", f"{name}r0", "threshold", "switch_mode",
-                "track_desired_motion", *others)
 
     def start(self) -> None:
         system = model.admittance_system(self.per_axis("M{}"), self.per_axis("D{}"), self.per_axis("K{}"),

@@ -4,19 +4,23 @@ from __future__ import annotations
 
 import hashlib
 import re
+import shutil
 import tempfile
 import zipfile
 from collections.abc import Iterable
 from pathlib import Path
 
 from pythonfmu import FmuBuilder
-from quadcosim.fmus import FMUS, shim
-from quadcosim.fmus.atomic import replacing
+
+from ..atomic import replacing
+from . import FMUS, shim
 
 HERE = Path(__file__).resolve().parent
 #: Modules every FMU carries in its resources, as a private copy of the package ``fmus``.
-SUPPORT_MODULES = ("__init__.py", "model.py", "state.py", "slave.py", "plant.py")
-_FMUS_IMPORT = re.compile(r"^(\s*from\s+)quadcosim\.fmus(?=[\s.])", re.MULTILINE)
+SUPPORT_MODULES = ("__init__.py", "model.py", "interface.py", "declarations.py", "state.py", "slave.py", "plant.py")
+#: An import of the package, relative (``from . import``, ``from .slave import``) or absolute (``from
+#: quadcosim.fmus.slave import``), in a module that the FMU runs as a script, outside the package.
+_PACKAGE_IMPORT = re.compile(r"^(\s*from\s+)(?:\.|quadcosim\.fmus\b\.?)(\w*)", re.MULTILINE)
 
 
 def vendored_package() -> str:
@@ -40,22 +44,22 @@ def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BI
 
 
 def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
-    """Build one FMU from a pythonfmu slave module that imports ``fmus``.
+    """Build one FMU from a pythonfmu slave module of ``fmus``.
 
-    The FMU holds the module (named after it and its digest) and the shared
-    modules `SUPPORT_MODULES` under ``resources/``, both importing the package
-    as `vendored_package`, and for linux64 the status shim as its binary, with
-    pythonfmu's library beside it.
+    The FMU holds the module (named after it and its digest, its imports of
+    ``fmus`` made imports of `vendored_package`) and, under
+    ``resources/``, the shared modules `SUPPORT_MODULES` as that package,
+    and for linux64 the status shim as its binary, with pythonfmu's library
+    beside it.
     The file appears whole, or not at all (`replacing`).
     """
     fmu.parent.mkdir(parents=True, exist_ok=True)
     package = vendored_package()
-    vendor = lambda text: _FMUS_IMPORT.sub(rf"\g<1>{package}", text)
     with tempfile.TemporaryDirectory(prefix="quadcosim_") as staging:
         support = Path(staging) / package
         support.mkdir()
         for name in SUPPORT_MODULES:
-            (support / name).write_text(vendor((HERE / name).read_text()))
+            shutil.copy2(HERE / name, support / name)
         # Import every module with the package: a process caches it from the first FMU it loads (or
         # builds), whose resources may be gone when a later FMU imports from it.
         modules = ", ".join(Path(name).stem for name in SUPPORT_MODULES if name != "__init__.py")
@@ -63,7 +67,7 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
             init.write(f"\nfrom . import {modules}  # noqa: E402\n")
         # pythonfmu imports the slave module by its name, and a process keeps the first module of a name it
         # imports: the name carries a digest of the module, so another build's module is never taken for it.
-        text = vendor(source.read_text())
+        text = _PACKAGE_IMPORT.sub(lambda m: m[1] + package + (f".{m[2]}" if m[2] else ""), source.read_text())
         script = Path(staging) / f"{source.stem}_{hashlib.sha1(text.encode()).hexdigest()[:12]}.py"
         script.write_text(text)
         folder = Path(staging) / "built"  # a folder: pythonfmu names the FMU after the model

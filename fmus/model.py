@@ -28,6 +28,8 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
+from .interface import ParameterError
+
 STATE_NAMES = (
     "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi",
     "p", "q", "r", "tau_phi", "tau_theta", "tau_psi",
@@ -46,10 +48,15 @@ N_STATES = 15
 N_AUGMENTED = 18
 #: Parameters of the vehicle model, in the order `plant_matrices` takes them.
 VEHICLE_PARAMETERS = ("m", "Ix", "Iy", "Iz", "T1", "T2", "g")
+#: The vehicle of the report's experiments (``docs/model.md``), shared by the plant, the filter's model and the
+#: controller: kg, kg m², s, m/s².
+VEHICLE = dict(m=2.0, Ix=0.5, Iy=0.5, Iz=0.9, T1=0.001, T2=0.001, g=9.81)
 #: The filter's diagonal covariances, in the order `kalman_filter` takes them after the vehicle's.
 COVARIANCE_PARAMETERS = ("W_state", "W_force", "V_position", "V_attitude")
 #: The controller's gains, in the order `controller_gains` takes them.
 GAIN_NAMES = ("kxp", "kyp", "kzp", "kxd", "kyd", "kzd", "kphi", "ktheta", "kpsi")
+#: The gains of the report's experiments (1/s² for the position gains, 1/s for the others).
+CONTROLLER_GAINS = dict(kxp=20.0, kyp=20.0, kzp=20.0, kxd=10.0, kyd=10.0, kzd=10.0, kphi=20.0, ktheta=20.0, kpsi=1.0)
 #: Rows of ξ that y = Cξ measures: position and attitude (Section II).
 MEASURED_STATES = (0, 1, 2, 6, 7, 8)
 
@@ -63,32 +70,6 @@ SWITCH_MODES = (SWITCH_POSITIVE, SWITCH_ABSOLUTE, SWITCH_DWELL)
 #: count as that instant, so that rounding of t = t0 + k·h in different programs
 #: (or a host that adds h to t at every step) cannot move it by a step.
 EDGE_TOLERANCE = 1e-9
-
-
-class ParameterError(ValueError):
-    """A parameter value outside its admissible set.
-
-    The message names the parameter and its value.
-    """
-
-    def __init__(self, name: str, value: float, rule: str) -> None:
-        super().__init__(f"parameter {name} = {value!r} is refused: {rule}")
-        self.name, self.value, self.rule = name, value, rule
-
-
-def require(name: str, value: float, rule: str) -> None:
-    """Raise `ParameterError` unless ``value`` satisfies ``rule``.
-
-    ``rule`` is one of ``"finite"``, ``"> 0"``, ``">= 0"``.  Every rule
-    implies finiteness.
-    """
-    number = float(value)
-    if not math.isfinite(number):
-        raise ParameterError(name, value, "it must be finite")
-    if rule == "> 0" and not number > 0:
-        raise ParameterError(name, value, "it must be > 0")
-    if rule == ">= 0" and not number >= 0:
-        raise ParameterError(name, value, "it must be >= 0")
 
 
 def _dtype(*values: object) -> type:

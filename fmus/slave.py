@@ -1,11 +1,11 @@
 """The base class of quadcosim's pythonfmu FMUs.
 
 pythonfmu's `Fmi2Slave` gives the FMI calling sequence.  `QuadcosimSlave` adds
-what a complete, self-describing FMU needs and pythonfmu does not write:
+what a complete, self-describing FMU needs and pythonfmu does not do:
 
-* a unit on every Real, with the `UnitDefinitions` they use;
-* a ModelStructure that declares each output's true dependencies, in
-  `Outputs` and `InitialUnknowns`;
+* the variables registered from the FMU's declared `Interface`
+  (``declarations.py``), and the model description written from it
+  (`interface.model_description`: units, ranges, the true dependencies);
 * validation of every parameter when initialisation ends and of every
   tunable one set after it, and of every input before a step, with a log
   message naming the variable and its value; a fixed parameter set after
@@ -18,9 +18,9 @@ what a complete, self-describing FMU needs and pythonfmu does not write:
   communication step costs one or two calls into Python instead of one per
   FMI call, whichever variables a host reads.
 
-A subclass declares its variables in ``__init__`` with `parameter`, `inputs`
-and `output`, computes what depends on the parameters in `start`, and
-integrates over one communication step in `advance`.
+A subclass names its `Interface`, computes its outputs in `outputs`, what
+depends on the parameters in `start`, and integrates over one communication
+step in `advance`.
 """
 
 from __future__ import annotations
@@ -29,151 +29,85 @@ import copy
 import math
 import sys
 import threading
-from collections.abc import Callable, Sequence
 from types import SimpleNamespace
 from typing import Any
-from xml.etree.ElementTree import Element, SubElement
+from xml.etree.ElementTree import Element
 
 import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
-from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu import __version__ as PYTHONFMU
 from pythonfmu.enums import Fmi2Status, Fmi2Variability
-from quadcosim.fmus import state as fmu_state
-from quadcosim.fmus.model import ParameterError, require
 
-#: The units a quadcosim FMU may use (FMI 2.0 `BaseUnit` exponents).
-UNITS = {
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "kg": {"kg": 1},
-    "kg.m2": {"kg": 1, "m": 2},
-    "s": {"s": 1},
-    "1": {},
-    "N.s/m": {"kg": 1, "s": -1},
-    "N/m": {"kg": 1, "s": -2},
-    "1/s": {"s": -1},
-    "1/s2": {"s": -2},
-}
+from . import state as fmu_state
+from .interface import Interface, ParameterError, Variable, model_description
+
+_KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+#: How pythonfmu's setters' values become a parameter's, by kind (as its get_real, get_integer and get_boolean do).
+_CONVERSIONS = {"Real": float, "Integer": int, "Boolean": bool}
 
 
 class QuadcosimSlave(Fmi2Slave):
-    """Base of the six FMUs; see the module docstring."""
+    """Base of the FMUs; see the module docstring.
 
-    author = "quadcosim developers"
-    license = "MIT"
-    version = "0.1.0"
+    A subclass names its `Interface` in ``interface``; its variables are
+    registered from it, each parameter an attribute of the instance and each
+    input an element of its array.
+    """
+
+    interface: Interface
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        # Everything under _meta is fixed by the declarations or derived from
-        # fixed parameters, so it is not part of the FMU state.
-        self._meta = SimpleNamespace(units={}, depends={}, initial_depends={}, rules={}, choices={}, tunable=set(),
-                                     ordered=[],
-                                     input_arrays=[], input_slots={}, output_slots={},
-                                     get_plans={}, set_plans={}, inputs_finite=False)
+        self.modelName = self.interface.model_name
+        # Everything under _meta is fixed by the interface or derived from fixed parameters, so it is not part of
+        # the FMU state.
+        self._meta = SimpleNamespace(input_slots={}, output_slots={}, get_plans={}, set_plans={},
+                                     inputs_finite=False)
         self.time = 0.0
         self.initialized = False
         self.stale = True
         #: Counts parameter changes, so that what depends on tunable parameters can be cached.
         self.parameter_changes = 0
+        for attribute, names in self.interface.input_arrays.items():
+            setattr(self, attribute, np.zeros(len(names)))
+        for v in self.interface.variables:
+            self._register(v)
         # The FMU's binary takes the instance from here as pythonfmu creates it (see `_shim_exchange`).
         sys.__dict__.setdefault("_quadcosim_new_slaves", {})[threading.get_ident()] = self
 
-    # -- declarations -----------------------------------------------------
-    def parameter(self, name: str, start: float, unit: str, description: str,
-                  rule: str = "finite", tunable: bool = False) -> None:
-        """Declare a Real parameter with its admissibility ``rule`` (see `require`)."""
-        setattr(self, name, float(start))
-        self._meta.rules[name] = rule
-        if tunable:
-            self._meta.tunable.add(name)
-        self._register(Real, name, unit, description, Fmi2Causality.parameter,
-                       Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
-                       lambda: getattr(self, name), lambda v: self._set_parameter(name, float(v)))
-
-    def integer_parameter(self, name: str, start: int, description: str,
-                          choices: Sequence[int] | None = None, tunable: bool = False, rule: str = "finite") -> None:
-        """Declare an Integer parameter, restricted to ``choices`` or by ``rule`` (see `require`)."""
-        setattr(self, name, int(start))
-        self._meta.rules[name] = rule
-        if choices is not None:
-            self._meta.choices[name] = tuple(choices)
-        if tunable:
-            self._meta.tunable.add(name)
-        self._register(Integer, name, None, description, Fmi2Causality.parameter,
-                       Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
-                       lambda: getattr(self, name), lambda v: self._set_parameter(name, int(v)))
-
-    def boolean_parameter(self, name: str, start: bool, description: str) -> None:
-        """Declare a fixed Boolean parameter."""
-        setattr(self, name, bool(start))
-        self._register(Boolean, name, None, description, Fmi2Causality.parameter,
-                       Fmi2Variability.fixed,
-                       lambda: getattr(self, name), lambda v: self._set_parameter(name, bool(v)))
-
-    def ordered(self, first: str, second: str) -> None:
-        """Require parameter ``first`` <= parameter ``second``, at initialisation and at every step."""
-        self._meta.ordered.append((first, second))
-
-    def inputs(self, attribute: str, names: Sequence[str], units: Sequence[str],
-               descriptions: Sequence[str]) -> None:
-        """Declare Real inputs stored, in order, in the array ``self.<attribute>``."""
-        setattr(self, attribute, np.zeros(len(names)))
-        self._meta.input_arrays.append((attribute, tuple(names)))
-        for i, (name, unit, text) in enumerate(zip(names, units, descriptions)):
-            self._meta.input_slots[len(self.vars)] = (attribute, i)
-            self._register(Real, name, unit, text, Fmi2Causality.input, Fmi2Variability.continuous,
-                           lambda i=i: float(getattr(self, attribute)[i]),
-                           lambda v, i=i: self._set_input(attribute, i, v))
-
-    def output(self, name: str, unit: str, description: str,
-               depends: Sequence[str] = (), initial_depends: Sequence[str] = ()) -> None:
-        """Declare the next Real output; its value is the next element of `outputs`.
-
-        ``depends`` lists the inputs it depends on directly (feed-through) during
-        stepping; ``initial_depends`` adds the parameters and inputs its initial
-        value depends on.
-        """
-        index = len(self._meta.output_slots)
-        self._meta.output_slots[len(self.vars)] = index
-        self._meta.depends[name] = tuple(depends)
-        self._meta.initial_depends[name] = tuple(dict.fromkeys((*depends, *initial_depends)))
-        self._register(Real, name, unit, description, Fmi2Causality.output,
-                       Fmi2Variability.continuous, lambda: float(self.outputs()[index]), None)
+    def _register(self, v: Variable) -> None:
+        """Register ``v`` with pythonfmu, with the getter and setter its causality needs."""
+        name = v.name
+        if v.causality == "parameter":
+            convert = _CONVERSIONS[v.kind]
+            setattr(self, name, convert(v.start))
+            getter, setter = (lambda: getattr(self, name)), (lambda value: self._set_parameter(name, convert(value)))
+        elif v.causality == "input":
+            i = self.interface.input_arrays[v.array].index(name)
+            self._meta.input_slots[len(self.vars)] = (v.array, i)
+            getter = lambda: float(getattr(self, v.array)[i])
+            setter = lambda value: self._set_input(v.array, i, value)
+        else:
+            index = len(self._meta.output_slots)
+            self._meta.output_slots[len(self.vars)] = index
+            getter, setter = (lambda: float(self.outputs()[index])), None
+        self.register_variable(_KINDS[v.kind](name, causality=Fmi2Causality[v.causality],
+                                              variability=Fmi2Variability[v.variability],
+                                              description=v.description, getter=getter, setter=setter))
 
     def outputs(self) -> np.ndarray:
         """Every output, in the order declared, from the current state and inputs."""
         raise NotImplementedError
 
-    def default_run(self, stop_time: float, step_size: float = 1e-3) -> None:
-        """Set the DefaultExperiment of the model description."""
-        self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=stop_time,
-                                                    step_size=step_size)
-
-    def _register(self, kind: type, name: str, unit: str | None, description: str,
-                  causality: Fmi2Causality, variability: Fmi2Variability,
-                  getter: Callable[[], Any], setter: Callable[[Any], None] | None) -> None:
-        if unit is not None:
-            if unit not in UNITS:
-                raise ValueError(f"unit {unit!r} of {name} is not one of {sorted(UNITS)}")
-            self._meta.units[name] = unit
-        self.register_variable(kind(name, causality=causality, variability=variability,
-                                    description=description, getter=getter, setter=setter))
-
     # -- values -----------------------------------------------------------
     def _set_parameter(self, name: str, value: Any) -> None:
         if self.initialized:  # checked now: no later call would
-            if name not in self._meta.tunable:
+            if not self.interface[name].tunable:
                 self.refuse(f"parameter {name} = {value!r} is refused: {name} is fixed once initialisation has "
                             "ended")
                 return
             try:
-                self._check(name, value)
+                self.interface.check(name, value)
             except ParameterError as error:
                 self.refuse(str(error))
                 return
@@ -228,25 +162,12 @@ class QuadcosimSlave(Fmi2Slave):
         self.start()
         self.stale = False
 
+    def parameter_values(self) -> dict[str, Any]:
+        return {v.name: getattr(self, v.name) for v in self.interface.parameters}
+
     def validate(self) -> None:
         """Raise `ParameterError` for the first inadmissible parameter."""
-        for name in self._meta.rules:
-            self._check(name, getattr(self, name))
-        problem = self._order_problem()
-        if problem:
-            raise ParameterError(*problem)
-
-    def _order_problem(self) -> tuple[str, Any, str] | None:
-        for first, second in self._meta.ordered:
-            if not getattr(self, first) <= getattr(self, second):
-                return second, getattr(self, second), f"it must be >= {first} = {getattr(self, first)!r}"
-        return None
-
-    def _check(self, name: str, value: Any) -> None:
-        require(name, value, self._meta.rules[name])
-        choices = self._meta.choices.get(name)
-        if choices is not None and value not in choices:
-            raise ParameterError(name, value, f"it must be one of {choices}")
+        self.interface.validate(self.parameter_values())
 
     def start(self) -> None:
         """Compute what depends on the parameters, and the initial state."""
@@ -295,12 +216,12 @@ class QuadcosimSlave(Fmi2Slave):
             return f"communication point {t!r} is refused: it must be finite"
         if not (math.isfinite(h) and h > 0):
             return f"communication step size {h!r} is refused: it must be > 0"
-        order = self._order_problem()  # tunable parameters may have changed since initialisation
+        order = self.interface.order_problem(self.parameter_values())  # tunable ones may have changed since
         if order:
-            return str(ParameterError(*order))
+            return str(order)
         if self._meta.inputs_finite:  # checked by the binary (see `_shim_exchange`)
             return None
-        for attribute, names in self._meta.input_arrays:
+        for attribute, names in self.interface.input_arrays.items():
             values = getattr(self, attribute)
             if not np.all(np.isfinite(values)):
                 i = int(np.flatnonzero(~np.isfinite(values))[0])
@@ -322,15 +243,15 @@ class QuadcosimSlave(Fmi2Slave):
         Boolean parameters: every variable the FMUs have.  Any other the binary
         forwards to Python.
         """
-        parameters = [(vr, v) for vr, v in self.vars.items() if v.causality == Fmi2Causality.parameter]
+        index = self.interface.index
         return [list(self._meta.input_slots), list(self._meta.output_slots),
-                *([vr for vr, v in parameters if isinstance(v, kind)] for kind in (Real, Integer, Boolean))]
+                *([index[v.name] for v in self.interface.of("parameter", kind)] for kind in _KINDS)]
 
     def _shim_layout(self) -> bytes:
         """uint32: the size of each of the five `_shim_groups`, their value references, then for each
         output 1 if it depends on an input (feed-through), else 0."""
         groups = self._shim_groups()
-        feedthrough = [int(bool(self._meta.depends[self.vars[vr].name])) for vr in groups[1]]
+        feedthrough = [int(bool(self.interface.variables[vr].depends)) for vr in groups[1]]
         return np.array([*map(len, groups), *(vr for group in groups for vr in group), *feedthrough],
                         dtype=np.uint32).tobytes()
 
@@ -345,7 +266,7 @@ class QuadcosimSlave(Fmi2Slave):
         meta = self._meta
         inputs, outputs, *parameters = self._shim_groups()
         buffer, start = np.frombuffer(reals), 0
-        for attribute, names in meta.input_arrays:
+        for attribute, names in self.interface.input_arrays.items():
             view = buffer[start:start + len(names)]
             view[:] = getattr(self, attribute)
             setattr(self, attribute, view)
@@ -404,7 +325,7 @@ class QuadcosimSlave(Fmi2Slave):
             self.refuse(f"fmi2SetFMUstate is refused: the state is of FMU {theirs!r}, not of this one "
                         f"({self.identity()})")
             return
-        inputs = {attribute for attribute, _ in self._meta.input_arrays}
+        inputs = set(self.interface.input_arrays)
         for key, value in state.items():
             if key == self._IDENTITY_KEY:
                 continue
@@ -435,36 +356,6 @@ class QuadcosimSlave(Fmi2Slave):
 
     # -- model description ------------------------------------------------------
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
-        root = super().to_xml(model_options or {})
-        meta = self._meta
-        index = {v.name: i + 1 for i, v in enumerate(self.vars.values())}
-
-        for node in root.find("ModelVariables"):
-            name = node.get("name")
-            kind = node[0]  # <Real>, <Integer> or <Boolean>
-            if name in meta.units:
-                kind.set("unit", meta.units[name])
-            # the admissible range, as far as FMI's inclusive bounds can say it; "> 0" is in the description
-            if name in meta.choices:
-                kind.set("min", str(min(meta.choices[name])))
-                kind.set("max", str(max(meta.choices[name])))
-            elif meta.rules.get(name) in ("> 0", ">= 0"):
-                kind.set("min", "0")
-                if meta.rules[name] == "> 0":
-                    node.set("description", f"{node.get('description')} (must be > 0)")
-
-        units = Element("UnitDefinitions")
-        for name in sorted(set(meta.units.values())):
-            base = SubElement(SubElement(units, "Unit", name=name), "BaseUnit")
-            for si, exponent in UNITS[name].items():
-                base.set(si, str(exponent))
-        root.insert(list(root).index(root.find("CoSimulation")) + 1, units)
-
-        root.remove(root.find("ModelStructure"))
-        structure = SubElement(root, "ModelStructure")
-        for section, table in (("Outputs", meta.depends), ("InitialUnknowns", meta.initial_depends)):
-            element = SubElement(structure, section)
-            for name, depends in table.items():
-                deps = " ".join(str(index[d]) for d in sorted(depends, key=index.get))
-                SubElement(element, "Unknown", index=str(index[name]), dependencies=deps)
-        return root
+        """The model description of `interface` (pythonfmu's builder writes it into the FMU)."""
+        return model_description(self.interface, guid=str(self.guid), generation_tool=f"PythonFMU {PYTHONFMU}",
+                                 needs_execution_tool=True)

@@ -15,7 +15,8 @@ import json
 from typing import Any
 
 import numpy as np
-from quadcosim.fmus import model
+
+from . import model
 
 MAGIC = b"quadcosim-state 1 "
 #: The classes whose instances a state may hold, rebuilt from their attributes.

@@ -9,11 +9,11 @@ __all__ = ["Result", "SimulationError", "simulate"]
 def __getattr__(name: str) -> object:
     """The API, imported when first used, so that a light submodule (the command line's) loads alone."""
     if name == "Result":
-        from quadcosim.orchestrator.result import Result
+        from .result import Result
 
         return Result
     if name in __all__:
-        from quadcosim.orchestrator import master
+        from . import master
 
         return getattr(master, name)
     raise AttributeError(f"module 'quadcosim.orchestrator' has no attribute {name!r}")

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from quadcosim.orchestrator.structure import ParameterSet, read_ssv
-
-from quadcosim import ssp
+from .. import ssp
+from .structure import ParameterSet, read_ssv
 
 
 def _files() -> list[Path]:

@@ -13,10 +13,10 @@ import warnings
 from importlib import metadata
 from pathlib import Path
 
-from quadcosim.fmus import FMUS, PLANTS
-from quadcosim.orchestrator.compiled import WITHOUT_THEM, library
-from quadcosim.orchestrator.errors import ConfigurationError, SimulationError, SweepInterrupted, UserError
-from quadcosim.orchestrator.options import (
+from ..fmus import FMUS, PLANTS
+from .compiled import WITHOUT_THEM, library
+from .errors import ConfigurationError, SimulationError, SweepInterrupted, UserError
+from .options import (
     ALGORITHMS,
     DEFAULT_ALGORITHM,
     DEFAULT_BUILD,
@@ -40,7 +40,7 @@ def _assignment(text: str) -> tuple[str, str]:
 
 def _platforms() -> str:
     """Which binaries a native build carries, and how to get win64 where it carries none."""
-    from quadcosim.fmus.native import WIN64_COMPILER
+    from ..fmus.native import WIN64_COMPILER
 
     if shutil.which(WIN64_COMPILER):
         return f"quadcosim: binaries for linux64 and win64 (cross-compiled with {WIN64_COMPILER})"
@@ -155,8 +155,8 @@ def _parser() -> argparse.ArgumentParser:
 
 def _sweep(args: argparse.Namespace) -> None:
     """``quadcosim sweep``: the table and the figure, and how the runs ended."""
-    from quadcosim.orchestrator.sweep import parse_vary
-    from quadcosim.orchestrator.sweep import sweep as sweep_runs
+    from .sweep import parse_vary
+    from .sweep import sweep as sweep_runs
 
     vary = dict(parse_vary(v) for v in args.vary)
     if len(vary) != len(args.vary):
@@ -201,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, _terminate)
     try:
         if args.command in ("build", "describe", "run", "paper"):
-            from quadcosim.orchestrator import experiments
+            from . import experiments
         if args.command == "build":
             if args.native:
                 archives = experiments.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
@@ -220,8 +220,8 @@ def main(argv: list[str] | None = None) -> int:
                 for one in experiments.experiment_archives(archive).values():
                     print(one)
         elif args.command == "describe":
-            from quadcosim.orchestrator import describe
-            from quadcosim.orchestrator.master import unknown_component
+            from . import describe
+            from .names import unknown_component
 
             components = describe.describe(args.system or experiments.ensure_built(plant=args.plant))
             if args.component is not None:
@@ -230,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
                 components = {args.component: components[args.component]}
             print(json.dumps(components, indent=2) if args.format == "json" else describe.as_text(components))
         elif args.command == "list":
-            from quadcosim.orchestrator import catalogue
+            from . import catalogue
 
             for name, description in catalogue.experiments().items():
                 print(f"{name:20s} {description}")

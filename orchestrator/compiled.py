@@ -22,7 +22,7 @@ def library(module: str, keep_gil: bool = False) -> ctypes.CDLL | None:
     With ``keep_gil`` its functions are called holding the GIL (`ctypes.PyDLL`).
     """
     try:
-        extension = importlib.import_module(f"quadcosim.orchestrator.{module}")
+        extension = importlib.import_module(f".{module}", __package__)
     except ImportError:  # installed without a C compiler, or a source tree pip has not built
         return None
     return (ctypes.PyDLL if keep_gil else ctypes.CDLL)(extension.__file__)

@@ -1,17 +1,15 @@
 """What a system's components offer: their parameters, inputs and outputs, read from the model descriptions.
 
-`describe` backs ``quadcosim describe``; `suggest` gives the closest names for
-an unknown one, for the errors that refuse it.
+`describe` backs ``quadcosim describe``.
 """
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable
 from pathlib import Path
 
 from fmpy import read_model_description
-from quadcosim.orchestrator.loading import load
+
+from .loading import load
 
 #: The order in which a component's variables are listed.
 CAUSALITIES = ("parameter", "input", "output")
@@ -65,9 +63,3 @@ def as_text(components: dict[str, dict[str, object]]) -> str:
                 lines.append(f"    {v['name']:22s} {v['type']:8s} {v['unit'] or '':7s} {start:>10s} {bounds:>9s} "
                              f"{v['variability']:10s} {v['description'] or ''}")
     return "\n".join(lines)
-
-
-def suggest(name: str, known: Iterable[str]) -> str:
-    """``"; did you mean a, b?"`` for the names of ``known`` closest to ``name``, or ``""``."""
-    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
-    return f"; did you mean {', '.join(close)}?" if close else ""

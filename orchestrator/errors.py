@@ -1,5 +1,17 @@
 """Errors that a user's input can cause.  The CLI prints them in one line, without a traceback."""
 
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+def suggest(name: str, known: Iterable[str]) -> str:
+    """``"; did you mean a, b?"`` for the names of ``known`` closest to ``name``, or ``""``, for the errors that
+    refuse an unknown name."""
+    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
+    return f"; did you mean {', '.join(close)}?" if close else ""
+
 
 class UserError(Exception):
     """Base of the errors whose message is meant for the user."""

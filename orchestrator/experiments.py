@@ -12,33 +12,29 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from fmpy import read_model_description
-from pythonfmu.enums import Fmi2Causality
-from quadcosim.fmus import COMPONENTS, FMUS, PLANTS, shim, slave_class
-from quadcosim.fmus.atomic import locked, replacing
-from quadcosim.fmus.build import HERE as FMU_SOURCES
-from quadcosim.fmus.build import build_fmus
-from quadcosim.orchestrator import catalogue, metrics
-from quadcosim.orchestrator.errors import ConfigurationError, SimulationError
-from quadcosim.orchestrator.loading import cache_folder
-from quadcosim.orchestrator.master import (
+
+from .. import ssp
+from ..atomic import locked, replacing
+from ..fmus import COMPONENTS, FMUS, PLANTS, shim
+from ..fmus.build import HERE as FMU_SOURCES
+from ..fmus.build import build_fmus
+from . import catalogue, metrics, names
+from .errors import ConfigurationError, SimulationError
+from .loading import cache_folder
+from .master import (
     DIVERGENCE_BOUND,
-    convert_parameter,
     on_a_terminal,
     simulate,
-    split_parameter,
-    unknown_parameter,
 )
-from quadcosim.orchestrator.options import (
+from .options import (
     DEFAULT_ALGORITHM,
     DEFAULT_BUILD,
     DEFAULT_NATIVE_BUILD,
     FORMATS,
     PAPER_OUTPUT_INTERVAL,
 )
-from quadcosim.orchestrator.result import Result
-from quadcosim.orchestrator.structure import write_archive, write_ssd, write_ssv
-
-from quadcosim import ssp
+from .result import Result
+from .structure import write_archive, write_ssd, write_ssv
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
@@ -71,6 +67,8 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[s
     own archive binds it in its ``SystemStructure.ssd``: for the tools that read that SSD alone
     (OMSimulator's command line, ecos).
     """
+    from ..fmus.declarations import INTERFACES  # numpy and scipy, which only builds need
+
     archives = {}
     parameter_sets = catalogue.parameter_sets()
     descriptions = {name: read_model_description(str(path)) for name, path in fmus.items()}
@@ -78,7 +76,7 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[s
         folder = Path(staging)
         ssvs = {f"{name}.ssv": write_ssv(pset, folder / f"{name}.ssv") for name, pset in parameter_sets.items()}
         for plant, fmu in PLANTS.items():
-            sources = {"plant": (f"resources/{fmu}.fmu", slave_class(fmu).description)}
+            sources = {"plant": (f"resources/{fmu}.fmu", INTERFACES[fmu].description)}
             by_component = {name: descriptions[fmu if name == "plant" else name] for name in COMPONENTS}
             members = {**{f"{name}.fmu": fmus[name] for name in COMPONENTS if name != "plant"},
                        f"{fmu}.fmu": fmus[fmu]}
@@ -117,28 +115,19 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
     the FMUs' start values, in whichever vehicle is the plant; every parameter
     stays settable, as in the pythonfmu FMUs.
     """
-    from quadcosim.fmus import native  # imports sympy, which costs start-up time that only native builds need
-    from quadcosim.fmus.model import ParameterError  # and scipy
+    from ..fmus import native  # imports sympy, which costs start-up time that only native builds need
+    from ..fmus.interface import ParameterError
 
     out = Path(out)
-    by_component: dict[str, dict[str, object]] = {}
-    kinds: dict[str, dict[str, str]] = {}  # each component's parameters and their FMI types
-    for key, value in (overrides or {}).items():
-        component, name = split_parameter(key, COMPONENTS)
-        if component not in kinds:
-            kinds[component] = {v.name: type(v).__name__ for v in slave_class(component)(instance_name=component)
-                                .vars.values() if v.causality == Fmi2Causality.parameter}
-        if name not in kinds[component]:
-            raise unknown_parameter(component, name, kinds[component])
-        by_component.setdefault(component, {})[name] = convert_parameter(key, kinds[component][name], value)
+    by_component = names.resolve(overrides or {}, names.declared_kinds(COMPONENTS))
     if shutil.which(native.COMPILER) is None:  # after the values are checked: those errors come first
         raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
                                  "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
     by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
         fmus = native.build_native_fmus(out, by_fmu, names=_building(progress))
-    except (ParameterError, KeyError) as error:
-        raise ConfigurationError(error.args[0] if isinstance(error, KeyError) else str(error)) from None
+    except ParameterError as error:
+        raise ConfigurationError(str(error)) from None
     return _write_archives(out, fmus, native=True)
 
 
@@ -279,7 +268,7 @@ def push_start(result: Result) -> float | None:
 
 def figure(result: Result, title: str, out: Path) -> Path:
     """The report-style figure for a run: interaction plots if the human pushes, else the 3-D path."""
-    from quadcosim.orchestrator import figures  # matplotlib, loaded only to draw
+    from . import figures  # matplotlib, loaded only to draw
 
     if push_start(result) is None:
         return figures.path_figure(result, title, out)
@@ -312,8 +301,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     The CSVs hold a point every ``output_interval`` seconds (None: every step);
     the figures and the summary are computed from every step.
     """
-    from quadcosim.orchestrator import figures  # matplotlib, loaded only to draw
-    from quadcosim.orchestrator.reference import default_parameters  # scipy, for Fig. 5's filter
+    from . import figures  # matplotlib, loaded only to draw
+    from .reference import default_parameters  # scipy, for Fig. 5's filter
 
     out = Path(out)
     listed = catalogue.experiments()

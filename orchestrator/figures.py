@@ -10,10 +10,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from quadcosim.fmus import model  # noqa: E402
-from quadcosim.fmus.atomic import replacing  # noqa: E402
-from quadcosim.orchestrator import metrics  # noqa: E402
-from quadcosim.orchestrator.result import Result  # noqa: E402
+
+from ..atomic import replacing  # noqa: E402
+from ..fmus import model  # noqa: E402
+from . import metrics  # noqa: E402
+from .result import Result  # noqa: E402
 
 #: Marks the end of a curve, so that one that stays at a point (a fixed reference) still shows.
 _END = {"marker": "o", "markevery": [-1], "markersize": 4}

@@ -11,8 +11,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from quadcosim.orchestrator.errors import ConfigurationError
-from quadcosim.orchestrator.structure import (
+from .errors import ConfigurationError
+from .structure import (
     ParameterSet,
     StructureError,
     SystemStructure,

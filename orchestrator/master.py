@@ -27,18 +27,19 @@ import signal
 import sys
 import threading
 import warnings
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
-from quadcosim.orchestrator.component import Component, LogSink
-from quadcosim.orchestrator.describe import suggest
-from quadcosim.orchestrator.errors import ConfigurationError, SimulationError, UserError
-from quadcosim.orchestrator.loading import load
-from quadcosim.orchestrator.options import ALGORITHMS, DEFAULT_ALGORITHM
-from quadcosim.orchestrator.result import Result
-from quadcosim.orchestrator.stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
-from quadcosim.orchestrator.structure import ComponentSpec, ParameterSet, StructureError, SystemStructure, check_zip
+
+from . import names
+from .component import Component, LogSink
+from .errors import ConfigurationError, SimulationError, UserError, suggest
+from .loading import load
+from .options import ALGORITHMS, DEFAULT_ALGORITHM
+from .result import Result
+from .stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
+from .structure import ComponentSpec, ParameterSet, StructureError, SystemStructure, check_zip
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
@@ -344,26 +345,6 @@ def _progress_bar(n_steps: int, step_size: float, progress: bool | None, label: 
     return _Progress(n_steps, step_size, label) if progress else None
 
 
-def split_parameter(key: str, components: Iterable[str]) -> tuple[str, str]:
-    """``"component.parameter"`` as (component, parameter); refuses a component not in ``components``."""
-    component, _, name = key.partition(".")
-    if component not in components:
-        raise unknown_component(component, components, f" in {key!r}")
-    return component, name
-
-
-def unknown_component(component: str, components: Iterable[str], where: str = "") -> ConfigurationError:
-    """The error for a component that is not one of ``components``, with the closest names."""
-    return ConfigurationError(f"unknown component {component!r}{where}{suggest(component, components)} "
-                              f"(the components are {', '.join(components)})")
-
-
-def unknown_parameter(component: str, name: str, parameters: Iterable[str]) -> ConfigurationError:
-    """The error for a parameter ``name`` that ``component`` does not have, with the closest names."""
-    return ConfigurationError(f"component {component} has no parameter {name!r}{suggest(name, parameters)} "
-                              f"('quadcosim describe {component}' lists them)")
-
-
 def check_algorithm(algorithm: str) -> None:
     """Refuse an algorithm that is not one of `ALGORITHMS`."""
     if algorithm not in ALGORITHMS:
@@ -377,42 +358,10 @@ def check_step_size(step_size: float) -> None:
 
 
 def group_parameters(cosim: CoSimulation, values: Mapping[str, object]) -> dict[str, dict[str, object]]:
-    """Split ``{"component.parameter": value}`` by component, checking names and converting types.
-
-    Values may be strings, as they come from the command line.
-    """
-    grouped: dict[str, dict[str, object]] = {}
-    for key, value in values.items():
-        component, name = split_parameter(key, cosim.components)
-        variable = cosim.components[component].variables.get(name)
-        if variable is None or variable.causality != "parameter":
-            raise unknown_parameter(component, name, cosim.components[component].names("parameter"))
-        grouped.setdefault(component, {})[name] = convert_parameter(key, variable.type, value)
-    return grouped
-
-
-def convert_parameter(key: str, kind: str, value: object) -> float | int | bool:
-    """``value`` (a string from the command line, or a number) as the FMI type ``kind``, or a clear error."""
-    try:
-        if kind == "Boolean":
-            if isinstance(value, str):
-                if value.lower() not in ("true", "false", "1", "0"):
-                    raise ValueError
-                return value.lower() in ("true", "1")
-            return bool(value)
-        if kind == "Integer":
-            number = float(value)
-            if not (math.isfinite(number) and number == int(number) and _INT32[0] <= number <= _INT32[1]):
-                raise ValueError
-            return int(number)
-        return float(value)
-    except (TypeError, ValueError):
-        what = f"an Integer from {_INT32[0]} to {_INT32[1]}" if kind == "Integer" else f"a valid {kind}"
-        raise ConfigurationError(f"parameter {key} = {value!r} is not {what}") from None
-
-
-#: The range of an FMI 2.0 Integer (a C int), which a host cannot pass beyond.
-_INT32 = (-2**31, 2**31 - 1)
+    """``{"component.parameter": value}`` by component, against the components' model descriptions
+    (`names.resolve`)."""
+    return names.resolve(values, names.kinds_of({name: c.description.modelVariables
+                                                for name, c in cosim.components.items()}))
 
 
 class UnitWarning(UserWarning):

@@ -29,10 +29,11 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
-from quadcosim.orchestrator.options import METRICS as METRIC_NAMES
+
+from .options import METRICS as METRIC_NAMES
 
 if TYPE_CHECKING:  # the command line lists the metrics without loading results
-    from quadcosim.orchestrator.result import Result
+    from .result import Result
 
 Metric = Callable[["Result"], float]
 

@@ -6,8 +6,9 @@ at t_k = t0 + k·h every block's outputs are evaluated from the states at t_k
 (feed-through included), then every block is advanced over [t_k, t_k + h] with
 its inputs held.  The co-simulation must reproduce it to rounding error.
 
-Parameters are read from the FMU source classes themselves, so the reference
-and the FMUs share one set of defaults.
+Parameters, their defaults and the recorded signals are those of the FMUs'
+declared interfaces (`quadcosim.fmus.declarations`), so the reference and the
+FMUs share one set of names and defaults.
 """
 
 from __future__ import annotations
@@ -15,25 +16,31 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from pythonfmu import Fmi2Causality
-from quadcosim.fmus import COMPONENTS, model, slave_class
+
+from ..fmus import COMPONENTS, model
+from ..fmus.declarations import ESTIMATOR, INTERFACES, TRAJECTORY
+from . import names
 
 
-def default_parameters(component: str) -> dict[str, float]:
+def default_parameters(component: str) -> dict[str, float | int | bool]:
     """The parameters of one component and their default values, by name."""
-    slave = slave_class(component)(instance_name=component)
-    return {v.name: v.getter() for v in slave.vars.values()
-            if v.causality == Fmi2Causality.parameter}
+    return INTERFACES[component].start_values()
 
 
-def parameters_with(overrides: Mapping[str, float]) -> dict[str, dict[str, float]]:
-    """Default parameters of every component, with ``{"component.name": value}`` applied."""
+def parameters_with(overrides: Mapping[str, object]) -> dict[str, dict[str, float | int | bool]]:
+    """Default parameters of every component, with ``{"component.name": value}`` applied and checked.
+
+    Raises `quadcosim.orchestrator.errors.ConfigurationError` for an unknown name and
+    `quadcosim.fmus.interface.ParameterError` for an inadmissible value.
+    """
     parameters = {name: default_parameters(name) for name in COMPONENTS}
-    for key, value in overrides.items():
-        component, _, name = key.partition(".")
-        if component not in parameters or name not in parameters[component]:
-            raise KeyError(f"no parameter {key!r}")
-        parameters[component][name] = type(parameters[component][name])(value)
+    for component, values in names.resolve(overrides, names.declared_kinds(COMPONENTS)).items():
+        parameters[component].update(values)
+    for component, values in parameters.items():
+        try:
+            INTERFACES[component].validate(values)
+        except model.ParameterError as error:
+            raise model.ParameterError(f"{component}.{error.name}", error.value, error.rule) from None
     return parameters
 
 
@@ -41,18 +48,20 @@ def _axes(p: Mapping[str, float], prefix: str, suffix: str = "") -> np.ndarray:
     return np.array([p[f"{prefix}{axis}{suffix}"] for axis in "xyz"])
 
 
-#: Layout of the loop's signal vector z = (ξ, ξ̂k, ξ_ad, X_d Ẋ_d Ẍ_d, ψ_d, F, v, F_applied).
-_Z = dict(xi=slice(0, 15), xi_hat=slice(15, 33), xi_ad=slice(33, 39), desired=slice(39, 48),
-          psi=slice(48, 49), push=slice(49, 52), noise=slice(52, 58), applied=slice(58, 61))
-_N_STATE, _N_Z = 39, 61
+def _layout(**sizes: int) -> dict[str, slice]:
+    """Consecutive slices of the given sizes, by name."""
+    ends = np.cumsum(list(sizes.values()))
+    return {name: slice(int(end - size), int(end)) for (name, size), end in zip(sizes.items(), ends)}
 
-RECORDED = (["plant." + n for n in model.STATE_NAMES + model.MEASUREMENT_NAMES]
-            + ["estimator." + n for n in model.STATE_NAMES + model.FORCE_NAMES]
-            + ["admittance." + n for n in model.REFERENCE_NAMES]
-            + ["admittance." + n + "_applied" for n in model.FORCE_NAMES]
-            + ["controller." + n for n in model.INPUT_NAMES]
-            + ["trajectory." + n for n in model.DESIRED_NAMES + ("psid",)]
-            + ["human." + n for n in model.FORCE_NAMES])
+
+#: Layout of the loop's signal vector z = (ξ, ξ̂k, ξ_ad, X_d Ẋ_d Ẍ_d, ψ_d, F, v, F_applied): the states, then
+#: what comes from outside the loop, then the switched force.
+_Z = _layout(xi=model.N_STATES, xi_hat=len(ESTIMATOR.outputs), xi_ad=6, desired=len(model.DESIRED_NAMES),
+             psi=len(TRAJECTORY.outputs) - len(model.DESIRED_NAMES), push=len(model.FORCE_NAMES),
+             noise=len(model.MEASURED_STATES), applied=len(model.FORCE_NAMES))
+_N_STATE, _N_Z = _Z["xi_ad"].stop, _Z["applied"].stop
+#: The recorded signals: every output of every component, as the co-simulation names its columns.
+RECORDED = [f"{component}.{v.name}" for component in COMPONENTS for v in INTERFACES[component].outputs]
 
 
 def loop_matrices(P: Mapping[str, Mapping[str, float]], step_size: float) -> tuple[np.ndarray, np.ndarray]:
@@ -90,7 +99,9 @@ def loop_matrices(P: Mapping[str, Mapping[str, float]], step_size: float) -> tup
     T = np.vstack([Phi_p @ z["xi"] + Gamma_p @ np.vstack([u, z["push"]]),
                    Phi_e @ z["xi_hat"] + Gamma_e @ np.vstack([u, y]),
                    z["xi_ad"] if ad["bypass"] else Phi_a @ z["xi_ad"] + Gamma_a @ u_ad])
-    O = np.vstack([z["xi"], y, z["xi_hat"], reference, z["applied"], u, z["desired"], z["psi"], z["push"]])
+    outputs = {"plant": [z["xi"], y], "estimator": [z["xi_hat"]], "admittance": [reference, z["applied"]],
+               "controller": [u], "trajectory": [z["desired"], z["psi"]], "human": [z["push"]]}
+    O = np.vstack([block for component in COMPONENTS for block in outputs[component]])
     return T, O
 
 
@@ -106,9 +117,6 @@ def simulate_reference(stop_time: float, step_size: float,
     admittance FMU, and the rest of the step is `loop_matrices`.
     """
     P = parameters_with(overrides or {})
-    for component, values in P.items():
-        for name, value in values.items():
-            model.require(f"{component}.{name}", value, "finite")
     pl, ad, tr, hu = P["plant"], P["admittance"], P["trajectory"], P["human"]
     T, O = loop_matrices(P, step_size)
 
@@ -129,7 +137,7 @@ def simulate_reference(stop_time: float, step_size: float,
     no_force = np.zeros(3)
     Z = np.empty((n_steps + 1, _N_Z))
     for k in range(n_steps + 1):
-        F_hat = X[30:33]
+        F_hat = X[_Z["xi_hat"]][model.N_STATES:]
         applied = no_force if ad["bypass"] else model.switch_force(F_hat, ad["threshold"], ad["switch_mode"],
                                                                     switch.on)
         Z[k] = np.concatenate((X, exogenous[k], applied))

@@ -11,10 +11,10 @@ from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
-from quadcosim.fmus.atomic import replacing
-from quadcosim.orchestrator.compiled import library
-from quadcosim.orchestrator.describe import suggest
-from quadcosim.orchestrator.errors import ConfigurationError
+
+from ..atomic import replacing
+from .compiled import library
+from .errors import ConfigurationError, suggest
 
 
 class Result:

@@ -23,8 +23,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from quadcosim.orchestrator.compiled import WITHOUT_THEM, library
-from quadcosim.orchestrator.errors import ConfigurationError
+
+from .compiled import WITHOUT_THEM, library
+from .errors import ConfigurationError
 
 # Both loops keep the GIL: pythonfmu FMUs take it at every FMI call, which is then cheap,
 # and the log callbacks need it too.

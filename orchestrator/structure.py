@@ -15,8 +15,9 @@ from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING
 
 from lxml import etree
-from quadcosim.fmus.atomic import replacing
-from quadcosim.orchestrator.errors import UserError
+
+from ..atomic import replacing
+from .errors import UserError
 
 if TYPE_CHECKING:
     from fmpy.model_description import ModelDescription

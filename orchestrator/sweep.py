@@ -31,23 +31,22 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import read_model_description
-from quadcosim.fmus.atomic import replacing
-from quadcosim.orchestrator import experiments
-from quadcosim.orchestrator.errors import ConfigurationError, SweepInterrupted
-from quadcosim.orchestrator.loading import load
-from quadcosim.orchestrator.master import (
+
+from ..atomic import replacing
+from . import experiments, names
+from .errors import ConfigurationError, SweepInterrupted
+from .loading import load
+from .master import (
     DIVERGENCE_BOUND,
     CoSimulation,
     SimulationError,
     group_parameters,
     on_a_terminal,
     run_grid,
-    split_parameter,
-    unknown_parameter,
 )
-from quadcosim.orchestrator.metrics import METRICS, Metric
-from quadcosim.orchestrator.options import TABLE_FORMATS
-from quadcosim.orchestrator.result import Result
+from .metrics import METRICS, Metric
+from .options import TABLE_FORMATS
+from .result import Result
 
 #: The column of a run's noise seed, and of the parameter it sets.
 SEED_COLUMN, SEED_PARAMETER = "seed", "plant.seed"
@@ -409,8 +408,8 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     system = Path(system) if system is not None else experiments.ensure_built(native=native)
     runs = grid(vary, seeds, seed)
     chosen = chosen_metrics(metrics)
-    names = [p for name in vary for p in name.split("+")]
-    _check_names(system, experiment, [*names, *(overrides or {}), *([SEED_PARAMETER] if seeds else [])])
+    varied = [p for name in vary for p in name.split("+")]
+    _check_names(system, experiment, [*varied, *(overrides or {}), *([SEED_PARAMETER] if seeds else [])])
     out = Path(out) if out is not None else None
     series = None
     if keep_series:
@@ -427,7 +426,7 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
         frame.attrs["incomplete"] = f"interrupted after {len(outcome.rows)} of {outcome.total} runs"
     if out is not None:
         write_table(frame, out / f"sweep.{file_format}")
-        from quadcosim.orchestrator import figures  # matplotlib, loaded only to draw
+        from . import figures  # matplotlib, loaded only to draw
 
         figures.sweep_figure(frame, list(vary), list(chosen), seeds > 0, out / "sweep.png")
     if outcome.interrupted is not None:
@@ -435,16 +434,11 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     return frame
 
 
-def _check_names(system: Path, experiment: str, names: Sequence[str]) -> None:
+def _check_names(system: Path, experiment: str, keys: Sequence[str]) -> None:
     """Refuse, before any run, an unknown experiment, component or parameter."""
     with load(system, experiment) as loaded:
-        parameters = {component: [v.name for v in read_model_description(str(spec.source)).modelVariables
-                                  if v.causality == "parameter"]
-                      for component, spec in loaded.structure.components.items()}
-    for key in names:
-        component, name = split_parameter(key, parameters)
-        if name not in parameters[component]:
-            raise unknown_parameter(component, name, parameters[component])
+        names.check(keys, names.kinds_of({component: read_model_description(str(spec.source)).modelVariables
+                                          for component, spec in loaded.structure.components.items()}))
 
 
 def write_table(frame: object, path: Path) -> Path:

@@ -24,11 +24,11 @@ def __getattr__(name: str) -> object:
     """The API, imported when first used: ``import quadcosim`` alone costs nothing (the command line's
     ``--version`` and ``list`` need none of it), and ``quadcosim.sweep`` needs pandas."""
     if name == "sweep":
-        from quadcosim.orchestrator.sweep import sweep
+        from .orchestrator.sweep import sweep
 
         return sweep
     if name in __all__:
-        from quadcosim import orchestrator
+        from . import orchestrator
 
         return getattr(orchestrator, name)
     raise AttributeError(f"module 'quadcosim' has no attribute {name!r}")

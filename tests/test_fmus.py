@@ -20,7 +20,7 @@ from quadcosim.fmus.build import build_fmu, build_fmus
 from quadcosim.orchestrator.component import Component, ComponentError
 
 STATES = list(model.STATE_NAMES)
-PLANT = dict(m=2.0, Ix=0.5, Iy=0.5, Iz=0.9, T1=0.001, T2=0.001, g=9.81)
+PLANT = model.VEHICLE
 QUIET = {"noise_variance": 0.0}
 
 
@@ -386,7 +386,7 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
     variables = list(fmu.variables.values())
     of_type = {kind: [v.valueReference for v in variables if v.type == kind] for kind in ("Real", "Integer", "Boolean")}
     inputs = [v.valueReference for v in variables if v.causality == "input"]
-    ordered = {name for pair in truth._meta.ordered for name in pair}  # tuning those at random breaks their order
+    ordered = {name for pair in truth.interface.ordered for name in pair}  # tuning those at random breaks their order
     tunable = [v.valueReference for v in variables if v.variability == "tunable" and v.type == "Real"
                and v.name not in ordered]
     fixed = {kind: [v.valueReference for v in variables if v.variability == "fixed" and v.type == kind]
@@ -689,17 +689,18 @@ def test_in_memory_state_of_another_fmu_is_refused(open_fmu):
 
 def test_two_builds_of_one_fmu_in_one_process_each_run_their_own_code(fmu_paths, tmp_path):
     """pythonfmu imports an FMU's slave module by its name, and a process keeps the first module of a name: a
-    build whose source differs (here the start of m) must not run another build's class."""
+    build whose source differs (here by a parameter) must not run another build's class."""
     source = (Path(model.__file__).parent / "plant.py").read_text()
-    changed = source.replace('self.parameter("m", 2.0,', 'self.parameter("m", 4.0,')
-    assert changed != source
+    changed = source + ("\nfrom .interface import real  # noqa: E402\n\n"
+                        "Plant.interface = Plant.interface.extended('Plant', 'changed', [real('marker', 4.0, '1', "
+                        "'A parameter of this build alone')])\n")
     (tmp_path / "plant.py").write_text(changed)
     other = build_fmu(tmp_path / "plant.py", tmp_path / "built" / "plant.fmu")
     with Component(fmu_paths["plant"], "first") as first, Component(other, "second") as second:
         for component in (first, second):
             component.setup(0.0)
             component.exit_initialization()
-        assert first.get(["m"]) == [2.0] and second.get(["m"]) == [4.0]
+        assert "marker" not in first.variables and second.get(["marker"]) == [4.0]
 
 
 def test_the_committed_shim_is_built_from_its_source(tmp_path):

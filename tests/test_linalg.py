@@ -66,7 +66,7 @@ def random_covariances(rng: np.random.Generator) -> tuple[float, ...]:
     return tuple(np.exp(rng.uniform(np.log(1e-2), np.log(1e4), 4)))
 
 
-DEFAULT_VEHICLE = (2.0, 0.5, 0.5, 0.9, 0.001, 0.001, 9.81)
+DEFAULT_VEHICLE = tuple(model.VEHICLE[name] for name in model.VEHICLE_PARAMETERS)
 DEFAULT_COVARIANCES = (1000.0, 1000.0, 10.0, 10.0)
 
 

@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 from quadcosim.fmus import model
+from quadcosim.fmus.interface import ParameterError, require
 
-PLANT = dict(m=2.0, Ix=0.5, Iy=0.5, Iz=0.9, T1=0.001, T2=0.001, g=9.81)
+PLANT = model.VEHICLE
 
 
 def plant_derivative_by_equations(xi, u, F, m, Ix, Iy, Iz, T1, T2, g):
@@ -85,13 +86,13 @@ def test_admittance_is_eq_16_by_default_and_eq_15_when_tracking_desired_motion()
 
 
 def test_parameter_rules():
-    model.require("m", 1.0, "> 0")
-    with pytest.raises(model.ParameterError, match=r"m = 0\.0"):
-        model.require("m", 0.0, "> 0")
-    with pytest.raises(model.ParameterError, match="D = -0.1"):
-        model.require("D", -0.1, ">= 0")
-    with pytest.raises(model.ParameterError, match="finite"):
-        model.require("k", float("nan"), "finite")
+    require("m", 1.0, "> 0")
+    with pytest.raises(ParameterError, match=r"m = 0\.0"):
+        require("m", 0.0, "> 0")
+    with pytest.raises(ParameterError, match="D = -0.1"):
+        require("D", -0.1, ">= 0")
+    with pytest.raises(ParameterError, match="finite"):
+        require("k", float("nan"), "finite")
 
 
 def test_noise_samples_at_once_equal_samples_one_by_one():

@@ -3,6 +3,6 @@
 import sys
 from pathlib import Path
 
-from quadcosim.fmus.shim import BINARY, compile_shim
+from . import BINARY, compile_shim
 
 print(compile_shim(Path(sys.argv[1]) if len(sys.argv) > 1 else BINARY))

@@ -4,22 +4,22 @@ import os
 from typing import Any
 
 import numpy as np
+from quadcosim.fmus.interface import Interface, integer, output, real
 from quadcosim.fmus.slave import QuadcosimSlave
 
 
 class SignallingHuman(QuadcosimSlave):
     """The human's interface (outputs Fx, Fy, Fz, always zero); at ``signal_time`` it raises ``signal``."""
 
-    description = "Test double of the human FMU that signals its process at signal_time"
+    interface = Interface("SignallingHuman", "Test double of the human FMU that signals its process at signal_time", [
+        real("signal_time", 0.5, "s", "Time of the signal"),
+        integer("signal", 2, "The signal's number (2: SIGINT, 15: SIGTERM)"),
+        *(output(name, "N", f"Push {name} (always zero)") for name in ("Fx", "Fy", "Fz")),
+    ], stop_time=1.0)
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self.parameter("signal_time", 0.5, "s", "Time of the signal")
-        self.integer_parameter("signal", 2, "The signal's number (2: SIGINT, 15: SIGTERM)")
         self.sent = False
-        for name in ("Fx", "Fy", "Fz"):
-            self.output(name, "N", f"Push {name} (always zero)")
-        self.default_run(stop_time=1.0)
 
     def outputs(self) -> np.ndarray:
         return np.zeros(3)
