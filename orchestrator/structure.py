@@ -347,8 +347,9 @@ def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],
 
     ``sources`` maps a component's name to its new ``(source, description)``;
     ``descriptions`` each component's FMU model description (fmpy's).  Each
-    component gets a ``kind="parameter"`` connector for every parameter of its
-    FMU and, with ``experiment``, one inline ParameterBinding: its values for
+    component gets a connector for every input, output and parameter of its FMU
+    that the SSD does not declare, the SSD the units they use and, with
+    ``experiment``, each component one inline ParameterBinding: its values for
     that component, in a parameter set named after the experiment.  The SSD's
     DefaultExperiment then takes the experiment's stop time, and its
     description says what it binds.  ``ssd_name`` renames the SSD (the variant
@@ -364,25 +365,27 @@ def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],
         component = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{name}']", NS)
         component.set("source", source)
         component.set("description", description)
-    units = root.find("ssd:Units", NS)
-    declared = {unit.get("name") for unit in units}
+    units: dict[str, object] = {}  # the FMUs' unit definitions that the connectors use, by name
     for name, md in descriptions.items():
         component = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{name}']", NS)
         connectors = component.find("ssd:Connectors", NS)
-        for v in md.modelVariables:
-            if v.causality != "parameter":
-                continue
-            connector = etree.SubElement(connectors, f"{{{NS['ssd']}}}Connector", name=v.name, kind="parameter")
+        if connectors is None:  # an SSD element's children come in the schema's order: Connectors first
+            connectors = etree.Element(f"{{{NS['ssd']}}}Connectors")
+            component.insert(0, connectors)
+        declared = {c.get("name") for c in connectors}
+        wanted = [v for v in md.modelVariables
+                  if v.causality in ("input", "output", "parameter") and v.name not in declared]
+        for v in sorted(wanted, key=lambda v: v.causality == "parameter"):  # inputs and outputs, then parameters
+            connector = etree.SubElement(connectors, f"{{{NS['ssd']}}}Connector", name=v.name, kind=v.causality)
             if v.description:
                 connector.set("description", v.description)
             kind = etree.SubElement(connector, f"{{{NS['ssc']}}}{_CONNECTOR_TYPES[v.type]}")
             if v.unit:
                 kind.set("unit", v.unit)
-                if v.unit not in declared:
-                    _declare_unit(units, next(u for u in md.unitDefinitions if u.name == v.unit))
-                    declared.add(v.unit)
+                units[v.unit] = next(u for u in md.unitDefinitions if u.name == v.unit)
         if experiment is not None:
             _write_binding(component, name, experiment)
+    _declare_units(root, units)
     if ssd_name is not None:
         root.set("name", ssd_name)
     if experiment is not None:
@@ -396,14 +399,22 @@ def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],
     return out
 
 
-def _declare_unit(units: etree._Element, definition: object) -> None:
-    """An ``ssc:Unit`` for an FMU's unit definition (fmpy's), with its SI exponents."""
-    unit = etree.SubElement(units, f"{{{NS['ssc']}}}Unit", name=definition.name)
-    base = etree.SubElement(unit, f"{{{NS['ssc']}}}BaseUnit")
-    for si in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
-        exponent = getattr(definition.baseUnit, si, 0) if definition.baseUnit is not None else 0
-        if exponent:
-            base.set(si, str(exponent))
+def _declare_units(root: etree._Element, definitions: Mapping[str, object]) -> None:
+    """An ``ssc:Unit`` for each of the FMUs' unit definitions (fmpy's) that the SSD does not declare yet, with its
+    SI exponents, in name order."""
+    units = root.find("ssd:Units", NS)
+    if units is None:  # after the System (and Enumerations), before the DefaultExperiment
+        units = etree.Element(f"{{{NS['ssd']}}}Units")
+        root.find("ssd:DefaultExperiment", NS).addprevious(units)
+    declared = {unit.get("name") for unit in units}
+    for name in sorted(set(definitions) - declared):
+        unit = etree.SubElement(units, f"{{{NS['ssc']}}}Unit", name=name)
+        base = etree.SubElement(unit, f"{{{NS['ssc']}}}BaseUnit")
+        definition = definitions[name]
+        for si in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
+            exponent = getattr(definition.baseUnit, si, 0) if definition.baseUnit is not None else 0
+            if exponent:
+                base.set(si, str(exponent))
 
 
 _SSV_TYPES = {bool: "Boolean", int: "Integer", float: "Real"}

@@ -1,4 +1,11 @@
-"""The SSP system structure of Fig. 2 and one parameter set per experiment."""
+"""The SSP system structure of Fig. 2 and one parameter set per experiment.
+
+``SystemStructure.ssd`` holds the components, the wiring of Fig. 2 and the
+tools' annotations.  It declares no connector: each archive's copy gets every
+component's connectors (its FMU's inputs, outputs and parameters) and the
+units they use from the FMUs' model descriptions, which come from the
+declared interfaces (``orchestrator/structure.py``, `write_ssd`).
+"""
 
 from pathlib import Path
 

@@ -38,8 +38,11 @@ def test_ssd_and_ssvs_validate_against_fmpys_ssp_schemas():
         assert validates(ssp.DIR / f"{name}.ssv", "SystemStructureParameterValues.xsd")
 
 
-def test_ssd_wires_the_loop_of_fig_2():
-    s = read_ssd(ssp.DIR / "SystemStructure.ssd")
+def test_ssd_wires_the_loop_of_fig_2(archive, tmp_path):
+    """The shipped SSD's connections, read (with the connectors the archive adds) from an archive's copy."""
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path)
+    s = read_ssd(tmp_path / "SystemStructure.ssd")
     assert set(s.components) == {"plant", "estimator", "admittance", "controller", "trajectory", "human"}
     wires = {(c.start, c.end) for c in s.connections}
     expected = (
@@ -53,16 +56,17 @@ def test_ssd_wires_the_loop_of_fig_2():
         + [(("plant", n), ("estimator", n)) for n in model.MEASUREMENT_NAMES]
     )
     assert wires == set(expected)
-    # every input of every block is driven
+    # every input of every block is driven, and every signal has its unit
     driven = {end for _, end in wires}
     for name, spec in s.components.items():
         for c in spec.connectors.values():
-            assert c.unit, f"{name}.{c.name} has no unit"
+            if c.kind != "parameter":
+                assert c.unit, f"{name}.{c.name} has no unit"
             if c.kind == "input":
                 assert (name, c.name) in driven
 
 
-def test_ssd_states_its_experiment_and_step_for_omsimulator_and_osp():
+def test_ssd_states_its_experiment_and_step_for_omsimulator_and_osp(archive, tmp_path):
     root = etree.parse(str(ssp.DIR / "SystemStructure.ssd")).getroot()
     experiment = root.find("ssd:DefaultExperiment", NS)
     assert float(experiment.get("startTime")) == 0 and float(experiment.get("stopTime")) > 0
@@ -71,7 +75,9 @@ def test_ssd_states_its_experiment_and_step_for_omsimulator_and_osp():
     osp = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation[@type='com.opensimulationplatform']/"
                     "osp:Algorithm/osp:FixedStepAlgorithm", NS)
     assert float(oms.get("stepSize")) == 1e-3 and float(osp.get("baseStepSize")) == 1e-3
-    assert read_ssd(ssp.DIR / "SystemStructure.ssd").step_size == 1e-3
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path)
+    assert read_ssd(tmp_path / "SystemStructure.ssd").step_size == 1e-3
 
 
 @pytest.mark.parametrize("name, stop, values", [
@@ -114,8 +120,8 @@ def test_archive_holds_the_ssd_fmus_and_ssvs(archive, request, tmp_path, build):
 
 
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
-def test_archive_ssd_declares_every_parameter_of_every_fmu_with_its_type_and_unit(archive, request, tmp_path,
-                                                                               build):
+def test_archive_ssd_declares_every_variable_of_every_fmu_with_its_kind_type_and_unit(archive, request, tmp_path,
+                                                                                   build):
     archive = request.getfixturevalue("native_archive") if build == "native" else archive
     with zipfile.ZipFile(archive) as zf:
         zf.extractall(tmp_path)
@@ -123,10 +129,11 @@ def test_archive_ssd_declares_every_parameter_of_every_fmu_with_its_type_and_uni
     for spec in read_ssd(tmp_path / "SystemStructure.ssd").components.values():
         md = fmpy.read_model_description(str(spec.source))
         declared = {c.get("name"): c for c in ssd.findall(f".//ssd:Component[@name='{spec.name}']/ssd:Connectors/"
-                                                          "ssd:Connector[@kind='parameter']", NS)}
-        parameters = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
-        assert set(declared) == set(parameters), spec.name
-        for name, v in parameters.items():
+                                                          "ssd:Connector", NS)}
+        variables = {v.name: v for v in md.modelVariables if v.causality in ("parameter", "input", "output")}
+        assert set(declared) == set(variables), spec.name
+        for name, v in variables.items():
+            assert declared[name].get("kind") == v.causality
             [kind] = list(declared[name])
             assert etree.QName(kind).localname == v.type
             assert kind.get("unit") == v.unit
@@ -185,9 +192,13 @@ def test_every_ssd_of_an_archive_binds_one_experiment_under_a_name_of_its_own(ar
                                                                       published.stop_time)
 
 
-def test_bindings_are_read_in_document_order_as_ssp_specifies(tmp_path):
+def test_bindings_are_read_in_document_order_as_ssp_specifies(archive, tmp_path):
     """A component bound twice: the later value of a parameter replaces the earlier one, the others add up."""
-    ssd = etree.parse(str(ssp.DIR / "SystemStructure.ssd"))
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path)
+    ssd = etree.parse(str(tmp_path / "SystemStructure.ssd"))
+    for bound in ssd.findall(".//ssd:ParameterBindings", NS):  # the archive's own: the default experiment
+        bound.getparent().remove(bound)
     human = ssd.find("ssd:System/ssd:Elements/ssd:Component[@name='human']", NS)
     bindings = etree.SubElement(human, f"{{{NS['ssd']}}}ParameterBindings")
     for set_name, values in (("first", {"t_start": "1.0", "t_end": "6.0"}), ("second", {"t_start": "2.0"})):
