@@ -38,6 +38,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
 from pythonfmu import __version__ as PYTHONFMU
 from pythonfmu.enums import Fmi2Status, Fmi2Variability
 
+from . import protocol
 from . import state as fmu_state
 from .interface import Interface, ParameterError, Variable, model_description
 
@@ -73,7 +74,7 @@ class QuadcosimSlave(Fmi2Slave):
         for v in self.interface.variables:
             self._register(v)
         # The FMU's binary takes the instance from here as pythonfmu creates it (see `_shim_exchange`).
-        sys.__dict__.setdefault("_quadcosim_new_slaves", {})[threading.get_ident()] = self
+        sys.__dict__.setdefault(protocol.NEW_SLAVES, {})[threading.get_ident()] = self
 
     def _register(self, v: Variable) -> None:
         """Register ``v`` with pythonfmu, with the getter and setter its causality needs."""
@@ -228,14 +229,7 @@ class QuadcosimSlave(Fmi2Slave):
                 return f"input {names[i]} = {float(values[i])!r} at t = {t!r} is refused: it must be finite"
         return None
 
-    # -- the binary's fast path (shim/status_shim.c) ---------------------------
-    #: What `_shim_exchange` is asked to do (bits): step, refresh the outputs, refresh the parameters.
-    STEP, OUTPUTS, PARAMETERS = 1, 2, 4
-    #: What it is told (bits): the inputs are all finite.
-    INPUTS_FINITE = 1
-    #: Bits of its answer.
-    REFUSED, LOGGED, INITIALIZED = 1, 2, 4
-
+    # -- the binary's fast path (shim/status_shim.c, with the bits of protocol.py) ---------------------------
     def _shim_groups(self) -> list[list[int]]:
         """The value references the binary serves from its buffers, in buffer order.
 
@@ -279,26 +273,28 @@ class QuadcosimSlave(Fmi2Slave):
                                 for array, group, convert in zip(arrays, parameters, (float, int, bool))]
 
     def _shim_exchange(self, what: int, t: float, h: float, flags: int) -> int:
-        """One call from the binary: what it asks, as `STEP`, `OUTPUTS` and `PARAMETERS` bits.
+        """One call from the binary: what it asks, as `protocol.EXCHANGE_STEP`, ``EXCHANGE_OUTPUTS`` and
+        ``EXCHANGE_PARAMETERS`` bits.
 
-        ``flags`` may say that the inputs are all finite (`INPUTS_FINITE`: a
-        step need not check them).  The answer's bits are `REFUSED` (the step
-        was, and the outputs were not refreshed), `LOGGED` (messages wait) and
-        `INITIALIZED`.
+        ``flags`` may say that the inputs are all finite (``FLAG_INPUTS_FINITE``:
+        a step need not check them).  The answer's bits are ``ANSWER_REFUSED``
+        (the step was, and the outputs were not refreshed), ``ANSWER_LOGGED``
+        (messages wait) and ``ANSWER_INITIALIZED``.
         """
         meta = self._meta
         answer = 0
-        if what & self.STEP:
-            meta.inputs_finite = bool(flags & self.INPUTS_FINITE)
+        if what & protocol.EXCHANGE_STEP:
+            meta.inputs_finite = bool(flags & protocol.FLAG_INPUTS_FINITE)
             if not self.do_step(t, h):
-                answer, what = self.REFUSED, 0
+                answer, what = protocol.ANSWER_REFUSED, 0
             meta.inputs_finite = False
-        if what & self.OUTPUTS:
+        if what & protocol.EXCHANGE_OUTPUTS:
             meta.shim_outputs[:] = self.outputs()
-        if what & self.PARAMETERS:
+        if what & protocol.EXCHANGE_PARAMETERS:
             for array, getters, convert in meta.shim_parameters:
                 array[:] = [convert(get()) for get in getters]
-        return answer | (self.LOGGED if self.log_queue else 0) | (self.INITIALIZED if self.initialized else 0)
+        return (answer | (protocol.ANSWER_LOGGED if self.log_queue else 0)
+                | (protocol.ANSWER_INITIALIZED if self.initialized else 0))
 
     # -- deep state save and restore ------------------------------------------
     # pythonfmu's identity of the instance, and what is fixed by the declarations, are not state.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import hashlib
 import math
 import pickle
 import shutil
@@ -703,7 +704,15 @@ def test_two_builds_of_one_fmu_in_one_process_each_run_their_own_code(fmu_paths,
         assert "marker" not in first.variables and second.get(["marker"]) == [4.0]
 
 
-def test_the_committed_shim_is_built_from_its_source(tmp_path):
+def test_the_committed_shim_is_compiled_from_the_current_sources():
+    """The committed binary carries the digest of the sources it was compiled from (``python -m
+    quadcosim.fmus.shim`` recompiles it): an edit of the shim's C or of the protocol it shares with slave.py
+    that was not recompiled fails here."""
+    digest = hashlib.sha1(b"".join(path.read_bytes() for path in shim.SOURCES)).hexdigest()
+    assert f"quadcosim shim source {digest}".encode() in shim.BINARY.read_bytes()
+
+
+def test_a_shim_compiled_from_the_source_returns_fmi2error_for_refusals(tmp_path):
     """Recompile the shim and rebuild the FMUs with it: refusals still return fmi2Error."""
     if shutil.which("cc") is None:
         pytest.skip("no C compiler")

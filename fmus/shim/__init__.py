@@ -12,6 +12,7 @@ from the source with the system C compiler.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import site
 import subprocess
@@ -21,14 +22,16 @@ from pathlib import Path
 
 import fmpy
 
+from ..protocol import INNER_NAME, PYTHON_RUNTIME, definitions
+
+__all__ = ["BINARY", "INNER_NAME", "PYTHON_RUNTIME", "compile_shim", "python_runtime", "source_digest"]
+
 SOURCE = Path(__file__).resolve().parent / "status_shim.c"
 BINARY = SOURCE.parent / "linux64" / "status_shim.so"
 #: Where the C the shim shares with the native FMUs is (``saved_states.h``).
 NATIVE_SOURCES = SOURCE.parent.parent / "native"
-#: Name under which the FMU carries pythonfmu's own library, beside the shim.
-INNER_NAME = "pythonfmu-export.so"
-#: Resource telling the shim which Python to load in a host that is not a Python process.
-PYTHON_RUNTIME = "python-runtime.txt"
+#: What the shim's source is compiled from, beside fmpy's FMI headers.
+SOURCES = (SOURCE, NATIVE_SOURCES / "saved_states.h", SOURCE.parent.parent / "protocol.py")
 
 
 def shared_libpython() -> str | None:
@@ -56,11 +59,18 @@ def python_runtime() -> str:
     return "\n".join(lines) + "\n"
 
 
+def source_digest() -> str:
+    """The digest of `SOURCES`, which the compiled shim carries (``SHIM_SOURCE_DIGEST``)."""
+    return hashlib.sha1(b"".join(path.read_bytes() for path in SOURCES)).hexdigest()
+
+
 def compile_shim(out: Path = BINARY, compiler: str | None = None) -> Path:
-    """Compile the shim with ``cc`` (or ``$CC``) against fmpy's FMI 2.0 headers."""
+    """Compile the shim with ``cc`` (or ``$CC``) against fmpy's FMI 2.0 headers, with the values of
+    `quadcosim.fmus.protocol` and the digest of its sources."""
     headers = Path(fmpy.__file__).parent / "c-code"
     out.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([compiler or os.environ.get("CC", "cc"), "-std=c99", "-O2", "-Wall", "-shared",
-                    "-fPIC", f"-I{headers}", f"-I{NATIVE_SOURCES}", str(SOURCE), "-o", str(out), "-ldl"],
+                    "-fPIC", f"-I{headers}", f"-I{NATIVE_SOURCES}", *definitions(),
+                    f'-DSHIM_SOURCE_DIGEST="{source_digest()}"', str(SOURCE), "-o", str(out), "-ldl"],
                    check=True)
     return out

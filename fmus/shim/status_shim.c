@@ -71,8 +71,13 @@
 #include "fmi2Functions.h"
 #include "saved_states.h"
 
-#define INNER_NAME "pythonfmu-export.so"
-#define PYTHON_RUNTIME "python-runtime.txt"
+/* What this binary and slave.py agree on (INNER_NAME, PYTHON_RUNTIME, NEW_SLAVES and the EXCHANGE_, FLAG_ and
+   ANSWER_ bits) comes from fmus/protocol.py as -D definitions: compile with python -m quadcosim.fmus.shim. */
+#if !defined(INNER_NAME) || !defined(ANSWER_INITIALIZED) || !defined(SHIM_SOURCE_DIGEST)
+#error "compile with the definitions of fmus/protocol.py: python -m quadcosim.fmus.shim"
+#endif
+/* Which sources this binary was compiled from, for the test that the committed one is current. */
+__attribute__((used)) static const char SOURCE_DIGEST[] = "quadcosim shim source " SHIM_SOURCE_DIGEST;
 
 #define FMI2_API(X)                                                            \
     X(fmi2SetDebugLogging) X(fmi2Instantiate) X(fmi2FreeInstance)              \
@@ -394,16 +399,8 @@ static int load_inner(void) {
 
 /* -- the fast path ------------------------------------------------------------------------------------------------ */
 
-/* sys attribute where QuadcosimSlave.__init__ files each new instance under its thread's ident */
-#define NEW_SLAVES "_quadcosim_new_slaves"
 #define PYBUF_READ 0x100
 #define PYBUF_WRITE 0x200
-/* What `QuadcosimSlave._shim_exchange` is asked to do (bits; none: only answer). */
-enum { EXCHANGE_STEP = 1, EXCHANGE_OUTPUTS = 2, EXCHANGE_PARAMETERS = 4 };
-/* What it is told: the inputs are all finite. */
-enum { FLAG_INPUTS_FINITE = 1 };
-/* Bits of its answer. */
-enum { ANSWER_REFUSED = 1, ANSWER_LOGGED = 2, ANSWER_INITIALIZED = 4 };
 
 /* The groups of `QuadcosimSlave._shim_groups`, in its order; a variable the buffers do not hold is SERVED_NOT. */
 enum { SERVED_NOT, SERVED_INPUT, SERVED_OUTPUT, SERVED_REAL_PARAMETER, SERVED_INTEGER, SERVED_BOOLEAN, GROUPS = 5 };
