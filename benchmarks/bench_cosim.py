@@ -30,6 +30,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from quadcosim import ssp
 from quadcosim.orchestrator.experiments import build_native_system, build_system
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.master import CoSimulation, group_parameters, simulate, steps_between
@@ -37,8 +39,6 @@ from quadcosim.orchestrator.reference import simulate_reference
 from quadcosim.orchestrator.result import Result
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
 from quadcosim.orchestrator.structure import read_ssv
-
-from quadcosim import ssp
 
 EXPERIMENT = "fig8-circle-force"
 QUIET = {"plant.noise_variance": 0.0}

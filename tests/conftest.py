@@ -1,11 +1,14 @@
 """Shared fixtures: the FMUs are built once per test session.
 
 `open_fmu` runs a test over both builds of each component: the pythonfmu FMU
-and the native FMU.
+and the native FMU.  Beside quadcosim's FMUs there is one declared for the
+tests alone, `DECLARED_FOR_TESTS` (``fmus_for_tests/first_order_lag.py``), which
+the generic FMU tests run too.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shlex
 import shutil
@@ -13,12 +16,32 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import pytest
+
 from quadcosim.fmus import FMUS
-from quadcosim.fmus.native import build_native_fmu
+from quadcosim.fmus.build import build_fmu
+from quadcosim.fmus.native import build_native, build_native_fmu
+from quadcosim.fmus.native.generate import NativeModel
 from quadcosim.orchestrator.component import Component
 from quadcosim.orchestrator.experiments import archive_name, build_native_system, cache_folder, ensure_built
 
 BUILDS = ("pythonfmu", "native")
+FOR_TESTS = Path(__file__).parent / "fmus_for_tests"
+#: The FMUs declared for the tests alone: their native model, whose C has the pythonfmu source beside it.
+DECLARED_FOR_TESTS = {"first_order_lag": NativeModel(FOR_TESTS / "first_order_lag.c", n_states=1)}
+#: Every FMU that the generic FMU tests run: quadcosim's and those of `DECLARED_FOR_TESTS`.
+UNDER_TEST = [*FMUS, *DECLARED_FOR_TESTS]
+
+
+def python_source(component: str) -> Path:
+    return DECLARED_FOR_TESTS[component].source.with_suffix(".py")
+
+
+def declared_interface(component: str) -> object:
+    """The `Interface` of a component of `DECLARED_FOR_TESTS`, from its source's ``INTERFACE``."""
+    spec = importlib.util.spec_from_file_location(f"for_tests_{component}", python_source(component))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.INTERFACE
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -69,8 +92,11 @@ def ecos_cli(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def fmu_paths(build_dir: Path) -> dict[str, Path]:
-    return {name: build_dir / f"{name}.fmu" for name in FMUS}
+def fmu_paths(build_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The pythonfmu FMU of every component of `UNDER_TEST`."""
+    folder = tmp_path_factory.mktemp("declared-for-tests")
+    return {**{name: build_dir / f"{name}.fmu" for name in FMUS},
+            **{name: build_fmu(python_source(name), folder / f"{name}.fmu") for name in DECLARED_FOR_TESTS}}
 
 
 @pytest.fixture(scope="session")
@@ -98,7 +124,11 @@ class NativeBuilds:
             if shutil.which("cc") is None:
                 pytest.skip("no C compiler for the native build")
             fmu = self.folder / f"{len(self.built)}" / f"{component}.fmu"
-            self.built[key] = build_native_fmu(component, fmu, parameters)
+            if component in DECLARED_FOR_TESTS:
+                self.built[key] = build_native(declared_interface(component), DECLARED_FOR_TESTS[component], fmu,
+                                               parameters)
+            else:
+                self.built[key] = build_native_fmu(component, fmu, parameters)
         return self.built[key]
 
 

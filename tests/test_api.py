@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.result import COMPILED_CSV, Result, format_csv

@@ -15,6 +15,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+
 from quadcosim.fmus import FMUS, native, shim
 from quadcosim.orchestrator.component import Component
 

@@ -26,12 +26,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from quadcosim import ssp
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.experiments import experiment_archives, variant_name
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.structure import read_ssv
-
-from quadcosim import ssp
 
 ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed (pip install '.[test]')")
 libcosimpy = pytest.importorskip("libcosimpy", reason="libcosimpy is not installed (pip install '.[test]')")

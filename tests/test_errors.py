@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from quadcosim import ssp
 from quadcosim.fmus.build import build_fmu
 from quadcosim.orchestrator import catalogue, experiments
 from quadcosim.orchestrator.cli import main
@@ -22,8 +24,6 @@ from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import SimulationError, UnitWarning, simulate
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
 from quadcosim.orchestrator.structure import StructureError, extract_archive
-
-from quadcosim import ssp
 
 HERE = Path(__file__).parent
 #: The master loops this installation has: both, or only the Python one where no compiler was found.

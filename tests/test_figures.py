@@ -10,6 +10,7 @@ from pathlib import Path
 import matplotlib.image
 import numpy as np
 import pytest
+
 from quadcosim.orchestrator import experiments, figures
 from quadcosim.orchestrator.master import simulate
 

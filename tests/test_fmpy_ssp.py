@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, read_ssv
+
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.master import simulate
 

@@ -14,8 +14,10 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
+from conftest import UNDER_TEST, declared_interface
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+
 from quadcosim.fmus import FMUS, model, shim, slave_class
 from quadcosim.fmus.build import build_fmu, build_fmus
 from quadcosim.orchestrator.component import Component, ComponentError
@@ -319,6 +321,24 @@ def test_human_push_edges(open_fmu):
 
 # -- instances and state -----------------------------------------------------------------
 
+def test_a_component_declared_in_a_few_lines_follows_its_analytic_solution_in_both_builds(open_fmu):
+    """The test-only first_order_lag (``fmus_for_tests/first_order_lag.py``: an interface and three methods; its
+    native C beside it): tau y' = k u - y gives y(t) = k u + (y0 - k u) exp(-t / tau) for a constant u, at steps
+    of any size, and e = k u - y fed through."""
+    tau, k, y0, u = 0.4, 3.0, 0.5, 2.0
+    c = open_fmu("first_order_lag", {"tau": tau, "k": k, "y0": y0})
+    assert [v.name for v in c.description.modelVariables] == [v.name for v in declared_interface("first_order_lag")
+                                                              .variables]
+    c.set({"u": u})
+    t = 0.0
+    for h in (0.05, 0.2, 0.001, 0.5, 0.249):
+        c.step(t, h)
+        t += h
+        y, e = c.get(["y", "e"])
+        assert y == pytest.approx(k * u + (y0 - k * u) * math.exp(-t / tau), rel=1e-12)
+        assert e == pytest.approx(k * u - y, rel=1e-12)
+
+
 def test_two_instances_stay_independent(open_fmu):
     a = open_fmu("plant", QUIET, name="a")
     b = open_fmu("plant", {**QUIET, "x0": 1.0}, name="b")
@@ -336,6 +356,7 @@ def test_two_instances_stay_independent(open_fmu):
     ("plant", {"seed": 3}, {"T": 0.3, "Fx": 1.0, "q_cmd": 0.1}),
     ("estimator", {}, {"meas_x": 0.4, "T": 0.2}),
     ("admittance", {"switch_mode": model.SWITCH_DWELL, "dwell": 0.05}, {"Fx": 1.0, "xd": 0.3}),
+    ("first_order_lag", {"y0": 0.2}, {"u": 1.5}),
 ])
 def test_saved_state_reproduces_a_step_exactly(open_fmu, component, parameters, inputs):
     c = open_fmu(component, parameters)
@@ -438,7 +459,7 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
     fmu.close()
 
 
-@pytest.mark.parametrize("component", list(FMUS))
+@pytest.mark.parametrize("component", UNDER_TEST)
 def test_setting_and_getting_no_variables_is_allowed(fmu_paths, component):
     """FMI 2.0 allows nvr = 0; pythonfmu's library passes it to Python, which must not fail."""
     fmu = Component(fmu_paths[component], "empty")
@@ -467,6 +488,7 @@ BAD_PARAMETERS = [
     ("controller", "kxp", float("inf")), ("controller", "m", 0.0),
     ("trajectory", "radius", float("nan")), ("trajectory", "mode", 5),
     ("human", "t_end", float("inf")),
+    ("first_order_lag", "tau", 0.0), ("first_order_lag", "k", float("nan")),
 ]
 
 
@@ -481,7 +503,7 @@ def test_bad_parameters_are_refused_with_their_name_and_value(open_fmu, componen
 
 @pytest.mark.parametrize("component, name", [
     ("plant", "Fx"), ("plant", "T"), ("estimator", "meas_psi"), ("admittance", "xd"),
-    ("controller", "vz"),
+    ("controller", "vz"), ("first_order_lag", "u"),
 ])
 @pytest.mark.parametrize("value", [float("nan"), float("inf")])
 def test_non_finite_inputs_are_refused(open_fmu, component, name, value):
@@ -588,12 +610,12 @@ def test_covariances_without_a_riccati_solution_are_refused_not_fatal(open_fmu):
 
 # -- model descriptions --------------------------------------------------------------------
 
-@pytest.mark.parametrize("component", list(FMUS))
+@pytest.mark.parametrize("component", UNDER_TEST)
 def test_fmpy_validate_finds_no_problem(fmu_paths, component):
     assert validate_fmu(str(fmu_paths[component])) == []
 
 
-@pytest.mark.parametrize("component", list(FMUS))
+@pytest.mark.parametrize("component", UNDER_TEST)
 def test_model_description_is_complete(open_fmu, component):
     c = open_fmu(component, initialize=False)
     md = c.description
@@ -613,7 +635,7 @@ def test_model_description_is_complete(open_fmu, component):
 
 def test_declared_feed_through_matches_behaviour(open_fmu):
     """An output changes with an input, before any step, exactly when it declares the dependency."""
-    for component in ("admittance", "controller", "plant", "estimator"):
+    for component in ("admittance", "controller", "plant", "estimator", "first_order_lag"):
         c = open_fmu(component, name=f"{component}_ft")
         md = c.description
         inputs = [v for v in md.modelVariables if v.causality == "input"]

@@ -16,6 +16,7 @@ import subprocess
 import numpy as np
 import pytest
 import scipy.linalg
+
 from quadcosim.fmus import model
 from quadcosim.fmus.native import HERE
 

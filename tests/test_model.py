@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from quadcosim.fmus import model
 from quadcosim.fmus.interface import ParameterError, require
 
@@ -126,6 +127,7 @@ def test_sources_give_the_same_values_for_one_time_or_many():
 def test_fig5_marks_each_pole_with_its_multiplicity():
     """The figure's grouping of coincident poles against python-control's poles of the same filter."""
     import control
+
     from quadcosim.orchestrator import figures
     from quadcosim.orchestrator.reference import default_parameters
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 import pytest
+
 from quadcosim.fmus import FMUS
 
 COPIES = Path(__file__).parent / "model_descriptions"

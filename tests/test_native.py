@@ -11,8 +11,10 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from conftest import UNDER_TEST
 from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
+
 from quadcosim.fmus import FMUS, model
 from quadcosim.orchestrator.cli import main
 from quadcosim.orchestrator.component import Component
@@ -26,7 +28,7 @@ def extract(fmu: Path, folder: Path) -> Path:
     return folder
 
 
-@pytest.mark.parametrize("component", list(FMUS))
+@pytest.mark.parametrize("component", UNDER_TEST)
 def test_native_fmu_validates_and_needs_only_libc_and_libm(native_builds, tmp_path, component):
     fmu = native_builds(component)
     assert validate_fmu(str(fmu)) == []

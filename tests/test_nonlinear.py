@@ -7,11 +7,12 @@ import shutil
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
+
 from quadcosim.fmus import model
 from quadcosim.orchestrator import catalogue, experiments
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import default_parameters
-from scipy.integrate import solve_ivp
 
 EXPERIMENTS = catalogue.names()
 QUIET = {"plant.noise_variance": 0.0}

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import SimulationError, simulate
 from quadcosim.orchestrator.metrics import METRICS, SETTLING_BAND, push_window

@@ -11,14 +11,14 @@ import fmpy
 import numpy as np
 import pytest
 from lxml import etree
+
+from quadcosim import ssp
 from quadcosim.fmus import model
 from quadcosim.orchestrator.experiments import experiment_archives
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import parameters_with, simulate_reference
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP
 from quadcosim.orchestrator.structure import NS, SCHEMA_DIR, read_ssd, read_ssv
-
-from quadcosim import ssp
 
 EXPERIMENTS = ["fig3-regulation", "fig4-spiral", "fig6-force-k0", "fig7-force-k09", "fig8-circle-force"]
 QUIET = {"plant.noise_variance": 0.0}

@@ -1,6 +1,7 @@
 """A push source that fails mid-run: a stand-in for a third-party FMU that returns fmi2Error."""
 
 import numpy as np
+
 from quadcosim.fmus.interface import Interface, output, real
 from quadcosim.fmus.slave import QuadcosimSlave
 

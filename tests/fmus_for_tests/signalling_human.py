@@ -4,6 +4,7 @@ import os
 from typing import Any
 
 import numpy as np
+
 from quadcosim.fmus.interface import Interface, integer, output, real
 from quadcosim.fmus.slave import QuadcosimSlave
 
