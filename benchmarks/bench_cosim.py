@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from quadcosim import ssp
-from quadcosim.orchestrator.experiments import build_native_system, build_system
+from quadcosim.orchestrator.builds import build_native_system, build_system
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.master import CoSimulation, group_parameters, simulate, steps_between
 from quadcosim.orchestrator.reference import simulate_reference

@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from quadcosim.orchestrator.experiments import build_native_system
+from quadcosim.orchestrator.builds import build_native_system
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.master import CoSimulation, group_parameters, run_grid
 from quadcosim.orchestrator.sweep import sweep

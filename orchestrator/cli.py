@@ -132,10 +132,10 @@ def _parser() -> argparse.ArgumentParser:
                        help="repeat every grid point with N noise seeds derived from --seed (default 0: the "
                        "experiment's own noise, once)")
     sweep.add_argument("--seed", type=int, default=0, help="the master seed the noise seeds come from (default 0)")
-    builds = sweep.add_mutually_exclusive_group()
-    builds.add_argument("--native", action="store_true", help="the native FMUs (the default)")
-    builds.add_argument("--pythonfmu", action="store_true", help="the pythonfmu FMUs instead")
-    builds.add_argument("--system", type=Path, help="an .ssp or SSD to sweep instead of the built one")
+    which = sweep.add_mutually_exclusive_group()
+    which.add_argument("--native", action="store_true", help="the native FMUs (the default)")
+    which.add_argument("--pythonfmu", action="store_true", help="the pythonfmu FMUs instead")
+    which.add_argument("--system", type=Path, help="an .ssp or SSD to sweep instead of the built one")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="local worker processes (default: the cores)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="run on the dask.distributed scheduler at ADDRESS "
@@ -200,30 +200,32 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     try:
-        if args.command in ("build", "describe", "run", "paper"):
+        if args.command in ("build", "describe"):
+            from . import builds
+        if args.command in ("run", "paper"):
             from . import experiments
         if args.command == "build":
             if args.native:
-                archives = experiments.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
+                archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
                                                            dict(args.set), progress=False if args.quiet else None)
                 print(_platforms(), file=sys.stderr)
             elif args.set:
                 raise ConfigurationError("--set applies to native builds only: add --native")
             else:
-                archives = experiments.build_system(args.out or DEFAULT_BUILD,
+                archives = builds.build_system(args.out or DEFAULT_BUILD,
                                                     progress=False if args.quiet else None)
             folder = next(iter(archives.values())).parent
             for name in FMUS:
                 print(folder / f"{name}.fmu")
             for archive in archives.values():
                 print(archive)
-                for one in experiments.experiment_archives(archive).values():
+                for one in builds.experiment_archives(archive).values():
                     print(one)
         elif args.command == "describe":
             from . import describe
             from .names import unknown_component
 
-            components = describe.describe(args.system or experiments.ensure_built(plant=args.plant))
+            components = describe.describe(args.system or builds.ensure_built(plant=args.plant))
             if args.component is not None:
                 if args.component not in components:
                     raise unknown_component(args.component, components)

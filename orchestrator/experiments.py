@@ -1,175 +1,28 @@
-"""The report's experiments: building the system, running them, and what they show."""
+"""The report's experiments: running them, naming their results, and what they show."""
 
 from __future__ import annotations
 
 import hashlib
 import math
-import shutil
-import sys
-import tempfile
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from fmpy import read_model_description
-
-from .. import ssp
-from ..atomic import locked, replacing
-from ..fmus import COMPONENTS, FMUS, PLANTS, shim
-from ..fmus.build import HERE as FMU_SOURCES
-from ..fmus.build import build_fmus
-from . import catalogue, metrics, names
+from ..atomic import replacing
+from ..fmus import PLANTS
+from . import catalogue, metrics
+from .builds import ensure_built
 from .errors import ConfigurationError, SimulationError
-from .loading import cache_folder
 from .master import (
     DIVERGENCE_BOUND,
-    on_a_terminal,
     simulate,
 )
 from .options import (
     DEFAULT_ALGORITHM,
-    DEFAULT_BUILD,
-    DEFAULT_NATIVE_BUILD,
     FORMATS,
     PAPER_OUTPUT_INTERVAL,
 )
 from .result import Result
-from .structure import write_archive, write_ssd, write_ssv
-
-#: The SSD of Fig. 2 and the experiments' parameter sets.
-SSD = ssp.DIR / "SystemStructure.ssd"
-
-
-def archive_name(plant: str = "linear", native: bool = False) -> str:
-    """The archive of one vehicle of `PLANTS`: ``quadcopter[-nonlinear][-native].ssp``."""
-    return "quadcopter" + ("" if plant == "linear" else f"-{plant}") + ("-native" if native else "") + ".ssp"
-
-
-def variant_name(experiment: str) -> str:
-    """The name of an experiment's SSD in an archive (``fig3_regulation``): distinct from the root SSD's
-    ``quadcopter``, as OMSimulator keys the SSDs of an archive by name, and a name it takes (letters, digits
-    and ``_``)."""
-    return experiment.replace("-", "_")
-
-
-def experiment_archives(archive: Path) -> dict[str, Path]:
-    """The archives of one experiment each beside ``archive``: ``quadcopter-native/fig3-regulation.ssp``."""
-    return {name: archive.parent / archive.stem / f"{name}.ssp" for name in catalogue.names()}
-
-
-def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[str, Path]:
-    """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``, and
-    beside it the archives of one experiment each (`experiment_archives`).
-
-    An archive's ``SystemStructure.ssd`` binds one experiment, `ssp.DEFAULT_EXPERIMENT`, so that
-    every tool reads it alike; ``EXPERIMENT.ssd`` binds that experiment instead (named
-    `variant_name`) and ``resources/EXPERIMENT.ssv`` holds it as a parameter set.  An experiment's
-    own archive binds it in its ``SystemStructure.ssd``: for the tools that read that SSD alone
-    (OMSimulator's command line, ecos).
-    """
-    from ..fmus.declarations import INTERFACES  # numpy and scipy, which only builds need
-
-    archives = {}
-    parameter_sets = catalogue.parameter_sets()
-    descriptions = {name: read_model_description(str(path)) for name, path in fmus.items()}
-    with tempfile.TemporaryDirectory(prefix="quadcosim_ssd_") as staging:
-        folder = Path(staging)
-        ssvs = {f"{name}.ssv": write_ssv(pset, folder / f"{name}.ssv") for name, pset in parameter_sets.items()}
-        for plant, fmu in PLANTS.items():
-            sources = {"plant": (f"resources/{fmu}.fmu", INTERFACES[fmu].description)}
-            by_component = {name: descriptions[fmu if name == "plant" else name] for name in COMPONENTS}
-            members = {**{f"{name}.fmu": fmus[name] for name in COMPONENTS if name != "plant"},
-                       f"{fmu}.fmu": fmus[fmu]}
-            ssds = {file: write_ssd(SSD, folder / file, sources, by_component, parameter_sets[experiment], ssd_name)
-                    for file, experiment, ssd_name in [
-                        ("SystemStructure.ssd", ssp.DEFAULT_EXPERIMENT, None),
-                        *((f"{name}.ssd", name, variant_name(name)) for name in parameter_sets)]}
-            archives[plant] = write_archive(ssds, {**members, **ssvs}, out / archive_name(plant, native))
-            for name, path in experiment_archives(archives[plant]).items():
-                path.parent.mkdir(exist_ok=True)
-                write_archive({"SystemStructure.ssd": ssds[f"{name}.ssd"]},
-                              {**members, f"{name}.ssv": ssvs[f"{name}.ssv"]}, path)
-    return archives
-
-
-def _building(progress: bool | None) -> Iterable[str]:
-    """The FMUs to build, as a progress bar where `progress` (by default: on a terminal) asks for one."""
-    if not (on_a_terminal() if progress is None else progress):
-        return FMUS
-    from tqdm import tqdm
-
-    return tqdm(FMUS, desc="building FMUs", unit="FMU", leave=False, file=sys.stderr)
-
-
-def build_system(out: Path | str = DEFAULT_BUILD, progress: bool | None = False) -> dict[str, Path]:
-    """Build the FMUs of `FMUS` into ``out`` and an archive per vehicle; return the archives by vehicle."""
-    out = Path(out)
-    return _write_archives(out, build_fmus(out, names=_building(progress)), native=False)
-
-
-def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mapping[str, object] | None = None,
-                        progress: bool | None = False) -> dict[str, Path]:
-    """Build the native FMUs and an archive per vehicle; return the archives by vehicle.
-
-    ``overrides`` (``{"component.parameter": value}``, strings allowed) become
-    the FMUs' start values, in whichever vehicle is the plant; every parameter
-    stays settable, as in the pythonfmu FMUs.
-    """
-    from ..fmus import native  # imports sympy, which costs start-up time that only native builds need
-    from ..fmus.interface import ParameterError
-
-    out = Path(out)
-    by_component = names.resolve(overrides or {}, names.declared_kinds(COMPONENTS))
-    if shutil.which(native.COMPILER) is None:  # after the values are checked: those errors come first
-        raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
-                                 "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
-    by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
-    try:
-        fmus = native.build_native_fmus(out, by_fmu, names=_building(progress))
-    except ParameterError as error:
-        raise ConfigurationError(str(error)) from None
-    return _write_archives(out, fmus, native=True)
-
-
-def _digest(paths: list[Path], *also: str) -> str:
-    """What a build is made from: the contents of ``paths``, and ``also``."""
-    digest = hashlib.sha1()
-    for path in sorted(paths):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    for text in also:
-        digest.update(text.encode() + b"\0")
-    return digest.hexdigest()
-
-
-def _build_once(out: Path, wanted: str, products: list[Path], build: Callable[[], object]) -> None:
-    """Run ``build`` into ``out`` unless it was built there from ``wanted`` (its stamp says so).
-
-    One process builds at a time (`locked`), so runs started together share one build.
-    """
-    stamp = out / "built-with.txt"
-    with locked(out):
-        if stamp.is_file() and stamp.read_text() == wanted and all(p.is_file() for p in products):
-            return
-        stamp.unlink(missing_ok=True)
-        build()
-        with replacing(stamp) as temporary:
-            temporary.write_text(wanted)
-
-
-def ensure_built(out: Path | str | None = None, plant: str = "linear", native: bool = False) -> Path:
-    """The archive of vehicle ``plant`` (with ``native``, of the native FMUs) in ``out``, by default in
-    `cache_folder`, built if it is not there or was built from other sources."""
-    if native:
-        out = Path(out) if out is not None else cache_folder() / "native"
-        sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), *ssp.DIR.glob("*.ss[dv]")]
-        wanted, build = _digest(sources), lambda: build_native_system(out)
-    else:
-        out = Path(out) if out is not None else cache_folder() / "fmus"
-        sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
-        wanted, build = _digest(sources, sys.version, shim.python_runtime()), lambda: build_system(out)
-    archives = [out / archive_name(vehicle, native) for vehicle in PLANTS]
-    _build_once(out, wanted, [*archives, *(p for a in archives for p in experiment_archives(a).values())], build)
-    return out / archive_name(plant, native)
 
 
 def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,

@@ -33,7 +33,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from ..atomic import replacing
-from . import experiments, names
+from . import builds, names
 from .errors import ConfigurationError, SweepInterrupted
 from .loading import load
 from .master import (
@@ -405,7 +405,7 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
         raise ConfigurationError(f"workers = {workers} is refused: it must be >= 1")
     if file_format not in TABLE_FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(TABLE_FORMATS)}")
-    system = Path(system) if system is not None else experiments.ensure_built(native=native)
+    system = Path(system) if system is not None else builds.ensure_built(native=native)
     runs = grid(vary, seeds, seed)
     chosen = chosen_metrics(metrics)
     varied = [p for name in vary for p in name.split("+")]

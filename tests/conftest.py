@@ -21,8 +21,9 @@ from quadcosim.fmus import FMUS
 from quadcosim.fmus.build import build_fmu
 from quadcosim.fmus.native import build_native, build_native_fmu
 from quadcosim.fmus.native.generate import NativeModel
+from quadcosim.orchestrator.builds import archive_name, build_native_system, ensure_built
 from quadcosim.orchestrator.component import Component
-from quadcosim.orchestrator.experiments import archive_name, build_native_system, cache_folder, ensure_built
+from quadcosim.orchestrator.loading import cache_folder
 
 BUILDS = ("pythonfmu", "native")
 FOR_TESTS = Path(__file__).parent / "fmus_for_tests"

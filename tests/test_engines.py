@@ -29,7 +29,7 @@ import pytest
 
 from quadcosim import ssp
 from quadcosim.orchestrator import catalogue
-from quadcosim.orchestrator.experiments import experiment_archives, variant_name
+from quadcosim.orchestrator.builds import experiment_archives, variant_name
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.structure import read_ssv
 

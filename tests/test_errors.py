@@ -9,26 +9,52 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import warnings
 import zipfile
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
+from fmpy import read_model_description
+from lxml import etree
 
 from quadcosim import ssp
+from quadcosim.fmus import COMPONENTS
 from quadcosim.fmus.build import build_fmu
-from quadcosim.orchestrator import catalogue, experiments
+from quadcosim.fmus.declarations import INTERFACES
+from quadcosim.fmus.interface import model_description
+from quadcosim.orchestrator import builds, catalogue
 from quadcosim.orchestrator.cli import main
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.master import SimulationError, UnitWarning, simulate
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
-from quadcosim.orchestrator.structure import StructureError, extract_archive
+from quadcosim.orchestrator.structure import NS, StructureError, extract_archive, write_ssd
 
 HERE = Path(__file__).parent
 #: The master loops this installation has: both, or only the Python one where no compiler was found.
 LOOPS_BUILT = [loop for loop in LOOPS if loop != "compiled" or DEFAULT_LOOP == "compiled"]
-SSD_TEXT = (ssp.DIR / "SystemStructure.ssd").read_text()
+
+
+def shipped_ssd_text() -> str:
+    """The shipped SSD with the input and output connectors that an archive's copy of it declares (from the FMUs'
+    model descriptions, here written from the declared interfaces), binding no experiment.  Without parameter
+    connectors, so that a test may swap an FMU for one with other parameters."""
+    with tempfile.TemporaryDirectory() as folder:
+        descriptions = {}
+        for name in COMPONENTS:
+            path = Path(folder) / f"{name}.xml"
+            path.write_bytes(ElementTree.tostring(model_description(INTERFACES[name], guid="-", generation_tool="-",
+                                                                    needs_execution_tool=False)))
+            descriptions[name] = read_model_description(str(path))
+        ssd = etree.parse(str(write_ssd(ssp.DIR / "SystemStructure.ssd", Path(folder) / "ssd", {}, descriptions)))
+    for parameter in ssd.findall(".//ssd:Connector[@kind='parameter']", NS):
+        parameter.getparent().remove(parameter)
+    return etree.tostring(ssd, xml_declaration=True, encoding="UTF-8").decode()
+
+
+SSD_TEXT = shipped_ssd_text()
 
 
 def make_system(folder: Path, fmu_paths: dict[str, Path], ssd_text: str = SSD_TEXT,
@@ -449,7 +475,7 @@ def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signall
     if build == "native":
         if shutil.which("cc") is None:
             pytest.skip("no C compiler for the native build")
-        fmu_paths = _fmus_of(experiments.ensure_built(native=True), tmp_path / "native")
+        fmu_paths = _fmus_of(builds.ensure_built(native=True), tmp_path / "native")
     ssd = make_system(tmp_path / "system", fmu_paths, replace={"human": signalling_human})
     process = cli("run", str(ssp.DIR / "fig3-regulation.ssv"), "--system", str(ssd), "--set", "human.signal_time=1.2",
                   "--set",
@@ -495,11 +521,11 @@ def test_first_runs_started_together_share_one_whole_build(tmp_path):
 def test_a_build_is_judged_by_what_it_was_built_from_not_by_file_times(build_dir, tmp_path):
     out = tmp_path / "build"
     shutil.copytree(build_dir, out)
-    archive = experiments.ensure_built(out)
+    archive = builds.ensure_built(out)
     os.utime(archive, (0, 0))  # older than every source
-    assert experiments.ensure_built(out).stat().st_mtime == 0  # not rebuilt: the same sources
+    assert builds.ensure_built(out).stat().st_mtime == 0  # not rebuilt: the same sources
     (out / "built-with.txt").write_text("other sources\n")
-    assert experiments.ensure_built(out).stat().st_mtime > 0  # rebuilt
+    assert builds.ensure_built(out).stat().st_mtime > 0  # rebuilt
 
 
 def test_a_full_disk_leaves_no_cut_csv_and_no_empty_figure(archive, tmp_path):

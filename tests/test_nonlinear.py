@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from quadcosim.fmus import model
-from quadcosim.orchestrator import catalogue, experiments
+from quadcosim.orchestrator import builds, catalogue
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import default_parameters
 
@@ -55,7 +55,7 @@ def test_rigid_body_keeps_energy_and_momentum_without_torque():
 
 @pytest.fixture(scope="module")
 def archives(build_dir):
-    return {plant: build_dir / experiments.archive_name(plant) for plant in ("linear", "nonlinear")}
+    return {plant: build_dir / builds.archive_name(plant) for plant in ("linear", "nonlinear")}
 
 
 def test_rk4_inside_dostep_agrees_with_solve_ivp_over_fig7(archives):
@@ -106,7 +106,7 @@ def test_authors_variant_runs_every_experiment_and_stays_bounded(archives, name)
 @pytest.mark.parametrize("name", ["fig7-force-k09", "fig8-circle-force"])
 def test_native_nonlinear_loop_equals_the_pythonfmu_loop(archives, tmp_path, name):
     """Differential test of the two builds of the nonlinear vehicle, noise off."""
-    native = experiments.build_native_system(tmp_path)["nonlinear"]
+    native = builds.build_native_system(tmp_path)["nonlinear"]
     for variant in model.NONLINEAR_VARIANTS:
         overrides = {**QUIET, "plant.variant": variant}
         got = simulate(native, name, overrides=overrides, progress=False)

@@ -14,7 +14,7 @@ from lxml import etree
 
 from quadcosim import ssp
 from quadcosim.fmus import model
-from quadcosim.orchestrator.experiments import experiment_archives
+from quadcosim.orchestrator.builds import experiment_archives
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import parameters_with, simulate_reference
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP
