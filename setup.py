@@ -22,8 +22,8 @@ class OptionalBuildExt(build_ext):
             self.skipped = [ext.name for ext in self.extensions]
         if self.skipped:
             print(f"quadcosim: no working C compiler, so {', '.join(self.skipped)} were skipped: runs will use "
-                  "the plain-Python master loop (about 1.6x the compiled loop's time with pythonfmu FMUs, 4.6x "
-                  "with native ones), and native FMUs cannot be built", file=sys.stderr)
+                  "the plain-Python master loop, which is slower (docs/performance.md measures by how much), and "
+                  "native FMUs cannot be built", file=sys.stderr)
 
     def build_extension(self, ext: Extension) -> None:
         try:
@@ -34,6 +34,6 @@ class OptionalBuildExt(build_ext):
 
 setup(ext_modules=[
     Extension("quadcosim.orchestrator._stepping", ["orchestrator/_stepping.c"], extra_compile_args=["-O2"]),
-    Extension("quadcosim.orchestrator._csv", ["orchestrator/_csv.c"], extra_compile_args=["-O2", "-pthread"],
-              extra_link_args=["-pthread"]),
+    Extension("quadcosim.orchestrator._csv_writer", ["orchestrator/_csv_writer.c"],
+              extra_compile_args=["-O2", "-pthread"], extra_link_args=["-pthread"]),
 ], cmdclass={"build_ext": OptionalBuildExt})

@@ -65,7 +65,7 @@ class QuadcosimSlave(Fmi2Slave):
         self._meta = SimpleNamespace(input_slots={}, output_slots={}, get_plans={}, set_plans={},
                                      inputs_finite=False)
         self.time = 0.0
-        self.initialized = False
+        self.initialized = self.terminated = False
         self.stale = True
         #: Counts parameter changes, so that what depends on tunable parameters can be cached.
         self.parameter_changes = 0
@@ -188,7 +188,13 @@ class QuadcosimSlave(Fmi2Slave):
     # -- FMI calling sequence -----------------------------------------------
     def setup_experiment(self, start_time: float, stop_time: float | None = None,
                          tolerance: float | None = None) -> None:
+        if self.initialized:
+            self.refuse("fmi2SetupExperiment is refused: initialisation has already ended")
+            return
         self.time = float(start_time)
+
+    def terminate(self) -> None:
+        self.terminated = True  # fmi2Reset makes a new instance
 
     def exit_initialization_mode(self) -> None:
         if self.initialized:
@@ -211,6 +217,8 @@ class QuadcosimSlave(Fmi2Slave):
         return True
 
     def _step_problem(self, t: float, h: float) -> str | None:
+        if self.terminated:
+            return "fmi2DoStep is refused: the FMU was terminated (fmi2Reset starts it again)"
         if not self.initialized:
             return "cannot step: initialisation did not complete"
         if not math.isfinite(t):

@@ -30,7 +30,8 @@ typedef void *fmi2Component;
 typedef unsigned int fmi2ValueReference;
 typedef double fmi2Real;
 typedef int fmi2Boolean;
-typedef int fmi2Status; /* fmi2OK = 0, fmi2Warning = 1, fmi2Discard = 2, ... */
+typedef int fmi2Status;
+enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending };
 
 typedef fmi2Status GetRealFunction(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
 typedef fmi2Status SetRealFunction(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
@@ -102,7 +103,7 @@ static fmi2Status set(const Member *m, const Transfer *t, const double *values, 
         tick(&clock);                                                          \
         status_ = (expression);                                                \
         tock(&clock, (member_index), (kind));                                  \
-        if (status_ > 1) { /* worse than fmi2Warning */                        \
+        if (status_ > fmi2Warning) {                                           \
             stop->member = (member_index);                                     \
             stop->call = (kind);                                               \
             stop->status = status_;                                            \

@@ -55,7 +55,7 @@ def _version() -> str:
     except metadata.PackageNotFoundError:  # a source tree that is not installed
         number = "(not installed)"
     loop = "compiled" if library("_stepping") is not None else "python"  # as stepping.DEFAULT_LOOP is chosen
-    csv = "compiled" if library("_csv") is not None else "python"  # and result.COMPILED_CSV
+    csv = "compiled" if library("_csv_writer") is not None else "python"  # and result.COMPILED_CSV
     text = f"quadcosim {number} (master loop: {loop}, CSV writer: {csv})"
     return text if loop == "compiled" else f"{text}; no C compiler was found at install: " + WITHOUT_THEM
 

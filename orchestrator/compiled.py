@@ -1,4 +1,4 @@
-"""The orchestrator's optional C parts (``_stepping.c``, ``_csv.c``), loaded with ctypes.
+"""The orchestrator's optional C parts (``_stepping.c``, ``_csv_writer.c``), loaded with ctypes.
 
 pip compiles each into an extension module that carries no Python functions;
 its C functions are called through ctypes.  Both are optional: where pip
@@ -12,8 +12,8 @@ import ctypes
 import importlib
 
 #: What the C extensions add, for the messages that say they are missing.
-WITHOUT_THEM = ("the plain-Python master loop takes about 1.6x the compiled loop's time with pythonfmu FMUs and "
-                "4.6x with native FMUs; reinstall with a C compiler to get the compiled loop")
+WITHOUT_THEM = ("the plain-Python master loop is the slower one (docs/performance.md measures by how much); "
+                "reinstall with a C compiler to get the compiled loop")
 
 
 def library(module: str, keep_gil: bool = False) -> ctypes.CDLL | None:

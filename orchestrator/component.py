@@ -22,6 +22,7 @@ from fmpy.fmi2 import (
     defaultCallbacks,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Error,
 )
 from fmpy.logging import addLoggerProxy
 
@@ -108,7 +109,7 @@ class Component:
             raise self._failure(call, error.status, first) from None
 
     def _failure(self, call: str, status: int, first_message: int) -> ComponentError:
-        errors = [m for s, m in self.messages[first_message:] if s >= 3]
+        errors = [m for s, m in self.messages[first_message:] if s >= fmi2Error]
         return ComponentError(self.name, call, status, self.time, errors[0] if errors else "")
 
     # -- what the master's compiled loop calls -------------------------------
@@ -119,7 +120,7 @@ class Component:
 
     def addresses(self, functions: Iterable[str]) -> tuple[int, ...]:
         """The addresses of the FMI ``functions`` in the FMU's binary."""
-        return tuple(ctypes.cast(self.fmu._functions[f], ctypes.c_void_p).value for f in functions)
+        return tuple(ctypes.cast(getattr(self.fmu.dll, f), ctypes.c_void_p).value for f in functions)
 
     def failure(self, call: str, status: int, time: float, first_message: int) -> ComponentError:
         """The error for ``call`` at ``time``, with the first error logged since message ``first_message``."""

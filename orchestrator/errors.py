@@ -33,6 +33,10 @@ class SimulationError(UserError, RuntimeError):
         self.result, self.signal = result, signal
 
 
+class Diverged(SimulationError):
+    """A run stopped because a recorded signal was not finite or left its bound."""
+
+
 class SweepInterrupted(KeyboardInterrupt):
     """A sweep stopped by Ctrl-C (or SIGTERM): ``frame`` holds the rows done, which the sweep has written."""
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from . import names
 from .component import Component, LogSink
-from .errors import ConfigurationError, SimulationError, UserError, suggest
+from .errors import ConfigurationError, Diverged, SimulationError, UserError, suggest
 from .loading import load
 from .options import ALGORITHMS, DEFAULT_ALGORITHM
 from .result import Result
@@ -45,6 +45,10 @@ from .structure import ComponentSpec, ParameterSet, StructureError, SystemStruct
 DIVERGENCE_BOUND = 1e6
 #: Communication points per call of the loop, between progress updates.
 _CHUNK = 1000
+
+
+class _Divergence(UserError):
+    """A recorded signal left the bound; the run reports it as `Diverged`."""
 
 
 class Interrupted(UserError):
@@ -273,9 +277,9 @@ class CoSimulation:
                                                             float(time[stop.point]), first[name])
                     if outcome == DIVERGED:
                         i = stop.column
-                        raise ConfigurationError(f"divergence: {self.columns[i]} = {float(values[i])!r} at "
-                                                 f"t = {time[stop.point]:.6g} s is not finite or exceeds the "
-                                                 f"bound {bound:g}")
+                        raise _Divergence(f"divergence: {self.columns[i]} = {float(values[i])!r} at "
+                                          f"t = {time[stop.point]:.6g} s is not finite or exceeds the "
+                                          f"bound {bound:g}")
                     if bar is not None:
                         bar.update(end - k + 1)
                     k = end + 1
@@ -284,7 +288,8 @@ class CoSimulation:
                                           f"t = {time[k - 1]:.6g} s", interrupts.received)
         except UserError as error:
             partial = Result(self.columns, time[:points], record[:points], error=str(error))
-            raise SimulationError(str(error), partial, getattr(error, "signal", None)) from None
+            stopped = Diverged if isinstance(error, _Divergence) else SimulationError
+            raise stopped(str(error), partial, getattr(error, "signal", None)) from None
         finally:
             if bar is not None:
                 bar.close()

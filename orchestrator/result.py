@@ -124,7 +124,7 @@ class Result:
 
 #: Rows formatted per call of the formatter, which bounds the memory it needs.
 _CSV_BLOCK = 8192
-_CSV = library("_csv")
+_CSV = library("_csv_writer")
 #: Whether the C formatter was built; without it, `format_csv` formats in Python.
 COMPILED_CSV = _CSV is not None
 if COMPILED_CSV:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from fmpy.fmi2 import fmi2Warning
 
 from .compiled import WITHOUT_THEM, library
 from .errors import ConfigurationError
@@ -216,18 +217,18 @@ class PythonLoop:
                 status = get_real(instance, transfer.refs_address, transfer.n, address)
                 if not transfer.direct:
                     values[transfer.columns] = transfer.buffer
-                if status > 1:  # worse than fmi2Warning
+                if status > fmi2Warning:
                     return failed(j, _GET, status)
             for j, instance, get_real, set_real, feed_inputs, outputs, address in feed:
                 if feed_inputs.n:
                     values.take(feed_inputs.columns, out=feed_inputs.buffer)
                     status = set_real(instance, feed_inputs.refs_address, feed_inputs.n, feed_inputs.buffer_address)
-                    if status > 1:
+                    if status > fmi2Warning:
                         return failed(j, _SET, status)
                 status = get_real(instance, outputs.refs_address, outputs.n, address)
                 if not outputs.direct:
                     values[outputs.columns] = outputs.buffer
-                if status > 1:
+                if status > fmi2Warning:
                     return failed(j, _GET, status)
             record[k] = values
             stop.points = k + 1
@@ -240,11 +241,11 @@ class PythonLoop:
             for j, instance, set_real, transfer in inputs:
                 values.take(transfer.columns, out=transfer.buffer)
                 status = set_real(instance, transfer.refs_address, transfer.n, transfer.buffer_address)
-                if status > 1:
+                if status > fmi2Warning:
                     return failed(j, _SET, status)
             for j, instance, do_step in steps:
                 status = do_step(instance, t, h, 1)
-                if status > 1:
+                if status > fmi2Warning:
                     return failed(j, _STEP, status)
         return DONE, stop
 

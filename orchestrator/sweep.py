@@ -34,7 +34,7 @@ from fmpy import read_model_description
 
 from ..atomic import replacing
 from . import builds, names
-from .errors import ConfigurationError, SweepInterrupted
+from .errors import ConfigurationError, Diverged, SweepInterrupted
 from .loading import load
 from .master import (
     DIVERGENCE_BOUND,
@@ -127,7 +127,7 @@ class Job:
     series: str | None = None  # a folder for each run's full time series
 
 
-class _Loaded:
+class _WorkerSystem:
     """A worker's system: the archive unpacked and its FMUs instantiated once, reset between runs."""
 
     def __init__(self, job: Job) -> None:
@@ -159,14 +159,14 @@ def _close_system(cosim: CoSimulation, context: AbstractContextManager) -> None:
 _WORKER = threading.local()
 
 
-def _loaded(job: Job) -> _Loaded:
+def _worker_system(job: Job) -> _WorkerSystem:
     """This thread's loaded system for ``job`` (one per worker thread: FMU instances are not shared)."""
     key = (job.system, job.experiment)
     cache = getattr(_WORKER, "systems", None)
     if cache is None:
         cache = _WORKER.systems = {}
     if key not in cache:
-        cache[key] = _Loaded(job)
+        cache[key] = _WorkerSystem(job)
     return cache[key]
 
 
@@ -188,9 +188,9 @@ def run_one(job: Job, run: Run) -> dict[str, object]:
     started = time.perf_counter()
     result, status, message = None, "ok", ""
     try:
-        result = _loaded(job).run(job, run)
+        result = _worker_system(job).run(job, run)
     except SimulationError as error:
-        status, message = ("diverged" if str(error).startswith("divergence") else "error"), str(error)
+        status, message = ("diverged" if isinstance(error, Diverged) else "error"), str(error)
         _forget(job)  # an FMU that failed may not reset
     except Exception as error:  # any failure is a row, never the end of the sweep
         status, message = "error", f"{type(error).__name__}: {error}"

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from conftest import UNDER_TEST, declared_interface
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error, fmi2OK
 from fmpy.validation import validate_fmu
 
 from quadcosim.fmus import FMUS, model, shim, slave_class
@@ -520,6 +521,24 @@ def test_non_finite_inputs_are_refused(open_fmu, component, name, value):
 def test_non_positive_step_is_refused(open_fmu, h):
     with pytest.raises(ComponentError, match=f"step size {h!r}"):
         open_fmu("human").step(0.0, h)
+
+
+def test_the_calling_sequence_is_enforced_and_reset_starts_again(open_fmu):
+    """FMI 2.0's state machine: fmi2SetupExperiment belongs before initialisation, nothing steps after
+    fmi2Terminate, and fmi2Reset returns the instance to its start."""
+    c = open_fmu("human", {"amplitude_x": 2.0, "t_end": 1.0})
+    dll, instance = c.fmu.dll, c.fmu.component
+    assert dll.fmi2SetupExperiment(instance, 0, 0.0, 0.0, 0, 0.0) == fmi2Error
+    assert c.messages[-1] == (fmi2Error, "fmi2SetupExperiment is refused: initialisation has already ended")
+    c.step(0.0, 0.01)
+    assert dll.fmi2Terminate(instance) == fmi2OK
+    assert dll.fmi2DoStep(instance, 0.01, 0.01, 1) == fmi2Error
+    assert "fmi2DoStep is refused: the FMU was terminated" in c.messages[-1][1]
+    assert dll.fmi2Reset(instance) == fmi2OK
+    c.setup(0.0, parameters={"amplitude_x": 3.0, "t_end": 1.0})
+    c.exit_initialization()
+    c.step(0.0, 0.01)
+    assert c.get(["Fx"]) == [3.0]
 
 
 def _refused(c: Component, action: str) -> ComponentError:

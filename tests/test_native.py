@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import UNDER_TEST
 from fmpy.build import build_platform_binary
+from fmpy.fmi2 import fmi2Error, fmi2OK, fmi2ValueReference
 from fmpy.validation import validate_fmu
 
 from quadcosim.fmus import FMUS, model
@@ -74,8 +75,8 @@ def drive(fmu: Path, component: str, steps: Sequence[float], inputs: Sequence[di
     return np.array(rows)
 
 
-def run_both(fmu: Path, component: str, inputs: dict[str, float], steps: int, h: float,
-             parameters: dict[str, object] | None = None) -> np.ndarray:
+def run_steps(fmu: Path, component: str, inputs: dict[str, float], steps: int, h: float,
+              parameters: dict[str, object] | None = None) -> np.ndarray:
     """`drive` with the inputs held and a constant step."""
     return drive(fmu, component, [h] * steps, [inputs] * steps, parameters)
 
@@ -85,8 +86,8 @@ def test_native_outputs_equal_pythonfmu_outputs(native_builds, fmu_paths, compon
     md = fmpy.read_model_description(str(fmu_paths[component]))
     rng = np.random.default_rng(4)
     inputs = {v.name: float(rng.normal()) for v in md.modelVariables if v.causality == "input"}
-    native = run_both(native_builds(component), component, inputs, 500, 1e-3)
-    python = run_both(fmu_paths[component], component, inputs, 500, 1e-3)
+    native = run_steps(native_builds(component), component, inputs, 500, 1e-3)
+    python = run_steps(fmu_paths[component], component, inputs, 500, 1e-3)
     np.testing.assert_allclose(native, python, rtol=1e-12, atol=1e-12)
 
 
@@ -106,8 +107,8 @@ def test_native_fmu_takes_other_parameters_and_steps_with_the_pythonfmu_outputs(
     md = fmpy.read_model_description(str(fmu_paths[component]))
     rng = np.random.default_rng(5)
     inputs = {v.name: 0.1 * float(rng.normal()) for v in md.modelVariables if v.causality == "input"}
-    native = run_both(native_builds(component), component, inputs, 300, h, CHANGED[component])
-    python = run_both(fmu_paths[component], component, inputs, 300, h, CHANGED[component])
+    native = run_steps(native_builds(component), component, inputs, 300, h, CHANGED[component])
+    python = run_steps(fmu_paths[component], component, inputs, 300, h, CHANGED[component])
     np.testing.assert_allclose(native, python, rtol=1e-10, atol=1e-10)
 
 
@@ -157,8 +158,8 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
             if path.is_file():
                 zf.write(path, path.relative_to(folder).as_posix())
     inputs = {"x": 0.3, "vy": -0.2, "theta": 0.01, "xr": 1.0, "azr": 0.5, "psir": 0.1}
-    np.testing.assert_array_equal(run_both(rebuilt, "controller", inputs, 5, 1e-3),
-                                  run_both(original, "controller", inputs, 5, 1e-3))
+    np.testing.assert_array_equal(run_steps(rebuilt, "controller", inputs, 5, 1e-3),
+                                  run_steps(original, "controller", inputs, 5, 1e-3))
 
 
 def test_run_native_uses_one_build_for_every_experiment(archive, cache, tmp_path, monkeypatch):
@@ -229,3 +230,33 @@ def test_noise_sample_times_are_the_same_in_both_builds(native_builds, fmu_paths
         changed[build] = np.any(np.diff(noise, axis=0) != 0, axis=1)
     np.testing.assert_array_equal(changed["native"], changed["pythonfmu"])
     assert 0 < changed["pythonfmu"].sum() < len(steps) or sample_time == 1e-3
+
+
+def test_every_entry_point_checks_its_instance_and_its_pointers(native_builds):
+    """As Reference-FMUs do: a NULL instance is fmi2Error, and a NULL array or out-pointer is a refusal that
+    names the call and the argument, never a crash."""
+    with Component(native_builds("plant"), "plant") as c:
+        c.setup(0.0)
+        c.exit_initialization()
+        dll, instance = c.fmu.dll, c.fmu.component
+        assert dll.fmi2DoStep(None, 0.0, 0.01, 1) == fmi2Error
+        assert dll.fmi2GetReal(None, None, 0, None) == fmi2Error
+        refused = {
+            "fmi2GetReal is refused: its argument vr is NULL": dll.fmi2GetReal(instance, None, 1, None),
+            "fmi2SetReal is refused: its argument values is NULL": dll.fmi2SetReal(
+                instance, (fmi2ValueReference * 1)(0), 1, None),
+            "fmi2GetInteger is refused: its argument vr is NULL": dll.fmi2GetInteger(instance, None, 2, None),
+            "fmi2SetBoolean is refused: its argument vr is NULL": dll.fmi2SetBoolean(instance, None, 1, None),
+            "fmi2GetFMUstate is refused: its argument state is NULL": dll.fmi2GetFMUstate(instance, None),
+            "fmi2SerializedFMUstateSize is refused: its argument size is NULL": dll.fmi2SerializedFMUstateSize(
+                instance, None, None),
+            "fmi2DeSerializeFMUstate is refused: its argument bytes is NULL": dll.fmi2DeSerializeFMUstate(
+                instance, None, 8, None),
+            "fmi2GetRealStatus is refused: its argument value is NULL": dll.fmi2GetRealStatus(instance, 0, None),
+        }
+        messages = [text for status, text in c.messages if status == fmi2Error]
+        for message, status in refused.items():
+            assert status == fmi2Error and message in messages, message
+        assert dll.fmi2GetReal(instance, None, 0, None) == fmi2OK  # no values: nothing to point at
+        c.step(0.0, 0.01)  # and the instance still runs
+

@@ -20,6 +20,7 @@
 
 typedef struct {
     State s;
+    int terminated; /* fmi2Terminate was called: only fmi2Reset and fmi2FreeInstance remain */
     char name[256];
     const fmi2CallbackFunctions *callbacks;
     SavedStates saved;
@@ -59,6 +60,18 @@ void format_real(double x, char *buf, size_t size) {
         if (!strchr(buf, '.')) strncat(buf, ".0", size - strlen(buf) - 1);
     }
 }
+
+static fmi2Status refuse(Instance *c, const char *format, ...);
+
+/* As Reference-FMUs do, every entry point checks its instance, then its pointers, before it reads them: a NULL
+   instance is fmi2Error (there is no one to tell), a NULL array of n > 0 values a refusal naming the call. */
+#define INSTANCE(c) \
+    Instance *i = (Instance *)(c); \
+    if (!i) return fmi2Error
+#define NOT_NULL(pointer, call) \
+    if (!(pointer)) return refuse(i, "%s is refused: its argument %s is NULL", call, #pointer)
+#define NOT_TERMINATED(call) \
+    if (i->terminated) return refuse(i, "%s is refused: the FMU was terminated (fmi2Reset starts it again)", call)
 
 static fmi2Status refuse(Instance *c, const char *format, ...) {
     char message[1024];
@@ -194,14 +207,16 @@ const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
-    (void)c; (void)on; (void)n; (void)categories;
+    INSTANCE(c);
+    (void)on;
+    if (n > 0) NOT_NULL(categories, "fmi2SetDebugLogging");
     return fmi2OK;
 }
 
 static void reset(Instance *c) {
     int vr;
     memset(&c->s, 0, sizeof c->s);
-    c->prepared = 0;
+    c->prepared = c->terminated = 0;
     for (vr = 0; vr < N_VARIABLES; vr++) c->s.v[vr] = VARIABLES[vr].start;
 }
 
@@ -235,16 +250,24 @@ void fmi2FreeInstance(fmi2Component c) {
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
                                fmi2Boolean stopDefined, fmi2Real stop) {
-    Instance *i = c;
+    INSTANCE(c);
     (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
+    NOT_TERMINATED("fmi2SetupExperiment");
+    if (i->s.initialized) return refuse(i, "fmi2SetupExperiment is refused: initialisation has already ended");
     i->s.time = i->s.start_time = start;
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    INSTANCE(c);
+    NOT_TERMINATED("fmi2EnterInitializationMode");
+    if (i->s.initialized) return refuse(i, "fmi2EnterInitializationMode is refused: initialisation has already ended");
+    return fmi2OK;
+}
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    Instance *i = c;
+    INSTANCE(c);
+    NOT_TERMINATED("fmi2ExitInitializationMode");
     if (i->s.initialized) return refuse(i, "fmi2ExitInitializationMode is refused: initialisation has already ended");
     if (prepare(i) != fmi2OK) return fmi2Error;
     model_start(&i->s, i->derived);
@@ -252,12 +275,25 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
-
-fmi2Status fmi2Reset(fmi2Component c) {
-    reset(c);
+fmi2Status fmi2Terminate(fmi2Component c) {
+    INSTANCE(c);
+    i->terminated = 1;
     return fmi2OK;
 }
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    INSTANCE(c);
+    reset(i);
+    return fmi2OK;
+}
+
+/* The checks that every fmi2Get and fmi2Set function makes before it reads its arguments. */
+#define VALUES_CALL(call) \
+    INSTANCE(c); \
+    if (n > 0) { \
+        NOT_NULL(vr, call); \
+        NOT_NULL(values, call); \
+    }
 
 static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, double *values) {
     double out[N_OUTPUTS > 0 ? N_OUTPUTS : 1];
@@ -285,6 +321,7 @@ static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, doub
 static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, const double *values) {
     size_t k;
     char value[64];
+    if (c->terminated) return refuse(c, "a set is refused: the FMU was terminated (fmi2Reset starts it again)");
     for (k = 0; k < n; k++) {
         const Variable *v;
         if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
@@ -308,18 +345,21 @@ static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, cons
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real values[]) {
-    return get(c, vr, n, values);
+    VALUES_CALL("fmi2GetReal");
+    return get(i, vr, n, values);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real values[]) {
-    return set(c, vr, n, values);
+    VALUES_CALL("fmi2SetReal");
+    return set(i, vr, n, values);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer values[]) {
     size_t k;
+    VALUES_CALL("fmi2GetInteger");
     for (k = 0; k < n; k++) {
         double x;
-        if (get(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+        if (get(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
         values[k] = (fmi2Integer)x;
     }
     return fmi2OK;
@@ -327,18 +367,20 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer values[]) {
     size_t k;
+    VALUES_CALL("fmi2SetInteger");
     for (k = 0; k < n; k++) {
         double x = values[k];
-        if (set(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+        if (set(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
     }
     return fmi2OK;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean values[]) {
     size_t k;
+    VALUES_CALL("fmi2GetBoolean");
     for (k = 0; k < n; k++) {
         double x;
-        if (get(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+        if (get(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
         values[k] = x != 0.0;
     }
     return fmi2OK;
@@ -346,28 +388,30 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean values[]) {
     size_t k;
+    VALUES_CALL("fmi2SetBoolean");
     for (k = 0; k < n; k++) {
         double x = values[k] ? 1.0 : 0.0;
-        if (set(c, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
+        if (set(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
     }
     return fmi2OK;
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String values[]) {
-    (void)vr; (void)values;
-    return n ? refuse(c, "this FMU has no String variables") : fmi2OK;
+    VALUES_CALL("fmi2GetString");
+    return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String values[]) {
-    (void)vr; (void)values;
-    return n ? refuse(c, "this FMU has no String variables") : fmi2OK;
+    VALUES_CALL("fmi2SetString");
+    return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
-    Instance *i = c;
     char value[64], at[64];
     int vr;
+    INSTANCE(c);
     (void)noSetPrior;
+    NOT_TERMINATED("fmi2DoStep");
     if (!i->s.initialized) return refuse(i, "cannot step: initialisation did not complete");
     /* values are formatted only for a message: Python's repr costs microseconds */
     if (!isfinite(t)) {
@@ -406,15 +450,20 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     return fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component c) { return refuse(c, "fmi2CancelStep is not supported"); }
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    INSTANCE(c);
+    return refuse(i, "fmi2CancelStep is not supported");
+}
 
 static fmi2Status refuse_state(Instance *c, const char *call) {
     return refuse(c, "%s is refused: the FMU state was not made by this instance (or was freed)", call);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    Instance *i = c;
-    State *copy = *state;
+    State *copy;
+    INSTANCE(c);
+    NOT_NULL(state, "fmi2GetFMUstate");
+    copy = *state;
     if (copy && !saved_has(&i->saved, copy)) return refuse_state(i, "fmi2GetFMUstate");
     if (!copy) {
         copy = malloc(sizeof *copy);
@@ -429,7 +478,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    Instance *i = c;
+    INSTANCE(c);
     if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SetFMUstate");
     i->s = *(State *)state;
     i->prepared = 0; /* the state may hold other parameters */
@@ -437,8 +486,8 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    Instance *i = c;
-    if (!*state) return fmi2OK;
+    INSTANCE(c);
+    if (!state || !*state) return fmi2OK;
     if (!saved_has(&i->saved, *state)) return refuse_state(i, "fmi2FreeFMUstate");
     saved_remove(&i->saved, *state);
     free(*state);
@@ -447,24 +496,33 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    if (!saved_has(&((Instance *)c)->saved, state)) return refuse_state(c, "fmi2SerializedFMUstateSize");
+    INSTANCE(c);
+    NOT_NULL(size, "fmi2SerializedFMUstateSize");
+    if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SerializedFMUstateSize");
     *size = SERIALIZED_SIZE;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    uint64_t header[HEADER_WORDS] = {STATE_MAGIC, MODEL_DIGEST, checksum(state, sizeof(State))};
-    if (!saved_has(&((Instance *)c)->saved, state)) return refuse_state(c, "fmi2SerializeFMUstate");
-    if (size < SERIALIZED_SIZE) return refuse(c, "serialisation buffer too small");
+    uint64_t header[HEADER_WORDS];
+    INSTANCE(c);
+    NOT_NULL(bytes, "fmi2SerializeFMUstate");
+    if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SerializeFMUstate");
+    if (size < SERIALIZED_SIZE) return refuse(i, "serialisation buffer too small");
+    header[0] = STATE_MAGIC;
+    header[1] = MODEL_DIGEST;
+    header[2] = checksum(state, sizeof(State));
     memcpy(bytes, header, sizeof header);
     memcpy(bytes + sizeof header, state, sizeof(State));
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
-    Instance *i = c;
     uint64_t header[HEADER_WORDS];
     State *copy;
+    INSTANCE(c);
+    NOT_NULL(bytes, "fmi2DeSerializeFMUstate");
+    NOT_NULL(state, "fmi2DeSerializeFMUstate");
     if (size < sizeof header) return refuse(i, "the serialised state is truncated (%zu bytes)", size);
     memcpy(header, bytes, sizeof header);
     if (header[0] != STATE_MAGIC) return refuse(i, "the bytes are not a serialised quadcosim FMU state");
@@ -488,44 +546,53 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                         const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
                                         fmi2Real dz[]) {
+    INSTANCE(c);
     (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
-    return refuse(c, "fmi2GetDirectionalDerivative is not supported");
+    return refuse(i, "fmi2GetDirectionalDerivative is not supported");
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real values[]) {
+    INSTANCE(c);
     (void)vr; (void)n; (void)order; (void)values;
-    return refuse(c, "fmi2SetRealInputDerivatives is not supported");
+    return refuse(i, "fmi2SetRealInputDerivatives is not supported");
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                         const fmi2Integer order[], fmi2Real values[]) {
+    INSTANCE(c);
     (void)vr; (void)n; (void)order; (void)values;
-    return refuse(c, "fmi2GetRealOutputDerivatives is not supported");
+    return refuse(i, "fmi2GetRealOutputDerivatives is not supported");
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    INSTANCE(c);
     (void)s; (void)value;
-    return refuse(c, "fmi2GetStatus is not supported");
+    return refuse(i, "fmi2GetStatus is not supported");
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    if (s != fmi2LastSuccessfulTime) return refuse(c, "fmi2GetRealStatus supports fmi2LastSuccessfulTime only");
-    *value = ((Instance *)c)->s.time;
+    INSTANCE(c);
+    NOT_NULL(value, "fmi2GetRealStatus");
+    if (s != fmi2LastSuccessfulTime) return refuse(i, "fmi2GetRealStatus supports fmi2LastSuccessfulTime only");
+    *value = i->s.time;
     return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    INSTANCE(c);
     (void)s; (void)value;
-    return refuse(c, "fmi2GetIntegerStatus is not supported");
+    return refuse(i, "fmi2GetIntegerStatus is not supported");
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    INSTANCE(c);
     (void)s; (void)value;
-    return refuse(c, "fmi2GetBooleanStatus is not supported");
+    return refuse(i, "fmi2GetBooleanStatus is not supported");
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    INSTANCE(c);
     (void)s; (void)value;
-    return refuse(c, "fmi2GetStringStatus is not supported");
+    return refuse(i, "fmi2GetStringStatus is not supported");
 }

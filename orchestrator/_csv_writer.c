@@ -96,8 +96,8 @@ __attribute__((visibility("default"))) int64_t quadcosim_format_csv(const double
 }
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_csv",
-    "CSV formatting of a result table in C; loaded with ctypes by orchestrator.result (see _csv.c).", -1, NULL,
+    PyModuleDef_HEAD_INIT, "_csv_writer",
+    "CSV formatting of a result table in C; loaded with ctypes by orchestrator.result (see _csv_writer.c).", -1, NULL,
 };
 
-PyMODINIT_FUNC PyInit__csv(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__csv_writer(void) { return PyModule_Create(&module); }
