@@ -173,7 +173,7 @@ class Interface:
             raise ValueError(f"{self.model_name} declares a variable twice")
         object.__setattr__(self, "index", index)
         for v in self.variables:
-            unknown = [n for n in (*v.depends, *v.initial_depends) if n not in index]
+            unknown = sorted({n for n in (*v.depends, *v.initial_depends) if n not in index})
             if unknown:
                 raise ValueError(f"{self.model_name}.{v.name} depends on undeclared {unknown}")
         for pair in self.ordered:
