@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .. import ssp
+from .errors import ConfigurationError, suggest
 from .structure import ParameterSet, read_ssv
 
 
@@ -15,6 +16,14 @@ def _files() -> list[Path]:
 def names() -> list[str]:
     """The experiments' names, without reading their files."""
     return [p.stem for p in _files()]
+
+
+def check(name: str) -> str:
+    """``name``, if it is a shipped experiment; else the error that lists them, with the closest."""
+    if name not in names():
+        raise ConfigurationError(f"unknown experiment {name!r}{suggest(name, names())}; the experiments are "
+                                 f"{', '.join(names())}")
+    return name
 
 
 def parameter_sets() -> dict[str, ParameterSet]:

@@ -76,6 +76,10 @@ def _parser() -> argparse.ArgumentParser:
     build.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
                        help="with --native: make this value the parameter's default (it stays settable); "
                        "may be repeated")
+    build.add_argument("--container", nargs="*", metavar="EXPERIMENT",
+                       help="also pack the loop as one FMU per experiment (default: every experiment), for tools "
+                       "that import FMUs but not SSP, into OUT/containers/ (needs pip install "
+                       "'quadcosim[container]')")
 
     commands.add_parser("list", help="list the experiments")
 
@@ -205,15 +209,23 @@ def main(argv: list[str] | None = None) -> int:
         if args.command in ("run", "paper"):
             from . import experiments
         if args.command == "build":
+            from . import catalogue
+
+            containers = [catalogue.check(name) for name in args.container or catalogue.names()] \
+                if args.container is not None else []  # checked before a build that takes a minute
+            if containers:
+                from .container import build_container, toolbox
+
+                toolbox()
             if args.native:
                 archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
-                                                           dict(args.set), progress=False if args.quiet else None)
+                                                      dict(args.set), progress=False if args.quiet else None)
                 print(_platforms(), file=sys.stderr)
             elif args.set:
                 raise ConfigurationError("--set applies to native builds only: add --native")
             else:
                 archives = builds.build_system(args.out or DEFAULT_BUILD,
-                                                    progress=False if args.quiet else None)
+                                               progress=False if args.quiet else None)
             folder = next(iter(archives.values())).parent
             for name in FMUS:
                 print(folder / f"{name}.fmu")
@@ -221,6 +233,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(archive)
                 for one in builds.experiment_archives(archive).values():
                     print(one)
+            if containers:
+                for name in containers:
+                    print(build_container(archives["linear"], name, folder / "containers" / f"{name}.fmu"))
         elif args.command == "describe":
             from . import describe
             from .names import unknown_component

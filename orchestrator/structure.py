@@ -409,12 +409,15 @@ def _declare_units(root: etree._Element, definitions: Mapping[str, object]) -> N
     declared = {unit.get("name") for unit in units}
     for name in sorted(set(definitions) - declared):
         unit = etree.SubElement(units, f"{{{NS['ssc']}}}Unit", name=name)
-        base = etree.SubElement(unit, f"{{{NS['ssc']}}}BaseUnit")
-        definition = definitions[name]
-        for si in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
-            exponent = getattr(definition.baseUnit, si, 0) if definition.baseUnit is not None else 0
-            if exponent:
-                base.set(si, str(exponent))
+        etree.SubElement(unit, f"{{{NS['ssc']}}}BaseUnit", si_exponents(definitions[name]))
+
+
+def si_exponents(definition: object) -> dict[str, str]:
+    """The non-zero SI exponents of an FMU's unit definition (fmpy's), as ``BaseUnit`` attributes."""
+    base = definition.baseUnit
+    exponents = {si: getattr(base, si, 0) if base is not None else 0
+                 for si in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")}
+    return {si: str(e) for si, e in exponents.items() if e}
 
 
 _SSV_TYPES = {bool: "Boolean", int: "Integer", float: "Real"}

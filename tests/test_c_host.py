@@ -18,6 +18,8 @@ import pytest
 
 from quadcosim.fmus import FMUS, native, shim
 from quadcosim.orchestrator.component import Component
+from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, build_container
+from quadcosim.orchestrator.master import simulate
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
@@ -335,3 +337,20 @@ def test_win64_dll_exports_fmi2_and_needs_only_windows_system_dlls(native_builds
     exported = set(re.findall(r"\]\s+(fmi2\w+)", text))
     assert {"fmi2Instantiate", "fmi2DoStep", "fmi2GetReal", "fmi2SetReal", "fmi2FreeInstance",
             "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SerializeFMUstate"} <= exported
+
+
+def test_a_container_of_the_loop_runs_in_the_c_host_as_the_jacobi_master(host, native_archive, tmp_path):
+    """The whole loop as one FMU (``quadcosim build --container``), in a host that is no Python process."""
+    pytest.importorskip("fmu_manipulation_toolbox", reason="pip install 'quadcosim[container]'")
+    fmu = build_container(native_archive, "fig7-force-k09", tmp_path / "fig7-force-k09.fmu")
+    md = fmpy.read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    steps, h = 3000, 1e-3
+    process = run_in_c(host, fmu, tmp_path / "fmu", steps, h, {vr["admittance.Kx"]: 0.5},
+                       [vr[name] for name in EXPOSED_OUTPUTS])
+    assert process.returncode == 0, process.stderr[-1000:]
+    in_c = outputs_of(process)
+    jacobi = simulate(native_archive, "fig7-force-k09", algorithm="jacobi", stop_time=steps * h,
+                      overrides={"admittance.Kx": 0.5}, progress=False)
+    assert [in_c[vr[name]] for name in EXPOSED_OUTPUTS] == [float(jacobi[name][-1]) for name in EXPOSED_OUTPUTS]
+

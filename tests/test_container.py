@@ -1,0 +1,74 @@
+"""The loop as one FMU (``orchestrator/container.py``), run by fmpy and held to quadcosim's Jacobi run.
+
+Differential: the container and ``--algorithm jacobi`` are two masters over the same FMUs; the toolbox's
+parallel mode steps every FMU on the outputs of the point before, as jacobi does, so they must agree to the bit.
+"""
+
+from __future__ import annotations
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from quadcosim.orchestrator import catalogue
+from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, EXPOSED_PARAMETERS, build_container
+from quadcosim.orchestrator.master import simulate
+
+pytest.importorskip("fmu_manipulation_toolbox", reason="pip install 'quadcosim[container]'")
+
+
+@pytest.fixture(scope="module")
+def containers(native_archive, tmp_path_factory) -> dict:
+    folder = tmp_path_factory.mktemp("containers")
+    return {name: build_container(native_archive, name, folder / f"{name}.fmu") for name in catalogue.names()}
+
+
+def run_container(fmu, stop_time: float, **start_values) -> np.ndarray:
+    return fmpy.simulate_fmu(str(fmu), stop_time=stop_time, step_size=1e-3, output_interval=1e-3,
+                             start_values=start_values)
+
+
+@pytest.mark.parametrize("experiment", catalogue.names())
+def test_each_experiments_container_is_valid_and_runs_as_the_jacobi_master_bit_for_bit(containers, native_archive,
+                                                                                     experiment):
+    fmu = containers[experiment]
+    assert validate_fmu(str(fmu)) == []
+    jacobi = simulate(native_archive, experiment, algorithm="jacobi", progress=False)
+    ran = run_container(fmu, float(jacobi.time[-1]))
+    np.testing.assert_array_equal(ran["time"], jacobi.time)
+    for name in EXPOSED_OUTPUTS:
+        np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
+
+
+def test_the_containers_parameters_change_the_run_as_set_does(containers, native_archive):
+    changed = {"admittance.Kx": 0.0, "human.amplitude_y": 2.0, "human.t_end": 4.0}
+    jacobi = simulate(native_archive, "fig7-force-k09", algorithm="jacobi", overrides=changed, progress=False)
+    ran = run_container(containers["fig7-force-k09"], 20.0, **changed)
+    for name in EXPOSED_OUTPUTS:
+        np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
+    assert abs(ran["plant.x"][-1]) > 1.0  # K = 0: the push moved the vehicle for good
+
+
+def test_the_container_describes_its_parameters_outputs_and_experiment(containers):
+    md = fmpy.read_model_description(str(containers["fig8-circle-force"]))
+    published = catalogue.parameter_sets()["fig8-circle-force"]
+    assert float(md.defaultExperiment.stopTime) == published.stop_time == 40.0
+    assert float(md.defaultExperiment.stepSize) == 1e-3
+    variables = {v.name: v for v in md.modelVariables}
+    assert {n for n, v in variables.items() if v.causality == "parameter"} == set(EXPOSED_PARAMETERS)
+    assert {n for n, v in variables.items() if v.causality == "output"} == set(EXPOSED_OUTPUTS)
+    for name in (*EXPOSED_PARAMETERS, *EXPOSED_OUTPUTS):
+        assert variables[name].unit and variables[name].description, name
+    for name in EXPOSED_PARAMETERS:  # the experiment's values, or else the FMU's own
+        assert float(variables[name].start) == published.values.get(name, float(variables[name].start))
+    assert float(variables["human.t_start"].start) == 20.0 and variables["admittance.Kx"].unit == "N/m"
+    assert {u.name for u in md.unitDefinitions} >= {"m", "N", "N/m", "kg", "rad", "s"}
+
+
+def test_a_container_of_the_pythonfmu_fmus_runs_as_their_jacobi_master(archive, tmp_path):
+    fmu = build_container(archive, "fig6-force-k0", tmp_path / "fig6.fmu")
+    jacobi = simulate(archive, "fig6-force-k0", algorithm="jacobi", stop_time=3.0, progress=False)
+    ran = run_container(fmu, 3.0)
+    for name in EXPOSED_OUTPUTS:
+        np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
