@@ -72,3 +72,15 @@ def test_a_container_of_the_pythonfmu_fmus_runs_as_their_jacobi_master(archive, 
     ran = run_container(fmu, 3.0)
     for name in EXPOSED_OUTPUTS:
         np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
+
+
+def test_the_command_line_builds_a_container_and_refuses_an_unknown_experiment_before_building(tmp_path, capsys):
+    from quadcosim.orchestrator.cli import main
+
+    assert main(["build", "--native", "--out", str(tmp_path / "none"), "--container", "fig9-nothing"]) == 1
+    assert "unknown experiment 'fig9-nothing'" in capsys.readouterr().err
+    assert not (tmp_path / "none").exists()
+    assert main(["build", "--native", "--out", str(tmp_path), "--container", "fig6-force-k0"]) == 0
+    fmu = tmp_path / "containers" / "fig6-force-k0.fmu"
+    assert str(fmu) in capsys.readouterr().out.splitlines()
+    assert validate_fmu(str(fmu)) == []
