@@ -29,10 +29,13 @@ from collections import defaultdict
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import fmpy
 import numpy as np
 
 from quadcosim import ssp
 from quadcosim.orchestrator.builds import build_native_system, build_system
+from quadcosim.orchestrator.container import build_container
+from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.loading import load
 from quadcosim.orchestrator.master import CoSimulation, group_parameters, simulate, steps_between
 from quadcosim.orchestrator.reference import simulate_reference
@@ -252,6 +255,13 @@ def quadcosim_run(archive: Path, stop: float, algorithm: str) -> float:
     return time.perf_counter() - start
 
 
+def container_run(container: Path, stop: float) -> float:
+    """Wall time of ``fmpy.simulate_fmu`` on the loop packed as one FMU (`build_container`), loading included."""
+    start = time.perf_counter()
+    fmpy.simulate_fmu(str(container), stop_time=stop, step_size=1e-3)
+    return time.perf_counter() - start
+
+
 def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -> dict[str, Callable[[], float]]:
     """Each engine's run of ``archive``, as a function that returns its wall time."""
     runs = {f"quadcosim, {a}": (lambda a=a: quadcosim_run(archive, stop, a)) for a in ("ordered", "jacobi")}
@@ -266,6 +276,11 @@ def engine_runs(archive: Path, stop: float, binary: Path | None, folder: Path) -
     if libcosim_run(archive, 0.01, folder / "libcosim") is not None:
         runs["libcosim (libcosimpy)"] = lambda: libcosim_run(archive, stop, folder / "libcosim")
     runs["fmpy.ssp.simulation.simulate_ssp"] = lambda: fmpy_run(archive, stop)
+    try:
+        container = build_container(archive, ENGINE_EXPERIMENT, folder / "containers" / archive.stem / "loop.fmu")
+    except ConfigurationError:  # no FMU Manipulation Toolbox
+        return runs
+    runs["fmpy.simulate_fmu, the loop as one FMU (build --container)"] = lambda: container_run(container, stop)
     return runs
 
 

@@ -1,6 +1,7 @@
 """quadcosim's FMU sources: one pythonfmu `Fmi2Slave` per block of Fig. 2.
 
-`model` holds the mathematics they share; `slave` the base class; `build`
+`declarations` declares every FMU's interface (the records of `interface`);
+`model` holds the mathematics they share; `slave` is the base class; `build`
 turns the sources into FMUs, and `native` into C FMUs that need no Python.
 """
 
