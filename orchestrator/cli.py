@@ -64,11 +64,15 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="quadcosim", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=_version())
-    parser.add_argument("--quiet", action="store_true", help="no progress bars (they show only on a terminal)")
+    quiet_help = "no progress bars (they show only on a terminal)"
+    parser.add_argument("--quiet", action="store_true", help=quiet_help)
+    # --quiet after the command too; SUPPRESS keeps a command from resetting the one given before it
+    after = argparse.ArgumentParser(add_help=False)
+    after.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS, help=quiet_help)
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    build = commands.add_parser("build", help="build the FMUs and an archive per vehicle (quadcopter.ssp, "
-                                "quadcopter-nonlinear.ssp)")
+    build = commands.add_parser("build", parents=[after], help="build the FMUs and an archive per vehicle "
+                                "(quadcopter.ssp, quadcopter-nonlinear.ssp)")
     build.add_argument("--out", type=Path, help=f"output folder (default {DEFAULT_BUILD}, "
                        f"or {DEFAULT_NATIVE_BUILD} with --native)")
     build.add_argument("--native", action="store_true",
@@ -81,16 +85,16 @@ def _parser() -> argparse.ArgumentParser:
                        "that import FMUs but not SSP, into OUT/containers/ (needs pip install "
                        "'quadcosim[container]')")
 
-    commands.add_parser("list", help="list the experiments")
+    commands.add_parser("list", parents=[after], help="list the experiments")
 
-    describe = commands.add_parser("describe", help="list the components' parameters, inputs and outputs, with "
-                                   "units, defaults, ranges, variability and descriptions")
+    describe = commands.add_parser("describe", parents=[after], help="list the components' parameters, inputs and "
+                                   "outputs, with units, defaults, ranges, variability and descriptions")
     describe.add_argument("component", nargs="?", help="only this component")
     describe.add_argument("--system", type=Path, help="an .ssp or SSD to describe instead of the built one")
     describe.add_argument("--plant", choices=list(PLANTS), default="linear", help="the vehicle (default linear)")
     describe.add_argument("--format", choices=["text", "json"], default="text", help="text (default) or json")
 
-    run = commands.add_parser("run", help="run one experiment, write its CSV and figure")
+    run = commands.add_parser("run", parents=[after], help="run one experiment, write its CSV and figure")
     run.add_argument("experiment", help="an experiment name (see 'list') or an SSV file")
     run.add_argument("--stop-time", type=float, help="stop time [s] (default: the experiment's)")
     run.add_argument("--step", type=float, help="communication step [s] (default: the SSD's, 0.001)")
@@ -119,15 +123,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--allow-external-fmus", action="store_true",
                      help="load the FMUs of an archive's components whose source lies outside the archive")
 
-    paper = commands.add_parser("paper", help="run all experiments: Figs. 3-8 and a summary table")
+    paper = commands.add_parser("paper", parents=[after], help="run all experiments: Figs. 3-8 and a summary table")
     paper.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     paper.add_argument("--output-interval", type=float, default=PAPER_OUTPUT_INTERVAL, metavar="DT",
                        help="the CSVs hold every point DT seconds apart (default 0.01; the figures use every step)")
     paper.add_argument("--native", action="store_true", help="run the native FMUs (C, no Python)")
     paper.add_argument("--plant", choices=list(PLANTS), default="linear",
                        help="the vehicle the figures show; the summary compares it with the other (default linear)")
-    sweep = commands.add_parser("sweep", help="run an experiment over a grid of parameters and noise seeds, on "
-                                "local cores or a Dask cluster; one row of metrics per run")
+    sweep = commands.add_parser("sweep", parents=[after], help="run an experiment over a grid of parameters and "
+                                "noise seeds, on local cores or a Dask cluster; one row of metrics per run")
     sweep.add_argument("experiment", help="an experiment name (see 'list')")
     sweep.add_argument("--vary", action="append", default=[], metavar="COMPONENT.PARAM=VALUES",
                        help="v1,v2,... or start:stop:count (both ends included); repeat for a full grid; "

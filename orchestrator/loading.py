@@ -11,7 +11,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import ConfigurationError
+from .errors import ConfigurationError, suggest
 from .structure import (
     ParameterSet,
     StructureError,
@@ -120,7 +120,7 @@ def _find_parameter_set(loaded: Loaded, parameter_set: Path | str) -> ParameterS
         return read_ssv(path)
     known = loaded.experiments()
     if str(parameter_set) not in known:
-        raise ConfigurationError(f"unknown experiment {str(parameter_set)!r}; the experiments are "
-                                 f"{', '.join(known) or 'none'}")
+        raise ConfigurationError(f"unknown experiment {str(parameter_set)!r}{suggest(str(parameter_set), known)}; "
+                                 f"the experiments are {', '.join(known) or 'none'}")
     found = known[str(parameter_set)]
     return found if isinstance(found, ParameterSet) else read_ssv(found)

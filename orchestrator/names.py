@@ -90,5 +90,6 @@ def convert(key: str, kind: str, value: object) -> float | int | bool:
             return int(number)
         return float(value)
     except (TypeError, ValueError):
-        what = f"an Integer from {INT32[0]} to {INT32[1]}" if kind == "Integer" else f"a valid {kind}"
+        what = {"Integer": f"an Integer from {INT32[0]} to {INT32[1]}",
+                "Boolean": "a Boolean: true, false, 1 or 0"}.get(kind, f"a valid {kind}")
         raise ConfigurationError(f"parameter {key} = {value!r} is not {what}") from None

@@ -89,6 +89,22 @@ def test_unknown_experiment(archive, tmp_path):
                          "unknown experiment 'fig9-nothing'", "fig6-force-k0")
 
 
+def test_a_misspelt_experiment_gets_the_closest_names(archive, tmp_path):
+    assert_clean_failure(cli("run", "fig7-forc-k09", "--system", str(archive), cwd=tmp_path),
+                         "unknown experiment 'fig7-forc-k09'; did you mean fig7-force-k09")
+
+
+def test_a_bad_boolean_is_refused_with_the_values_a_boolean_takes(archive, tmp_path):
+    assert_clean_failure(cli("run", "fig7-force-k09", "--system", str(archive), "--set", "admittance.bypass=yes",
+                             cwd=tmp_path), "admittance.bypass = 'yes' is not a Boolean: true, false, 1 or 0")
+
+
+@pytest.mark.parametrize("where", ["before the command", "after it"])
+def test_quiet_is_taken_before_or_after_the_command(where, capsys):
+    assert main(["--quiet", "list"] if where == "before the command" else ["list", "--quiet"]) == 0
+    assert "fig7-force-k09" in capsys.readouterr().out
+
+
 def test_unknown_component_and_parameter(archive, tmp_path):
     assert_clean_failure(cli("run", "fig6-force-k0", "--system", str(archive), "--set", "drone.m=2",
                              cwd=tmp_path), "unknown component 'drone'")
