@@ -287,8 +287,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # the reader of stdout has gone (quadcosim describe | head): end as a pipe would
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that nothing more is written
         return 128 + signal.SIGPIPE
-    except (UserError, OSError) as error:  # OSError: a folder or file that cannot be written or read
+    except UserError as error:
         print(f"quadcosim: error: {error}", file=sys.stderr)
+        return 1
+    except OSError as error:  # a folder or file that cannot be written or read: its path, and why
+        where = f"{error.filename}: {error.strerror}" if error.filename and error.strerror else str(error)
+        exists = " (a file stands where a folder is wanted)" if isinstance(error, FileExistsError) else ""
+        print(f"quadcosim: error: cannot write or read {where}{exists}", file=sys.stderr)
         return 1
     except MemoryError:  # what fits in this machine's memory may not fit in what is free of it
         print("quadcosim: error: out of memory: use a larger step, a shorter run or a machine with more memory",

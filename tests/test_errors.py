@@ -588,7 +588,10 @@ def test_outputs_that_cannot_be_written_are_one_line_errors(archive, tmp_path, c
         (out / "fig7-force-k09.csv").mkdir(parents=True)
     process = cli("run", "fig7-force-k09", "--system", str(archive), "--stop-time", "0.5", "--out", str(out),
                   cwd=tmp_path)
-    assert_clean_failure(process, str(out.name))
+    assert_clean_failure(process, str(out.name), "cannot write or read")
+    assert "[Errno" not in process.stderr  # the path and the reason, in words
+    if case == "--out is a file":
+        assert "a file stands where a folder is wanted" in process.stderr
 
 
 # -- an FMU that fails mid-run, swapped in for the human ----------------------------------------
