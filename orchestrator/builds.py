@@ -24,8 +24,7 @@ from ..fmus.build import build_fmus
 from . import catalogue, names
 from .errors import ConfigurationError
 from .loading import cache_folder
-from .master import on_a_terminal
-from .options import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD
+from .options import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD, on_a_terminal
 from .structure import write_archive, write_ssd, write_ssv
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.

@@ -31,12 +31,15 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
+from fmpy.fmi2 import fmi2Error
 
-from . import names
+from ..fmus import PLANTS
+from . import catalogue, names
+from .builds import ensure_built
 from .component import Component, LogSink
 from .errors import ConfigurationError, Diverged, SimulationError, UserError, suggest
 from .loading import load
-from .options import ALGORITHMS, DEFAULT_ALGORITHM
+from .options import ALGORITHMS, DEFAULT_ALGORITHM, on_a_terminal
 from .result import Result
 from .stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
 from .structure import ComponentSpec, ParameterSet, StructureError, SystemStructure, check_zip
@@ -318,11 +321,6 @@ def _check_memory(points: int, signals: int) -> None:
                                  "step or a shorter run")
 
 
-def on_a_terminal() -> bool:
-    """Whether progress is shown by default: stdout and stderr are both a terminal."""
-    return sys.stdout.isatty() and sys.stderr.isatty()
-
-
 class _Progress:
     """A progress bar in simulated seconds, with the speed in × real time and the time left (tqdm)."""
 
@@ -406,12 +404,17 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
              progress: bool | None = None, log: LogSink | None = None,
              fmu_dir: Path | str | None = None, loop: str | None = None,
              allow_external_fmus: bool = False, label: str | None = None,
-             algorithm: str = DEFAULT_ALGORITHM) -> Result:
-    """Co-simulate an SSP system.
+             algorithm: str = DEFAULT_ALGORITHM, native: bool = False, plant: str = "linear") -> Result:
+    """Co-simulate an SSP system, or one of the shipped experiments.
 
     Parameters
     ----------
-    system : an ``.ssp`` archive or an SSD file
+    system : an ``.ssp`` archive or an SSD file; or the name of a shipped experiment
+        (``"fig7-force-k09"``, see ``quadcosim list``), run in the archive that ``quadcosim run``
+        builds once in the user's cache: ``quadcosim.orchestrator.builds.ensure_built(plant,
+        native)`` returns its path
+    native, plant : with an experiment's name, the archive of the native FMUs, and the vehicle
+        (``"linear"`` or ``"nonlinear"``)
     parameter_set : an SSV, or the name of a parameter set the SSD binds or of an SSV in the
         archive (e.g. ``"fig6-force-k0"``): the experiment run instead of what the SSD binds.
         By default, what the SSD binds, every binding in document order (an archive's
@@ -445,6 +448,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
         When the run stops early; its ``result`` holds the points computed.
     """
     check_algorithm(algorithm)
+    system, parameter_set = _system_of(system, parameter_set, native, plant)
     with load(system, parameter_set, fmu_dir, allow_external_fmus) as loaded:
         start, h, n_steps = run_grid(loaded.structure, loaded.parameter_set, start_time, stop_time, step_size)
         cosim = CoSimulation(loaded.structure, log if log is not None else _print_log)
@@ -455,6 +459,22 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
             return cosim.run(start, h, n_steps, bound, progress, loop=loop, label=label, algorithm=algorithm)
         finally:
             cosim.close()
+
+
+def _system_of(system: Path | str, parameter_set: Path | str | None, native: bool,
+               plant: str) -> tuple[Path | str, Path | str | None]:
+    """The archive and parameter set that `simulate` runs: an experiment's name runs in the cached build."""
+    if isinstance(system, str) and system in catalogue.names() and not Path(system).exists():
+        if parameter_set is not None:
+            raise ConfigurationError(f"simulate({system!r}) runs that experiment: give a parameter_set with an "
+                                     "archive or an SSD instead")
+        if plant not in PLANTS:
+            raise ConfigurationError(f"unknown vehicle {plant!r}; the vehicles are {', '.join(PLANTS)}")
+        return ensure_built(plant=plant, native=native), system
+    if native or plant != "linear":
+        raise ConfigurationError("native and plant choose the built archive of an experiment's name: with an "
+                                 f"archive or an SSD ({str(system)!r}) they have no meaning")
+    return system, parameter_set
 
 
 def run_grid(structure: SystemStructure, pset: ParameterSet | None, start_time: float | None,
@@ -470,5 +490,5 @@ def run_grid(structure: SystemStructure, pset: ParameterSet | None, start_time: 
 
 
 def _print_log(component: str, status: int, message: str) -> None:
-    if status < 3:  # an error's message is in the exception it becomes
+    if status < fmi2Error:  # an error's message is in the exception it becomes
         print(f"{component}: {message}", file=sys.stderr)

@@ -41,11 +41,10 @@ from .master import (
     CoSimulation,
     SimulationError,
     group_parameters,
-    on_a_terminal,
     run_grid,
 )
 from .metrics import METRICS, Metric
-from .options import TABLE_FORMATS
+from .options import TABLE_FORMATS, on_a_terminal
 from .result import Result
 
 #: The column of a run's noise seed, and of the parameter it sets.

@@ -72,6 +72,22 @@ def test_overrides_reach_the_fmus(archive, short_run):
         short_run["plant.w"]
 
 
+def test_an_experiments_name_runs_in_the_cached_build(cache, archive, native_archive):
+    """Differential: simulate(NAME) is the run of that experiment in the archive the cache holds."""
+    by_name = simulate("fig7-force-k09", stop_time=0.5, progress=False)
+    np.testing.assert_array_equal(by_name.data, simulate(archive, "fig7-force-k09", stop_time=0.5,
+                                                         progress=False).data)
+    native = simulate("fig7-force-k09", stop_time=0.5, progress=False, native=True)
+    np.testing.assert_array_equal(native.data, simulate(native_archive, "fig7-force-k09", stop_time=0.5,
+                                                        progress=False).data)
+    with pytest.raises(ConfigurationError, match="runs that experiment: give a parameter_set with an archive"):
+        simulate("fig7-force-k09", parameter_set="fig6-force-k0")
+    with pytest.raises(ConfigurationError, match="unknown vehicle 'flying'"):
+        simulate("fig7-force-k09", plant="flying")
+    with pytest.raises(ConfigurationError, match="native and plant choose the built archive"):
+        simulate(archive, native=True)
+
+
 def test_progress_bar_only_when_asked_or_on_a_terminal(archive, capsys):
     simulate(archive, "fig6-force-k0", stop_time=2.0, progress=True)
     assert "s simulated" in capsys.readouterr().err
