@@ -17,6 +17,7 @@ with the floor of the pythonfmu archive in ecos with its CSV.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import shutil
 import statistics
@@ -194,13 +195,12 @@ ECOS_CSV, ECOS_CSV_ONE_CORE = "its CSV of every variable (the default)", "its CS
 
 def ecos_command(tmp: Path) -> Path | None:
     """The ecos command line of the ecospy wheel, made executable (the wheel installs it without the bit)."""
-    try:
-        import ecospy
-    except (ImportError, OSError):  # not installed, or its library misses libtbb
+    spec = importlib.util.find_spec("ecospy")  # found, not imported
+    if spec is None:
         return None
     binary = tmp / "ecos-command"
     if not binary.exists():
-        shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)
+        shutil.copy(Path(spec.origin).parent / "binaries" / "ecos", binary)
         binary.chmod(0o755)
     return binary
 
@@ -213,7 +213,9 @@ def ecos_run(binary: Path, archive: Path, stop: float, out: Path, *options: str,
     subprocess.run([*launcher, str(binary), "simulate", "--path", str(archive), "--stepSize", "0.001",
                     "--stopTime", repr(stop), "--parameterSet", ENGINE_EXPERIMENT, "--logLevel", "warn", *options],
                    check=True, capture_output=True, cwd=out,
-                   env={**os.environ, "TMPDIR": str(out / "tmp")})  # where ecos leaves the SSP it unpacks
+                   env={**os.environ, "TMPDIR": str(out / "tmp"),  # where ecos leaves the SSP it unpacks
+                        "LD_LIBRARY_PATH": os.pathsep.join(filter(None, [  # oneTBB, from pip's tbb wheel
+                            str(Path(sys.prefix) / "lib"), os.environ.get("LD_LIBRARY_PATH")]))})
     return time.perf_counter() - start
 
 
@@ -299,7 +301,7 @@ def engines(systems: dict[str, Path], stop: float, repeat: int, folder: Path) ->
                 wall[engine, label] = median_of(repeat, run)
                 print(f"  {engine:62s} {label:10s} {wall[engine, label]:9.3f} {stop / wall[engine, label]:12.1f}")
     if binary is None:
-        print("  ecos: not measured (pip install ecospy; it needs libtbb12)")
+        print("  ecos: not measured (pip install ecospy tbb)")
     elif "native" in systems:
         ecos_floor(systems, stop, repeat, binary, folder, wall)
 

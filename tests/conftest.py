@@ -8,10 +8,12 @@ the generic FMU tests run too.
 
 from __future__ import annotations
 
+import ctypes
 import importlib.util
 import os
 import shlex
 import shutil
+import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -31,6 +33,21 @@ FOR_TESTS = Path(__file__).parent / "fmus_for_tests"
 DECLARED_FOR_TESTS = {"first_order_lag": NativeModel(FOR_TESTS / "first_order_lag.c", n_states=1)}
 #: Every FMU that the generic FMU tests run: quadcosim's and those of `DECLARED_FOR_TESTS`.
 UNDER_TEST = [*FMUS, *DECLARED_FOR_TESTS]
+
+
+#: oneTBB, which ecos needs, as pip's ``tbb`` wheel (the test extra) installs it: in the environment's ``lib/``.
+TBB = Path(sys.prefix) / "lib" / "libtbb.so.12"
+
+
+def import_engine(name: str) -> object:
+    """The third-party engine's module ``name`` (ecospy, libcosimpy), with pip's oneTBB loaded first, which
+    ecospy's library needs, so that no system package is; or a skip that says why it cannot be loaded."""
+    if TBB.is_file():
+        ctypes.CDLL(str(TBB), mode=ctypes.RTLD_GLOBAL)  # a library that needs libtbb.so.12 then finds it loaded
+    try:
+        return importlib.import_module(name)
+    except (ImportError, OSError) as error:  # not installed, or a library it needs is missing
+        pytest.skip(f"{name} cannot be loaded: {error} (pip install '.[test]')", allow_module_level=True)
 
 
 def python_source(component: str) -> Path:
@@ -78,15 +95,19 @@ def ecos_cli(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The ecos command line that ships in the ecospy wheel (which installs it without its execute bit).
 
     ecos unpacks each SSP into ``$TMPDIR`` and leaves it there: the command is a script that points ``TMPDIR`` into
-    the tests' folder, whatever environment a test gives it.
+    the tests' folder, whatever environment a test gives it, and finds oneTBB where pip's ``tbb`` wheel put it.
     """
-    ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed (pip install '.[test]')")
+    spec = importlib.util.find_spec("ecospy")  # found, not imported: its library needs oneTBB loaded first
+    if spec is None:
+        pytest.skip("ecospy is not installed (pip install '.[test]')")
     folder = tmp_path_factory.mktemp("ecos")
     binary, command = folder / "ecos-binary", folder / "ecos"
-    shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", binary)
+    shutil.copy(Path(spec.origin).parent / "binaries" / "ecos", binary)
     (folder / "tmp").mkdir()
-    unpacked = shlex.quote(str(folder / "tmp"))
-    command.write_text(f'#!/bin/sh\nexport TMPDIR={unpacked}\nexec {shlex.quote(str(binary))} "$@"\n')
+    unpacked, libraries = shlex.quote(str(folder / "tmp")), shlex.quote(str(TBB.parent))
+    command.write_text(f'#!/bin/sh\nexport TMPDIR={unpacked}\n'
+                       f'export LD_LIBRARY_PATH={libraries}${{LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}}\n'
+                       f'exec {shlex.quote(str(binary))} "$@"\n')
     for path in (binary, command):
         path.chmod(0o755)
     return command

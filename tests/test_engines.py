@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import import_engine
 
 from quadcosim import ssp
 from quadcosim.orchestrator import catalogue
@@ -33,8 +34,8 @@ from quadcosim.orchestrator.builds import experiment_archives, variant_name
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.structure import read_ssv
 
-ecospy = pytest.importorskip("ecospy", reason="ecospy is not installed (pip install '.[test]')")
-libcosimpy = pytest.importorskip("libcosimpy", reason="libcosimpy is not installed (pip install '.[test]')")
+ecospy = import_engine("ecospy")
+libcosimpy = import_engine("libcosimpy")
 
 EXPERIMENTS = catalogue.names()
 SIGNALS = [("plant", "x"), ("plant", "y"), ("admittance", "xr"), ("admittance", "yr"), ("estimator", "Fx"),
