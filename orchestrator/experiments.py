@@ -26,25 +26,37 @@ from .result import Result
 
 
 def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,
-                step_size: float | None = None, plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM) -> str:
-    """The name of a run's CSV and figure: the experiment's, plus what the run changed.
+                step_size: float | None = None, plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM,
+                stop_time: float | None = None, native: bool = False, system: Path | str | None = None) -> str:
+    """The name of a run's CSV and figure: the experiment's, plus what the run changed (`changes`).
 
-    ``fig8-circle-force`` for the experiment as published; with ``--set``,
-    ``--step`` or another vehicle, e.g. ``fig8-circle-force--admittance.Kx=2,step=0.002``,
-    so that a changed run never replaces the published one.  A long summary
-    becomes a digest of it.
+    ``fig8-circle-force`` for the experiment as published;
+    ``fig8-circle-force--admittance.Kx=2,step=0.002`` with ``--set`` and ``--step``,
+    so that a changed run never replaces the published one.
     """
-    changes = [f"{key}={value}" for key, value in (overrides or {}).items()]
-    changes += [f"step={step_size!r}"] if step_size is not None else []
-    changes += [f"plant={plant}"] if plant != "linear" else []
-    changes += [f"algorithm={algorithm}"] if algorithm != DEFAULT_ALGORITHM else []
-    stem = Path(experiment).stem
-    if not changes:
-        return stem
-    summary = ",".join(changes).replace("/", "_")
+    return Path(experiment).stem + changes(overrides, step_size, plant, algorithm, stop_time, native, system)
+
+
+def changes(overrides: Mapping[str, object] | None = None, step_size: float | None = None, plant: str = "linear",
+            algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None, native: bool = False,
+            system: Path | str | None = None) -> str:
+    """``""`` for the published run; else ``--`` and what differs from it: the values set, the step, the stop
+    time, the vehicle, the native FMUs, the algorithm and the system run.  A long summary becomes its digest."""
+    if system is not None:  # an unpacked archive's SSD is known by its folder
+        system = Path(system).parent.name if Path(system).stem == "SystemStructure" else Path(system).stem
+    listed = [f"{key}={value}" for key, value in (overrides or {}).items()]
+    listed += [f"step={step_size!r}"] if step_size is not None else []
+    listed += [f"stop={stop_time!r}"] if stop_time is not None else []
+    listed += [f"plant={plant}"] if plant != "linear" else []
+    listed += ["native"] if native else []
+    listed += [f"algorithm={algorithm}"] if algorithm != DEFAULT_ALGORITHM else []
+    listed += [f"system={system}"] if system is not None else []
+    if not listed:
+        return ""
+    summary = ",".join(listed).replace("/", "_")
     if len(summary) > 60:
         summary = hashlib.sha1(summary.encode()).hexdigest()[:10]
-    return f"{stem}--{summary}"
+    return f"--{summary}"
 
 
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
@@ -69,7 +81,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     """
     if file_format not in FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(FORMATS)}")
-    name = name or result_name(experiment, overrides, step_size, plant, algorithm)
+    name = name or result_name(experiment, overrides, step_size, plant, algorithm, stop_time, native, system)
     out = Path(out)
     data = out / f"{name}.{file_format}"
     if system is None:
@@ -148,7 +160,9 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     """Run all five experiments, write their figures, Fig. 5 and the summary; return the summary.
 
     With ``native``, the experiments run with the native FMUs; ``plant`` is the
-    vehicle of `PLANTS` the figures show.  Beyond the report's figures, Fig. 8
+    vehicle of `PLANTS` the figures show.  The files of either are named with
+    it (`changes`: ``fig7-force-k09--native.csv``, ``summary--plant=nonlinear.txt``),
+    so that they never replace the published ones.  Beyond the report's figures, Fig. 8
     runs again with ``admittance.track_desired_motion`` (eq. 15), and every
     experiment with the other vehicle, for the comparisons of the summary.
     The CSVs hold a point every ``output_interval`` seconds (None: every step);
@@ -161,11 +175,12 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     listed = catalogue.experiments()
     system = {vehicle: ensure_built(plant=vehicle, native=native) for vehicle in PLANTS}
 
+    suffix = changes(plant=plant, native=native)  # the published runs' names are the linear pythonfmu loop's
     runs, rows, stopped = {}, [], []
     for name in listed:
         try:
-            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, plant=plant, name=name,
-                                           output_interval=output_interval)
+            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, plant=plant,
+                                           name=name + suffix, output_interval=output_interval)
         except SimulationError as error:  # its CSV and figure are written, marked incomplete
             if error.signal is not None:  # interrupted: stop here
                 raise
@@ -176,10 +191,10 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
 
     tracking_set = {"admittance.track_desired_motion": True}
     tracking, _ = run_experiment(CIRCLE, out, system[plant], overrides=tracking_set, progress=progress,
-                                 plant=plant, name=f"{CIRCLE}-tracking",
+                                 plant=plant, name=f"{CIRCLE}-tracking{suffix}",
                                  output_interval=output_interval)
     forms = {"eq. (16), as published": runs[CIRCLE], "eq. (15), track_desired_motion": tracking}
-    figures.forms_figure(forms, out / f"{CIRCLE}-forms.png")
+    figures.forms_figure(forms, out / f"{CIRCLE}-forms{suffix}.png")
 
     other = next(p for p in PLANTS if p != plant)
     compared = []
@@ -193,7 +208,7 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
         compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}, ended))
         if name in OVERLAID:
             figures.vehicles_figure({plant: runs[name], other: result}, listed[name],
-                                    out / f"{name}-{plant}-{other}.png")
+                                    out / f"{name}-{plant}-{other}{suffix}.png")
 
     summary = "\n\n".join([
         "\n".join([figures.format_table(figures.SUMMARY_COLUMNS, rows), *stopped]),
@@ -203,6 +218,6 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
         f"The {plant} vehicle against the {other} one (|difference| over the run, peak tilt of each):\n"
         + figures.format_table(figures.vehicle_columns(plant, other), compared),
     ])
-    with replacing(out / "summary.txt") as temporary:
+    with replacing(out / f"summary{suffix}.txt") as temporary:
         temporary.write_text(summary + "\n")
     return summary

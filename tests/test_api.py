@@ -186,7 +186,7 @@ def test_output_interval_outputs_and_format_of_a_run(archive, tmp_path, file_for
     result, (written, _) = run_experiment("fig7-force-k09", tmp_path, archive, stop_time=2.0, progress=False,
                                           output_interval=0.01, outputs=["plant.*", "estimator.F?"],
                                           file_format=file_format)
-    assert written == tmp_path / f"fig7-force-k09.{file_format}"
+    assert written == tmp_path / f"fig7-force-k09--stop=2.0,system=quadcopter.{file_format}"
     if file_format == "parquet":
         import pandas as pd
         table = pd.read_parquet(written)

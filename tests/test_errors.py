@@ -150,7 +150,7 @@ def test_a_stop_time_off_the_step_grid_ends_at_the_last_point_before_it_with_a_w
     assert process.returncode == 0
     assert process.stderr.strip() == ("quadcosim: warning: stop time 1.0005 is not a whole number of steps of "
                                       "0.001 s after the start: the run ends at t = 1.0")
-    last = (tmp_path / "out" / "fig7-force-k09.csv").read_text().splitlines()[-1]
+    last = (tmp_path / "out" / "fig7-force-k09--stop=1.0005,system=quadcopter.csv").read_text().splitlines()[-1]
     assert float(last.split(",")[0]) == 1.0
 
 
@@ -167,7 +167,8 @@ def test_divergence_stops_the_run_and_keeps_what_was_computed(archive, tmp_path)
     process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "controller.kxp=-20",
                   "--stop-time", "12", "--out", "out", cwd=tmp_path)
     assert_clean_failure(process, "divergence: plant.", "exceeds the bound 1e+06")
-    lines = (tmp_path / "out" / "fig6-force-k0--controller.kxp=-20.csv").read_text().splitlines()
+    lines = (tmp_path / "out" / "fig6-force-k0--controller.kxp=-20,stop=12.0,system=quadcopter.csv").read_text() \
+        .splitlines()
     assert lines[0].startswith("# incomplete run: divergence")
     assert lines[1].startswith("time,")
     last_time = float(lines[-1].split(",")[0])
@@ -254,14 +255,20 @@ def test_native_build_without_a_compiler_says_so_in_one_line(tmp_path, monkeypat
     assert "'cc' is not on PATH" in error[0] and "apt install gcc" in error[0]
 
 
-def test_a_changed_run_is_written_beside_the_published_one_not_over_it(archive, tmp_path):
-    base = ["run", "fig7-force-k09", "--system", str(archive), "--stop-time", "0.5", "--out", "out"]
-    assert cli(*base, cwd=tmp_path).returncode == 0
+def test_a_changed_run_is_written_beside_the_published_one_not_over_it(cache, archive, tmp_path):
+    """Every change of what runs names the run: the values set, the step, the stop time, the native FMUs, the
+    vehicle, the system."""
+    assert cli("run", "fig7-force-k09", "--out", "out", cwd=tmp_path).returncode == 0
     published = (tmp_path / "out" / "fig7-force-k09.csv").read_bytes()
-    changed = cli(*base, "--set", "admittance.Kx=2", "--step", "0.002", cwd=tmp_path)
-    assert changed.returncode == 0
-    assert changed.stdout.split() == [str(Path("out") / "fig7-force-k09--admittance.Kx=2,step=0.002.csv"),
-                                      str(Path("out") / "fig7-force-k09--admittance.Kx=2,step=0.002.png")]
+    for changed, name in [
+            (["--set", "admittance.Kx=2", "--step", "0.002"], "fig7-force-k09--admittance.Kx=2,step=0.002"),
+            (["--stop-time", "0.5"], "fig7-force-k09--stop=0.5"),
+            (["--stop-time", "0.5", "--native"], "fig7-force-k09--stop=0.5,native"),
+            (["--stop-time", "0.5", "--plant", "nonlinear"], "fig7-force-k09--stop=0.5,plant=nonlinear"),
+            (["--stop-time", "0.5", "--system", str(archive)], "fig7-force-k09--stop=0.5,system=quadcopter")]:
+        run = cli("run", "fig7-force-k09", "--out", "out", *changed, cwd=tmp_path)
+        assert run.returncode == 0, run.stderr
+        assert run.stdout.split() == [str(Path("out") / f"{name}.csv"), str(Path("out") / f"{name}.png")]
     assert (tmp_path / "out" / "fig7-force-k09.csv").read_bytes() == published
 
 
@@ -270,9 +277,10 @@ def test_run_writes_csv_and_figure_and_is_quiet(archive, tmp_path):
                   cwd=tmp_path)
     assert process.returncode == 0, process.stderr
     assert process.stderr == ""  # no progress bar when not on a terminal
-    header = (tmp_path / "out" / "fig7-force-k09.csv").read_text().splitlines()[0].split(",")
+    name = "fig7-force-k09--stop=1.5,system=quadcopter"
+    header = (tmp_path / "out" / f"{name}.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "time" and {"plant.x", "estimator.Fx", "admittance.xr"} <= set(header)
-    assert (tmp_path / "out" / "fig7-force-k09.png").stat().st_size > 10_000
+    assert (tmp_path / "out" / f"{name}.png").stat().st_size > 10_000
 
 
 def test_list_names_every_experiment(capsys):
@@ -509,14 +517,18 @@ def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signall
 
 
 def test_two_runs_into_one_folder_each_leave_a_whole_csv(archive, tmp_path):
+    # the output interval is not part of a run's name: the two write one file, with 3001 or 1501 rows
     runs = [subprocess.Popen([sys.executable, "-m", "quadcosim", "run", "fig7-force-k09", "--system",
-                              str(archive), "--stop-time", stop, "--out", "out"], cwd=tmp_path,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE) for stop in ("3", "4")]
+                              str(archive), "--stop-time", "3", "--output-interval", interval, "--out", "out"],
+                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            for interval in ("0.001", "0.002")]
     assert [run.wait(timeout=300) for run in runs] == [0, 0]
-    lines = (tmp_path / "out" / "fig7-force-k09.csv").read_text().splitlines()
-    assert len(lines) - 1 in (3001, 4001)  # one run's CSV, whole: not a splice of both
-    last = float(lines[-1].split(",")[0])
-    assert last == (len(lines) - 2) * 1e-3 or abs(last - (len(lines) - 2) * 1e-3) < 1e-9
+    [csv] = (tmp_path / "out").glob("*.csv")
+    assert csv.name == "fig7-force-k09--stop=3.0,system=quadcopter.csv"
+    lines = csv.read_text().splitlines()
+    assert len(lines) - 1 in (3001, 1501)  # one run's CSV, whole: not a splice of both
+    interval = 3.0 / (len(lines) - 2)
+    assert abs(float(lines[-1].split(",")[0]) - 3.0) < 1e-9 and abs(float(lines[2].split(",")[0]) - interval) < 1e-9
     assert not list((tmp_path / "out").glob(".*part*"))
 
 
@@ -547,7 +559,8 @@ def test_a_build_is_judged_by_what_it_was_built_from_not_by_file_times(build_dir
 def test_a_full_disk_leaves_no_cut_csv_and_no_empty_figure(archive, tmp_path):
     """RLIMIT_FSIZE stands in for a full disk: writing beyond it fails with EFBIG."""
     (tmp_path / "out").mkdir()
-    (tmp_path / "out" / "fig7-force-k09.csv").write_text("an earlier run's CSV\n")
+    name = "fig7-force-k09--stop=5.0,system=quadcopter"
+    (tmp_path / "out" / f"{name}.csv").write_text("an earlier run's CSV\n")
 
     def small_files() -> None:
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
@@ -557,8 +570,8 @@ def test_a_full_disk_leaves_no_cut_csv_and_no_empty_figure(archive, tmp_path):
                               str(archive), "--stop-time", "5", "--out", "out"], cwd=tmp_path,
                              capture_output=True, text=True, timeout=300, preexec_fn=small_files)
     assert_clean_failure(process, "File too large")
-    assert (tmp_path / "out" / "fig7-force-k09.csv").read_text() == "an earlier run's CSV\n"
-    assert not (tmp_path / "out" / "fig7-force-k09.png").exists()
+    assert (tmp_path / "out" / f"{name}.csv").read_text() == "an earlier run's CSV\n"
+    assert not (tmp_path / "out" / f"{name}.png").exists()
     assert not list((tmp_path / "out").glob(".*part*"))
 
 
@@ -566,8 +579,9 @@ def test_a_diverging_run_replaces_an_earlier_figure_with_its_own(archive, tmp_pa
     out, diverging = tmp_path / "out", ["--set", "controller.kxp=-20"]
     assert cli("run", "fig6-force-k0", "--system", str(archive), *diverging, "--stop-time", "0.5", "--out", "out",
                cwd=tmp_path).returncode == 0  # not diverged yet
-    figure = out / "fig6-force-k0--controller.kxp=-20.png"
-    earlier = figure.read_bytes()
+    figure = out / "fig6-force-k0--controller.kxp=-20,stop=12.0,system=quadcopter.png"
+    figure.write_bytes((out / "fig6-force-k0--controller.kxp=-20,stop=0.5,system=quadcopter.png").read_bytes())
+    earlier = figure.read_bytes()  # an earlier figure under the name of the run to come
     process = cli("run", "fig6-force-k0", "--system", str(archive), *diverging, "--stop-time", "12", "--out", "out",
                   cwd=tmp_path)
     assert_clean_failure(process, "divergence")
@@ -585,7 +599,7 @@ def test_outputs_that_cannot_be_written_are_one_line_errors(archive, tmp_path, c
         if os.access(out, os.W_OK):  # root writes into it anyway, but not into /proc
             out = Path("/proc/quadcosim-results")
     else:
-        (out / "fig7-force-k09.csv").mkdir(parents=True)
+        (out / "fig7-force-k09--stop=0.5,system=quadcopter.csv").mkdir(parents=True)
     process = cli("run", "fig7-force-k09", "--system", str(archive), "--stop-time", "0.5", "--out", str(out),
                   cwd=tmp_path)
     assert_clean_failure(process, str(out.name), "cannot write or read")

@@ -75,5 +75,6 @@ def test_describe_loads_neither_matplotlib_nor_scipy(cache, tmp_path):
 def test_a_run_without_its_figure_writes_the_data_alone_and_loads_no_matplotlib(native_archive, tmp_path):
     loaded = modules_loaded_by("run", "fig7-force-k09", "--system", str(native_archive), "--stop-time", "1",
                                "--out", "out", "--no-figure", cwd=tmp_path)
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["fig7-force-k09.csv"]
+    written = ["fig7-force-k09--stop=1.0,system=quadcopter-native.csv"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == written
     assert "matplotlib" not in loaded and "scipy" not in loaded
