@@ -263,9 +263,10 @@ def test_a_changed_run_is_written_beside_the_published_one_not_over_it(cache, ar
     for changed, name in [
             (["--set", "admittance.Kx=2", "--step", "0.002"], "fig7-force-k09--admittance.Kx=2,step=0.002"),
             (["--stop-time", "0.5"], "fig7-force-k09--stop=0.5"),
-            (["--stop-time", "0.5", "--native"], "fig7-force-k09--stop=0.5,native"),
             (["--stop-time", "0.5", "--plant", "nonlinear"], "fig7-force-k09--stop=0.5,plant=nonlinear"),
-            (["--stop-time", "0.5", "--system", str(archive)], "fig7-force-k09--stop=0.5,system=quadcopter")]:
+            (["--stop-time", "0.5", "--system", str(archive)], "fig7-force-k09--stop=0.5,system=quadcopter"),
+            *([(["--stop-time", "0.5", "--native"], "fig7-force-k09--stop=0.5,native")]
+              if shutil.which("cc") else [])]:  # the native FMUs are built with a C compiler
         run = cli("run", "fig7-force-k09", "--out", "out", *changed, cwd=tmp_path)
         assert run.returncode == 0, run.stderr
         assert run.stdout.split() == [str(Path("out") / f"{name}.csv"), str(Path("out") / f"{name}.png")]
