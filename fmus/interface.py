@@ -165,6 +165,10 @@ class Interface:
     step_size: float = 1e-3
     ordered: tuple[tuple[str, str], ...] = ()
     index: Mapping[str, int] = field(init=False, repr=False, compare=False)
+    parameters: tuple[Variable, ...] = field(init=False, repr=False, compare=False)
+    outputs: tuple[Variable, ...] = field(init=False, repr=False, compare=False)
+    #: The slave's input arrays, each with the names of its inputs, in order.
+    input_arrays: Mapping[str, tuple[str, ...]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "variables", tuple(self.variables))
@@ -172,6 +176,12 @@ class Interface:
         if len(index) != len(self.variables):
             raise ValueError(f"{self.model_name} declares a variable twice")
         object.__setattr__(self, "index", index)
+        object.__setattr__(self, "parameters", tuple(self.of("parameter")))
+        object.__setattr__(self, "outputs", tuple(self.of("output")))
+        arrays: dict[str, tuple[str, ...]] = {}
+        for v in self.of("input"):
+            arrays[v.array] = (*arrays.get(v.array, ()), v.name)
+        object.__setattr__(self, "input_arrays", arrays)
         for v in self.variables:
             unknown = sorted({n for n in (*v.depends, *v.initial_depends) if n not in index})
             if unknown:
@@ -191,22 +201,6 @@ class Interface:
     def of(self, causality: Causality, kind: Kind | None = None) -> list[Variable]:
         """The variables of ``causality`` (and ``kind``), in value-reference order."""
         return [v for v in self.variables if v.causality == causality and kind in (None, v.kind)]
-
-    @property
-    def parameters(self) -> list[Variable]:
-        return self.of("parameter")
-
-    @property
-    def outputs(self) -> list[Variable]:
-        return self.of("output")
-
-    @property
-    def input_arrays(self) -> dict[str, tuple[str, ...]]:
-        """The slave's input arrays, each with the names of its inputs, in order."""
-        arrays: dict[str, tuple[str, ...]] = {}
-        for v in self.of("input"):
-            arrays[v.array] = (*arrays.get(v.array, ()), v.name)
-        return arrays
 
     def check(self, name: str, value: object) -> None:
         """Raise `ParameterError` unless ``value`` is admissible for the parameter ``name`` on its own."""

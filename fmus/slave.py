@@ -163,12 +163,9 @@ class QuadcosimSlave(Fmi2Slave):
         self.start()
         self.stale = False
 
-    def parameter_values(self) -> dict[str, Any]:
-        return {v.name: getattr(self, v.name) for v in self.interface.parameters}
-
     def validate(self) -> None:
         """Raise `ParameterError` for the first inadmissible parameter."""
-        self.interface.validate(self.parameter_values())
+        self.interface.validate(vars(self))  # each parameter is an attribute of its name
 
     def start(self) -> None:
         """Compute what depends on the parameters, and the initial state."""
@@ -225,7 +222,7 @@ class QuadcosimSlave(Fmi2Slave):
             return f"communication point {t!r} is refused: it must be finite"
         if not (math.isfinite(h) and h > 0):
             return f"communication step size {h!r} is refused: it must be > 0"
-        order = self.interface.order_problem(self.parameter_values())  # tunable ones may have changed since
+        order = self.interface.order_problem(vars(self))  # tunable ones may have changed since
         if order:
             return str(order)
         if self._meta.inputs_finite:  # checked by the binary (see `_shim_exchange`)

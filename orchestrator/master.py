@@ -35,7 +35,6 @@ from fmpy.fmi2 import fmi2Error
 
 from ..fmus import PLANTS
 from . import catalogue, names
-from .builds import ensure_built
 from .component import Component, LogSink
 from .errors import ConfigurationError, Diverged, SimulationError, UserError, suggest
 from .loading import load
@@ -470,6 +469,8 @@ def _system_of(system: Path | str, parameter_set: Path | str | None, native: boo
                                      "archive or an SSD instead")
         if plant not in PLANTS:
             raise ConfigurationError(f"unknown vehicle {plant!r}; the vehicles are {', '.join(PLANTS)}")
+        from .builds import ensure_built  # the FMUs' build (pythonfmu): loaded only when a name asks for it
+
         return ensure_built(plant=plant, native=native), system
     if native or plant != "linear":
         raise ConfigurationError("native and plant choose the built archive of an experiment's name: with an "

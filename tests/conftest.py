@@ -9,6 +9,7 @@ the generic FMU tests run too.
 from __future__ import annotations
 
 import ctypes
+import functools
 import importlib.util
 import os
 import shlex
@@ -54,6 +55,7 @@ def python_source(component: str) -> Path:
     return DECLARED_FOR_TESTS[component].source.with_suffix(".py")
 
 
+@functools.cache
 def declared_interface(component: str) -> object:
     """The `Interface` of a component of `DECLARED_FOR_TESTS`, from its source's ``INTERFACE``."""
     spec = importlib.util.spec_from_file_location(f"for_tests_{component}", python_source(component))
