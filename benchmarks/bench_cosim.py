@@ -45,7 +45,7 @@ from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
 from quadcosim.orchestrator.structure import read_ssv
 
 EXPERIMENT = "fig8-circle-force"
-QUIET = {"plant.noise_variance": 0.0}
+QUIET = {"plant.noise_variance_position": 0.0, "plant.noise_variance_attitude": 0.0}
 
 
 def cosimulation_loop(archive: Path, stop_time: float, step: float, timed: bool = False,
@@ -90,7 +90,8 @@ def whole_process(archive: Path, stop_time: float, out: Path) -> float:
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "quadcosim", "run", EXPERIMENT, "--system", str(archive),
-                    "--stop-time", str(stop_time), "--set", "plant.noise_variance=0", "--out", str(out)],
+                    "--stop-time", str(stop_time), *(a for name in QUIET for a in ("--set", f"{name}=0")),
+                    "--out", str(out)],
                    check=True, capture_output=True, cwd=out)
     return time.perf_counter() - start
 

@@ -27,13 +27,15 @@ def _vehicle(texts: dict[str, str], tunable: bool = False) -> list[Variable]:
 
 def _plant() -> Interface:
     inertia = {f"I{axis}": f"Moment of inertia about the body {axis} axis" for axis in "xyz"}
-    noise = ("noise_variance", "noise_sample_time", "seed")
+    noise = ("noise_variance_position", "noise_variance_attitude", "noise_sample_time", "seed")
     measured = [model.STATE_NAMES[row] for row in model.MEASURED_STATES]
     return Interface("Plant", "Linear near-hover quadrotor, eqs. (1)-(6) and (18) of the report", [
         *_vehicle({"m": "Vehicle mass m", **inertia, "T1": "Time constant T1 of the torque lag, eq. (5)",
                    "T2": "Time constant T2 of the onboard rate loop, eq. (4)", "g": "Gravitational acceleration g"}),
-        real("noise_variance", 0.001, "1", "Variance of the Gaussian measurement noise on each channel (0: no noise)",
-             ">= 0"),
+        real("noise_variance_position", 0.001, "m2", "Variance of the Gaussian measurement noise on each position "
+             "channel, x, y and z (0: none)", ">= 0"),
+        real("noise_variance_attitude", 0.001, "rad2", "Variance of the Gaussian measurement noise on each attitude "
+             "channel, phi, theta and psi (0: none)", ">= 0"),
         real("noise_sample_time", 0.001, "s", "Period at which a new noise sample is drawn", "> 0"),
         integer("seed", 0, "Seed of the measurement noise generator", rule=">= 0"),
         *(real(f"{name}0", 0.0, unit, f"Initial value of the state {name}")
@@ -154,12 +156,13 @@ CONTROLLER = _controller()
 _TRAJECTORY_PARAMETERS = ("mode", "px", "py", "pz", "cx", "cy", "cz", "radius", "omega", "climb")
 TRAJECTORY = Interface("Trajectory", "Desired trajectory X_d(t) with its first and second derivatives", [
     integer("mode", model.TRAJECTORY_POINT, "0: fixed point (px, py, pz); 1: circle of radius and omega about "
-            "(cx, cy, cz), climbing at climb", choices=(model.TRAJECTORY_POINT, model.TRAJECTORY_CIRCLE)),
+            "(cx, cy, cz), moving along z at climb (z points down)",
+            choices=(model.TRAJECTORY_POINT, model.TRAJECTORY_CIRCLE)),
     *(real(f"p{axis}", 0.0, "m", f"Fixed point, {axis} coordinate", tunable=True) for axis in "xyz"),
     *(real(f"c{axis}", 0.0, "m", f"Centre of the circle, {axis} coordinate", tunable=True) for axis in "xyz"),
     real("radius", 1.0, "m", "Radius of the circle", tunable=True),
     real("omega", 1.0, "rad/s", "Angular rate along the circle", tunable=True),
-    real("climb", 0.0, "m/s", "Rate along z (non-zero: a spiral, Fig. 4)", tunable=True),
+    real("climb", 0.0, "m/s", "Rate along z, positive downwards (non-zero: a spiral, Fig. 4)", tunable=True),
     real("yaw", 0.0, "rad", "Desired yaw psi_d", tunable=True),
     *(output(name, unit, f"Desired trajectory {name[:-1]}", initial_depends=_TRAJECTORY_PARAMETERS)
       for name, unit in zip(model.DESIRED_NAMES, model.TRAJECTORY_UNITS)),

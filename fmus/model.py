@@ -525,10 +525,14 @@ class MeasurementNoise:
     given seed whatever the communication step.  They are drawn `NOISE_BLOCK`
     at a time, which gives the same samples: numpy fills an array as it draws
     one sample after another.
+
+    ``position_variance`` [m²] is the variance on the x, y and z channels, ``attitude_variance`` [rad²]
+    on φ, θ and ψ (the order of `MEASURED_STATES`).
     """
 
-    def __init__(self, variance: float, sample_time: float, seed: int, start_time: float) -> None:
-        self.std = math.sqrt(variance)
+    def __init__(self, position_variance: float, attitude_variance: float, sample_time: float, seed: int,
+                 start_time: float) -> None:
+        self.std = np.sqrt(np.repeat([position_variance, attitude_variance], 3))
         self.sample_time = sample_time
         self.tolerance = min(EDGE_TOLERANCE, 1e-6 * sample_time)
         self.start_time = start_time
@@ -542,7 +546,7 @@ class MeasurementNoise:
 
     def _draw(self, n: int = 1) -> np.ndarray:
         """The last of the next ``n`` samples."""
-        if self.std == 0.0:
+        if not self.std.any():
             return np.zeros(6)
         if n > len(self.drawn):
             n -= len(self.drawn)
@@ -569,7 +573,7 @@ class MeasurementNoise:
         array in the same order as it draws one sample after another.
         """
         k = np.floor((times - self.start_time + self.tolerance) / self.sample_time).astype(int)
-        if self.std == 0.0:
+        if not self.std.any():
             return np.zeros((len(k), 6))
         n = int(k[-1]) - self.index
         later = self.std * self.rng.standard_normal((max(n - len(self.drawn), 0), 6))

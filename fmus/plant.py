@@ -32,8 +32,8 @@ class Plant(QuadcosimSlave):
     def start_state(self) -> None:
         """The initial state and the noise generator, as every vehicle starts them."""
         self.xi = np.array([getattr(self, f"{name}0") for name in model.STATE_NAMES])
-        self.noise = model.MeasurementNoise(self.noise_variance, self.noise_sample_time,
-                                            self.seed, self.time)
+        self.noise = model.MeasurementNoise(self.noise_variance_position, self.noise_variance_attitude,
+                                            self.noise_sample_time, self.seed, self.time)
 
     def outputs(self) -> np.ndarray:
         """ξ, then y = C ξ + v (eq. 18)."""

@@ -125,8 +125,8 @@ def simulate_reference(stop_time: float, step_size: float,
     desired = model.desired_trajectory(time, tr["mode"], _axes(tr, "p"), _axes(tr, "c"),
                                        tr["radius"], tr["omega"], tr["climb"])
     push = model.push(time, [hu[f"amplitude_{axis}"] for axis in "xyz"], hu["t_start"], hu["t_end"])
-    noise = model.MeasurementNoise(pl["noise_variance"], pl["noise_sample_time"], int(pl["seed"]),
-                                   start_time).samples(time)
+    noise = model.MeasurementNoise(pl["noise_variance_position"], pl["noise_variance_attitude"],
+                                   pl["noise_sample_time"], int(pl["seed"]), start_time).samples(time)
     exogenous = np.column_stack([desired.T, np.full(len(time), tr["yaw"]), push.T, noise])
 
     X = np.zeros(_N_STATE)

@@ -34,6 +34,11 @@ FOR_TESTS = Path(__file__).parent / "fmus_for_tests"
 DECLARED_FOR_TESTS = {"first_order_lag": NativeModel(FOR_TESTS / "first_order_lag.c", n_states=1)}
 #: Every FMU that the generic FMU tests run: quadcosim's and those of `DECLARED_FOR_TESTS`.
 UNDER_TEST = [*FMUS, *DECLARED_FOR_TESTS]
+#: The plant's parameters that turn its measurement noise off, for runs compared with a noiseless truth.
+QUIET = {"noise_variance_position": 0.0, "noise_variance_attitude": 0.0}
+#: `QUIET` as names of the system, and as ``--set`` arguments.
+QUIET_PLANT = {f"plant.{name}": value for name, value in QUIET.items()}
+QUIET_SET = [arg for name in QUIET_PLANT for arg in ("--set", f"{name}=0")]
 
 
 #: oneTBB, which ecos needs, as pip's ``tbb`` wheel (the test extra) installs it: in the environment's ``lib/``.

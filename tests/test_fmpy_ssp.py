@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import QUIET_PLANT
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, read_ssv
 
@@ -45,10 +46,10 @@ def test_fmpys_master_is_jacobi_stepping_with_each_row_labelled_before_its_step(
     """With every initial output 0, fmpy's zeros are the FMUs' own values: its run is quadcosim's Jacobi run
     to the bit, its row k being quadcosim's point k + 1, for every output."""
     stop, step = 2.0, 1e-3
-    quiet = Parameter(name="plant.noise_variance", type="Real", value="0.0")
-    rows = fmpy_run(either_archive, experiment, stop, step, quiet)
+    quiet = [Parameter(name=name, type="Real", value="0.0") for name in QUIET_PLANT]
+    rows = fmpy_run(either_archive, experiment, stop, step, *quiet)
     ours = simulate(either_archive, experiment, stop_time=stop, step_size=step, progress=False, algorithm="jacobi",
-                    overrides={"plant.noise_variance": 0.0})
+                    overrides=QUIET_PLANT)
     n = round(stop / step)
     np.testing.assert_allclose(rows["time"][:n], ours.time[:n], rtol=0, atol=1e-12)
     assert set(ours.names) <= set(rows.dtype.names)

@@ -14,7 +14,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
-from conftest import UNDER_TEST, declared_interface
+from conftest import QUIET, UNDER_TEST, declared_interface
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error, fmi2OK
 from fmpy.validation import validate_fmu
@@ -25,7 +25,6 @@ from quadcosim.orchestrator.component import Component, ComponentError
 
 STATES = list(model.STATE_NAMES)
 PLANT = model.VEHICLE
-QUIET = {"noise_variance": 0.0}
 
 
 def run(component, inputs_at, h, n, outputs):
@@ -478,7 +477,7 @@ def test_setting_and_getting_no_variables_is_allowed(fmu_paths, component):
 
 BAD_PARAMETERS = [
     ("plant", "m", 0.0), ("plant", "m", -2.0), ("plant", "Ix", 0.0), ("plant", "Iz", -0.9),
-    ("plant", "T1", 0.0), ("plant", "T2", -0.001), ("plant", "noise_variance", -1.0),
+    ("plant", "T1", 0.0), ("plant", "T2", -0.001), ("plant", "noise_variance_position", -1.0),
     ("plant", "g", float("nan")), ("plant", "x0", float("inf")),
     ("estimator", "m", 0.0), ("estimator", "Iy", 0.0), ("estimator", "T1", 0.0),
     ("estimator", "W_state", 0.0), ("estimator", "W_force", -1.0),
@@ -553,7 +552,8 @@ def _refused(c: Component, action: str) -> ComponentError:
 # parameters, initialised, what is set after, the refused call, or None where the set is refused,
 # and the message).
 REFUSALS = {
-    "bad parameter": ("plant", {"noise_variance": -2.0}, False, {}, "exit", "parameter noise_variance = -2.0"),
+    "bad parameter": ("plant", {"noise_variance_attitude": -2.0}, False, {}, "exit",
+                      "parameter noise_variance_attitude = -2.0"),
     "negative seed": ("plant", {"seed": -1}, False, {}, "exit", "parameter seed = -1 is refused: it must be >= 0"),
     "NaN input": ("plant", {}, True, {"Fx": float("nan")}, "step", "input Fx = nan"),
     "zero step": ("human", {}, True, {}, "zero step", "step size 0.0"),
@@ -564,8 +564,8 @@ REFUSALS = {
                                                        "parameter kxp = nan is refused: it must be finite"),
     "tunable threshold set bad after initialisation": ("admittance", {}, True, {"threshold": -1.0}, None,
                                                        "parameter threshold = -1.0 is refused: it must be >= 0"),
-    "fixed variance set after initialisation": ("plant", {}, True, {"noise_variance": -1.0}, None,
-                                                "noise_variance is fixed once initialisation has ended"),
+    "fixed variance set after initialisation": ("plant", {}, True, {"noise_variance_position": -1.0}, None,
+                                                "noise_variance_position is fixed once initialisation has ended"),
     "fixed parameter set after initialisation": ("plant", {}, True, {"m": -5.0}, None,
                                                  "m is fixed once initialisation has ended"),
     "noise sampled too often": ("plant", {"noise_sample_time": 1e-12}, True, {}, "step",
@@ -638,7 +638,7 @@ def test_fmpy_validate_finds_no_problem(fmu_paths, component):
 def test_model_description_is_complete(open_fmu, component):
     c = open_fmu(component, initialize=False)
     md = c.description
-    allowed = {"m", "m/s", "m/s2", "rad", "rad/s", "N", "N.m", "kg", "kg.m2", "s", "1",
+    allowed = {"m", "m/s", "m/s2", "m2", "rad", "rad/s", "rad2", "N", "N.m", "kg", "kg.m2", "s", "1",
                "N.s/m", "N/m", "1/s", "1/s2"}
     for v in md.modelVariables:
         assert v.description, v.name
@@ -792,7 +792,7 @@ def test_fmus_run_their_own_code_beside_another_fmus_package(fmu_paths, tmp_path
         "sys.modules['fmus'] = types.ModuleType('fmus')  # an unrelated package of that name\n"
         "from quadcosim.orchestrator.component import Component\n"
         "c = Component(sys.argv[1], 'plant')\n"
-        "c.setup(0.0, parameters={'noise_variance': 0.0})\n"
+        "c.setup(0.0, parameters={'noise_variance_position': 0.0})\n"
         "c.exit_initialization()\n"
         "c.set({'Fx': 2.0})\n"
         "c.step(0.0, 1.0)\n"

@@ -98,18 +98,20 @@ def test_parameter_rules():
 
 def test_noise_samples_at_once_equal_samples_one_by_one():
     times = 1e-3 * np.arange(3001)
-    one_by_one = model.MeasurementNoise(0.001, 0.002, 9, 0.0)
+    one_by_one = model.MeasurementNoise(0.001, 0.003, 0.002, 9, 0.0)
     expected = np.array([one_by_one.at(t) for t in times])
-    np.testing.assert_array_equal(model.MeasurementNoise(0.001, 0.002, 9, 0.0).samples(times), expected)
-    assert np.all(model.MeasurementNoise(0.0, 0.001, 9, 0.0).samples(times) == 0)
+    np.testing.assert_array_equal(model.MeasurementNoise(0.001, 0.003, 0.002, 9, 0.0).samples(times), expected)
+    assert np.all(model.MeasurementNoise(0.0, 0.0, 0.001, 9, 0.0).samples(times) == 0)
 
 
 def test_noise_sample_k_is_the_generators_kth_draw():
-    """Sample k is the k-th row numpy's generator draws for the seed, times the standard deviation, however many
-    samples a step skips (the blocks of `NOISE_BLOCK` are invisible)."""
-    variance, seed = 0.004, 5
-    rows = math.sqrt(variance) * np.random.default_rng(seed).standard_normal((500, 6))
-    noise = model.MeasurementNoise(variance, 0.01, seed, 0.0)
+    """Sample k is the k-th row numpy's generator draws for the seed, times each channel's standard deviation
+    (the position variance's root on x, y, z, the attitude's on phi, theta, psi), however many samples a step
+    skips (the blocks of `NOISE_BLOCK` are invisible)."""
+    position, attitude, seed = 0.004, 0.0009, 5
+    std = [math.sqrt(position)] * 3 + [math.sqrt(attitude)] * 3
+    rows = std * np.random.default_rng(seed).standard_normal((500, 6))
+    noise = model.MeasurementNoise(position, attitude, 0.01, seed, 0.0)
     for k in (0, 1, 2, 31, 32, 33, 95, 96, 97, 98, 140, 141, 499):  # steps of 1 and 2, over block edges, and longer
         np.testing.assert_array_equal(noise.at(k * 0.01), rows[k])
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from conftest import UNDER_TEST
+from conftest import QUIET, QUIET_SET, UNDER_TEST
 from fmpy.build import build_platform_binary
 from fmpy.fmi2 import fmi2Error, fmi2OK, fmi2ValueReference
 from fmpy.validation import validate_fmu
@@ -62,7 +62,7 @@ def drive(fmu: Path, component: str, steps: Sequence[float], inputs: Sequence[di
     ``inputs[k]`` before step k (of length ``steps[k]``)."""
     with Component(fmu, component) as c:
         outputs = [v.name for v in c.variables.values() if v.causality == "output"]
-        quiet = {"noise_variance": 0.0} if component.startswith("plant") else {}
+        quiet = QUIET if component.startswith("plant") else {}
         c.setup(0.0, parameters={**quiet, **(parameters or {})})
         c.set(inputs[0])
         c.exit_initialization()
@@ -136,7 +136,7 @@ def test_native_build_with_set_changes_the_default_only(native_builds):
     assert float(m.start) == 2.5
     for mass in (None, 3.0):
         with Component(fmu, "plant") as c:
-            c.setup(0.0, parameters={"noise_variance": 0.0, **({"m": mass} if mass else {})})
+            c.setup(0.0, parameters={**QUIET, **({"m": mass} if mass else {})})
             c.set({"Fx": 5.0})
             c.exit_initialization()
             for k in range(1000):
@@ -164,7 +164,7 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
 
 def test_run_native_uses_one_build_for_every_experiment(archive, cache, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    quiet = ["--set", "plant.noise_variance=0", "--stop-time", "3"]
+    quiet = [*QUIET_SET, "--stop-time", "3"]
     for experiment in ("fig6-force-k0", "fig7-force-k09"):  # K = 0 and K = 0.9 from one archive
         assert main(["run", experiment, "--native", *quiet, "--out", "native"]) == 0
         assert main(["run", experiment, "--system", str(archive), *quiet, "--out", "python"]) == 0
@@ -221,7 +221,8 @@ def test_noise_sample_times_are_the_same_in_both_builds(native_builds, fmu_paths
     """The native plant draws its own stream, not numpy's, but a new sample at the same instants."""
     rng = np.random.default_rng(int(sample_time * 1e4))
     steps = rng.choice([1e-3, 4e-3, 1.3e-3, 2.5e-3], size=400)
-    parameters = {"noise_variance": 1e-3, "noise_sample_time": sample_time, "seed": 3}
+    parameters = {"noise_variance_position": 1e-3, "noise_variance_attitude": 1e-3, "noise_sample_time": sample_time,
+                  "seed": 3}
     inputs = [{}] * len(steps)
     changed = {}
     for build, fmu in (("native", native_builds("plant")), ("pythonfmu", fmu_paths["plant"])):

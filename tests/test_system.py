@@ -10,6 +10,7 @@ import control
 import fmpy
 import numpy as np
 import pytest
+from conftest import QUIET_PLANT as QUIET
 from lxml import etree
 
 from quadcosim import ssp
@@ -21,7 +22,6 @@ from quadcosim.orchestrator.stepping import DEFAULT_LOOP
 from quadcosim.orchestrator.structure import NS, SCHEMA_DIR, read_ssd, read_ssv
 
 EXPERIMENTS = ["fig3-regulation", "fig4-spiral", "fig6-force-k0", "fig7-force-k09", "fig8-circle-force"]
-QUIET = {"plant.noise_variance": 0.0}
 
 
 def validates(path: Path, schema: str) -> bool:

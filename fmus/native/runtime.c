@@ -115,17 +115,20 @@ static double uniform(State *s) {
     return ((double)(z >> 11) + 0.5) / 9007199254740992.0;
 }
 
-static void draw(State *s, double variance) {
+/* A sample: variance[0] on the three position channels, variance[1] on the three attitude ones. */
+static void draw(State *s, const double variance[2]) {
     int i;
     for (i = 0; i < 6; i += 2) {
         double r = sqrt(-2.0 * log(uniform(s))), a = 6.283185307179586 * uniform(s);
-        s->noise[i] = sqrt(variance) * r * cos(a);
-        s->noise[i + 1] = sqrt(variance) * r * sin(a);
+        s->noise[i] = sqrt(variance[i / 3]) * r * cos(a);
+        s->noise[i + 1] = sqrt(variance[(i + 1) / 3]) * r * sin(a);
     }
-    if (variance == 0.0) memset(s->noise, 0, sizeof s->noise);
+    for (i = 0; i < 6; i++) {
+        if (variance[i / 3] == 0.0) s->noise[i] = 0.0; /* +0, never -0 */
+    }
 }
 
-void noise_start(State *s, double variance, double sample_time, double seed) {
+void noise_start(State *s, const double variance[2], double sample_time, double seed) {
     s->rng = (uint64_t)(int64_t)seed;
     s->noise_index = 0;
     s->noise_sample_time = sample_time;
@@ -138,7 +141,7 @@ static double noise_index_at(const State *s, double t) {
     return floor((t - s->start_time + tolerance) / s->noise_sample_time);
 }
 
-const double *noise_at(State *s, double t, double variance, double sample_time) {
+const double *noise_at(State *s, double t, const double variance[2], double sample_time) {
     int64_t k = (int64_t)noise_index_at(s, t); /* doStep refuses steps that draw too many samples */
     (void)sample_time;
     if (k > s->noise_index) {

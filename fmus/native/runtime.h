@@ -73,7 +73,8 @@ void matvec(int rows, int cols, const double *M, const double *z, double *out);
 /* x <- [Phi Gamma] (x, u) for the n states s->x and the inputs u = the variables `inputs` (m of them) */
 void advance_linear(State *s, int n, const double *step, const int *inputs, int m);
 void format_real(double x, char *buf, size_t size); /* as Python's repr */
-void noise_start(State *s, double variance, double sample_time, double seed);
-const double *noise_at(State *s, double t, double variance, double sample_time);
+/* variance: {position [m2], attitude [rad2]} */
+void noise_start(State *s, const double variance[2], double sample_time, double seed);
+const double *noise_at(State *s, double t, const double variance[2], double sample_time);
 
 #endif

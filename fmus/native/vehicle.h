@@ -9,15 +9,20 @@
 
 #include "runtime.h"
 
+/* The noise's variances as noise_start and noise_at take them: position [m2], attitude [rad2]. */
+#define NOISE_VARIANCE {V(noise_variance_position), V(noise_variance_attitude)}
+
 void model_start(State *s, const Derived *d) {
+    const double variance[2] = NOISE_VARIANCE;
     int i;
     (void)d;
     for (i = 0; i < N_STATES; i++) s->x[i] = s->v[INITIAL_STATE[i]];
-    noise_start(s, V(noise_variance), V(noise_sample_time), V(seed));
+    noise_start(s, variance, V(noise_sample_time), V(seed));
 }
 
 void model_outputs(State *s, const Derived *d, double *out) {
-    const double *noise = noise_at(s, s->time, V(noise_variance), V(noise_sample_time));
+    const double variance[2] = NOISE_VARIANCE;
+    const double *noise = noise_at(s, s->time, variance, V(noise_sample_time));
     int i;
     (void)d;
     for (i = 0; i < N_STATES; i++) out[i] = s->x[i];

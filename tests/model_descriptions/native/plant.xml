@@ -7,9 +7,6 @@
     </SourceFiles>
   </CoSimulation>
   <UnitDefinitions>
-    <Unit name="1">
-      <BaseUnit />
-    </Unit>
     <Unit name="N">
       <BaseUnit kg="1" m="1" s="-2" />
     </Unit>
@@ -31,11 +28,17 @@
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2" />
     </Unit>
+    <Unit name="m2">
+      <BaseUnit m="2" />
+    </Unit>
     <Unit name="rad">
       <BaseUnit rad="1" />
     </Unit>
     <Unit name="rad/s">
       <BaseUnit rad="1" s="-1" />
+    </Unit>
+    <Unit name="rad2">
+      <BaseUnit rad="2" />
     </Unit>
     <Unit name="s">
       <BaseUnit s="1" />
@@ -71,148 +74,150 @@
     <ScalarVariable causality="parameter" description="Gravitational acceleration g (must be &gt; 0)" name="g" valueReference="6" variability="fixed">
       <Real min="0" start="9.81" unit="m/s2" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Variance of the Gaussian measurement noise on each channel (0: no noise)" name="noise_variance" valueReference="7" variability="fixed">
-      <Real min="0" start="0.001" unit="1" />
+    <ScalarVariable causality="parameter" description="Variance of the Gaussian measurement noise on each position channel, x, y and z (0: none)" name="noise_variance_position" valueReference="7" variability="fixed">
+      <Real min="0" start="0.001" unit="m2" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Period at which a new noise sample is drawn (must be &gt; 0)" name="noise_sample_time" valueReference="8" variability="fixed">
+    <ScalarVariable causality="parameter" description="Variance of the Gaussian measurement noise on each attitude channel, phi, theta and psi (0: none)" name="noise_variance_attitude" valueReference="8" variability="fixed">
+      <Real min="0" start="0.001" unit="rad2" />
+    </ScalarVariable>
+    <ScalarVariable causality="parameter" description="Period at which a new noise sample is drawn (must be &gt; 0)" name="noise_sample_time" valueReference="9" variability="fixed">
       <Real min="0" start="0.001" unit="s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Seed of the measurement noise generator" name="seed" valueReference="9" variability="fixed">
+    <ScalarVariable causality="parameter" description="Seed of the measurement noise generator" name="seed" valueReference="10" variability="fixed">
       <Integer min="0" start="0" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state x" name="x0" valueReference="10" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state x" name="x0" valueReference="11" variability="fixed">
       <Real start="0" unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state y" name="y0" valueReference="11" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state y" name="y0" valueReference="12" variability="fixed">
       <Real start="0" unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state z" name="z0" valueReference="12" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state z" name="z0" valueReference="13" variability="fixed">
       <Real start="0" unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state vx" name="vx0" valueReference="13" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state vx" name="vx0" valueReference="14" variability="fixed">
       <Real start="0" unit="m/s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state vy" name="vy0" valueReference="14" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state vy" name="vy0" valueReference="15" variability="fixed">
       <Real start="0" unit="m/s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state vz" name="vz0" valueReference="15" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state vz" name="vz0" valueReference="16" variability="fixed">
       <Real start="0" unit="m/s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state phi" name="phi0" valueReference="16" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state phi" name="phi0" valueReference="17" variability="fixed">
       <Real start="0" unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state theta" name="theta0" valueReference="17" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state theta" name="theta0" valueReference="18" variability="fixed">
       <Real start="0" unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state psi" name="psi0" valueReference="18" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state psi" name="psi0" valueReference="19" variability="fixed">
       <Real start="0" unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state p" name="p0" valueReference="19" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state p" name="p0" valueReference="20" variability="fixed">
       <Real start="0" unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state q" name="q0" valueReference="20" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state q" name="q0" valueReference="21" variability="fixed">
       <Real start="0" unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state r" name="r0" valueReference="21" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state r" name="r0" valueReference="22" variability="fixed">
       <Real start="0" unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state tau_phi" name="tau_phi0" valueReference="22" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state tau_phi" name="tau_phi0" valueReference="23" variability="fixed">
       <Real start="0" unit="N.m" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state tau_theta" name="tau_theta0" valueReference="23" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state tau_theta" name="tau_theta0" valueReference="24" variability="fixed">
       <Real start="0" unit="N.m" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Initial value of the state tau_psi" name="tau_psi0" valueReference="24" variability="fixed">
+    <ScalarVariable causality="parameter" description="Initial value of the state tau_psi" name="tau_psi0" valueReference="25" variability="fixed">
       <Real start="0" unit="N.m" />
     </ScalarVariable>
-    <ScalarVariable causality="input" description="Collective thrust deviation T = T~ - m g; m z'' = -T, eq. (7)" name="T" valueReference="25" variability="continuous">
+    <ScalarVariable causality="input" description="Collective thrust deviation T = T~ - m g; m z'' = -T, eq. (7)" name="T" valueReference="26" variability="continuous">
       <Real start="0" unit="N" />
     </ScalarVariable>
-    <ScalarVariable causality="input" description="Commanded roll rate" name="p_cmd" valueReference="26" variability="continuous">
+    <ScalarVariable causality="input" description="Commanded roll rate" name="p_cmd" valueReference="27" variability="continuous">
       <Real start="0" unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="input" description="Commanded pitch rate" name="q_cmd" valueReference="27" variability="continuous">
+    <ScalarVariable causality="input" description="Commanded pitch rate" name="q_cmd" valueReference="28" variability="continuous">
       <Real start="0" unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="input" description="Commanded yaw rate" name="r_cmd" valueReference="28" variability="continuous">
+    <ScalarVariable causality="input" description="Commanded yaw rate" name="r_cmd" valueReference="29" variability="continuous">
       <Real start="0" unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="input" description="External force along x (the human's push)" name="Fx" valueReference="29" variability="continuous">
+    <ScalarVariable causality="input" description="External force along x (the human's push)" name="Fx" valueReference="30" variability="continuous">
       <Real start="0" unit="N" />
     </ScalarVariable>
-    <ScalarVariable causality="input" description="External force along y" name="Fy" valueReference="30" variability="continuous">
+    <ScalarVariable causality="input" description="External force along y" name="Fy" valueReference="31" variability="continuous">
       <Real start="0" unit="N" />
     </ScalarVariable>
-    <ScalarVariable causality="input" description="External force along z" name="Fz" valueReference="31" variability="continuous">
+    <ScalarVariable causality="input" description="External force along z" name="Fz" valueReference="32" variability="continuous">
       <Real start="0" unit="N" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state x" name="x" valueReference="32" variability="continuous">
+    <ScalarVariable causality="output" description="True state x" name="x" valueReference="33" variability="continuous">
       <Real unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state y" name="y" valueReference="33" variability="continuous">
+    <ScalarVariable causality="output" description="True state y" name="y" valueReference="34" variability="continuous">
       <Real unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state z" name="z" valueReference="34" variability="continuous">
+    <ScalarVariable causality="output" description="True state z" name="z" valueReference="35" variability="continuous">
       <Real unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state vx" name="vx" valueReference="35" variability="continuous">
+    <ScalarVariable causality="output" description="True state vx" name="vx" valueReference="36" variability="continuous">
       <Real unit="m/s" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state vy" name="vy" valueReference="36" variability="continuous">
+    <ScalarVariable causality="output" description="True state vy" name="vy" valueReference="37" variability="continuous">
       <Real unit="m/s" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state vz" name="vz" valueReference="37" variability="continuous">
+    <ScalarVariable causality="output" description="True state vz" name="vz" valueReference="38" variability="continuous">
       <Real unit="m/s" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state phi" name="phi" valueReference="38" variability="continuous">
+    <ScalarVariable causality="output" description="True state phi" name="phi" valueReference="39" variability="continuous">
       <Real unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state theta" name="theta" valueReference="39" variability="continuous">
+    <ScalarVariable causality="output" description="True state theta" name="theta" valueReference="40" variability="continuous">
       <Real unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state psi" name="psi" valueReference="40" variability="continuous">
+    <ScalarVariable causality="output" description="True state psi" name="psi" valueReference="41" variability="continuous">
       <Real unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state p" name="p" valueReference="41" variability="continuous">
+    <ScalarVariable causality="output" description="True state p" name="p" valueReference="42" variability="continuous">
       <Real unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state q" name="q" valueReference="42" variability="continuous">
+    <ScalarVariable causality="output" description="True state q" name="q" valueReference="43" variability="continuous">
       <Real unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state r" name="r" valueReference="43" variability="continuous">
+    <ScalarVariable causality="output" description="True state r" name="r" valueReference="44" variability="continuous">
       <Real unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state tau_phi" name="tau_phi" valueReference="44" variability="continuous">
+    <ScalarVariable causality="output" description="True state tau_phi" name="tau_phi" valueReference="45" variability="continuous">
       <Real unit="N.m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state tau_theta" name="tau_theta" valueReference="45" variability="continuous">
+    <ScalarVariable causality="output" description="True state tau_theta" name="tau_theta" valueReference="46" variability="continuous">
       <Real unit="N.m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="True state tau_psi" name="tau_psi" valueReference="46" variability="continuous">
+    <ScalarVariable causality="output" description="True state tau_psi" name="tau_psi" valueReference="47" variability="continuous">
       <Real unit="N.m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="Measured x, y = C xi + v" name="meas_x" valueReference="47" variability="continuous">
+    <ScalarVariable causality="output" description="Measured x, y = C xi + v" name="meas_x" valueReference="48" variability="continuous">
       <Real unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="Measured y, y = C xi + v" name="meas_y" valueReference="48" variability="continuous">
+    <ScalarVariable causality="output" description="Measured y, y = C xi + v" name="meas_y" valueReference="49" variability="continuous">
       <Real unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="Measured z, y = C xi + v" name="meas_z" valueReference="49" variability="continuous">
+    <ScalarVariable causality="output" description="Measured z, y = C xi + v" name="meas_z" valueReference="50" variability="continuous">
       <Real unit="m" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="Measured phi, y = C xi + v" name="meas_phi" valueReference="50" variability="continuous">
+    <ScalarVariable causality="output" description="Measured phi, y = C xi + v" name="meas_phi" valueReference="51" variability="continuous">
       <Real unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="Measured theta, y = C xi + v" name="meas_theta" valueReference="51" variability="continuous">
+    <ScalarVariable causality="output" description="Measured theta, y = C xi + v" name="meas_theta" valueReference="52" variability="continuous">
       <Real unit="rad" />
     </ScalarVariable>
-    <ScalarVariable causality="output" description="Measured psi, y = C xi + v" name="meas_psi" valueReference="52" variability="continuous">
+    <ScalarVariable causality="output" description="Measured psi, y = C xi + v" name="meas_psi" valueReference="53" variability="continuous">
       <Real unit="rad" />
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown dependencies="" index="33" />
       <Unknown dependencies="" index="34" />
       <Unknown dependencies="" index="35" />
       <Unknown dependencies="" index="36" />
@@ -233,9 +238,9 @@
       <Unknown dependencies="" index="51" />
       <Unknown dependencies="" index="52" />
       <Unknown dependencies="" index="53" />
+      <Unknown dependencies="" index="54" />
     </Outputs>
     <InitialUnknowns>
-      <Unknown dependencies="11" index="33" />
       <Unknown dependencies="12" index="34" />
       <Unknown dependencies="13" index="35" />
       <Unknown dependencies="14" index="36" />
@@ -250,12 +255,13 @@
       <Unknown dependencies="23" index="45" />
       <Unknown dependencies="24" index="46" />
       <Unknown dependencies="25" index="47" />
-      <Unknown dependencies="8 9 10 11" index="48" />
-      <Unknown dependencies="8 9 10 12" index="49" />
-      <Unknown dependencies="8 9 10 13" index="50" />
-      <Unknown dependencies="8 9 10 17" index="51" />
-      <Unknown dependencies="8 9 10 18" index="52" />
-      <Unknown dependencies="8 9 10 19" index="53" />
+      <Unknown dependencies="26" index="48" />
+      <Unknown dependencies="8 9 10 11 12" index="49" />
+      <Unknown dependencies="8 9 10 11 13" index="50" />
+      <Unknown dependencies="8 9 10 11 14" index="51" />
+      <Unknown dependencies="8 9 10 11 18" index="52" />
+      <Unknown dependencies="8 9 10 11 19" index="53" />
+      <Unknown dependencies="8 9 10 11 20" index="54" />
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

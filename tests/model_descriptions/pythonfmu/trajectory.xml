@@ -26,7 +26,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stepSize="0.001" stopTime="50.0" />
   <ModelVariables>
-    <ScalarVariable causality="parameter" description="0: fixed point (px, py, pz); 1: circle of radius and omega about (cx, cy, cz), climbing at climb" name="mode" valueReference="0" variability="fixed">
+    <ScalarVariable causality="parameter" description="0: fixed point (px, py, pz); 1: circle of radius and omega about (cx, cy, cz), moving along z at climb (z points down)" name="mode" valueReference="0" variability="fixed">
       <Integer max="1" min="0" start="0" />
     </ScalarVariable>
     <ScalarVariable causality="parameter" description="Fixed point, x coordinate" name="px" valueReference="1" variability="tunable">
@@ -53,7 +53,7 @@
     <ScalarVariable causality="parameter" description="Angular rate along the circle" name="omega" valueReference="8" variability="tunable">
       <Real start="1" unit="rad/s" />
     </ScalarVariable>
-    <ScalarVariable causality="parameter" description="Rate along z (non-zero: a spiral, Fig. 4)" name="climb" valueReference="9" variability="tunable">
+    <ScalarVariable causality="parameter" description="Rate along z, positive downwards (non-zero: a spiral, Fig. 4)" name="climb" valueReference="9" variability="tunable">
       <Real start="0" unit="m/s" />
     </ScalarVariable>
     <ScalarVariable causality="parameter" description="Desired yaw psi_d" name="yaw" valueReference="10" variability="tunable">
