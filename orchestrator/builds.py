@@ -147,17 +147,28 @@ def _build_once(out: Path, wanted: str, products: list[Path], build: Callable[[]
             temporary.write_text(wanted)
 
 
-def ensure_built(out: Path | str | None = None, plant: str = "linear", native: bool = False) -> Path:
+def ensure_built(out: Path | str | None = None, plant: str = "linear", native: bool = False,
+                 progress: bool | None = None) -> Path:
     """The archive of vehicle ``plant`` (with ``native``, of the native FMUs) in ``out``, by default in
-    `cache_folder`, built if it is not there or was built from other sources."""
+    `cache_folder`, built if it is not there or was built from other sources.
+
+    A build says so in a line on stderr, and shows its progress on a terminal, unless ``progress`` is False.
+    """
+    kind = "native" if native else "pythonfmu"
+    out = Path(out) if out is not None else cache_folder() / ("native" if native else "fmus")
     if native:
-        out = Path(out) if out is not None else cache_folder() / "native"
         sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), *ssp.DIR.glob("*.ss[dv]")]
-        wanted, build = _digest(sources), lambda: build_native_system(out)
+        wanted, build_into = _digest(sources), build_native_system
     else:
-        out = Path(out) if out is not None else cache_folder() / "fmus"
         sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
-        wanted, build = _digest(sources, sys.version, shim.python_runtime()), lambda: build_system(out)
+        wanted, build_into = _digest(sources, sys.version, shim.python_runtime()), build_system
+
+    def build() -> None:
+        if progress is not False:  # the first run waits for the build: say why
+            print(f"quadcosim: building the {kind} FMUs and their archives into {out}, once for these sources",
+                  file=sys.stderr, flush=True)
+        build_into(out, progress=progress)
+
     archives = [out / archive_name(vehicle, native) for vehicle in PLANTS]
     _build_once(out, wanted, [*archives, *(p for a in archives for p in experiment_archives(a).values())], build)
     return out / archive_name(plant, native)

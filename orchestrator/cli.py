@@ -244,7 +244,8 @@ def main(argv: list[str] | None = None) -> int:
             from . import describe
             from .names import unknown_component
 
-            components = describe.describe(args.system or builds.ensure_built(plant=args.plant))
+            progress = False if args.quiet else None
+            components = describe.describe(args.system or builds.ensure_built(plant=args.plant, progress=progress))
             if args.component is not None:
                 if args.component not in components:
                     raise unknown_component(args.component, components)

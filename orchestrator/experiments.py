@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -40,8 +41,22 @@ def result_name(experiment: str | Path, overrides: Mapping[str, object] | None =
 def changes(overrides: Mapping[str, object] | None = None, step_size: float | None = None, plant: str = "linear",
             algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None, native: bool = False,
             system: Path | str | None = None) -> str:
-    """``""`` for the published run; else ``--`` and what differs from it: the values set, the step, the stop
-    time, the vehicle, the native FMUs, the algorithm and the system run.  A long summary becomes its digest."""
+    """``""`` for the published run; else ``--`` and what differs from it (`differences`).
+    A long summary becomes its digest."""
+    listed = differences(overrides, step_size, plant, algorithm, stop_time, native, system)
+    if not listed:
+        return ""
+    summary = ",".join(listed).replace("/", "_")
+    if len(summary) > 60:
+        summary = hashlib.sha1(summary.encode()).hexdigest()[:10]
+    return f"--{summary}"
+
+
+def differences(overrides: Mapping[str, object] | None = None, step_size: float | None = None,
+                plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None,
+                native: bool = False, system: Path | str | None = None) -> list[str]:
+    """What a run changes from the published one: the values set, the step, the stop time, the vehicle,
+    the native FMUs, the algorithm and the system run, each as ``name=value``."""
     if system is not None:  # an unpacked archive's SSD is known by its folder
         system = Path(system).parent.name if Path(system).stem == "SystemStructure" else Path(system).stem
     listed = [f"{key}={value}" for key, value in (overrides or {}).items()]
@@ -51,12 +66,7 @@ def changes(overrides: Mapping[str, object] | None = None, step_size: float | No
     listed += ["native"] if native else []
     listed += [f"algorithm={algorithm}"] if algorithm != DEFAULT_ALGORITHM else []
     listed += [f"system={system}"] if system is not None else []
-    if not listed:
-        return ""
-    summary = ",".join(listed).replace("/", "_")
-    if len(summary) > 60:
-        summary = hashlib.sha1(summary.encode()).hexdigest()[:10]
-    return f"--{summary}"
+    return listed
 
 
 def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
@@ -81,11 +91,12 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     """
     if file_format not in FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(FORMATS)}")
+    changed = differences(overrides, step_size, plant, algorithm, stop_time, native, system)
     name = name or result_name(experiment, overrides, step_size, plant, algorithm, stop_time, native, system)
     out = Path(out)
     data = out / f"{name}.{file_format}"
     if system is None:
-        system = ensure_built(plant=plant, native=native)
+        system = ensure_built(plant=plant, native=native, progress=progress)
 
     def written(result: Result) -> Result:
         step = float(result.time[1] - result.time[0]) if len(result) > 1 else step_size or output_interval
@@ -103,7 +114,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file
         if draw and len(error.result) > 1:
-            figure(error.result, f"{title_of(experiment, overrides)} (incomplete)", out / f"{name}.png")
+            figure(error.result, f"{title_of(experiment, changed)} (incomplete)", out / f"{name}.png")
         elif draw:
             (out / f"{name}.png").unlink(missing_ok=True)
         raise
@@ -112,7 +123,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     # The CSV is formatted in C without the GIL, so the figure is drawn meanwhile.
     with ThreadPoolExecutor(max_workers=1) as pool:
         file = pool.submit(written(result).write, data)
-        png = figure(result, title_of(experiment, overrides), out / f"{name}.png")
+        png = figure(result, title_of(experiment, changed), out / f"{name}.png")
         return result, [file.result(), png]
 
 
@@ -140,12 +151,13 @@ def figure(result: Result, title: str, out: Path) -> Path:
     return figures.interaction_figure(result, title, out)
 
 
-def title_of(experiment: str | Path, overrides: Mapping[str, object] | None = None) -> str:
-    """An experiment's description, with the values that ``overrides`` changed."""
+def title_of(experiment: str | Path, changed: Sequence[str] = ()) -> str:
+    """An experiment's description and, on a line of its own, what the run ``changed`` (`differences`)
+    from it, so that the description is read as the published run's."""
     stem = Path(experiment).stem
     title = catalogue.experiments().get(stem, stem)
-    if overrides:
-        title += " [" + ", ".join(f"{key} = {value}" for key, value in overrides.items()) + "]"
+    if changed:
+        title += "\nchanged from it: " + ", ".join(changed)
     return title
 
 
@@ -173,13 +185,22 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
 
     out = Path(out)
     listed = catalogue.experiments()
-    system = {vehicle: ensure_built(plant=vehicle, native=native) for vehicle in PLANTS}
+    system = {vehicle: ensure_built(plant=vehicle, native=native, progress=progress) for vehicle in PLANTS}
 
     suffix = changes(plant=plant, native=native)  # the published runs' names are the linear pythonfmu loop's
+    other = next(p for p in PLANTS if p != plant)
+    stages = iter(range(1, 2 * len(listed) + 2))
+
+    def stage(what: str) -> None:
+        """A line per run, so that a paper off a terminal is seen to go on."""
+        if progress is not False:
+            print(f"quadcosim: paper: {what} ({next(stages)} of {2 * len(listed) + 1})", file=sys.stderr, flush=True)
+
     runs, rows, stopped = {}, [], []
     for name in listed:
+        stage(name)
         try:
-            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, plant=plant,
+            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, plant=plant, native=native,
                                            name=name + suffix, output_interval=output_interval)
         except SimulationError as error:  # its CSV and figure are written, marked incomplete
             if error.signal is not None:  # interrupted: stop here
@@ -190,33 +211,37 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     figures.poles_figure(default_parameters("estimator"), out / "fig5-estimator-poles.png")
 
     tracking_set = {"admittance.track_desired_motion": True}
+    stage(f"{CIRCLE} with track_desired_motion")
     tracking, _ = run_experiment(CIRCLE, out, system[plant], overrides=tracking_set, progress=progress,
-                                 plant=plant, name=f"{CIRCLE}-tracking{suffix}",
+                                 plant=plant, native=native, name=f"{CIRCLE}-tracking{suffix}",
                                  output_interval=output_interval)
     forms = {"eq. (16), as published": runs[CIRCLE], "eq. (15), track_desired_motion": tracking}
     figures.forms_figure(forms, out / f"{CIRCLE}-forms{suffix}.png")
 
-    other = next(p for p in PLANTS if p != plant)
-    compared = []
+    compared, ended = [], []
     for name in listed:
+        stage(f"{name}, {other} vehicle")
         try:
-            result, ended = simulate(system[other], name, progress=progress, label=f"{name}, {other} vehicle "), None
+            result = simulate(system[other], name, progress=progress, label=f"{name}, {other} vehicle ")
         except SimulationError as error:  # a vehicle outside the linear regime may diverge: that is a finding
             if error.signal is not None:
                 raise
-            result, ended = error.result, str(error)
-        compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}, ended))
+            result = error.result
+            ended.append(f"{name}, {other} vehicle: {error}")
+        compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}))
         if name in OVERLAID:
-            figures.vehicles_figure({plant: runs[name], other: result}, listed[name],
+            figures.vehicles_figure({plant: runs[name], other: result}, title_of(name, differences(native=native)),
                                     out / f"{name}-{plant}-{other}{suffix}.png")
 
     summary = "\n\n".join([
         "\n".join([figures.format_table(figures.SUMMARY_COLUMNS, rows), *stopped]),
         "Fig. 8 with the two forms of the admittance, before and after the push:\n"
         + figures.format_table(figures.CIRCLE_COLUMNS,
-                               [figures.circle_summary(form, r, push_start(r)) for form, r in forms.items()]),
-        f"The {plant} vehicle against the {other} one (|difference| over the run, peak tilt of each):\n"
-        + figures.format_table(figures.vehicle_columns(plant, other), compared),
+                               [figures.circle_summary(form, r, push_start(r)) for form, r in forms.items()])
+        + "\n" + figures.CIRCLE_NOTE,
+        f"The {plant} vehicle against the {other} one (the largest |difference| over the run, the peak tilt "
+        "of each):\n"
+        + "\n".join([figures.format_table(figures.vehicle_columns(plant, other), compared), *ended]),
     ])
     with replacing(out / f"summary{suffix}.txt") as temporary:
         temporary.write_text(summary + "\n")

@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator, ScalarFormatter  # noqa: E402
 
 from ..atomic import replacing  # noqa: E402
 from ..fmus import model  # noqa: E402
@@ -29,27 +30,37 @@ def path_figure(result: Result, title: str, out: Path) -> Path:
     """A 3-D path of the vehicle against its reference (Figs. 3 and 4), with x, y and altitude against time."""
     fig = plt.figure(figsize=(13, 6))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
-    ax.plot(result["admittance.xr"], result["admittance.yr"], altitude(result, "admittance", "zr"), "--",
-            label="reference X_r", **_END)
-    ax.plot(result["plant.x"], result["plant.y"], altitude(result), label="vehicle", **_END)
+    path = np.column_stack([result["plant.x"], result["plant.y"], altitude(result)])
+    reference = np.column_stack([result["admittance.xr"], result["admittance.yr"],
+                                 altitude(result, "admittance", "zr")])
+    ax.plot(*reference.T, "--", label="reference X_r")
+    ax.plot(*path.T, label="vehicle")
+    # hollow and larger, so that a vehicle that reaches a fixed reference does not hide it
+    ax.plot(*reference[-1:].T, "o", markersize=11, markerfacecolor="none", color="C0", label="X_r at the end")
+    ax.plot(*path[:1].T, "s", color="black", markersize=5, label="start")
+    ax.plot(*path[-1:].T, "o", color="C1", markersize=5, label="vehicle at the end")
+    ranges = np.ptp(np.vstack([path, reference]), axis=0)
+    # each axis to scale, but none thinner than half the longest, so a 10 m drop reads as one
+    ax.set_box_aspect(np.maximum(ranges, ranges.max() / 2) if ranges.max() > 0 else None)
+    ax.view_init(elev=20, azim=-35)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(4))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_zlabel("altitude −z [m]")
-    ax.legend(fontsize=8)
+    ax.set_zlabel("altitude −z [m]", labelpad=10)
+    ax.legend(fontsize=8, loc="upper left")
     histories = [fig.add_subplot(3, 2, 2 * row + 2) for row in range(3)]
-    for ax, (label, reference, vehicle) in zip(histories, (
-            ("x [m]", result["admittance.xr"], result["plant.x"]),
-            ("y [m]", result["admittance.yr"], result["plant.y"]),
-            ("altitude −z [m]", altitude(result, "admittance", "zr"), altitude(result)))):
-        ax.plot(result.time, reference, "--", label="reference")
-        ax.plot(result.time, vehicle, label="vehicle")
+    for ax, label, column in zip(histories, ("x [m]", "y [m]", "altitude −z [m]"), range(3)):
+        ax.plot(result.time, reference[:, column], "--", label="reference")
+        ax.plot(result.time, path[:, column], label="vehicle")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     histories[0].legend(fontsize=8)
     histories[-1].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10)
-    return _save(fig, out, caption="The vehicle's path against the reference X_r it is given; altitude is −z "
-                                   "(z points down). Right: the same against time, for settling and overshoot.")
+    return _save(fig, out, caption="The vehicle's path against the reference X_r it is given. z points down: the "
+                                   "altitude drawn is −z, so z = 10 m is 10 m below the start. "
+                                   "Right: the same against time, for settling and overshoot.")
 
 
 def interaction_figure(result: Result, title: str, out: Path) -> Path:
@@ -83,10 +94,12 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
     ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
     # fixed margins: tight_layout would cost a third of the drawing time of these long lines
-    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.11, top=0.93, wspace=0.2, hspace=0.28)
+    top = 0.93 - 0.03 * title.count("\n")  # a changed run's title has a second line
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.135, top=top, wspace=0.2, hspace=0.3)
     return _save(fig, out, tight=False,
                  caption="Top: x and y of the vehicle, its reference X_r and the desired X_d. Bottom left: the "
-                         "human's push F and the filter's estimate. Bottom right: the path in the x-y plane.")
+                         "human's push F and the filter's estimate. Bottom right: the path in the x-y plane. A dot "
+                         "marks where each curve ends, so that a fixed point still shows.")
 
 
 def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
@@ -94,12 +107,13 @@ def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
     poles = estimator_poles(estimator_parameters)
     distinct, counts = _multiplicities(poles)
     fig, (whole, near) = plt.subplots(1, 2, figsize=(11, 4.8))
-    for ax in (whole, near):
+    slow = np.abs(distinct) < 20
+    for ax, labelled in ((whole, ~slow), (near, slow)):  # the slow ones crowd the left panel: labelled right
         ax.plot(distinct.real, distinct.imag, "x", markersize=8)
-        for pole, count in zip(distinct, counts):
-            if count > 1:  # coincident poles would hide each other
-                ax.annotate(f"×{count}", (pole.real, pole.imag), textcoords="offset points", xytext=(5, 5),
-                            fontsize=8, annotation_clip=True)
+        repeated = [i for i in np.argsort(distinct.real) if labelled[i] and counts[i] > 1]
+        for k, i in enumerate(repeated):  # coincident poles would hide each other; neighbours' labels alternate
+            ax.annotate(f"×{counts[i]}", (distinct[i].real, distinct[i].imag), textcoords="offset points",
+                        xytext=(4, 6) if k % 2 == 0 else (4, -14), fontsize=8, annotation_clip=True)
         ax.axvline(0, color="black", linewidth=0.8)
         ax.set_xlabel("real [1/s]")
         ax.set_ylabel("imaginary [1/s]")
@@ -110,7 +124,8 @@ def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
     near.set_ylim(-1.2 * max(1.0, np.abs(slow.imag).max()), 1.2 * max(1.0, np.abs(slow.imag).max()))
     near.set_title("The slow poles, |s| < 20 1/s", fontsize=9)
     fig.suptitle("Fig. 5: poles of the Kalman filter, eig(A_k − L C_k)", fontsize=10)
-    return _save(fig, out, caption="×n marks n coincident poles. Right: the poles with |s| < 20 1/s, enlarged.")
+    return _save(fig, out, caption="×n marks n coincident poles. Right: the poles with |s| < 20 1/s, enlarged and "
+                                   "labelled there.")
 
 
 def _multiplicities(poles: np.ndarray) -> tuple[np.ndarray, list[int]]:
@@ -197,7 +212,7 @@ def _per_column(column: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 SUMMARY_COLUMNS = ("experiment", "final x, y, z [m]", "peak x, y [m]", "peak |F_hat| [N]",
-                   "at t [s]", "push to switch-on [s]")
+                   "at t [s]", "push to switch [s]")
 
 
 def summarize(name: str, result: Result, push_start: float | None) -> tuple[str, ...]:
@@ -215,22 +230,28 @@ def summarize(name: str, result: Result, push_start: float | None) -> tuple[str,
     return (name, final, f"({peak_x:.2f}, {peak_y:.2f})", f"{force[k]:.2f}", f"{t[k]:.2f}", delay)
 
 
-CIRCLE_COLUMNS = ("admittance", "|X_r| / radius before the push", "X_r lags X_d by [deg]",
-                  "peak distance X - X_d after the push starts [m]", "final distance [m]")
+CIRCLE_COLUMNS = ("admittance", "|X_r| / R", "X_r lags X_d [deg]", "peak |X - X_d| [m]", "final |X - X_d| [m]")
+#: What `CIRCLE_COLUMNS` measure, printed under their table.
+CIRCLE_NOTE = ("|X_r| / R and the lag: over the 10 s before the push, X_r's mean distance from the\n"
+               "circle's centre over the radius R, and its mean angle behind X_d. Peak |X - X_d|: the\n"
+               "vehicle's largest distance from X_d from the push on.")
 
 
 def circle_summary(form: str, result: Result, push_start: float | None) -> tuple[str, ...]:
     """What a form of the admittance does to a circle: the reference's amplitude and lag before the push,
     and the vehicle's distance from X_d after it.
 
-    "Before the push" is its last 10 s, past the reference's start-up transient; the amplitude is the
-    mean distance of X_r from the circle's centre over the radius, the lag the mean angle from X_r to X_d.
+    "Before the push" is its last 10 s, mostly past the reference's start-up transient; the amplitude is
+    the mean distance of X_r from the circle's centre over the radius, the lag the mean angle from X_r to X_d.
+    The circle is fitted to X_d's points in that window (least squares, the centre c and r² − |c|² linear
+    in |X_d|² = 2 c·X_d + r² − |c|²), since a mean of X_d is off the centre unless the window holds whole turns.
     """
     t = result.time
     start = push_start if push_start is not None else t[-1]
     before, after = (t >= start - 10.0) & (t < start), t >= start
     xd, yd = result["trajectory.xd"], result["trajectory.yd"]
-    cx, cy = xd[before].mean(), yd[before].mean()
+    design = np.column_stack([2 * xd[before], 2 * yd[before], np.ones(before.sum())])
+    (cx, cy, _), *_ = np.linalg.lstsq(design, xd[before] ** 2 + yd[before] ** 2, rcond=None)
     radius = np.hypot(xd - cx, yd - cy)[before].mean()
     reference = (result["admittance.xr"] - cx) + 1j * (result["admittance.yr"] - cy)
     desired = (xd - cx) + 1j * (yd - cy)
@@ -246,20 +267,21 @@ def tilt(result: Result) -> np.ndarray:
 
 
 def vehicle_columns(first: str, second: str) -> tuple[str, ...]:
-    return ("experiment", "max |dx| [m]", "max |dy| [m]", "max |dz| [m]",
-            f"peak tilt, {first} [deg]", f"peak tilt, {second} [deg]", f"{second} run")
+    return ("experiment", "|dx| [m]", "|dy| [m]", "|dz| [m]", f"tilt {first} [deg]", f"tilt {second} [deg]",
+            f"{second} run")
 
 
-def compare_vehicles(name: str, runs: Mapping[str, Result], stopped: str | None = None) -> tuple[str, ...]:
+def compare_vehicles(name: str, runs: Mapping[str, Result]) -> tuple[str, ...]:
     """One row of `vehicle_columns`: how far apart two runs of an experiment are, and their peak tilts.
 
-    ``stopped`` is why the second run ended early, if it did; the differences cover the points both have.
+    The differences cover the points both runs have; the last column says where the second one stopped,
+    if it stopped early (its reason is ``result.error``).
     """
     first, second = runs.values()
     n = min(len(first.time), len(second.time))
     differences = [np.abs(first[f"plant.{axis}"][:n] - second[f"plant.{axis}"][:n]).max() for axis in "xyz"]
-    return (name, *(f"{d:.2e}" for d in differences), *(f"{tilt(r).max():.2f}" for r in (first, second)),
-            stopped or "complete")
+    ended = "complete" if second.complete else f"stopped at {second.time[-1]:.2f} s"
+    return (name, *(f"{d:.2e}" for d in differences), *(f"{tilt(r).max():.2f}" for r in (first, second)), ended)
 
 
 def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
@@ -284,7 +306,8 @@ def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
             ax.legend(fontsize=8)
     fig.suptitle("Fig. 8 with each form of the admittance", fontsize=10)
     return _save(fig, out, caption="Left: eq. (16) as published, X_d entering through the spring only. Right: "
-                                   "eq. (15), tracking X_d's motion. Top: x-y paths; bottom: x against time.")
+                                   "eq. (15), tracking X_d's motion. Top: x-y paths, a dot where each ends; "
+                                   "bottom: x against time.")
 
 
 def vehicles_figure(runs: Mapping[str, Result], title: str, out: Path) -> Path:
@@ -308,27 +331,39 @@ def vehicles_figure(runs: Mapping[str, Result], title: str, out: Path) -> Path:
 def format_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
     """A plain-text table with a header of ``columns``."""
     widths = [max(len(r[i]) for r in [columns, *rows]) for i in range(len(columns))]
-    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths))
+    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()
     return "\n".join([line(columns), "  ".join("-" * w for w in widths), *map(line, rows)])
 
 
-def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seeds: bool, out: Path) -> Path | None:
+def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seeds: bool, out: Path,
+                 units: Mapping[str, str] | None = None) -> Path | None:
     """A sweep's metrics: against one varied parameter (a band over the seeds), as a heatmap over two
     (the mean over the seeds), or as a histogram over the seeds alone.  None for more than two parameters,
-    which no single figure shows."""
+    which no single figure shows.  ``units`` gives the unit of a parameter or metric, by its column."""
     ok = frame[frame["status"] == "ok"]
     if len(varied) > 2 or (not varied and not with_seeds) or not metrics:
         return None
+    label = lambda name: f"{name} [{units[name]}]" if units and units.get(name) else name
     columns = min(4, len(metrics))
     rows = -(-len(metrics) // columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows + 0.4), squeeze=False)
+    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows + 0.6), squeeze=False)
     for ax in axes.flat[len(metrics):]:
         ax.set_visible(False)
+    blank = False
     for ax, metric in zip(axes.flat, metrics):
         if not varied:
-            ax.hist(ok[metric].dropna(), bins=max(5, min(30, len(ok) // 3)))
-            ax.set_xlabel(metric)
+            values = ok[metric].dropna()
+            ax.set_xlabel(label(metric))
             ax.set_ylabel("runs")
+            if values.empty:
+                ax.text(0.5, 0.5, "no run gave a value", transform=ax.transAxes, ha="center", va="center")
+                ax.set_xticks([])
+                ax.set_yticks([])
+                continue
+            ax.hist(values, bins=max(5, min(30, len(ok) // 3)))
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+            if len(values) < len(ok):
+                ax.set_title(f"{len(ok) - len(values)} of {len(ok)} runs without a value", fontsize=8)
         elif len(varied) == 1:
             by = ok.groupby(varied[0])[metric]
             mean, low, high = by.mean(), by.min(), by.max()
@@ -336,21 +371,28 @@ def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seed
             if with_seeds:
                 ax.fill_between(mean.index, low.values, high.values, alpha=0.25, label="min to max")
                 ax.legend(fontsize=7)
-            ax.set_xlabel(varied[0])
-            ax.set_ylabel(metric)
+            ax.set_xlabel(label(varied[0]))
+            ax.set_ylabel(label(metric))
             ax.grid(alpha=0.3)
         else:
             table = ok.pivot_table(index=varied[1], columns=varied[0], values=metric, aggfunc="mean").reindex(
                 index=sorted(frame[varied[1]].unique()), columns=sorted(frame[varied[0]].unique()))
+            ax.set_facecolor("none")
+            ax.patch.set(hatch="///", edgecolor="0.75")  # shows through the cells without a value
             image = ax.imshow(table.values, origin="lower", aspect="auto",
                               extent=(-0.5, table.shape[1] - 0.5, -0.5, table.shape[0] - 0.5))
+            blank |= bool(np.isnan(table.values).any())
             ax.set_xticks(range(table.shape[1]), [f"{v:g}" for v in table.columns], fontsize=7)
             ax.set_yticks(range(table.shape[0]), [f"{v:g}" for v in table.index], fontsize=7)
-            ax.set_xlabel(varied[0])
-            ax.set_ylabel(varied[1])
-            ax.set_title(metric, fontsize=9)
-            fig.colorbar(image, ax=ax)
+            ax.set_xlabel(label(varied[0]))
+            ax.set_ylabel(label(varied[1]))
+            ax.set_title(label(metric), fontsize=9)
+            bar = fig.colorbar(image, ax=ax)
+            bar.formatter = ScalarFormatter(useOffset=False)  # an offset ("1e-6+2.48") would cover the title
+            bar.update_ticks()
+            bar.ax.tick_params(labelsize=7)
     failed = len(frame) - len(ok)
     caption = (f"{len(frame)} runs" + (f", of which {failed} diverged or failed and are left out" if failed else "")
-               + (": the band spans the noise seeds" if with_seeds and len(varied) == 1 else ""))
+               + (": the band spans the noise seeds" if with_seeds and len(varied) == 1 else "")
+               + (". Hatched cells: no run there gave a value" if blank else ""))
     return _save(fig, out, caption=caption)

@@ -38,7 +38,7 @@ from . import catalogue, names
 from .component import Component, LogSink
 from .errors import ConfigurationError, Diverged, SimulationError, UserError, suggest
 from .loading import load
-from .options import ALGORITHMS, DEFAULT_ALGORITHM, on_a_terminal
+from .options import ALGORITHMS, DEFAULT_ALGORITHM, ProgressLines, on_a_terminal
 from .result import Result
 from .stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
 from .structure import ComponentSpec, ParameterSet, StructureError, SystemStructure, check_zip
@@ -341,9 +341,12 @@ class _Progress:
         self.bar.close()
 
 
-def _progress_bar(n_steps: int, step_size: float, progress: bool | None, label: str | None) -> _Progress | None:
-    if progress is None:
-        progress = on_a_terminal() and n_steps >= 2_000
+def _progress_bar(n_steps: int, step_size: float, progress: bool | None,
+                  label: str | None) -> _Progress | ProgressLines | None:
+    if progress is None and n_steps >= 2_000:
+        if on_a_terminal():
+            return _Progress(n_steps, step_size, label)
+        return ProgressLines(n_steps, (label or "").strip() or "run", "s simulated", step_size)
     return _Progress(n_steps, step_size, label) if progress else None
 
 
@@ -408,33 +411,45 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
 
     Parameters
     ----------
-    system : an ``.ssp`` archive or an SSD file; or the name of a shipped experiment
+    system : path or str
+        An ``.ssp`` archive or an SSD file; or the name of a shipped experiment
         (``"fig7-force-k09"``, see ``quadcosim list``), run in the archive that ``quadcosim run``
-        builds once in the user's cache: ``quadcosim.orchestrator.builds.ensure_built(plant,
-        native)`` returns its path
-    native, plant : with an experiment's name, the archive of the native FMUs, and the vehicle
-        (``"linear"`` or ``"nonlinear"``)
-    parameter_set : an SSV, or the name of a parameter set the SSD binds or of an SSV in the
-        archive (e.g. ``"fig6-force-k0"``): the experiment run instead of what the SSD binds.
-        By default, what the SSD binds, every binding in document order (an archive's
-        default experiment)
-    stop_time, step_size, start_time : override the SSV's and SSD's values
-    overrides : ``{"component.parameter": value}`` applied after the parameter set
-    bound : every recorded signal must stay finite and within ±bound
-    progress : show a progress bar, in simulated seconds with the speed and the time left
-        (default: when stdout and stderr are a terminal, for runs of 2000 steps or more)
-    label : what the progress bar is labelled with
-    log : receives every FMU log message as (component, status, message);
-        by default they are printed to stderr, prefixed with the component
-    fmu_dir : for an SSD outside an archive, the folder holding the FMUs
-        (by default the SSD's component sources are read relative to it)
-    allow_external_fmus : load an archive's components whose FMUs lie outside it
-    loop : the master's inner loop, ``"compiled"`` or ``"python"`` (by
-        default the compiled one, where quadcosim was installed with a C
-        compiler); both give the same results
-    algorithm : ``"ordered"`` (the default: every output of a point is of that point's
-        inputs) or ``"jacobi"`` (as ecos and libcosim step: inputs from the outputs
-        read after the previous step)
+        builds once in the user's cache (``quadcosim.orchestrator.builds.ensure_built(plant=...,
+        native=...)`` returns its path).
+    parameter_set : path or str, optional
+        An SSV, or the name of a parameter set the SSD binds or of an SSV in the archive
+        (e.g. ``"fig6-force-k0"``): the experiment run instead of what the SSD binds. By default,
+        what the SSD binds, every binding in document order (an archive's default experiment).
+    stop_time, step_size, start_time : float, optional
+        Override the SSV's and the SSD's values.
+    overrides : mapping, optional
+        ``{"component.parameter": value}``, applied after the parameter set.
+    bound : float
+        Every recorded signal must stay finite and within ±bound, or the run stops.
+    progress : bool, optional
+        Show a progress bar, in simulated seconds with the speed and the time left. By default, on
+        a terminal (stdout and stderr) for runs of 2000 steps or more; off a terminal, a line on
+        stderr every 10 s of such a run; False for neither.
+    log : callable, optional
+        Receives every FMU log message as (component, status, message); by default they are
+        printed to stderr, prefixed with the component.
+    fmu_dir : path, optional
+        For an SSD outside an archive, the folder holding the FMUs (by default the SSD's component
+        sources are read relative to it).
+    loop : {"compiled", "python"}, optional
+        The master's inner loop, by default the compiled one where quadcosim was installed with a
+        C compiler; both give the same results.
+    allow_external_fmus : bool
+        Load an archive's components whose FMUs lie outside it.
+    label : str, optional
+        What the progress bar is labelled with.
+    algorithm : {"ordered", "jacobi"}
+        ``"ordered"``: every output of a point is of that point's inputs. ``"jacobi"``: as ecos and
+        libcosim step, inputs from the outputs read after the previous step.
+    native : bool
+        With an experiment's name, the archive of the native FMUs.
+    plant : {"linear", "nonlinear"}
+        With an experiment's name, the vehicle.
 
     Returns
     -------
@@ -447,7 +462,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
         When the run stops early; its ``result`` holds the points computed.
     """
     check_algorithm(algorithm)
-    system, parameter_set = _system_of(system, parameter_set, native, plant)
+    system, parameter_set = _system_of(system, parameter_set, native, plant, progress)
     with load(system, parameter_set, fmu_dir, allow_external_fmus) as loaded:
         start, h, n_steps = run_grid(loaded.structure, loaded.parameter_set, start_time, stop_time, step_size)
         cosim = CoSimulation(loaded.structure, log if log is not None else _print_log)
@@ -460,8 +475,8 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
             cosim.close()
 
 
-def _system_of(system: Path | str, parameter_set: Path | str | None, native: bool,
-               plant: str) -> tuple[Path | str, Path | str | None]:
+def _system_of(system: Path | str, parameter_set: Path | str | None, native: bool, plant: str,
+               progress: bool | None) -> tuple[Path | str, Path | str | None]:
     """The archive and parameter set that `simulate` runs: an experiment's name runs in the cached build."""
     if isinstance(system, str) and system in catalogue.names() and not Path(system).exists():
         if parameter_set is not None:
@@ -471,7 +486,7 @@ def _system_of(system: Path | str, parameter_set: Path | str | None, native: boo
             raise ConfigurationError(f"unknown vehicle {plant!r}; the vehicles are {', '.join(PLANTS)}")
         from .builds import ensure_built  # the FMUs' build (pythonfmu): loaded only when a name asks for it
 
-        return ensure_built(plant=plant, native=native), system
+        return ensure_built(plant=plant, native=native, progress=progress), system
     if native or plant != "linear":
         raise ConfigurationError("native and plant choose the built archive of an experiment's name: with an "
                                  f"archive or an SSD ({str(system)!r}) they have no meaning")

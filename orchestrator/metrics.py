@@ -113,3 +113,6 @@ def settling_time(result: Result) -> float:
 #: The built-in metrics, by the names `quadcosim.orchestrator.options.METRICS` lists, in the order a sweep's table
 #: lists them.
 METRICS: dict[str, Metric] = {name: globals()[name] for name in METRIC_NAMES}
+#: The unit of each built-in metric, as the module's docstring states it.
+METRIC_UNITS = {"peak_displacement": "m", "final_displacement": "m", "rms_tracking_error": "m", "switch_delay": "s",
+                "peak_force_estimate": "N", "force_estimation_rms": "N", "settling_time": "s"}

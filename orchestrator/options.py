@@ -1,11 +1,12 @@
 """The choices that a run, a build and a sweep offer, and their defaults.
 
 The API's functions take them and the command line offers them.  This module imports
-nothing but the standard library's ``sys`` and ``pathlib``, so that the command line builds
+nothing but the standard library's ``sys``, ``time`` and ``pathlib``, so that the command line builds
 its parser (and answers ``--version`` and ``--help``) without loading what only a run needs.
 """
 
 import sys
+import time
 from pathlib import Path
 
 #: The master's algorithms (`quadcosim.orchestrator.master`): ordered, or Jacobi as ecos and libcosim step.
@@ -28,3 +29,32 @@ PAPER_OUTPUT_INTERVAL = 0.01
 def on_a_terminal() -> bool:
     """Whether progress is shown by default: stdout and stderr are both a terminal."""
     return sys.stdout.isatty() and sys.stderr.isatty()
+
+
+#: Wall time between the lines of `ProgressLines`.
+PROGRESS_LINE_SECONDS = 10.0
+
+
+class ProgressLines:
+    """Progress off a terminal (a log, a pipe): a line on stderr every `PROGRESS_LINE_SECONDS` of wall time,
+    so that a long run or sweep is seen to go on, and a short one prints nothing.
+
+    ``total`` counts in updates; ``scale`` turns a count into ``unit`` (a step into simulated seconds).
+    """
+
+    def __init__(self, total: int, label: str, unit: str, scale: float = 1.0) -> None:
+        self.total, self.label, self.unit, self.scale = total, label, unit, scale
+        self.done = 0
+        self.started = self.last = time.monotonic()
+
+    def update(self, count: int) -> None:
+        self.done += count
+        now = time.monotonic()
+        if now - self.last >= PROGRESS_LINE_SECONDS:
+            self.last = now
+            done, total = self.done * self.scale, self.total * self.scale
+            print(f"quadcosim: {self.label}: {done:g} of {total:g} {self.unit}, {100 * done / total:.0f} % after "
+                  f"{now - self.started:.0f} s", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """Nothing to close: the lines are written as they come."""

@@ -43,8 +43,8 @@ from .master import (
     group_parameters,
     run_grid,
 )
-from .metrics import METRICS, Metric
-from .options import TABLE_FORMATS, on_a_terminal
+from .metrics import METRIC_UNITS, METRICS, Metric
+from .options import TABLE_FORMATS, ProgressLines, on_a_terminal
 from .result import Result
 
 #: The column of a run's noise seed, and of the parameter it sets.
@@ -336,8 +336,11 @@ def execute(job: Job, runs: list[Run], workers: int | None = None, scheduler: st
 
 
 def _bar(total: int, progress: bool | None) -> object | None:
-    """A progress bar of runs, with runs/s and the time left (tqdm), where asked or on a terminal."""
-    if not (on_a_terminal() if progress is None else progress):
+    """A progress bar of runs, with runs/s and the time left (tqdm), where asked or on a terminal; by default
+    off a terminal, a line now and then (`ProgressLines`)."""
+    if progress is None and not on_a_terminal():
+        return ProgressLines(total, "sweep", "runs")
+    if progress is False:
         return None
     from tqdm import tqdm
 
@@ -369,19 +372,36 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
 
     Parameters
     ----------
-    experiment : an experiment of the system (e.g. ``"fig7-force-k09"``)
-    vary : ``{"component.parameter": values}``, combined as a full grid
-    seeds, seed : repeat every grid point with ``seeds`` noise seeds (``plant.seed``) derived from the
-        master ``seed``; with ``seeds`` = 0, each point runs once with the experiment's own noise
-    system : an ``.ssp`` or SSD; by default the built archive, native unless ``native`` is False
-    workers : processes of the local pool (default: the cores); ignored with ``scheduler``
-    scheduler : the address of a dask.distributed scheduler (``tcp://host:8786``) to run on instead
-    metrics : names of `quadcosim.orchestrator.metrics.METRICS` and functions ``f(result) -> float``
+    experiment : str
+        An experiment of the system (e.g. ``"fig7-force-k09"``).
+    vary : mapping, optional
+        ``{"component.parameter": values}``, combined as a full grid; a key
+        ``"a.p+b.q"`` sets both parameters to each value.
+    seeds, seed : int
+        Repeat every grid point with ``seeds`` noise seeds (``plant.seed``) derived from the master
+        ``seed``; with ``seeds`` = 0, each point runs once with the experiment's own noise.
+    system : path or str, optional
+        An ``.ssp`` or SSD; by default the built archive, native unless ``native`` is False.
+    native : bool
+        Without ``system``, run the native FMUs' archive.
+    workers : int, optional
+        Processes of the local pool (default: the cores); ignored with ``scheduler``.
+    scheduler : str, optional
+        The address of a dask.distributed scheduler (``tcp://host:8786``) to run on instead.
+    metrics : iterable, optional
+        Names of `quadcosim.orchestrator.metrics.METRICS` and functions ``f(result) -> float``
         (default: every built-in metric); a function of your own must be importable by the workers
-        (defined in a module, not a lambda) for the local pool, which pickles it
-    overrides, stop_time, step_size : as for `quadcosim.simulate`, the same for every run
-    out : a folder for ``sweep.csv`` (or ``.parquet``) and ``sweep.png``; nothing is written without it
-    keep_series : also write every run's full time series, ``out/series/run-NNNNN.csv.gz``
+        (defined in a module, not a lambda) for the local pool, which pickles it.
+    overrides, stop_time, step_size : optional
+        As for `quadcosim.simulate`, the same for every run.
+    out : path, optional
+        A folder for ``sweep.csv`` (or ``.parquet``) and ``sweep.png``; nothing is written without it.
+    keep_series : bool
+        Also write every run's full time series, ``out/series/run-NNNNN.csv.gz``.
+    file_format : {"csv", "parquet"}
+        The format of the table.
+    progress : bool, optional
+        A progress bar of runs on a terminal; off one, a line every 10 s; False for neither.
 
     Returns
     -------
@@ -404,11 +424,11 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
         raise ConfigurationError(f"workers = {workers} is refused: it must be >= 1")
     if file_format not in TABLE_FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(TABLE_FORMATS)}")
-    system = Path(system) if system is not None else builds.ensure_built(native=native)
+    system = Path(system) if system is not None else builds.ensure_built(native=native, progress=progress)
     runs = grid(vary, seeds, seed)
     chosen = chosen_metrics(metrics)
     varied = [p for name in vary for p in name.split("+")]
-    _check_names(system, experiment, [*varied, *(overrides or {}), *([SEED_PARAMETER] if seeds else [])])
+    units = _check_names(system, experiment, [*varied, *(overrides or {}), *([SEED_PARAMETER] if seeds else [])])
     out = Path(out) if out is not None else None
     series = None
     if keep_series:
@@ -427,17 +447,23 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
         write_table(frame, out / f"sweep.{file_format}")
         from . import figures  # matplotlib, loaded only to draw
 
-        figures.sweep_figure(frame, list(vary), list(chosen), seeds > 0, out / "sweep.png")
+        units.update({name: unit for name, unit in METRIC_UNITS.items() if name in chosen})
+        units.update({name: units[name.split("+")[0]] for name in vary})  # joined names share a unit
+        figures.sweep_figure(frame, list(vary), list(chosen), seeds > 0, out / "sweep.png", units)
     if outcome.interrupted is not None:
         raise SweepInterrupted(frame.attrs["incomplete"], frame) from outcome.interrupted
     return frame
 
 
-def _check_names(system: Path, experiment: str, keys: Sequence[str]) -> None:
-    """Refuse, before any run, an unknown experiment, component or parameter."""
+def _check_names(system: Path, experiment: str, keys: Sequence[str]) -> dict[str, str]:
+    """Refuse, before any run, an unknown experiment, component or parameter; return the units of ``keys``
+    (``""`` where the FMU declares none)."""
     with load(system, experiment) as loaded:
-        names.check(keys, names.kinds_of({component: read_model_description(str(spec.source)).modelVariables
-                                          for component, spec in loaded.structure.components.items()}))
+        variables = {component: read_model_description(str(spec.source)).modelVariables
+                     for component, spec in loaded.structure.components.items()}
+    checked = names.check(keys, names.kinds_of(variables))
+    units = {f"{c}.{v.name}": v.unit or "" for c, vs in variables.items() for v in vs}
+    return {f"{c}.{p}": units[f"{c}.{p}"] for c, p in checked}
 
 
 def write_table(frame: object, path: Path) -> Path:

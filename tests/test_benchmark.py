@@ -11,13 +11,14 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_cosim.py"
 
 
 def test_benchmark_runs_briefly_and_prints_its_figures():
-    process = subprocess.run([sys.executable, str(BENCH), "--stop-time", "0.2", "--repeat", "1"],
+    """Everything but the other engines, which the next test runs."""
+    process = subprocess.run([sys.executable, str(BENCH), "--stop-time", "0.2", "--repeat", "1", "--no-engines"],
                              capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr
     out = process.stdout
     headings = ["orchestrator, pythonfmu SSP, python loop", "monolithic reference (loop)",
                 "quadcosim run, whole process, pythonfmu", "where the time goes, pythonfmu SSP", "master",
-                "how cost grows", "other engines"]
+                "how cost grows"]
     if shutil.which("cc"):
         headings += ["orchestrator, native SSP, python loop", "where the time goes, native SSP"]
     if DEFAULT_LOOP == "compiled":
@@ -25,6 +26,7 @@ def test_benchmark_runs_briefly_and_prints_its_figures():
     for heading in headings:
         assert heading in out
     assert "     0.5" in out  # the finest step of the sweep
+    assert "other engines" not in out
 
 
 def test_benchmark_runs_the_other_engines_alone():

@@ -78,3 +78,90 @@ def test_a_run_without_its_figure_writes_the_data_alone_and_loads_no_matplotlib(
     written = ["fig7-force-k09--stop=1.0,system=quadcopter-native.csv"]
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == written
     assert "matplotlib" not in loaded and "scipy" not in loaded
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures that `figures._save` is given, kept open for the test to read instead of written."""
+    import matplotlib.pyplot as plt
+
+    kept = []
+    monkeypatch.setattr(figures, "_save", lambda fig, out, caption, tight=True: kept.append((fig, caption)) or out)
+    yield kept
+    for fig, _ in kept:
+        plt.close(fig)
+
+
+def test_a_sweeps_axes_carry_units_no_offset_whole_run_counts_and_a_key_for_cells_without_a_value(drawn, tmp_path):
+    pd = pytest.importorskip("pandas")
+    nan = float("nan")
+    grid = pd.DataFrame({"admittance.Dx": [1.0, 2.0, 1.0, 2.0], "admittance.Kx": [0.0, 0.0, 1.0, 1.0],
+                         "peak_displacement": [2.488711, 2.488712, 2.488713, nan], "status": ["ok"] * 4})
+    units = {"admittance.Dx": "N.s/m", "admittance.Kx": "N/m", "peak_displacement": "m"}
+    figures.sweep_figure(grid, ["admittance.Dx", "admittance.Kx"], ["peak_displacement"], False, tmp_path / "a.png",
+                         units)
+    fig, caption = drawn[-1]
+    heatmap, bar = fig.axes
+    assert (heatmap.get_xlabel(), heatmap.get_ylabel(), heatmap.get_title()) == (
+        "admittance.Dx [N.s/m]", "admittance.Kx [N/m]", "peak_displacement [m]")
+    fig.canvas.draw()
+    assert bar.yaxis.get_offset_text().get_text() == ""  # values differing in the 6th decimal: no "1e-6+2.49"
+    assert "Hatched cells: no run there gave a value" in caption
+
+    seeds = pd.DataFrame({"settling_time": [0.5, nan, 0.7, 0.6, nan], "status": ["ok"] * 5})
+    figures.sweep_figure(seeds, [], ["settling_time"], True, tmp_path / "b.png", {"settling_time": "s"})
+    histogram = drawn[-1][0].axes[0]
+    assert histogram.get_xlabel() == "settling_time [s]"
+    assert histogram.get_title() == "2 of 5 runs without a value"
+    assert all(float(tick).is_integer() for tick in histogram.get_yticks())
+
+
+def test_a_changed_runs_title_says_what_changed_below_the_published_description():
+    changed = experiments.differences({"admittance.Kx": 2}, step_size=0.002, plant="nonlinear", native=True)
+    title = experiments.title_of("fig7-force-k09", changed)
+    published, changes = title.split("\n")
+    assert published == experiments.title_of("fig7-force-k09") and "K = 0.9 N/m" in published
+    assert changes == "changed from it: admittance.Kx=2, step=0.002, plant=nonlinear, native"
+
+
+def test_the_3d_path_states_z_down_and_shows_start_and_goal_apart(drawn, native_archive, tmp_path):
+    result = simulate(native_archive, "fig3-regulation", stop_time=5.0, progress=False)
+    experiments.figure(result, experiments.title_of("fig3-regulation"), tmp_path / "f.png")
+    fig, caption = drawn[-1]
+    assert "z points down" in fig.get_suptitle() and "z points down" in caption
+    assert "10 m below the start" in fig.get_suptitle()
+    view = fig.axes[0]
+    box = view.get_box_aspect()
+    assert box[2] / box[0] <= 2.0 + 1e-9  # the 10 m drop is not a sliver beside 3 m across
+    labels = [line.get_label() for line in view.get_lines()]
+    assert {"start", "X_r at the end", "vehicle at the end"} <= set(labels)
+
+
+def test_fig5s_multiplicity_labels_do_not_overlap(drawn, tmp_path):
+    from quadcosim.orchestrator.reference import default_parameters
+
+    figures.poles_figure(default_parameters("estimator"), tmp_path / "fig5.png")
+    fig, _ = drawn[-1]
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        boxes = [text.get_window_extent(renderer) for text in ax.texts if text.get_visible()]
+        assert boxes, "no multiplicity is labelled"
+        for i, first in enumerate(boxes):
+            assert not any(first.overlaps(second) for second in boxes[i + 1:])
+
+
+def test_the_circle_summary_measures_a_known_amplitude_and_lag_on_part_of_a_turn_off_the_origin():
+    """X_r a half-size copy of an off-centre circle X_d, 30° behind, over a window of 1.6 turns:
+    |X_r| / R = 0.5 and a lag of 30°, whatever the window holds."""
+    from quadcosim.orchestrator.result import Result
+
+    t = np.arange(0.0, 25.0, 1e-3)
+    centre, radius = 1.5 - 0.7j, 2.0
+    desired = centre + radius * np.exp(1j * t)
+    reference = centre + 0.5 * radius * np.exp(1j * (t - np.radians(30.0)))
+    columns = {"trajectory.xd": desired.real, "trajectory.yd": desired.imag, "admittance.xr": reference.real,
+               "admittance.yr": reference.imag, "plant.x": desired.real, "plant.y": desired.imag}
+    result = Result(list(columns), t, np.column_stack(list(columns.values())))
+    _, ratio, lag, peak, final = figures.circle_summary("form", result, push_start=20.0)
+    assert (ratio, lag, peak, final) == ("0.500", "30.0", "0.00", "0.000")

@@ -7,6 +7,8 @@ import shutil
 
 import numpy as np
 import pytest
+from conftest import QUIET_PLANT as QUIET
+from conftest import QUIET_SET
 from scipy.integrate import solve_ivp
 
 from quadcosim.fmus import model
@@ -15,7 +17,6 @@ from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.reference import default_parameters
 
 EXPERIMENTS = catalogue.names()
-QUIET = {"plant.noise_variance": 0.0}
 VEHICLE = default_parameters("plant_nonlinear")
 
 
@@ -120,9 +121,9 @@ def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(cache, archi
     from quadcosim.orchestrator.cli import main
 
     monkeypatch.chdir(tmp_path)
-    assert main(["run", "fig7-force-k09", "--plant", "nonlinear", "--stop-time", "2", "--set",
-                 "plant.noise_variance=0", "--out", "out"]) == 0
-    [csv] = (tmp_path / "out").glob("fig7-force-k09--*plant=nonlinear.csv")
+    assert main(["run", "fig7-force-k09", "--plant", "nonlinear", "--stop-time", "2", *QUIET_SET,
+                 "--out", "out"]) == 0
+    [csv] = (tmp_path / "out").glob("fig7-force-k09--*.csv")  # the changes' digest: they are long
     got = np.genfromtxt(csv, delimiter=",", names=True, deletechars="")
     expected = simulate(archives["nonlinear"], "fig7-force-k09", stop_time=2.0, overrides=QUIET, progress=False)
     np.testing.assert_array_equal(got["plant.x"], expected["plant.x"])
@@ -130,12 +131,17 @@ def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(cache, archi
     assert "--plant" in capsys.readouterr().err
 
 
-def test_paper_draws_both_forms_of_fig8_and_compares_the_vehicles(cache, tmp_path, monkeypatch):
+def test_paper_draws_both_forms_of_fig8_and_compares_the_vehicles(cache, tmp_path, monkeypatch, capsys):
     from quadcosim.orchestrator.cli import main
 
     monkeypatch.chdir(tmp_path)
     assert main(["paper", "--out", "res"]) == 0
+    # off a terminal, a line per run says what it is doing
+    stages = [line for line in capsys.readouterr().err.splitlines() if line.startswith("quadcosim: paper: ")]
+    assert len(stages) == 11 and stages[-1].endswith("(11 of 11)")
     summary = (tmp_path / "res" / "summary.txt").read_text()
+    # the tables fit a terminal; only a note of why a run stopped ("fig3-regulation, nonlinear vehicle: ...") is longer
+    assert all(len(line) <= 110 for line in summary.splitlines() if not re.match(r"fig\S+, ", line))
     published = next(line for line in summary.splitlines() if line.startswith("eq. (16)")).split()
     tracking = next(line for line in summary.splitlines() if line.startswith("eq. (15)")).split()
     assert 0.55 <= float(published[4]) <= 0.75 and float(published[5]) > 90  # shrunk, and lagging
