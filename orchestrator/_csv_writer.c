@@ -1,8 +1,9 @@
 /*
- * CSV text of a table of doubles, each value as printf's "%.17g" (enough
- * digits to read back the same double), formatted by several threads.
+ * CSV text of a table of doubles, each value in the fewest significant digits
+ * (15, 16 or 17, as "%.*g") that read back as the same double, with a '.' for
+ * the decimal point whatever the process's locale, formatted by several threads.
  *
- * Formatting 17 significant digits is most of the cost of writing a result,
+ * Formatting the digits is most of the cost of writing a result,
  * so `Result.write_csv` hands blocks of rows to `quadcosim_format_csv`, which
  * splits each block between threads.  It is loaded with ctypes; the Python
  * module it also forms carries no functions.
@@ -10,6 +11,8 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include <float.h>
+#include <locale.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdint.h>
@@ -25,7 +28,39 @@ typedef struct {
     int64_t rows, columns;
     char *text;
     int64_t length;
+    char decimal_point; /* the locale's, which snprintf and strtod use */
 } Part;
+
+/* `value` into p in the fewest digits that read back as it; its length.
+ * A normal double needs 15 at most where fewer would do ("%g" drops the zeros), so 16 is tried first:
+ * a simulated value needs 16 or 17 about equally often.  A subnormal one may need any number. */
+static int shortest(char *p, double value, char decimal_point) {
+    int n = 0;
+    if (value != 0 && fabs(value) < DBL_MIN) {
+        for (int digits = 1; digits <= 17; digits++) {
+            n = snprintf(p, MAX_FIELD, "%.*g", digits, value);
+            if (strtod(p, NULL) == value) break;
+        }
+    } else {
+        n = snprintf(p, MAX_FIELD, "%.16g", value);
+        if (strtod(p, NULL) != value) {
+            n = snprintf(p, MAX_FIELD, "%.17g", value);
+        } else {
+            char fewer[MAX_FIELD];
+            int m = snprintf(fewer, MAX_FIELD, "%.15g", value);
+            if (strtod(fewer, NULL) == value) {
+                memcpy(p, fewer, (size_t)m);
+                n = m;
+            }
+        }
+    }
+    if (decimal_point != '.') {
+        for (int i = 0; i < n; i++) {
+            if (p[i] == decimal_point) p[i] = '.';
+        }
+    }
+    return n;
+}
 
 static void *format_part(void *argument) {
     Part *part = argument;
@@ -33,11 +68,11 @@ static void *format_part(void *argument) {
     for (int64_t r = 0; r < part->rows; r++) {
         for (int64_t c = 0; c < part->columns; c++) {
             double value = part->data[r * part->columns + c];
-            if (isnan(value)) { /* C prints NaN's sign bit; Python's "%.17g" does not */
+            if (isnan(value)) { /* C prints NaN's sign bit; Python's "%g" does not */
                 memcpy(p, "nan", 3);
                 p += 3;
             } else {
-                p += snprintf(p, MAX_FIELD, "%.17g", value);
+                p += shortest(p, value, part->decimal_point);
             }
             *p++ = c + 1 < part->columns ? ',' : '\n';
         }
@@ -60,6 +95,7 @@ __attribute__((visibility("default"))) int64_t quadcosim_format_csv(const double
     pthread_t *ids;
     char *running;
     int64_t length = 0, per;
+    const char *point = localeconv()->decimal_point;
     if (threads > rows) threads = rows;
     if (threads < 1) threads = 1;
     per = (rows + threads - 1) / threads;
@@ -74,7 +110,8 @@ __attribute__((visibility("default"))) int64_t quadcosim_format_csv(const double
     }
     for (int64_t i = 0; i < threads; i++) {
         int64_t first = i * per < rows ? i * per : rows, last = first + per < rows ? first + per : rows;
-        parts[i] = (Part){data + first * columns, last - first, columns, text + first * columns * MAX_FIELD, 0};
+        parts[i] = (Part){data + first * columns, last - first, columns, text + first * columns * MAX_FIELD, 0,
+                          point[0] && !point[1] ? point[0] : '.'};
         /* part 0 is formatted by this thread, as is any part no thread could be started for */
         running[i] = i > 0 && pthread_create(&ids[i], NULL, format_part, &parts[i]) == 0;
     }

@@ -38,11 +38,14 @@ class ComponentError(UserError, RuntimeError):
     """An FMI call that did not return fmi2OK or fmi2Warning."""
 
     def __init__(self, component: str, call: str, status: int, time: float | None,
-                 detail: str = "") -> None:
+                 detail: str = "", initializing: bool = False) -> None:
         at = f" at t = {time:.6g} s" if time is not None else ""
         label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
-        text = f"component {component}: {call}{at} returned {label}"
-        super().__init__(text + (f": {detail}" if detail else ""))
+        if initializing and detail:  # the FMU's reason first: the call is only where it was found
+            text = f"component {component}, at initialisation: {detail} ({call}{at} returned {label})"
+        else:
+            text = f"component {component}: {call}{at} returned {label}" + (f": {detail}" if detail else "")
+        super().__init__(text)
         self.component, self.call, self.status, self.time = component, call, status, time
 
 
@@ -92,6 +95,7 @@ class Component:
                              modelIdentifier=self.description.coSimulation.modelIdentifier,
                              instanceName=name)
         self.time: float | None = None
+        self.initializing = False  # between fmi2EnterInitializationMode and fmi2ExitInitializationMode
         self._call("fmi2Instantiate", lambda: self.fmu.instantiate(callbacks=self._callbacks,
                                                                     loggingOn=logging))
 
@@ -110,7 +114,7 @@ class Component:
 
     def _failure(self, call: str, status: int, first_message: int) -> ComponentError:
         errors = [m for s, m in self.messages[first_message:] if s >= fmi2Error]
-        return ComponentError(self.name, call, status, self.time, errors[0] if errors else "")
+        return ComponentError(self.name, call, status, self.time, errors[0] if errors else "", self.initializing)
 
     # -- what the master's compiled loop calls -------------------------------
     @property
@@ -171,9 +175,11 @@ class Component:
         if parameters:
             self.set(parameters)
         self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+        self.initializing = True
 
     def exit_initialization(self) -> None:
         self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+        self.initializing = False
 
     def step(self, t: float, h: float) -> None:
         self.time = t
@@ -183,6 +189,7 @@ class Component:
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation, for another run of the same instance."""
         self.messages.clear()
+        self.initializing = False
         self._call("fmi2Reset", self.fmu.reset)
 
     def get_state(self) -> object:

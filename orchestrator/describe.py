@@ -56,9 +56,10 @@ def as_text(components: dict[str, dict[str, object]]) -> str:
                 continue
             lines.append(f"  {causality}s:")
             for v in rows:
+                # FMI's min and max, as declared; a stricter rule ("must be > 0") is in the description
                 bounds = (f"[{v['min']}, {v['max']}]" if v["min"] is not None and v["max"] is not None
-                          else f">= {v['min']}" if v["min"] is not None
-                          else f"<= {v['max']}" if v["max"] is not None else "")
+                          else f"min {v['min']}" if v["min"] is not None
+                          else f"max {v['max']}" if v["max"] is not None else "")
                 start = "" if v["start"] is None else repr(v["start"])
                 lines.append(f"    {v['name']:22s} {v['type']:8s} {v['unit'] or '':7s} {start:>10s} {bounds:>9s} "
                              f"{v['variability']:10s} {v['description'] or ''}")

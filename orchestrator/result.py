@@ -136,19 +136,28 @@ if COMPILED_CSV:
 
 
 def format_csv(table: np.ndarray, compiled: bool | None = None) -> bytes | memoryview:
-    """CSV lines of a 2-D table, each value as ``"%.17g"`` (it reads back exactly), ``nan`` for NaN.
+    """CSV lines of a 2-D table, each value in the fewest of 15, 16 or 17 significant digits (``"%.15g"``
+    to ``"%.17g"``) that read back as the same double (``0.1``, not ``0.10000000000000001``), ``nan`` for NaN.
 
     Formatted in C by as many threads as this process may use cores or, where
     the C extension was not built (or ``compiled`` is false), by Python's
-    ``%`` formatting, to the same text.
+    ``%`` formatting, to the same text.  Neither depends on the locale.
     """
     table = np.ascontiguousarray(table, dtype=float)
     rows, columns = table.shape
     if compiled is None:
         compiled = COMPILED_CSV
     if not compiled:
-        line = ",".join(["%.17g"] * columns) + "\n"
-        return "".join([line % row for row in map(tuple, table.tolist())]).encode()
+        text = np.char.mod("%.15g", table).astype("<U24")  # room for 17 digits
+        for digits in (16, 17):
+            redo = (text.astype(float) != table) & ~np.isnan(table)
+            if not redo.any():
+                break
+            text[redo] = np.char.mod(f"%.{digits}g", table[redo])
+        subnormal = (table != 0) & (np.abs(table) < np.finfo(float).tiny)  # may need fewer than 15
+        for i, j in zip(*np.nonzero(subnormal)):
+            text[i, j] = next(t for t in (f"%.{d}g" % table[i, j] for d in range(1, 18)) if float(t) == table[i, j])
+        return "".join(",".join(row) + "\n" for row in text.tolist()).encode()
     text = np.empty(rows * columns * _FIELD_WIDTH, dtype=np.uint8)
     length = _format_csv(table.ctypes.data, rows, columns, len(os.sched_getaffinity(0)), text.ctypes.data)
     if length < 0:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-import io
+import math
+import struct
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -42,16 +44,52 @@ def test_csv_round_trip(short_run, tmp_path):
 
 @pytest.mark.parametrize("compiled", [
     pytest.param(True, marks=pytest.mark.skipif(not COMPILED_CSV, reason="the C formatter was not built")), False])
-def test_csv_text_is_what_numpy_writes_with_the_same_format(compiled):
-    """Each formatter against np.savetxt(fmt="%.17g"): extremes, signed zeros, NaN, infinities."""
+def test_csv_values_read_back_exactly_in_the_fewest_digits_pythons_repr_needs(compiled):
+    """Each formatter against Python's repr, the shortest digits that read back (David Gay's algorithm):
+    the same significant digits, and the same double read back; extremes, signed zeros, NaN, infinities."""
     rng = np.random.default_rng(5)
     table = rng.normal(size=(3000, 9)) * 10.0 ** rng.integers(-320, 308, size=(3000, 9))
     table[0] = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -2.2250738585072014e-308, 1.7976931348623157e308]
     table[1] = [0.1, 1 / 3, 1e16, 1e17, 123456789012345678.0, 1e-5, -1.5, 2.0**-1074, 1.0]
-    written = io.BytesIO()
-    np.savetxt(written, table, delimiter=",", fmt="%.17g")
-    assert bytes(format_csv(table, compiled)) == written.getvalue()
+    table[2] = 0.001 * np.arange(100, 109)  # times: 0.1, not 0.10000000000000001
+    text = bytes(format_csv(table, compiled)).decode()
+    fields = [line.split(",") for line in text.splitlines()]
+    assert fields[2][0] == "0.1" and fields[0][2:4] == ["nan", "nan"] and fields[0][4:6] == ["inf", "-inf"]
+
+    def digits(number: str) -> str:  # the significant digits of a decimal, as repr or "%g" writes it
+        mantissa = number.lstrip("-").split("e")[0].replace(".", "").lstrip("0").rstrip("0")
+        return mantissa or "0"
+
+    for row, values in zip(fields, table.tolist()):
+        for field, value in zip(row, values):
+            if math.isnan(value):
+                continue
+            assert struct.pack("<d", float(field)) == struct.pack("<d", value), (field, value)
+            assert digits(field) == digits(repr(value)), (field, repr(value))
     assert bytes(format_csv(table[:0], compiled)) == b""
+
+
+def test_the_two_csv_writers_write_the_same_text_whatever_the_locale():
+    """Under a locale whose decimal point is a comma, the C writer still writes points, as Python's does."""
+    script = textwrap.dedent("""
+        import locale, sys
+        import numpy as np
+        from quadcosim.orchestrator.result import COMPILED_CSV, format_csv
+        try:
+            locale.setlocale(locale.LC_ALL, "de_DE.UTF-8")
+        except locale.Error:
+            sys.exit(3)
+        assert locale.localeconv()["decimal_point"] == ","
+        table = np.random.default_rng(7).normal(size=(500, 7)) * 1e3
+        python = format_csv(table, compiled=False)
+        assert not COMPILED_CSV or bytes(format_csv(table, compiled=True)) == python
+        assert python.count(b",") == 500 * 6 and b"." in python
+    """)
+    process = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    if process.returncode == 3:
+        pytest.skip("no de_DE.UTF-8 locale here (Debian: apt install locales; localedef -i de_DE -f UTF-8 "
+                    "de_DE.UTF-8)")
+    assert process.returncode == 0, process.stderr
 
 
 def test_csv_of_many_blocks_reads_back_exactly(tmp_path):
@@ -119,6 +157,11 @@ def test_describe_lists_every_variable_as_the_model_descriptions_declare_it(arch
     text = subprocess.run([sys.executable, "-m", "quadcosim", "describe", "controller", "--system",
                            str(archive)], capture_output=True, text=True, timeout=120, cwd=tmp_path).stdout
     assert text.startswith("controller (Controller)") and "kxp" in text and "plant" not in text.split("\n")[0]
+    plant = subprocess.run([sys.executable, "-m", "quadcosim", "describe", "plant", "--system", str(archive)],
+                           capture_output=True, text=True, timeout=120, cwd=tmp_path).stdout
+    mass_line = next(line for line in plant.splitlines() if line.split()[0] == "m")
+    # FMI's inclusive min, named as such, beside the FMU's stricter rule: no ">= 0.0" next to "must be > 0"
+    assert "min 0.0" in mass_line and "(must be > 0)" in mass_line and ">=" not in mass_line
 
 
 def test_a_reader_that_stops_early_ends_describe_quietly(archive, tmp_path):

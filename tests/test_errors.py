@@ -126,7 +126,9 @@ def test_integers_out_of_range_or_not_whole_are_refused(archive, tmp_path, assig
 
 def test_refused_parameter_shows_the_fmus_message(archive, tmp_path):
     process = cli("run", "fig6-force-k0", "--system", str(archive), "--set", "plant.m=-2", cwd=tmp_path)
-    assert_clean_failure(process, "component plant: ", "fmi2Error: parameter m = -2.0 is refused: it must be > 0")
+    # the FMU's reason first, then where it was found: at initialisation, not as a failed read
+    assert_clean_failure(process, "component plant, at initialisation: parameter m = -2.0 is refused: it must be "
+                         "> 0 (fmi2GetReal at t = 0 s returned fmi2Error)")
     assert len(process.stderr.strip().splitlines()) == 1  # the FMU's message is in the error, not repeated
 
 
@@ -360,7 +362,9 @@ def test_the_swapping_pages_stock_pythonfmu_push_source_swaps_in_for_the_human(a
     with zipfile.ZipFile(archive) as zf:
         zf.extractall(tmp_path / "my")
     shutil.copy(tmp_path / "PushSource.fmu", tmp_path / "my" / "resources" / "human.fmu")
-    with pytest.warns(UnitWarning, match="declare no unit for human.Fx, human.Fy, human.Fz"):
+    eight = "human.Fx, human.Fy, human.Fz, human.amplitude_x, human.amplitude_y, human.amplitude_z, human.t_start, " \
+            "human.t_end: the SSD's units are assumed"
+    with pytest.warns(UnitWarning, match=re.escape(f"declare no unit for {eight}")):
         swapped = simulate(tmp_path / "my" / "SystemStructure.ssd", "fig7-force-k09", stop_time=3.0, progress=False)
     built_in = simulate(archive, "fig7-force-k09", stop_time=3.0, progress=False)
     assert swapped.names == built_in.names
