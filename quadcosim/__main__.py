@@ -4,4 +4,5 @@ import sys
 
 from quadcosim.orchestrator.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not on import (a documentation tool imports every module)
+    sys.exit(main())

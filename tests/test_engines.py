@@ -20,7 +20,10 @@ from __future__ import annotations
 
 import csv
 import os
+import re
+import shutil
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -266,3 +269,34 @@ def test_omsimulator_python_api_lists_each_experiment_as_a_variant_and_runs_it(o
         instance.delete()
         np.testing.assert_allclose(omsimulator_result(tmp_path / "result.csv"), ordered(native_archive, experiment),
                                    rtol=0, atol=1e-9, err_msg=str(experiment))
+
+
+def documented_block(language: str, after: str) -> str:
+    """The first ``language`` code block of docs/other-tools.md after the text ``after``."""
+    text = (Path(__file__).parents[1] / "docs" / "other-tools.md").read_text()
+    return re.search(rf"```{language}\n(.*?)```", text[text.index(after):], re.S).group(1)
+
+
+def test_the_ecos_and_libcosim_instructions_run_as_written(native_archive, tmp_path):
+    """docs/other-tools.md's ecos command lines and libcosim snippet, verbatim, in a folder holding the
+    native build where the page says it is."""
+    build = tmp_path / "build"
+    build.mkdir()
+    shutil.copytree(native_archive.parent, build / "native")
+    environment = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+                   "TMPDIR": str(tmp_path)}  # ecos leaves its unpacked archives in TMPDIR
+    ecos = subprocess.run(["bash", "-euo", "pipefail", "-c", documented_block("bash", "**ecos**")], cwd=tmp_path,
+                          env=environment, capture_output=True, text=True, timeout=600)
+    assert ecos.returncode == 0, ecos.stderr[-2000:]
+    for written in ("quadcopter-native.csv", "fig3-regulation.csv"):
+        rows = (tmp_path / written).read_text().splitlines()
+        assert len(rows) - 1 in (20_000, 20_001)  # t = 0 .. 19.999 s, or one more (the page says when)
+
+    libcosim = documented_block("python", "**libcosim**")
+    unzip = re.search(r"\(`(unzip [^`]*)`\)", (Path(__file__).parents[1] / "docs" / "other-tools.md").read_text())
+    subprocess.run(unzip.group(1).split(), cwd=tmp_path, check=True)
+    script = tmp_path / "libcosim_snippet.py"
+    script.write_text(libcosim)
+    process = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                             timeout=600)
+    assert process.returncode == 0, process.stderr[-2000:]
