@@ -52,7 +52,7 @@ class ProgressLines:
         now = time.monotonic()
         if now - self.last >= PROGRESS_LINE_SECONDS:
             self.last = now
-            done, total = self.done * self.scale, self.total * self.scale
+            done, total = min(self.done, self.total) * self.scale, self.total * self.scale  # points, not steps
             print(f"quadcosim: {self.label}: {done:g} of {total:g} {self.unit}, {100 * done / total:.0f} % after "
                   f"{now - self.started:.0f} s", file=sys.stderr, flush=True)
 

@@ -129,7 +129,41 @@ def test_an_experiments_name_runs_in_the_cached_build(cache, archive, native_arc
 def test_progress_bar_only_when_asked_or_on_a_terminal(archive, capsys):
     simulate(archive, "fig6-force-k0", stop_time=2.0, progress=True)
     assert "s simulated" in capsys.readouterr().err
-    simulate(archive, "fig6-force-k0", stop_time=2.0)  # stderr is not a terminal here
+    simulate(archive, "fig6-force-k0", stop_time=2.0)  # stderr is not a terminal here, and the run is short
+    assert capsys.readouterr().err == ""
+
+
+def test_off_a_terminal_a_long_run_prints_a_line_now_and_then(archive, capsys, monkeypatch):
+    from quadcosim.orchestrator import options
+
+    monkeypatch.setattr(options, "PROGRESS_LINE_SECONDS", 0.0)  # a line at every chunk of 1000 steps
+    simulate(archive, "fig6-force-k0", stop_time=3.0, label="fig6 ")
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 4  # after 1000, 2000, 3000 and 3001 points
+    assert lines[0].startswith("quadcosim: fig6: 1 of 3 s simulated, 33 % after ")
+    assert lines[-1].startswith("quadcosim: fig6: 3 of 3 s simulated, 100 %")
+    simulate(archive, "fig6-force-k0", stop_time=3.0, progress=False)
+    assert capsys.readouterr().err == ""
+
+
+def test_a_build_says_in_a_line_that_it_builds_and_where(tmp_path, capsys, monkeypatch):
+    """The first run waits for a build: a line before it says so (the build itself is stood in for here)."""
+    from quadcosim.orchestrator import builds
+
+    def build_into(out, progress):
+        for archive in (out / builds.archive_name(vehicle, False) for vehicle in builds.PLANTS):
+            out.mkdir(parents=True, exist_ok=True)
+            archive.write_bytes(b"")
+            for path in builds.experiment_archives(archive).values():
+                path.parent.mkdir(exist_ok=True)
+                path.write_bytes(b"")
+
+    monkeypatch.setattr(builds, "build_system", build_into)
+    builds.ensure_built(tmp_path / "cache")
+    assert capsys.readouterr().err == (f"quadcosim: building the pythonfmu FMUs and their archives into "
+                                       f"{tmp_path / 'cache'}, once for these sources\n")
+    builds.ensure_built(tmp_path / "cache")  # built: nothing to say
+    builds.ensure_built(tmp_path / "quiet", progress=False)
     assert capsys.readouterr().err == ""
 
 
