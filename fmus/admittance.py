@@ -27,7 +27,7 @@ class Admittance(QuadcosimSlave):
         super().__init__(**kwargs)
         self.xi_ad = np.zeros(6)
 
-    def start(self) -> None:
+    def derive(self) -> None:
         system = model.admittance_system(self.per_axis("M{}"), self.per_axis("D{}"), self.per_axis("K{}"),
                                          self.track_desired_motion)
         # [C D] on (ξ_ad, u_ad), and rows that pass the switched force through: every output in one product
@@ -35,6 +35,8 @@ class Admittance(QuadcosimSlave):
         self._meta.output_map = np.vstack([np.hstack([system.C, system.D]), passed])
         self._meta.zoh = model.ZohCache(system.A, system.B)
         self._meta.operand = np.empty(18)
+
+    def start(self) -> None:
         self.xi_ad = model.initial_reference(self.u_ad[0:6], self.per_axis("{}r0"), self.track_desired_motion)
         self.switch = model.DwellSwitch()
 

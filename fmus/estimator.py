@@ -23,10 +23,12 @@ class Estimator(QuadcosimSlave):
         super().__init__(**kwargs)
         self.xi_hat = np.zeros(model.N_AUGMENTED)
 
-    def start(self) -> None:
+    def derive(self) -> None:
         system = model.kalman_filter(*(getattr(self, n)
                                        for n in model.VEHICLE_PARAMETERS + model.COVARIANCE_PARAMETERS))
         self._meta.zoh = model.ZohCache(system.A, system.B)
+
+    def start(self) -> None:
         self.xi_hat = np.zeros(model.N_AUGMENTED)
 
     def outputs(self) -> np.ndarray:

@@ -511,6 +511,8 @@ def push(t: float | np.ndarray, amplitude: Sequence[float], t_start: float, t_en
 
 #: The most noise samples one communication step may draw; a step that needs more is refused.
 MAX_NOISE_SAMPLES_PER_STEP = 1_000_000
+#: Beyond any count of noise samples a run can draw (`MAX_NOISE_SAMPLES_PER_STEP` bounds each step).
+_MOST_SAMPLES = 2.0**62
 #: Noise samples drawn from the generator at once: a draw of 32 costs little more than a draw of one.
 NOISE_BLOCK = 32
 
@@ -542,7 +544,9 @@ class MeasurementNoise:
         self.value = self._draw()
 
     def _index(self, t: float) -> int:
-        return math.floor((t - self.start_time + self.tolerance) / self.sample_time)
+        samples = (t - self.start_time + self.tolerance) / self.sample_time
+        # a subnormal sample time makes the count overflow: clamped, it is refused as too many samples
+        return math.floor(samples) if abs(samples) < _MOST_SAMPLES else int(math.copysign(_MOST_SAMPLES, samples))
 
     def _draw(self, n: int = 1) -> np.ndarray:
         """The last of the next ``n`` samples."""
@@ -599,9 +603,10 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
 
 
 class ZohCache:
-    """`zoh` of one system, computed once per distinct step size.
+    """`zoh` of one system, kept for the `ZOH_CACHE_SIZE` step sizes last used.
 
-    Calling it with h returns [Φ Γ], so that x(t+h) = [Φ Γ] (x, u).
+    Calling it with h returns [Φ Γ], so that x(t+h) = [Φ Γ] (x, u).  A host that
+    varies its step at every call costs one expm a step, and no more memory.
     """
 
     def __init__(self, A: np.ndarray, B: np.ndarray) -> None:
@@ -609,6 +614,13 @@ class ZohCache:
         self._by_step: dict[float, np.ndarray] = {}
 
     def __call__(self, h: float) -> np.ndarray:
-        if h not in self._by_step:
-            self._by_step[h] = np.hstack(zoh(self.A, self.B, h))
-        return self._by_step[h]
+        matrix = self._by_step.get(h)
+        if matrix is None:
+            if len(self._by_step) >= ZOH_CACHE_SIZE:
+                del self._by_step[next(iter(self._by_step))]  # the oldest
+            matrix = self._by_step[h] = np.hstack(zoh(self.A, self.B, h))
+        return matrix
+
+
+#: How many step sizes a `ZohCache` keeps.
+ZOH_CACHE_SIZE = 8

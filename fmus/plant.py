@@ -24,12 +24,11 @@ class Plant(QuadcosimSlave):
         super().__init__(**kwargs)
         self.xi = np.zeros(model.N_STATES)
 
-    def start(self) -> None:
+    def derive(self) -> None:
         system = model.plant_matrices(self.m, self.Ix, self.Iy, self.Iz, self.T1, self.T2, self.g)
         self._meta.zoh = model.ZohCache(system.A, system.B)
-        self.start_state()
 
-    def start_state(self) -> None:
+    def start(self) -> None:
         """The initial state and the noise generator, as every vehicle starts them."""
         self.xi = np.array([getattr(self, f"{name}0") for name in model.STATE_NAMES])
         self.noise = model.MeasurementNoise(self.noise_variance_position, self.noise_variance_attitude,

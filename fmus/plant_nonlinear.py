@@ -16,8 +16,7 @@ class PlantNonlinear(Plant):
 
     interface = declarations.PLANT_NONLINEAR
 
-    def start(self) -> None:
-        self.start_state()
+    def derive(self) -> None:
         self._meta.parameters = tuple(getattr(self, n) for n in
                                       model.VEHICLE_PARAMETERS + model.NONLINEAR_PARAMETERS + ("variant",))
 

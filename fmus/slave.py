@@ -160,6 +160,7 @@ class QuadcosimSlave(Fmi2Slave):
 
     def _start_checked(self) -> None:
         self.validate()
+        self.derive()
         self.start()
         self.stale = False
 
@@ -167,8 +168,12 @@ class QuadcosimSlave(Fmi2Slave):
         """Raise `ParameterError` for the first inadmissible parameter."""
         self.interface.validate(vars(self))  # each parameter is an attribute of its name
 
+    def derive(self) -> None:
+        """Compute what depends on the fixed parameters alone, into ``_meta`` (not part of the FMU state, so a
+        restored state derives it again)."""
+
     def start(self) -> None:
-        """Compute what depends on the parameters, and the initial state."""
+        """Set the initial state."""
 
     def advance(self, t: float, h: float) -> None:
         """Integrate over [t, t + h] with the inputs held."""
@@ -334,15 +339,39 @@ class QuadcosimSlave(Fmi2Slave):
                 getattr(self, key)[:] = value
             else:
                 setattr(self, key, copy.deepcopy(value))
+        if self.initialized:  # what the restored fixed parameters imply, which the state does not hold
+            self.derive()
 
     def _shim_check_state(self, data: memoryview) -> int:
-        """1 (and a refusal) unless ``data`` is a serialised state of this FMU; called by the binary."""
+        """1 (and a refusal) unless ``data`` is a serialised state of this FMU, of the shapes this instance
+        holds and with admissible parameters; called by the binary."""
         try:
-            fmu_state.from_bytes(self.identity(), bytes(data))
+            problem = self._state_problem(fmu_state.from_bytes(self.identity(), bytes(data)))
         except fmu_state.StateError as error:
-            self.refuse(f"fmi2DeSerializeFMUstate is refused: {error}")
+            problem = str(error)
+        if problem:
+            self.refuse(f"fmi2DeSerializeFMUstate is refused: {problem}")
             return 1
         return 0
+
+    def _state_problem(self, state: dict[str, Any]) -> str | None:
+        """What makes ``state`` no state of this FMU: an attribute that is not state, an array of another shape
+        or type than this instance's, or a parameter its rule refuses."""
+        own = {key: value for key, value in self.__dict__.items() if key not in self._NOT_STATE}
+        for key, value in state.items():
+            if key == self._IDENTITY_KEY:
+                continue
+            if key in self._NOT_STATE or key.startswith("_"):
+                return f"the serialised state holds {key!r}, which is no FMU state"
+            if isinstance(own.get(key), np.ndarray) and not (
+                    isinstance(value, np.ndarray) and value.shape == own[key].shape and value.dtype == own[key].dtype):
+                return (f"the serialised state's {key} is not an array of shape {own[key].shape} of "
+                        f"{own[key].dtype}")
+        try:
+            self.interface.validate({**own, **state})
+        except ParameterError as error:
+            return str(error)
+        return None
 
     @classmethod
     def _fmu_state_to_bytes(cls, state: dict[str, Any]) -> bytes:

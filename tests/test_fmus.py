@@ -802,3 +802,145 @@ def test_fmus_run_their_own_code_beside_another_fmus_package(fmu_paths, tmp_path
                              text=True, timeout=120)
     assert process.returncode == 0, process.stderr[-800:]
     assert float(process.stdout) == pytest.approx(0.5 * (2.0 / 2.0) * 1.0**2, rel=1e-9)  # x = F t^2 / (2 m)
+
+
+# -- memory safety and state, in both builds (the third reliability pass) --------------------------------------
+
+def _vr(c: Component, name: str) -> int:
+    return c.variable(name).valueReference
+
+
+def _raw_status(call: object) -> int:
+    """The FMI status of a call through fmpy, which raises for fmi2Error and worse."""
+    try:
+        call()
+    except FMICallException as error:
+        return error.status
+    return fmi2OK
+
+
+def test_unknown_and_mistyped_value_references_are_refused_and_the_instance_lives_on(open_fmu):
+    """pythonfmu alone makes each of these fmi2Fatal, and the third crashes the host."""
+    c = open_fmu("plant", QUIET)
+    m, seed = _vr(c, "m"), _vr(c, "seed")
+    for call in (lambda: c.fmu.setReal([10**6], [1.0]), lambda: c.fmu.getReal([10**6]),
+                 lambda: c.fmu.setReal([2**32 - 1], [1.0]), lambda: c.fmu.setReal([seed], [1e300]),
+                 lambda: c.fmu.setInteger([m], [3]), lambda: c.fmu.getInteger([m]),
+                 lambda: c.fmu.getBoolean([seed]), lambda: c.fmu.setString([0], ["x"])):
+        assert _raw_status(call) == fmi2Error
+    assert "value reference 1000000 is not a Real variable of this FMU" in " ".join(t for _, t in c.messages)
+    assert f"value reference {m} is not an Integer variable of this FMU" in " ".join(t for _, t in c.messages)
+    c.step(0.0, 1e-3)  # still alive
+    assert c.get(["m"]) == [2.0] and c.fmu.getInteger([seed]) == [0]
+
+
+def test_serialising_refuses_a_short_buffer_and_writes_the_state_alone_into_a_long_one(open_fmu):
+    import ctypes
+
+    c = open_fmu("plant", QUIET)
+    c.step(0.0, 1e-3)
+    state = c.get_state()
+    whole = bytes(c.fmu.serializeFMUstate(state))
+    serialize = c.fmu.dll.fmi2SerializeFMUstate
+    short = (ctypes.c_char * 16)()
+    assert serialize(c.fmu.component, state, short, 16) == fmi2Error
+    room = len(whole) + 4096
+    long_buffer = (ctypes.c_char * room)(*([b"\xab"] * room))
+    assert serialize(c.fmu.component, state, long_buffer, room) == fmi2OK
+    assert long_buffer.raw[:len(whole)] == whole and set(long_buffer.raw[len(whole):]) == {0xAB}
+
+
+def test_a_state_taken_into_an_existing_one_replaces_it(open_fmu):
+    """fmi2GetFMUstate with a state given: the host keeps one state, the current one (pythonfmu makes a new one
+    each time; the shim frees the old, which is then refused as freed)."""
+    import ctypes
+
+    from fmpy.fmi2 import fmi2FMUstate
+
+    c = open_fmu("plant", QUIET)
+    held = fmi2FMUstate()
+    get = c.fmu.dll.fmi2GetFMUstate
+    assert get(c.fmu.component, ctypes.byref(held)) == fmi2OK
+    first = held.value
+    c.step(0.0, 1e-3)
+    assert get(c.fmu.component, ctypes.byref(held)) == fmi2OK
+    after_one_step = c.get(["x", "vx"])
+    c.step(1e-3, 1e-3)
+    assert c.fmu.dll.fmi2SetFMUstate(c.fmu.component, held) == fmi2OK
+    assert c.get(["x", "vx"]) == after_one_step
+    if held.value != first:  # a new state: the old one is gone
+        assert c.fmu.dll.fmi2SetFMUstate(c.fmu.component, fmi2FMUstate(first)) == fmi2Error
+
+
+@pytest.mark.parametrize("reinitialise", [True, False])
+def test_a_state_restored_after_a_reset_runs_with_its_own_parameters(open_fmu, reinitialise):
+    """Saved with m = 2, restored after fmi2Reset into an instance initialised with m = 4 (or not initialised
+    again): the saved run's trajectory, bit for bit."""
+    push = {"Fx": 2.0, "Fy": -1.0}
+    c = open_fmu("plant", {**QUIET, "m": 2.0})
+    c.set(push)
+    c.step(0.0, 1e-3)
+    saved = c.get_state()
+    expected = []
+    for k in range(1, 101):
+        c.step(k * 1e-3, 1e-3)
+        expected.append(c.get(["x", "y", "z", "vz"]))
+    c.reset()
+    if reinitialise:
+        c.setup(0.0, parameters={**QUIET, "m": 4.0})
+        c.exit_initialization()
+    c.set_state(saved)
+    assert c.get(["m"]) == [2.0]
+    got = []
+    for k in range(1, 101):
+        c.step(k * 1e-3, 1e-3)
+        got.append(c.get(["x", "y", "z", "vz"]))
+    assert got == expected
+
+
+def test_a_deserialised_state_of_another_shape_or_with_a_refused_parameter_is_refused(open_fmu):
+    import json
+
+    c = open_fmu("plant", QUIET)
+    whole = bytes(c.fmu.serializeFMUstate(c.get_state()))
+    if c.description.generationTool.startswith("quadcosim native"):  # binary: its checks are test_native's
+        pytest.skip("the native state is not JSON")
+    header, _, body = whole.partition(b"\n")
+    for change, fragment in [(lambda s: s["xi"].update(shape=[3], data=[0.0] * 3), "xi is not an array of shape"),
+                             (lambda s: s.update(m=-5.0), "parameter m = -5.0 is refused: it must be > 0")]:
+        state = json.loads(body)
+        change(state["$dict"] if "$dict" in state else state)
+        data = header + b"\n" + json.dumps(state).encode()
+        with pytest.raises(ComponentError, match="fmi2DeSerializeFMUstate") as error:
+            c._call("fmi2DeSerializeFMUstate", lambda data=data: c.fmu.deSerializeFMUstate(data))
+        assert fragment in str(error.value)
+
+
+def test_a_subnormal_noise_sample_time_is_refused_at_the_step_not_fatal(open_fmu):
+    c = open_fmu("plant", {"noise_sample_time": 5e-324})
+    with pytest.raises(ComponentError, match="noise samples") as error:
+        c.step(0.0, 1e-3)
+    assert error.value.status == fmi2Error
+
+
+@pytest.mark.parametrize("variance", [1e-300, 1e-200, 1e-100])
+def test_covariances_that_make_the_gain_not_finite_are_refused(open_fmu, variance):
+    """The README's own example: the filter's Riccati equation is refused as scipy refuses it, in both builds."""
+    with pytest.raises(ComponentError, match="no finite stabilising solution") as error:
+        open_fmu("estimator", {"V_position": variance})
+    assert error.value.status == fmi2Error
+
+
+def test_an_fmu_of_another_guid_is_not_instantiated(fmu_paths, native_builds, tmp_path):
+    import fmpy
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    for fmu in (fmu_paths["human"], native_builds("human")):
+        unzipped = fmpy.extract(str(fmu), str(tmp_path / fmu.parent.name))
+        md = read_model_description(unzipped)
+        other = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=unzipped,
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="human")
+        with pytest.raises(Exception, match="instantiate"):
+            other.instantiate()
+        other.freeLibrary()

@@ -142,3 +142,19 @@ def test_fig5_marks_each_pole_with_its_multiplicity():
     assert sum(counts) == 18 and max(counts) > 1  # some coincide, and none is lost
     for pole, count in zip(distinct, counts):
         assert np.sum(np.abs(poles - pole) <= 1e-6 * max(1.0, abs(pole))) == count
+
+
+def test_the_step_matrix_cache_keeps_a_bounded_number_of_steps_each_still_exact():
+    """A host that varies its step at every call (20,000 distinct steps grew the cache by 80 MiB): the cache keeps
+    `ZOH_CACHE_SIZE` of them, and every step's matrices are still exp([[A, B], [0, 0]] h)."""
+    from scipy.linalg import expm
+
+    system = model.plant_matrices(*(model.VEHICLE[n] for n in model.VEHICLE_PARAMETERS))
+    cache = model.ZohCache(system.A, system.B)
+    n, m = system.B.shape
+    for k in range(3 * model.ZOH_CACHE_SIZE):
+        h = 1e-3 * (1 + k / 7)
+        block = np.zeros((n + m, n + m))
+        block[:n, :n], block[:n, n:] = system.A, system.B
+        np.testing.assert_allclose(cache(h), expm(block * h)[:n], rtol=0, atol=1e-12)
+        assert len(cache._by_step) <= model.ZOH_CACHE_SIZE

@@ -86,9 +86,11 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
             shutil.copy2(path, sources / path.name)
         for name in FMI_HEADERS:
             shutil.copy2(Path(fmpy.__file__).parent / "c-code" / name, sources / name)
-        (sources / "model.h").write_text(model_h(interface, native, f"0x{digest.hexdigest()[:16]}ULL"))
+        # the same sources give the same GUID, which fmi2Instantiate checks
+        guid = str(uuid.UUID(digest.hexdigest()[:32]))
+        (sources / "model.h").write_text(model_h(interface, native, f"0x{digest.hexdigest()[:16]}ULL", guid))
         (sources / "model_equations.h").write_text(equations_h)
-        description = model_description(interface, guid=str(uuid.uuid4()), generation_tool="quadcosim native build",
+        description = model_description(interface, guid=guid, generation_tool="quadcosim native build",
                                          needs_execution_tool=False, source_files=compiled, starts=starts)
         (root / "modelDescription.xml").write_bytes(parseString(tostring(description, "UTF-8"))
                                                     .toprettyxml(encoding="UTF-8"))

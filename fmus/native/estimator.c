@@ -6,6 +6,8 @@
  * L = P Ck' V^-1 (model.kalman_gain) is computed here when initialisation
  * ends, P solving Ak P + P Ak' - P Ck' V^-1 Ck P + W = 0.
  */
+#include <float.h>
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -23,15 +25,34 @@ struct Derived {
 };
 const size_t DERIVED_SIZE = sizeof(Derived);
 
+/* The refusal of the covariances, as model.kalman_filter words it, with why (if known) in brackets; 0. */
+static int refuse_covariances(const State *s, const char *why, char *message, size_t size) {
+    char values[4][64];
+    int k;
+    for (k = 0; k < 4; k++) format_real(s->v[COVARIANCES[k]], values[k], sizeof values[k]);
+    snprintf(message, size, "parameter %s = (%s, %s, %s, %s) is refused: the filter's Riccati equation has no "
+             "finite stabilising solution for them%s%s%s", COVARIANCE_NAMES, values[0], values[1], values[2],
+             values[3], why ? " (" : "", why ? why : "", why ? ")" : "");
+    return 0;
+}
+
 int model_prepare(const State *s, Derived *d, char *message, size_t size) {
     double Ak[NA * NA], Bk[NA * NU], Ck[NY * NA], W[NA * NA], Vy[NY * NY];
     double a[NA * NA], G[NA * NA], P[NA * NA], VinvC[NY * NA], L[NA * NY];
     const char *why = NULL;
+    double smallest = HUGE_VAL, norm = 0.0;
     int i, j, k;
     augmented_system(s, Ak, Bk, Ck);
     filter_covariances(s, W, Vy);
+    /* scipy's test of R: its least singular value against eps times its 1-norm; V is diagonal, so that value is
+       its least |diagonal| and the norm its largest */
+    for (k = 0; k < NY; k++) {
+        smallest = fmin(smallest, fabs(Vy[k * NY + k]));
+        norm = fmax(norm, fabs(Vy[k * NY + k]));
+    }
+    if (smallest == 0.0 || smallest < DBL_EPSILON * norm) why = "Matrix r is numerically singular.";
     memcpy(VinvC, Ck, sizeof VinvC);
-    if (!solve(NY, Vy, VinvC, NA)) why = "V is singular";
+    if (!why && !solve(NY, Vy, VinvC, NA)) why = "V is singular";
     for (i = 0; i < NA; i++)
         for (j = 0; j < NA; j++) {
             double sum = 0.0;
@@ -40,20 +61,13 @@ int model_prepare(const State *s, Derived *d, char *message, size_t size) {
             a[i * NA + j] = Ak[j * NA + i];
         }
     if (!why) why = care(NA, a, G, W, P);
-    if (why) {
-        char values[4][64];
-        for (k = 0; k < 4; k++) format_real(s->v[COVARIANCES[k]], values[k], sizeof values[k]);
-        /* as model.kalman_filter words it */
-        snprintf(message, size, "parameter %s = (%s, %s, %s, %s) is refused: the filter's Riccati equation has no "
-                 "finite stabilising solution for them (%s)", COVARIANCE_NAMES, values[0], values[1], values[2],
-                 values[3], why);
-        return 0;
-    }
+    if (why) return refuse_covariances(s, why, message, size);
     for (i = 0; i < NA; i++)
         for (j = 0; j < NY; j++) {
             double sum = 0.0;
             for (k = 0; k < NA; k++) sum += P[i * NA + k] * VinvC[j * NA + k];
             L[i * NY + j] = sum; /* P Ck' V^-1, V symmetric */
+            if (!isfinite(sum)) return refuse_covariances(s, NULL, message, size);
         }
     /* model.estimator_system: A = Ak - L Ck, B = [Bk L] */
     mat_mul(NA, NY, NA, L, Ck, d->A);

@@ -232,8 +232,9 @@ def model_equations_h(interface: Interface, native: NativeModel, starts: Mapping
         arrays=arrays, equations=native.equations(V))
 
 
-def model_h(interface: Interface, native: NativeModel, digest: str) -> str:
-    """``model.h``: the sizes, constants and value references, and the ``digest`` of the FMU's sources."""
+def model_h(interface: Interface, native: NativeModel, digest: str, guid: str = "") -> str:
+    """``model.h``: the sizes, constants and value references, the ``digest`` of the FMU's sources and the
+    ``guid`` of its model description."""
     return _template("model.h.in").substitute(
         n_variables=len(interface.variables), n_outputs=len(interface.outputs), n_states=native.n_states,
         n_measured=len(model.MEASURED_STATES),
@@ -241,4 +242,4 @@ def model_h(interface: Interface, native: NativeModel, digest: str) -> str:
         input_sizes="\n".join(f"#define N_INPUTS_{attribute.upper()} {len(names)}"
                               for attribute, names in interface.input_arrays.items()),
         value_references="\n".join(f"    VR_{name} = {vr}," for name, vr in interface.index.items()),
-        digest=digest)
+        digest=digest, guid=guid)

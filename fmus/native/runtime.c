@@ -158,14 +158,14 @@ static fmi2Status check(Instance *c, const Variable *v, double x) {
     const char *rule = NULL;
     char value[64];
     if (v->type == INTEGER && v->choices > 0 && (x < 0 || x >= v->choices)) {
-        return refuse(c, "parameter %s = %d is refused: it must be one of %s", v->name, (int)x, v->choices_text);
+        return refuse(c, "parameter %s = %.0f is refused: it must be one of %s", v->name, x, v->choices_text);
     }
     if (v->type == BOOLEAN) return fmi2OK;
     if (!isfinite(x)) rule = "it must be finite";
     else if (v->rule == POSITIVE && !(x > 0)) rule = "it must be > 0";
     else if (v->rule == NON_NEGATIVE && !(x >= 0)) rule = "it must be >= 0";
     if (!rule) return fmi2OK;
-    if (v->type == INTEGER) return refuse(c, "parameter %s = %d is refused: %s", v->name, (int)x, rule);
+    if (v->type == INTEGER) return refuse(c, "parameter %s = %.0f is refused: %s", v->name, x, rule);
     format_real(x, value, sizeof value);
     return refuse(c, "parameter %s = %s is refused: %s", v->name, value, rule);
 }
@@ -226,8 +226,15 @@ static void reset(Instance *c) {
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                               const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean logging) {
     Instance *c;
-    (void)guid; (void)resources; (void)visible; (void)logging;
+    (void)resources; (void)visible; (void)logging;
     if (type != fmi2CoSimulation) return NULL;
+    if (!guid || strcmp(guid, MODEL_GUID) != 0) { /* the model description of another FMU, or of another build */
+        if (callbacks && callbacks->logger)
+            callbacks->logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate is refused: GUID %s is not this FMU's, %s", guid ? guid : "NULL",
+                              MODEL_GUID);
+        return NULL;
+    }
     c = calloc(1, sizeof *c);
     if (!c) return NULL;
     c->derived = calloc(1, DERIVED_SIZE);
@@ -290,20 +297,35 @@ fmi2Status fmi2Reset(fmi2Component c) {
     return fmi2OK;
 }
 
-/* The checks that every fmi2Get and fmi2Set function makes before it reads its arguments. */
-#define VALUES_CALL(call) \
+/* The checks that every fmi2Get and fmi2Set function of variables of `type` makes before it reads its
+   arguments. */
+#define ARGUMENTS_CALL(call) \
     INSTANCE(c); \
     if (n > 0) { \
         NOT_NULL(vr, call); \
         NOT_NULL(values, call); \
     }
+#define VALUES_CALL(call, type) \
+    ARGUMENTS_CALL(call) \
+    if (check_references(i, call, vr, n, type) != fmi2OK) return fmi2Error
+
+/* fmi2Error (and a refusal of `call`) unless every reference names a variable of the call's `type`. */
+static fmi2Status check_references(Instance *c, const char *call, const fmi2ValueReference vr[], size_t n,
+                                   int type) {
+    static const char *const names[] = {[REAL] = "a Real", [INTEGER] = "an Integer", [BOOLEAN] = "a Boolean"};
+    size_t k;
+    for (k = 0; k < n; k++)
+        if (vr[k] >= N_VARIABLES || VARIABLES[vr[k]].type != type)
+            return refuse(c, "%s is refused: value reference %u is not %s variable of this FMU", call, vr[k],
+                          names[type]);
+    return fmi2OK;
+}
 
 static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, double *values) {
     double out[N_OUTPUTS > 0 ? N_OUTPUTS : 1];
     size_t k;
     int computed = 0;
     for (k = 0; k < n; k++) {
-        if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
         if (VARIABLES[vr[k]].causality == OUTPUT && !computed) {
             if (prepare(c) != fmi2OK) return fmi2Error;
             if (c->s.initialized) {
@@ -326,9 +348,7 @@ static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, cons
     char value[64];
     if (c->terminated) return refuse(c, "a set is refused: the FMU was terminated (fmi2Reset starts it again)");
     for (k = 0; k < n; k++) {
-        const Variable *v;
-        if (vr[k] >= N_VARIABLES) return refuse(c, "no variable with value reference %u", vr[k]);
-        v = &VARIABLES[vr[k]];
+        const Variable *v = &VARIABLES[vr[k]];
         if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
         if (v->causality == PARAMETER) {
             if (c->s.initialized) { /* checked now: no later call would */
@@ -348,18 +368,18 @@ static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, cons
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real values[]) {
-    VALUES_CALL("fmi2GetReal");
+    VALUES_CALL("fmi2GetReal", REAL);
     return get(i, vr, n, values);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real values[]) {
-    VALUES_CALL("fmi2SetReal");
+    VALUES_CALL("fmi2SetReal", REAL);
     return set(i, vr, n, values);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer values[]) {
     size_t k;
-    VALUES_CALL("fmi2GetInteger");
+    VALUES_CALL("fmi2GetInteger", INTEGER);
     for (k = 0; k < n; k++) {
         double x;
         if (get(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
@@ -370,7 +390,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer values[]) {
     size_t k;
-    VALUES_CALL("fmi2SetInteger");
+    VALUES_CALL("fmi2SetInteger", INTEGER);
     for (k = 0; k < n; k++) {
         double x = values[k];
         if (set(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
@@ -380,7 +400,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean values[]) {
     size_t k;
-    VALUES_CALL("fmi2GetBoolean");
+    VALUES_CALL("fmi2GetBoolean", BOOLEAN);
     for (k = 0; k < n; k++) {
         double x;
         if (get(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
@@ -391,7 +411,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean values[]) {
     size_t k;
-    VALUES_CALL("fmi2SetBoolean");
+    VALUES_CALL("fmi2SetBoolean", BOOLEAN);
     for (k = 0; k < n; k++) {
         double x = values[k] ? 1.0 : 0.0;
         if (set(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
@@ -400,12 +420,12 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String values[]) {
-    VALUES_CALL("fmi2GetString");
+    ARGUMENTS_CALL("fmi2GetString");
     return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String values[]) {
-    VALUES_CALL("fmi2SetString");
+    ARGUMENTS_CALL("fmi2SetString");
     return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
 }
 

@@ -650,6 +650,34 @@ static int fast_read(Shim *s, const fmi2ValueReference vr[], size_t n, unsigned 
     return 1;
 }
 
+/* The GUID of the model description beside `resources` (the FMU's unzipped folder), into guid; 0 if it cannot
+   be read, and then nothing is checked. */
+static int own_guid(const char *resources, char *guid, size_t size) {
+    char path[4096], text[4096];
+    const char *start, *end;
+    char *slash;
+    size_t n;
+    FILE *file;
+    uri_to_path(resources ? resources : "", path, sizeof path - sizeof "/modelDescription.xml");
+    while ((slash = strrchr(path, '/')) && slash[1] == '\0') *slash = '\0'; /* "resources/" */
+    slash = strrchr(path, '/');
+    if (!slash) return 0;
+    strcpy(slash, "/modelDescription.xml");
+    file = fopen(path, "rb");
+    if (!file) return 0;
+    n = fread(text, 1, sizeof text - 1, file); /* the root element's attributes come first */
+    fclose(file);
+    text[n] = '\0';
+    start = strstr(text, " guid=\"");
+    if (!start) return 0;
+    start += 7;
+    end = strchr(start, '"');
+    if (!end || (size_t)(end - start) >= size) return 0;
+    memcpy(guid, start, (size_t)(end - start));
+    guid[end - start] = '\0';
+    return 1;
+}
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -657,6 +685,14 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String resources, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     Shim *s;
+    char expected[128];
+    if (own_guid(resources, expected, sizeof expected) && (!guid || strcmp(guid, expected) != 0)) {
+        if (functions && functions->logger)
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                              "fmi2Instantiate is refused: GUID %s is not this FMU's, %s", guid ? guid : "NULL",
+                              expected);
+        return NULL;
+    }
     if (!ensure_python(resources) || !load_inner()) {
         if (functions && functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal",
@@ -725,15 +761,15 @@ FORWARD_STATIC(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], 
         (s->component, vr, n, v))
 FORWARD_STATIC(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
+FORWARD_STATIC(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),
         (s->component, vr, n, v))
 FORWARD_STATIC(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),
+FORWARD_STATIC(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]),
+FORWARD_STATIC(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]),
         (s->component, vr, n, v))
-FORWARD(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),
+FORWARD_STATIC(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),
         (s->component, vr, n, v))
 FORWARD_STATIC(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *state), (s->component, state))
 FORWARD_STATIC(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate state), (s->component, state))
@@ -786,14 +822,43 @@ fmi2Status fmi2Reset(fmi2Component c) {
     return status;
 }
 
+/* Log a refusal of the current call and return fmi2Error. */
+static fmi2Status refuse(Shim *s, const char *format, ...) {
+    char message[512];
+    va_list arguments;
+    va_start(arguments, format);
+    vsnprintf(message, sizeof message, format, arguments);
+    va_end(arguments);
+    log_through(s, s->name, fmi2Error, "logStatusError", message);
+    return fmi2Error;
+}
+
 /* States are checked against the instance's own (saved_states.h): pythonfmu would take any pointer for a
    Python object. */
 static fmi2Status refuse_state(Shim *s, const char *call) {
-    char message[256];
-    snprintf(message, sizeof message, "%s is refused: the FMU state was not made by this instance (or was freed)",
-             call);
-    log_through(s, s->name, fmi2Error, "logStatusError", message);
-    return fmi2Error;
+    return refuse(s, "%s is refused: the FMU state was not made by this instance (or was freed)", call);
+}
+
+/* 1 (and a refusal) unless every reference names a variable of one of `groups` (bits 1 << SERVED_*), the
+   variables of the call's type: pythonfmu turns an unknown reference into fmi2Fatal, and after a few of them
+   crashes the host.  An instance that does not offer the buffers is not checked here. */
+static int refused_references(Shim *s, const char *call, const fmi2ValueReference vr[], size_t n,
+                              const void *values, unsigned int groups, const char *type) {
+    const Fast *f = &s->fast;
+    size_t i;
+    if (!f->slave || n == 0) return 0;
+    if (!vr || !values) {
+        refuse(s, "%s is refused: its argument %s is NULL", call, vr ? "value" : "vr");
+        return 1;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] >= f->n_slots || !(groups & (1u << f->slot[vr[i]].group))) {
+            refuse(s, "%s is refused: value reference %u is not a%s %s variable of this FMU", call, vr[i],
+                   type[0] == 'I' ? "n" : "", type);
+            return 1;
+        }
+    }
+    return 0;
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
@@ -801,10 +866,16 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     fmi2FMUstate given;
     fmi2Status status;
     if (!s) return fmi2Error;
+    if (!state) return refuse(s, "fmi2GetFMUstate is refused: its argument FMUstate is NULL");
     given = *state;
     if (given && !saved_has(&s->saved, given)) return refuse_state(s, "fmi2GetFMUstate");
     status = forward_fmi2GetFMUstate(c, state);
-    if (status <= fmi2Warning && *state != given && !saved_add(&s->saved, *state)) return fmi2Error;
+    if (status > fmi2Warning || *state == given) return status;
+    if (given) { /* pythonfmu made a new state rather than fill the one given: the old one is freed */
+        saved_remove(&s->saved, given);
+        inner.fmi2FreeFMUstate(s->component, &given);
+    }
+    if (!saved_add(&s->saved, *state)) return fmi2Error;
     return status;
 }
 
@@ -823,10 +894,21 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_
     return forward_fmi2SerializedFMUstateSize(c, state, size);
 }
 
+/* pythonfmu copies `size` bytes whatever the state's length: it is given the length alone, once the buffer is
+   known to hold it. */
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    if (!c) return fmi2Error;
-    if (!saved_has(&((Shim *)c)->saved, state)) return refuse_state((Shim *)c, "fmi2SerializeFMUstate");
-    return forward_fmi2SerializeFMUstate(c, state, bytes, size);
+    Shim *s = (Shim *)c;
+    size_t needed = 0;
+    fmi2Status status;
+    if (!s) return fmi2Error;
+    if (!saved_has(&s->saved, state)) return refuse_state(s, "fmi2SerializeFMUstate");
+    if (!bytes) return refuse(s, "fmi2SerializeFMUstate is refused: its argument serializedState is NULL");
+    status = forward_fmi2SerializedFMUstateSize(c, state, &needed);
+    if (status > fmi2Warning) return status;
+    if (size < needed)
+        return refuse(s, "fmi2SerializeFMUstate is refused: the buffer holds %zu bytes, and the state needs %zu "
+                      "(fmi2SerializedFMUstateSize)", size, needed);
+    return forward_fmi2SerializeFMUstate(c, state, bytes, needed);
 }
 
 /* Python checks the bytes first (`QuadcosimSlave._shim_check_state`): an exception while pythonfmu decodes
@@ -869,6 +951,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
     Shim *s = (Shim *)c;
     size_t i;
+    if (s && refused_references(s, "fmi2SetReal", vr, n, v, READS_REAL, "Real")) return fmi2Error;
     if (!s || fast_needs(&s->fast, vr, n, 1u << SERVED_INPUT) < 0) return forward_fmi2SetReal(c, vr, n, v);
     for (i = 0; i < n; i++) s->fast.reals[s->fast.slot[vr[i]].index] = v[i];
     s->fast.through_valid = 0;
@@ -881,12 +964,15 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     fmi2Status status;
+    if (c && refused_references((Shim *)c, "fmi2GetReal", vr, n, v, READS_REAL, "Real")) return fmi2Error;
     if (c && fast_read((Shim *)c, vr, n, READS_REAL, ((Shim *)c)->fast.reals, sizeof *v, v, &status)) return status;
     return forward_fmi2GetReal(c, vr, n, v);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
     fmi2Status status;
+    if (c && refused_references((Shim *)c, "fmi2GetInteger", vr, n, v, 1u << SERVED_INTEGER, "Integer"))
+        return fmi2Error;
     if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_INTEGER, ((Shim *)c)->fast.integers, sizeof *v, v, &status))
         return status;
     return forward_fmi2GetInteger(c, vr, n, v);
@@ -894,6 +980,8 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
     fmi2Status status;
+    if (c && refused_references((Shim *)c, "fmi2GetBoolean", vr, n, v, 1u << SERVED_BOOLEAN, "Boolean"))
+        return fmi2Error;
     if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_BOOLEAN, ((Shim *)c)->fast.booleans, sizeof *v, v, &status))
         return status;
     return forward_fmi2GetBoolean(c, vr, n, v);
@@ -912,3 +1000,14 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     s->fast.after_step = 1;
     return settle(s, (bits & ANSWER_REFUSED) ? fmi2Error : fmi2OK);
 }
+
+/* The calls that only the references' check stands in front of. */
+#define CHECKED(name, value_type, groups, type)                                                         \
+    fmi2Status name(fmi2Component c, const fmi2ValueReference vr[], size_t n, value_type v[]) {          \
+        if (c && refused_references((Shim *)c, #name, vr, n, v, groups, type)) return fmi2Error;        \
+        return forward_##name(c, vr, n, v);                                                            \
+    }
+CHECKED(fmi2SetInteger, const fmi2Integer, 1u << SERVED_INTEGER, "Integer")
+CHECKED(fmi2SetBoolean, const fmi2Boolean, 1u << SERVED_BOOLEAN, "Boolean")
+CHECKED(fmi2GetString, fmi2String, 0, "String") /* the FMUs have no String variable */
+CHECKED(fmi2SetString, const fmi2String, 0, "String")

@@ -7,8 +7,9 @@
  * binaries/win64/MODEL_IDENTIFIER.dll with LoadLibrary) and runs
  * instantiate, setupExperiment, enter/exit initialisation (the VR=VALUE
  * Reals are set in initialisation mode), STEPS doStep calls, terminate and
- * freeInstance.  After the last step it prints "VR VALUE" for each requested
- * Real.  Exit status 0 when every call returned fmi2OK or fmi2Warning.
+ * freeInstance, with the GUID of UNZIPPED_FMU/modelDescription.xml.  After the
+ * last step it prints "VR VALUE" for each requested Real.  Exit status 0 when
+ * every call returned fmi2OK or fmi2Warning.
  */
 #include <stdarg.h>
 #include <stdio.h>
@@ -56,12 +57,34 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
         }                                                                  \
     } while (0)
 
+/* The guid attribute of the model description in `folder`, into guid; 0 if there is none. */
+static int read_guid(const char *folder, char *guid, size_t size) {
+    char path[4096], text[65536];
+    const char *start, *end;
+    size_t n;
+    FILE *file;
+    snprintf(path, sizeof path, "%s/modelDescription.xml", folder);
+    file = fopen(path, "rb");
+    if (!file) return 0;
+    n = fread(text, 1, sizeof text - 1, file);
+    fclose(file);
+    text[n] = '\0';
+    start = strstr(text, " guid=\"");
+    if (!start) return 0;
+    start += 7;
+    end = strchr(start, '"');
+    if (!end || (size_t)(end - start) >= size) return 0;
+    memcpy(guid, start, (size_t)(end - start));
+    guid[end - start] = '\0';
+    return 1;
+}
+
 #define BIND(type, name)                                                   \
     type *name = (type *)find(library, #name);                             \
     if (!name) { fprintf(stderr, "missing %s\n", #name); return 1; }
 
 int main(int argc, char **argv) {
-    char path[4096], uri[4200];
+    char path[4096], uri[4200], guid[128];
     Library library;
     int i, k, separator = argc;
     long steps;
@@ -94,7 +117,11 @@ int main(int argc, char **argv) {
         BIND(fmi2FreeInstanceTYPE, fmi2FreeInstance)
 
         snprintf(uri, sizeof uri, "file://%s/resources", argv[1]);
-        c = fmi2Instantiate(argv[2], fmi2CoSimulation, "", uri, &callbacks, fmi2False, fmi2True);
+        if (!read_guid(argv[1], guid, sizeof guid)) {
+            fprintf(stderr, "no guid in %s/modelDescription.xml\n", argv[1]);
+            return 1;
+        }
+        c = fmi2Instantiate(argv[2], fmi2CoSimulation, guid, uri, &callbacks, fmi2False, fmi2True);
         if (!c) {
             fprintf(stderr, "fmi2Instantiate failed\n");
             return 1;
