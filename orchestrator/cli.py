@@ -161,6 +161,14 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _overrides(assignments: list[tuple[str, str]]) -> dict[str, str]:
+    """The ``--set`` assignments by name; a name set twice is refused."""
+    overrides = dict(assignments)
+    if len(overrides) != len(assignments):
+        raise ConfigurationError("a parameter is set twice with --set")
+    return overrides
+
+
 def _sweep(args: argparse.Namespace) -> None:
     """``quadcosim sweep``: the table and the figure, and how the runs ended."""
     from .sweep import parse_vary
@@ -171,7 +179,7 @@ def _sweep(args: argparse.Namespace) -> None:
         raise ConfigurationError("a parameter is varied twice with --vary")
     frame = sweep_runs(args.experiment, vary, args.seeds, args.seed,
                        system=args.system, native=not args.pythonfmu, workers=args.workers,
-                       scheduler=args.scheduler, metrics=args.metrics, overrides=dict(args.set),
+                       scheduler=args.scheduler, metrics=args.metrics, overrides=_overrides(args.set),
                        stop_time=args.stop_time, step_size=args.step, out=args.out,
                        keep_series=args.keep_series, file_format=args.file_format,
                        progress=False if args.quiet else None)
@@ -223,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
                 toolbox()
             if args.native:
                 archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
-                                                      dict(args.set), progress=False if args.quiet else None)
+                                                      _overrides(args.set), progress=False if args.quiet else None)
                 print(_platforms(), file=sys.stderr)
             elif args.set:
                 raise ConfigurationError("--set applies to native builds only: add --native")
@@ -257,9 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             for name, description in catalogue.experiments().items():
                 print(f"{name:20s} {description}")
         elif args.command == "run":
-            overrides = dict(args.set)
-            if len(overrides) != len(args.set):
-                raise ConfigurationError("a parameter is set twice with --set")
+            overrides = _overrides(args.set)
             if args.system and (args.native or args.plant != "linear"):
                 raise ConfigurationError("--native and --plant choose a built system: give them or --system, "
                                          "not both")

@@ -31,14 +31,13 @@ import zipfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
-from fmpy import read_model_description
 from lxml import etree
 
 from ..atomic import replacing
 from . import catalogue
 from .builds import variant_name
 from .errors import ConfigurationError
-from .loading import load
+from .loading import load, model_description_of
 from .structure import si_exponents
 
 #: The container's parameters: the admittance's apparent inertia, damping and stiffness, and the push.
@@ -92,7 +91,7 @@ def build_container(archive: Path | str, experiment: str, out: Path | str) -> Pa
         folder = Path(staging)
         for name, spec in structure.components.items():
             shutil.copy(spec.source, folder / f"{name}.fmu")
-        descriptions = {name: read_model_description(str(spec.source)) for name, spec in structure.components.items()}
+        descriptions = {name: model_description_of(name, spec) for name, spec in structure.components.items()}
         identifier = variant_name(experiment)  # a C name, as FMI wants a model identifier
         container = FMUContainer(identifier, folder)
         for name in structure.components:

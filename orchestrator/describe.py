@@ -7,9 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fmpy import read_model_description
-
-from .loading import load
+from .loading import load, model_description_of
 
 #: The order in which a component's variables are listed.
 CAUSALITIES = ("parameter", "input", "output")
@@ -25,7 +23,7 @@ def describe(system: Path | str) -> dict[str, dict[str, object]]:
     components = {}
     with load(system) as loaded:
         for name, spec in loaded.structure.components.items():
-            md = read_model_description(str(spec.source))
+            md = model_description_of(name, spec)
             variables = [{"name": v.name, "causality": v.causality, "type": v.type, "unit": v.unit,
                           "start": _number(v.start, v.type), "min": _number(v.min, v.type),
                           "max": _number(v.max, v.type), "variability": v.variability,

@@ -11,16 +11,39 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from fmpy import read_model_description
+from fmpy.model_description import ModelDescription
+
 from .errors import ConfigurationError, suggest
 from .structure import (
+    ComponentSpec,
     ParameterSet,
     StructureError,
     SystemStructure,
+    check_zip,
     extract_archive,
     place_in_archive,
     read_ssd,
     read_ssv,
 )
+
+
+def check_fmu(name: str, spec: ComponentSpec) -> None:
+    """Refuse a component's FMU that is missing, not a zip, or would unpack beyond the limits (`check_zip`):
+    every entry point that reads an FMU checks it so first."""
+    if not spec.source.is_file():
+        raise StructureError(f"component {name}: FMU {spec.shown} is missing")
+    check_zip(spec.source, f"component {name}: FMU")
+
+
+def model_description_of(name: str, spec: ComponentSpec) -> ModelDescription:
+    """A component's model description, from an FMU that `check_fmu` passes; a clear error if it has none."""
+    check_fmu(name, spec)
+    try:
+        return read_model_description(str(spec.source))
+    except Exception as error:  # fmpy's: no modelDescription.xml, malformed XML, ...
+        raise StructureError(f"component {name}: FMU {spec.shown} has no readable model description: "
+                             f"{error}") from None
 
 
 def cache_folder() -> Path:
@@ -102,8 +125,9 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
     """
     system = Path(system)
     ssd = unpacked(system) if system.suffix == ".ssp" else system
-    structure = read_ssd(ssd)
-    if system.suffix == ".ssp":
+    archive = system.suffix == ".ssp"
+    structure = read_ssd(ssd, ssd.parent if archive and not allow_external_fmus else None)
+    if archive:
         place_in_archive(structure, ssd.parent, system, allow_external_fmus)
     if fmu_dir is not None:
         for spec in structure.components.values():

@@ -37,14 +37,16 @@ from ..fmus import PLANTS
 from . import catalogue, names
 from .component import Component, LogSink
 from .errors import ConfigurationError, Diverged, SimulationError, UserError, suggest
-from .loading import load
+from .loading import check_fmu, load
 from .options import ALGORITHMS, DEFAULT_ALGORITHM, ProgressLines, on_a_terminal
 from .result import Result
 from .stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
-from .structure import ComponentSpec, ParameterSet, StructureError, SystemStructure, check_zip
+from .structure import ComponentSpec, ParameterSet, StructureError, SystemStructure
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
+#: The most steps a run may take (its record would need petabytes long before).
+MAX_STEPS = 1e15
 #: Communication points per call of the loop, between progress updates.
 _CHUNK = 1000
 
@@ -90,9 +92,7 @@ class _Interrupts:
 
 def _open_component(name: str, spec: ComponentSpec, log: LogSink | None) -> Component:
     """Instantiate one component's FMU, refusing a file that is not a usable FMU with a clear error."""
-    if not spec.source.is_file():
-        raise StructureError(f"component {name}: FMU {spec.shown} is missing")
-    check_zip(spec.source, f"component {name}: FMU")
+    check_fmu(name, spec)
     try:
         return Component(spec.source, name, log)
     except UserError:
@@ -101,14 +101,27 @@ def _open_component(name: str, spec: ComponentSpec, log: LogSink | None) -> Comp
         raise StructureError(f"component {name}: FMU {spec.shown} cannot be loaded: {error}") from None
 
 
+def _on_cycles(nodes: list[str], edges: set[tuple[str, str]]) -> list[str]:
+    """Those of ``nodes`` (none without a predecessor among them) that are not merely downstream of a cycle:
+    what remains once every node without a successor among them is taken away, again and again."""
+    remaining = list(nodes)
+    while True:
+        sinks = [n for n in remaining if not any(a == n and b in remaining for a, b in edges)]
+        if not sinks:
+            return remaining
+        remaining = [n for n in remaining if n not in sinks]
+
+
 def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> list[str]:
     """Order ``nodes`` so that every edge (a, b) has a before b; refuse a cycle."""
     remaining, order = list(nodes), []
     while remaining:
         ready = [n for n in remaining if not any(b == n and a in remaining for a, b in edges)]
         if not ready:
-            raise StructureError(f"algebraic loop: the {what} of components {', '.join(sorted(remaining))} "
-                                 "depend on each other")
+            looped = _on_cycles(remaining, edges)
+            raise StructureError(f"algebraic loop: the {what} of component{'s' if len(looped) > 1 else ''} "
+                                 f"{', '.join(sorted(looped))} depend on "
+                                 f"{'each other' if len(looped) > 1 else 'its own inputs'}")
         order.extend(ready)
         remaining = [n for n in remaining if n not in ready]
     return order
@@ -144,9 +157,11 @@ class CoSimulation:
                 if v is None:
                     problems.append(f"component {name}: connector {connector.name!r} is not a variable of its FMU "
                                     f"{spec.shown}{suggest(connector.name, variables)}")
-                elif v.causality != connector.kind or (connector.unit and v.unit and v.unit != connector.unit):
+                elif (v.causality != connector.kind or (connector.unit and v.unit and v.unit != connector.unit)
+                      or (connector.type and connector.type != v.type)):
                     problems.append(f"component {name}: connector {connector.name} ({connector.kind}, "
-                                    f"{connector.unit}) does not match the FMU's variable ({v.causality}, {v.unit})")
+                                    f"{connector.type}, {connector.unit}) does not match the FMU's variable "
+                                    f"({v.causality}, {v.type}, {v.unit})")
                 elif connector.unit and not v.unit:
                     undeclared.append(f"{name}.{connector.name}")
         for c in self.structure.connections:
@@ -390,6 +405,9 @@ def steps_between(start_time: float, stop_time: float, step_size: float) -> int:
         raise ConfigurationError(f"stop time {stop_time!r} is refused: it must be after the start "
                                  f"time {start_time!r}")
     steps = (stop_time - start_time) / step_size
+    if not steps < MAX_STEPS:  # an inf too: a subnormal step
+        raise ConfigurationError(f"step size {step_size!r} is refused: from {start_time!r} to {stop_time!r} s it "
+                                 f"makes {steps:.3g} steps, more than {MAX_STEPS:.0e}")
     n = int(math.floor(steps + 1e-9))
     if n < 1:
         raise ConfigurationError(f"stop time {stop_time!r} is refused: it is less than one step "
@@ -462,6 +480,8 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
         When the run stops early; its ``result`` holds the points computed.
     """
     check_algorithm(algorithm)
+    if not (math.isfinite(bound) and bound > 0):
+        raise ConfigurationError(f"bound {bound!r} is refused: it must be finite and > 0")
     system, parameter_set = _system_of(system, parameter_set, native, plant, progress)
     with load(system, parameter_set, fmu_dir, allow_external_fmus) as loaded:
         start, h, n_steps = run_grid(loaded.structure, loaded.parameter_set, start_time, stop_time, step_size)
@@ -497,7 +517,7 @@ def run_grid(structure: SystemStructure, pset: ParameterSet | None, start_time: 
              stop_time: float | None, step_size: float | None) -> tuple[float, float, int]:
     """A run's start time, step and number of steps: those given, else the parameter set's and the SSD's."""
     start = structure.start_time if start_time is None else start_time
-    stop = stop_time if stop_time is not None else (pset.stop_time if pset and pset.stop_time
+    stop = stop_time if stop_time is not None else (pset.stop_time if pset and pset.stop_time is not None
                                                     else structure.stop_time)
     if stop is None:
         raise ConfigurationError("no stop time: give one, or use an SSD with a DefaultExperiment")

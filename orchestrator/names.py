@@ -76,6 +76,8 @@ def resolve(values: Mapping[str, object], kinds: Kinds) -> dict[str, dict[str, o
 
 def convert(key: str, kind: str, value: object) -> float | int | bool:
     """``value`` (a string from the command line, or a number) as the FMI type ``kind``, or a clear error."""
+    if isinstance(value, bool) and kind != "Boolean":  # an SSV's ssv:Boolean, which Python's int would take
+        raise ConfigurationError(f"parameter {key} = {value!r} is a Boolean, and the parameter is {kind}")
     try:
         if kind == "Boolean":
             if isinstance(value, str):

@@ -8,6 +8,7 @@ file and the offending element.
 from __future__ import annotations
 
 import importlib.util
+import math
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -48,6 +49,7 @@ class Connector:
     name: str
     kind: str
     unit: str | None
+    type: str | None = None  # Real, Integer, Boolean, String or Enumeration, as the SSD declares it
 
 
 @dataclass
@@ -124,14 +126,22 @@ def _parse(path: Path, schema: str, what: str) -> etree._Element:
     return root
 
 
-def _float(element: etree._Element | None, attribute: str) -> float | None:
+def _float(element: etree._Element | None, attribute: str, where: str = "") -> float | None:
+    """The number of ``attribute``, None where the element or the attribute is absent."""
     if element is None or element.get(attribute) is None:
         return None
-    return float(element.get(attribute))
+    try:
+        return float(element.get(attribute))
+    except ValueError:
+        raise StructureError(f"{where}: {attribute} {element.get(attribute)!r} is not a number") from None
 
 
-def read_ssd(path: Path | str) -> SystemStructure:
-    """Read and check an SSD; component sources are resolved against its folder."""
+def read_ssd(path: Path | str, inside: Path | None = None) -> SystemStructure:
+    """Read and check an SSD; component sources are resolved against its folder.
+
+    With ``inside`` (an unpacked archive's folder), a ParameterBinding's SSV outside that folder is refused
+    before it is read, as an FMU outside the archive is (`place_in_archive`).
+    """
     path = Path(path)
     root = _parse(path, "SystemStructureDescription.xsd", "SSD")
     system = root.find("ssd:System", NS)
@@ -145,10 +155,11 @@ def read_ssd(path: Path | str) -> SystemStructure:
         connectors = {}
         for c in element.findall("ssd:Connectors/ssd:Connector", NS):
             real = c.find("ssc:Real", NS)
+            declared = next((etree.QName(t).localname for t in c if etree.QName(t).namespace == NS["ssc"]), None)
             connectors[c.get("name")] = Connector(c.get("name"), c.get("kind"),
-                                                  real.get("unit") if real is not None else None)
+                                                  real.get("unit") if real is not None else None, declared)
         components[name] = ComponentSpec(name, path.parent / element.get("source"), connectors)
-        bound += _read_bindings(path, element, parameter_sets)
+        bound += _read_bindings(path, element, parameter_sets, inside)
     connections, fed = [], {}
     for c in system.findall("ssd:Connections/ssd:Connection", NS):
         if c.get("startElement") is None or c.get("endElement") is None:
@@ -163,19 +174,23 @@ def read_ssd(path: Path | str) -> SystemStructure:
         connections.append(connection)
 
     experiment = root.find("ssd:DefaultExperiment", NS)
-    step = (_float(system.find("ssd:Annotations/ssc:Annotation/oms:Annotations/oms:SimulationInformation/"
-                               "oms:FixedStepMaster", NS), "stepSize")
-            or _float(root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
-                                "osp:FixedStepAlgorithm", NS), "baseStepSize")
-            or DEFAULT_STEP)
+    where = f"SSD {path}"
+    steps = [_float(system.find("ssd:Annotations/ssc:Annotation/oms:Annotations/oms:SimulationInformation/"
+                                "oms:FixedStepMaster", NS), "stepSize", where),
+             _float(root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
+                              "osp:FixedStepAlgorithm", NS), "baseStepSize", where)]
+    step = next((s for s in steps if s is not None), DEFAULT_STEP)
+    if not (math.isfinite(step) and step > 0):  # never silently another step
+        raise StructureError(f"{where}: communication step {step!r} is refused: it must be > 0")
+    start = _float(experiment, "startTime", where)
     return SystemStructure(root.get("name"), components, connections,
-                           start_time=_float(experiment, "startTime") or 0.0,
-                           stop_time=_float(experiment, "stopTime"), step_size=step, parameter_sets=parameter_sets,
-                           bindings=_in_document_order(root.get("name"), bound))
+                           start_time=start if start is not None else 0.0,
+                           stop_time=_float(experiment, "stopTime", where), step_size=step,
+                           parameter_sets=parameter_sets, bindings=_in_document_order(root.get("name"), bound))
 
 
-def _read_bindings(path: Path, component: etree._Element,
-                   parameter_sets: dict[str, ParameterSet]) -> list[ParameterSet]:
+def _read_bindings(path: Path, component: etree._Element, parameter_sets: dict[str, ParameterSet],
+                   inside: Path | None = None) -> list[ParameterSet]:
     """Add a component's ParameterBindings (inline, or an SSV by ``source``) to ``parameter_sets``.
 
     Returns them in document order, their values named ``component.parameter``.
@@ -187,7 +202,10 @@ def _read_bindings(path: Path, component: etree._Element,
         if binding.get("prefix") or binding.find("ssd:ParameterMapping", NS) is not None:
             raise StructureError(f"{where}: prefixes and parameter mappings are not supported")
         if binding.get("source"):
-            element = _parse(path.parent / binding.get("source"), "SystemStructureParameterValues.xsd", "SSV")
+            source = path.parent / binding.get("source")
+            if inside is not None and not source.resolve().is_relative_to(inside.resolve()):
+                raise StructureError(f"{where}: its source {binding.get('source')} is outside the archive")
+            element = _parse(source, "SystemStructureParameterValues.xsd", "SSV")
         else:
             element = binding.find("ssd:ParameterValues/ssv:ParameterSet", NS)
             if element is None:
@@ -246,20 +264,30 @@ def _parameter_set(root: etree._Element, where: str) -> ParameterSet:
     """An ``ssv:ParameterSet`` element's values, and the stop time of its quadcosim annotation if any."""
     values: dict[str, float | int | bool | str] = {}
     for p in root.findall("ssv:Parameters/ssv:Parameter", NS):
-        value = p[0]
-        kind = etree.QName(value).localname
-        text = value.get("value")
-        if kind == "Real":
-            values[p.get("name")] = float(text)
-        elif kind == "Integer":
-            values[p.get("name")] = int(text)
-        elif kind == "Boolean":
-            values[p.get("name")] = text in ("true", "1")
-        else:
-            raise StructureError(f"{where}: parameter {p.get('name')} is of unsupported type {kind}")
+        name, value = p.get("name"), p[0]
+        kind, text = etree.QName(value).localname, value.get("value")
+        if name in values:
+            raise StructureError(f"{where}: parameter {name} is given twice")
+        if kind not in _READ_VALUE:
+            raise StructureError(f"{where}: parameter {name} is of unsupported type {kind}")
+        try:  # inline bindings reach here unchecked by the schema, whose SSD admits any content there
+            values[name] = _READ_VALUE[kind](text)
+        except (TypeError, ValueError):
+            raise StructureError(f"{where}: parameter {name} = {text!r} is not {_WHAT_VALUE[kind]}") from None
     experiment = root.find("ssv:Annotations/ssc:Annotation/qc:Experiment", NS)
     return ParameterSet(root.get("name"), root.get("description") or "", values,
-                        stop_time=_float(experiment, "stopTime"))
+                        stop_time=_float(experiment, "stopTime", where))
+
+
+def _boolean(text: str) -> bool:
+    if text not in ("true", "false", "1", "0"):  # xs:boolean
+        raise ValueError(text)
+    return text in ("true", "1")
+
+
+#: How an SSV value's text is read, by its element, and what it must be.
+_READ_VALUE = {"Real": float, "Integer": int, "Boolean": _boolean}
+_WHAT_VALUE = {"Real": "a number", "Integer": "a whole number", "Boolean": "true, false, 1 or 0"}
 
 
 def check_zip(path: Path, what: str) -> None:

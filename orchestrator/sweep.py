@@ -30,12 +30,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import read_model_description
 
 from ..atomic import replacing
 from . import builds, names
 from .errors import ConfigurationError, Diverged, SweepInterrupted
-from .loading import load
+from .loading import load, model_description_of
 from .master import (
     DIVERGENCE_BOUND,
     CoSimulation,
@@ -77,16 +76,19 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
         raise ConfigurationError(f"--vary {text!r} is not of the form component.parameter=v1,v2,... or "
                                  "component.parameter=start:stop:count")
     try:
-        if ":" in spec:
-            start, stop, count = spec.split(":")
-            n = int(count)
-            if n < 1:
-                raise ValueError
-            return name, np.linspace(float(start), float(stop), n).tolist()
-        return name, [float(v) for v in spec.split(",")]
+        if ":" not in spec:
+            return name, [float(v) for v in spec.split(",")]
+        start, stop, count = spec.split(":")
+        first, last, n = float(start), float(stop), int(count)
+        if n < 1:
+            raise ValueError
     except ValueError:
         raise ConfigurationError(f"--vary {text!r}: the values must be numbers, or start:stop:count with a "
                                  "count of at least 1") from None
+    if n > MAX_RUNS:  # before the values are made
+        raise ConfigurationError(f"--vary {text!r}: {n:,} values are refused: a sweep takes at most {MAX_RUNS:,} "
+                                 "runs")
+    return name, np.linspace(first, last, n).tolist()
 
 
 def seeds_from(master: int, n: int) -> list[int]:
@@ -289,7 +291,7 @@ def _dask(job: Job, runs: list[Run], scheduler: str) -> Iterator[dict[str, objec
     digest = hashlib.sha1(archive).hexdigest()[:16]
     try:
         client = Client(scheduler, timeout=30)
-    except OSError as error:
+    except (OSError, ValueError, TypeError) as error:
         raise ConfigurationError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
     try:
         shipped = client.scatter(archive, broadcast=True)
@@ -418,16 +420,21 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     import pandas as pd  # optional: pip install 'quadcosim[sweep]'
 
     vary = dict(vary or {})
-    if seeds < 0:
-        raise ConfigurationError(f"seeds = {seeds} is refused: it must be >= 0")
     if workers is not None and workers < 1:
         raise ConfigurationError(f"workers = {workers} is refused: it must be >= 1")
     if file_format not in TABLE_FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(TABLE_FORMATS)}")
+    varied = _check_grid(vary, seeds, seed, overrides or {})
+    if scheduler is not None:
+        scheduler = scheduler_address(scheduler)
+        if system is not None and Path(system).suffix != ".ssp":
+            raise ConfigurationError(f"--system {system}: a sweep on a Dask cluster ships an .ssp archive to its "
+                                     "workers, whole; give an archive, not an SSD")
+    if out is not None:
+        _check_out(Path(out))
     system = Path(system) if system is not None else builds.ensure_built(native=native, progress=progress)
     runs = grid(vary, seeds, seed)
     chosen = chosen_metrics(metrics)
-    varied = [p for name in vary for p in name.split("+")]
     units = _check_names(system, experiment, [*varied, *(overrides or {}), *([SEED_PARAMETER] if seeds else [])])
     out = Path(out) if out is not None else None
     series = None
@@ -455,11 +462,62 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     return frame
 
 
+#: The most runs one sweep takes: its grid is made before the first run.
+MAX_RUNS = 1_000_000
+
+
+def _check_grid(vary: Mapping[str, Sequence[object]], seeds: int, seed: int,
+                overrides: Mapping[str, object]) -> list[str]:
+    """Refuse, before anything is made, a grid that no run could honour or that is too large; return the
+    parameters varied (a joined name's each)."""
+    for name, value in (("seeds", seeds), ("seed", seed)):
+        if value < 0:
+            raise ConfigurationError(f"{name} = {value} is refused: it must be >= 0")
+    varied, by = [], {}
+    for name in vary:
+        for parameter in name.split("+"):
+            if parameter in by:
+                raise ConfigurationError(f"parameter {parameter} is varied twice, by --vary {by[parameter]} and "
+                                         f"--vary {name}")
+            by[parameter] = name
+            varied.append(parameter)
+    if seeds and (SEED_PARAMETER in by or SEED_PARAMETER in overrides):
+        raise ConfigurationError(f"{SEED_PARAMETER} is given (by --vary or --set) and derived by --seeds {seeds}: "
+                                 "give one of them")
+    runs = math.prod(len(values) for values in vary.values()) * max(seeds, 1)
+    if runs > MAX_RUNS:
+        raise ConfigurationError(f"a sweep of {runs:,} runs is refused: at most {MAX_RUNS:,}; use fewer values or "
+                                 "seeds, or split it into sweeps with --set")
+    return varied
+
+
+def scheduler_address(address: str) -> str:
+    """A dask.distributed scheduler's address as ``tcp://host:port`` (``host:port`` alone means TCP); refuse
+    any other."""
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    host, _, port = rest.rpartition(":")
+    if scheme != "tcp" or not host or not port.isdigit():
+        raise ConfigurationError(f"--scheduler {address!r} is refused: give tcp://HOST:PORT or HOST:PORT (tls:// "
+                                 "and ucx:// need a configuration quadcosim does not make)")
+    return f"tcp://{rest}"
+
+
+def _check_out(out: Path) -> None:
+    """Refuse an ``out`` that already holds a sweep: its series and table would mix with this one's."""
+    held = [p.name for p in (out / f"sweep.{f}" for f in TABLE_FORMATS) if p.exists()]
+    held += ["series/"] if (out / "series").exists() else []
+    if held:
+        raise ConfigurationError(f"--out {out} already holds a sweep ({', '.join(held)}): give another folder, or "
+                                 "remove it first")
+
+
 def _check_names(system: Path, experiment: str, keys: Sequence[str]) -> dict[str, str]:
     """Refuse, before any run, an unknown experiment, component or parameter; return the units of ``keys``
     (``""`` where the FMU declares none)."""
     with load(system, experiment) as loaded:
-        variables = {component: read_model_description(str(spec.source)).modelVariables
+        variables = {component: model_description_of(component, spec).modelVariables
                      for component, spec in loaded.structure.components.items()}
     checked = names.check(keys, names.kinds_of(variables))
     units = {f"{c}.{v.name}": v.unit or "" for c, vs in variables.items() for v in vs}

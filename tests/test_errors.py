@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import resource
@@ -449,6 +450,15 @@ def test_algebraic_loop_names_its_components(fmu_paths, tmp_path):
         simulate(ssd, stop_time=1.0)
 
 
+def test_a_self_loop_names_its_component_alone(fmu_paths, tmp_path):
+    """admittance.Fx_applied -> admittance.Fx: the controller downstream of it is no part of the loop."""
+    text = SSD_TEXT.replace('startElement="estimator" startConnector="Fx" endElement="admittance"',
+                            'startElement="admittance" startConnector="Fx_applied" endElement="admittance"')
+    ssd = make_system(tmp_path / "a", fmu_paths, text)
+    with pytest.raises(StructureError, match="algebraic loop: .* of component admittance depend on its own inputs"):
+        simulate(ssd, stop_time=1.0)
+
+
 def test_fmu_missing_from_the_archive(fmu_paths, tmp_path):
     archive = tmp_path / "partial.ssp"
     with zipfile.ZipFile(archive, "w") as zf:
@@ -633,3 +643,134 @@ def test_fmu_error_mid_run_names_component_time_status_and_keeps_results(fmu_pat
     # t = 0 … fail_time were computed
     np.testing.assert_array_equal(result.time, 1e-3 * np.arange(round(fail_time / 1e-3) + 1))
     assert np.isfinite(result.data).all()
+
+
+# -- what an SSD binds and declares is checked as an SSV is ---------------------------------------------------
+
+KX_BINDING = '<ssv:Parameter name="Kx">\n                    <ssv:Real value="0.9"/>'
+
+
+def _edited_archive_ssd(archive: Path, folder: Path, old: str, new: str, count: int = 1) -> Path:
+    """The archive unpacked into ``folder``, its SystemStructure.ssd with ``old`` replaced by ``new``."""
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(folder)
+    ssd = folder / "SystemStructure.ssd"
+    text = ssd.read_text()
+    assert old in text, old
+    ssd.write_text(text.replace(old, new, count))
+    return ssd
+
+
+@pytest.mark.parametrize("new, fragment", [
+    ('<ssv:Parameter name="Kx">\n                    <ssv:Real value="abc"/>', "parameter Kx = 'abc' is not a number"),
+    ('<ssv:Parameter name="Kx">\n                    <ssv:Real value=""/>', "parameter Kx = '' is not a number"),
+    ('<ssv:Parameter name="Kx">\n                    <ssv:Boolean value="true"/>',
+     "parameter admittance.Kx = True is a Boolean, and the parameter is Real"),
+    ('<ssv:Parameter name="track_desired_motion">\n                    <ssv:Boolean value="yes"/>',
+     "parameter track_desired_motion = 'yes' is not true, false, 1 or 0"),
+    (f'{KX_BINDING}\n                  </ssv:Parameter>\n                  {KX_BINDING}',
+     "parameter Kx is given twice"),
+])
+def test_inline_bindings_are_checked_as_an_ssv_is(native_archive, tmp_path, new, fragment):
+    """The SSD's own binding of fig. 7 (named so) is run, as an SSP tool would read it."""
+    ssd = _edited_archive_ssd(native_archive, tmp_path / "unpacked", KX_BINDING, new)
+    assert_clean_failure(cli("run", "fig7-force-k09", "--system", str(ssd), "--stop-time", "0.1", cwd=tmp_path),
+                         fragment)
+
+
+def test_a_connector_of_another_type_than_its_variable_is_refused(native_archive, tmp_path):
+    mass = '<ssd:Connector name="m" kind="parameter" description="Vehicle mass m (must be &gt; 0)">\n            '
+    ssd = _edited_archive_ssd(native_archive, tmp_path / "unpacked", mass + '<ssc:Real unit="kg"/>',
+                              mass + "<ssc:Boolean/>")
+    assert_clean_failure(cli("run", "fig7-force-k09", "--system", str(ssd), "--stop-time", "0.1", cwd=tmp_path),
+                         "connector m (parameter, Boolean, None) does not match the FMU's variable (parameter, Real, "
+                         "kg)")
+
+
+def test_a_binding_source_outside_the_archive_is_refused_as_an_fmu_there_is(native_archive, tmp_path):
+    outside = tmp_path / "elsewhere.ssv"
+    shutil.copy(ssp.DIR / "fig7-force-k09.ssv", outside)
+    folder = tmp_path / "unpacked"
+    _edited_archive_ssd(native_archive, folder, "<ssd:ParameterBinding>\n            <ssd:ParameterValues>",
+                        f'<ssd:ParameterBinding source="{outside}">\n            <ssd:ParameterValues>')
+    text = (folder / "SystemStructure.ssd").read_text()
+    start = text.index(f'<ssd:ParameterBinding source="{outside}">')
+    end = text.index("</ssd:ParameterBinding>", start)
+    (folder / "SystemStructure.ssd").write_text(text[:start] + f'<ssd:ParameterBinding source="{outside}">'
+                                               + text[end:])
+    archive = shutil.make_archive(str(tmp_path / "hostile"), "zip", folder)
+    hostile = Path(archive).rename(tmp_path / "hostile.ssp")
+    assert_clean_failure(cli("run", "fig7-force-k09", "--system", str(hostile), "--stop-time", "0.1", cwd=tmp_path),
+                         f"its source {outside} is outside the archive")
+
+
+@pytest.mark.parametrize("old, new, fragment", [
+    ('stepSize="0.001"', 'stepSize="0"', "communication step 0.0 is refused: it must be > 0"),
+    ('stepSize="0.001"', 'stepSize="fast"', "stepSize 'fast' is not a number"),
+])
+def test_an_ssds_step_of_zero_or_no_number_is_refused_not_replaced(native_archive, tmp_path, old, new, fragment):
+    ssd = _edited_archive_ssd(native_archive, tmp_path / "unpacked", old, new)
+    assert_clean_failure(cli("run", "fig7-force-k09", "--system", str(ssd), "--stop-time", "0.1", cwd=tmp_path),
+                         fragment)
+
+
+def test_an_ssvs_stop_time_of_zero_is_refused_not_replaced(native_archive, tmp_path):
+    ssv = tmp_path / "zero.ssv"
+    ssv.write_text((ssp.DIR / "fig7-force-k09.ssv").read_text().replace('stopTime="20"', 'stopTime="0"'))
+    assert_clean_failure(cli("run", str(ssv), "--system", str(native_archive), cwd=tmp_path),
+                         "stop time 0.0 is refused: it must be after the start time 0.0")
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--bound", "nan"], "bound nan is refused: it must be finite and > 0"),
+    (["--bound", "-1"], "bound -1.0 is refused: it must be finite and > 0"),
+    (["--step", "5e-324"], "step size 5e-324 is refused: from 0.0 to 20.0 s it makes inf steps"),
+])
+def test_run_options_that_no_run_could_honour_are_refused_in_one_line(native_archive, tmp_path, args, fragment):
+    assert_clean_failure(cli("run", "fig7-force-k09", "--system", str(native_archive), *args, cwd=tmp_path),
+                         fragment)
+
+
+def _hostile_archive(archive: Path, folder: Path, human: bytes) -> Path:
+    """A copy of ``archive`` whose human.fmu is ``human``."""
+    hostile = folder / "hostile.ssp"
+    with zipfile.ZipFile(archive) as source, zipfile.ZipFile(hostile, "w", zipfile.ZIP_DEFLATED) as zf:
+        for entry in source.infolist():
+            zf.writestr(entry, human if entry.filename == "resources/human.fmu" else source.read(entry))
+    return hostile
+
+
+def _bomb() -> bytes:
+    """An FMU whose model description unpacks to 30 MiB from about 30 kB."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("modelDescription.xml", b"<fmiModelDescription>" + b" " * (30 * 2**20))
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize("human, refusal", [
+    (_bomb, r"component human: FMU human\.fmu would unpack to 30\.0 MiB from 0\.0 MiB: more than 1024 MiB or 200 "
+            r"times its size is refused"),
+    (lambda: b"not a zip", r"component human: FMU human\.fmu is not a zip file"),
+])
+def test_every_entry_point_refuses_the_same_hostile_archive_in_the_same_line(native_archive, tmp_path, monkeypatch,
+                                                                             capsys, human, refusal):
+    """run, describe and sweep on the command line, paper (given the archive as its build) and the API."""
+    from quadcosim.orchestrator import experiments
+
+    hostile = _hostile_archive(native_archive, tmp_path, human())
+    lines = {}
+    for command in (["run", "fig7-force-k09", "--out", "out"], ["describe"],
+                    ["sweep", "fig7-force-k09", "--seeds", "2", "--out", "out"]):
+        process = cli(*command, "--system", str(hostile), cwd=tmp_path)
+        assert process.returncode == 1 and "Traceback" not in process.stderr, process.stderr
+        lines[command[0]] = process.stderr.strip().splitlines()[-1]
+    monkeypatch.setattr(experiments, "ensure_built", lambda **_: hostile)
+    monkeypatch.chdir(tmp_path)
+    assert main(["paper", "--out", "paper"]) == 1
+    lines["paper"] = capsys.readouterr().err.strip().splitlines()[-1]
+    with pytest.raises(StructureError) as error:
+        simulate(hostile, "fig7-force-k09")
+    lines["api"] = f"quadcosim: error: {error.value}"
+    for entry, line in lines.items():
+        assert re.fullmatch(f"quadcosim: error: {refusal}", line), (entry, line)

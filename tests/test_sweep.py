@@ -10,6 +10,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -259,11 +260,47 @@ def test_sweep_command_writes_the_table_and_the_figure(native_archive, tmp_path)
     (["--metrics", "peak_height"], "unknown metric 'peak_height'"),
     (["--seeds", "-1"], "seeds = -1 is refused"),
     (["--vary", "admittance.Dx=1,2", "--vary", "admittance.Dx=3"], "a parameter is varied twice with --vary"),
+    # a row must never show a value it did not run
+    (["--vary", "admittance.Dx=1", "--vary", "admittance.Dx+admittance.Dy=2,3"],
+     "parameter admittance.Dx is varied twice, by --vary admittance.Dx and --vary admittance.Dx+admittance.Dy"),
+    (["--vary", "plant.seed=1,2", "--seeds", "2"], "plant.seed is given (by --vary or --set) and derived by --seeds"),
+    (["--set", "plant.seed=4", "--seeds", "2"], "plant.seed is given (by --vary or --set) and derived by --seeds"),
+    (["--set", "admittance.Dx=1", "--set", "admittance.Dx=3"], "a parameter is set twice with --set"),
+    # refused before anything is made
+    (["--vary", "admittance.Dx=1:2:100000", "--vary", "admittance.Dy=1:2:100000"],
+     "a sweep of 10,000,000,000 runs is refused: at most 1,000,000"),
+    (["--seeds", "1000000000000"], "a sweep of 1,000,000,000,000 runs is refused"),
+    (["--vary", "admittance.Dx=1:2:1000000000000"], "1,000,000,000,000 values are refused"),
+    (["--seed", "-1", "--seeds", "2"], "seed = -1 is refused: it must be >= 0"),
+    (["--scheduler", "127.0.0.1"], "--scheduler '127.0.0.1' is refused: give tcp://HOST:PORT"),
+    (["--scheduler", "tls://127.0.0.1:8786"], "--scheduler 'tls://127.0.0.1:8786' is refused"),
+    (["--scheduler", "ucx://127.0.0.1:8786"], "--scheduler 'ucx://127.0.0.1:8786' is refused"),
 ])
 def test_sweep_command_refuses_bad_input_in_one_line(native_archive, tmp_path, args, fragment):
     process = cli("sweep", EXPERIMENT, "--system", str(native_archive), *args, cwd=tmp_path)
     assert process.returncode == 1 and "Traceback" not in process.stderr
     assert process.stderr.strip().splitlines()[-1].startswith("quadcosim: error: ") and fragment in process.stderr
+
+
+def test_a_second_sweep_into_the_same_folder_is_refused_and_leaves_the_first_as_it_was(native_archive, tmp_path):
+    first = cli("sweep", EXPERIMENT, "--system", str(native_archive), "--vary", "admittance.Dx=1,2", "--stop-time",
+                "1", "--keep-series", "--out", "out", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    table = (tmp_path / "out" / "sweep.csv").read_bytes()
+    second = cli("sweep", EXPERIMENT, "--system", str(native_archive), "--vary", "admittance.Dx=3", "--stop-time",
+                 "1", "--out", "out", cwd=tmp_path)
+    assert second.returncode == 1 and "--out out already holds a sweep (sweep.csv, series/)" in second.stderr
+    assert (tmp_path / "out" / "sweep.csv").read_bytes() == table
+    assert len(list((tmp_path / "out" / "series").iterdir())) == 2
+
+
+def test_an_ssd_is_refused_with_a_scheduler_before_anything_is_shipped(native_archive, tmp_path):
+    """The workers would look for its FMUs beside a copy of the SSD in their temporary folder."""
+    with zipfile.ZipFile(native_archive) as zf:
+        zf.extractall(tmp_path / "unpacked")
+    process = cli("sweep", EXPERIMENT, "--system", str(tmp_path / "unpacked" / "SystemStructure.ssd"),
+                  "--scheduler", "tcp://127.0.0.1:1", cwd=tmp_path)
+    assert process.returncode == 1 and "ships an .ssp archive to its workers, whole" in process.stderr
 
 
 def test_ctrl_c_keeps_the_rows_done_marked_incomplete(native_archive, tmp_path):
