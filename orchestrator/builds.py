@@ -23,7 +23,7 @@ from ..fmus.build import HERE as FMU_SOURCES
 from ..fmus.build import build_fmus
 from . import catalogue, names
 from .errors import ConfigurationError
-from .loading import cache_folder
+from .loading import BUILT_HERE, cache_folder
 from .options import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD, on_a_terminal
 from .structure import write_archive, write_ssd, write_ssv
 
@@ -80,6 +80,8 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[s
                 path.parent.mkdir(exist_ok=True)
                 write_archive({"SystemStructure.ssd": ssds[f"{name}.ssd"]},
                               {**members, f"{name}.ssv": ssvs[f"{name}.ssv"]}, path)
+    with replacing(out / BUILT_HERE) as temporary:  # archives built here run without `TrustWarning`
+        temporary.write_text("archives built by quadcosim on this machine\n")
     return archives
 
 

@@ -132,9 +132,11 @@ class Component:
         return self._failure(call, status, first_message)
 
     # -- variables --------------------------------------------------------
-    def names(self, causality: str) -> list[str]:
-        """The names of the variables of ``causality`` ("input", "output", ...), in model order."""
-        return [v.name for v in self.description.modelVariables if v.causality == causality]
+    def names(self, causality: str, kind: str | None = None) -> list[str]:
+        """The names of the variables of ``causality`` ("input", "output", ...), and of FMI type ``kind`` if
+        given ("Real", ...), in model order."""
+        return [v.name for v in self.description.modelVariables
+                if v.causality == causality and kind in (None, v.type)]
 
     def variable(self, name: str) -> fmpy.model_description.ScalarVariable:
         """The variable ``name``; `KeyError` naming the component if it has none."""

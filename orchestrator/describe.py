@@ -21,7 +21,7 @@ def describe(system: Path | str) -> dict[str, dict[str, object]]:
     FMU's model description declares them (None where it declares nothing).
     """
     components = {}
-    with load(system) as loaded:
+    with load(system, running=False) as loaded:
         for name, spec in loaded.structure.components.items():
             md = model_description_of(name, spec)
             variables = [{"name": v.name, "causality": v.causality, "type": v.type, "unit": v.unit,

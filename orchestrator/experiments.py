@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import math
 import sys
+import warnings
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -14,6 +15,7 @@ from ..fmus import PLANTS
 from . import catalogue, metrics
 from .builds import ensure_built
 from .errors import ConfigurationError, SimulationError
+from .loading import load
 from .master import (
     DIVERGENCE_BOUND,
     simulate,
@@ -97,14 +99,16 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     data = out / f"{name}.{file_format}"
     if system is None:
         system = ensure_built(plant=plant, native=native, progress=progress)
+    every = 1
+    if output_interval is not None:  # refused before the run; after it, no computed point is thrown away
+        step = step_size
+        if step is None:  # the system's own
+            with load(system, None, allow_external_fmus=allow_external_fmus, running=False) as loaded:
+                step = loaded.structure.step_size
+        every = _steps_per_output(output_interval, step)
 
     def written(result: Result) -> Result:
-        step = float(result.time[1] - result.time[0]) if len(result) > 1 else step_size or output_interval
-        every = 1 if output_interval is None else _steps_per_output(output_interval, step)
         return (result.select(outputs) if outputs else result).every(every)
-
-    if output_interval is not None and step_size is not None:  # refused before the run, where it can be
-        _steps_per_output(output_interval, step_size)
 
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
@@ -113,9 +117,9 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     except SimulationError as error:
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file
-        if draw and len(error.result) > 1:
-            figure(error.result, f"{title_of(experiment, changed)} (incomplete)", out / f"{name}.png")
-        elif draw:
+        drawn = draw and len(error.result) > 1 and figure(error.result, f"{title_of(experiment, changed)} "
+                                                                        "(incomplete)", out / f"{name}.png")
+        if draw and not drawn:
             (out / f"{name}.png").unlink(missing_ok=True)
         raise
     if not draw:
@@ -124,7 +128,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     with ThreadPoolExecutor(max_workers=1) as pool:
         file = pool.submit(written(result).write, data)
         png = figure(result, title_of(experiment, changed), out / f"{name}.png")
-        return result, [file.result(), png]
+        return result, [file.result(), *([png] if png else [])]
 
 
 def _steps_per_output(interval: float, step: float) -> int:
@@ -142,11 +146,29 @@ def push_start(result: Result) -> float | None:
     return window[0] if window is not None else None
 
 
-def figure(result: Result, title: str, out: Path) -> Path:
-    """The report-style figure for a run: interaction plots if the human pushes, else the 3-D path."""
+#: The signals each figure draws: of the components of Fig. 2, by their names.
+PATH_SIGNALS = tuple(f"{c}.{v}" for c, names in (("plant", "xyz"), ("admittance", ("xr", "yr", "zr"))) for v in names)
+INTERACTION_SIGNALS = (*(f"plant.{v}" for v in "xy"), "admittance.xr", "admittance.yr", "trajectory.xd",
+                       "trajectory.yd", *(f"{c}.F{v}" for c in ("human", "estimator") for v in "xyz"))
+
+
+class FigureWarning(UserWarning):
+    """A run's figure is not drawn: the system lacks a signal it draws."""
+
+
+def figure(result: Result, title: str, out: Path) -> Path | None:
+    """The report-style figure for a run: interaction plots if the human pushes, else the 3-D path; None, with a
+    `FigureWarning`, for a system that lacks a signal the figure draws (its data file is written all the same)."""
     from . import figures  # matplotlib, loaded only to draw
 
-    if push_start(result) is None:
+    present = set(result.names)
+    pushed = {f"human.F{v}" for v in "xyz"} <= present and push_start(result) is not None
+    missing = [name for name in (INTERACTION_SIGNALS if pushed else PATH_SIGNALS) if name not in present]
+    if missing:
+        warnings.warn(f"no figure: it draws the components of Fig. 2 by their names (plant, admittance, trajectory, "
+                      f"human, estimator), and this system has no {', '.join(missing)}", FigureWarning, stacklevel=2)
+        return None
+    if not pushed:
         return figures.path_figure(result, title, out)
     return figures.interaction_figure(result, title, out)
 

@@ -6,6 +6,8 @@ import hashlib
 import os
 import shutil
 import tempfile
+import warnings
+import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -26,6 +28,32 @@ from .structure import (
     read_ssd,
     read_ssv,
 )
+
+#: The file a build leaves beside the archives it writes (and their experiments' folders).
+BUILT_HERE = "built-by-quadcosim.txt"
+
+
+class TrustWarning(UserWarning):
+    """An archive from elsewhere holds pythonfmu FMUs: running it runs the Python code inside them."""
+
+
+def _warn_of_python(archive: Path, structure: SystemStructure) -> None:
+    """A `TrustWarning` if ``archive``, built elsewhere than on this machine by quadcosim, holds FMUs that run
+    Python (pythonfmu's, which carry resources/slavemodule.txt)."""
+    if any((folder / BUILT_HERE).is_file() for folder in (archive.parent, archive.parent.parent)):
+        return
+    python = []
+    for name, spec in structure.components.items():
+        try:
+            with zipfile.ZipFile(spec.source) as zf:
+                if "resources/slavemodule.txt" in zf.namelist():
+                    python.append(name)
+        except (OSError, zipfile.BadZipFile):
+            continue  # refused, with its reason, when it is opened
+    if python:
+        warnings.warn(f"{archive} was not built by quadcosim here, and its FMUs {', '.join(python)} are pythonfmu "
+                      "FMUs: running them runs the Python code they carry; run archives you trust",
+                      TrustWarning, stacklevel=4)
 
 
 def check_fmu(name: str, spec: ComponentSpec) -> None:
@@ -112,7 +140,8 @@ class Loaded:
 
 @contextmanager
 def load(system: Path | str, parameter_set: Path | str | None = None,
-         fmu_dir: Path | str | None = None, allow_external_fmus: bool = False) -> Iterator[Loaded]:
+         fmu_dir: Path | str | None = None, allow_external_fmus: bool = False,
+         running: bool = True) -> Iterator[Loaded]:
     """Read ``system`` (an archive from its copy in the cache, unpacked if it is not there: `unpacked`).
 
     ``parameter_set`` is an SSV path, or the name of a parameter set that the
@@ -121,7 +150,8 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
     run *instead of* what the SSD binds, as choosing one of an archive's SSDs
     would be; without it, the SSD's bindings are the experiment, read as SSP
     specifies (`SystemStructure.bindings`).  An archive's components must have
-    their FMUs inside it, unless ``allow_external_fmus``.
+    their FMUs inside it, unless ``allow_external_fmus``.  ``running``: the system is to be run, so an
+    archive from elsewhere that holds pythonfmu FMUs is a `TrustWarning` (`describe` only reads it).
     """
     system = Path(system)
     ssd = unpacked(system) if system.suffix == ".ssp" else system
@@ -129,6 +159,8 @@ def load(system: Path | str, parameter_set: Path | str | None = None,
     structure = read_ssd(ssd, ssd.parent if archive and not allow_external_fmus else None)
     if archive:
         place_in_archive(structure, ssd.parent, system, allow_external_fmus)
+        if running:
+            _warn_of_python(system, structure)
     if fmu_dir is not None:
         for spec in structure.components.values():
             spec.source = Path(fmu_dir) / spec.source.name

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import resource
 import signal
 import sys
 import threading
@@ -140,7 +141,8 @@ class CoSimulation:
         except BaseException:
             self.close()
             raise
-        self.columns = [f"{c}.{o}" for c, comp in self.components.items() for o in comp.names("output")]
+        # the master exchanges and records Real signals (`_check_connectors` refuses a connection of any other)
+        self.columns = [f"{c}.{o}" for c, comp in self.components.items() for o in comp.names("output", "Real")]
         self.column = {name: i for i, name in enumerate(self.columns)}
 
     def _check_connectors(self) -> None:
@@ -169,11 +171,20 @@ class CoSimulation:
             units = [v.unit if v is not None else None for v in variables]
             if all(units) and units[0] != units[1]:
                 problems.append(f"unit mismatch on connection {c}: the FMUs declare {units[0]} -> {units[1]}")
+            kinds = {v.type for v in variables if v is not None}
+            if kinds - {"Real"}:
+                problems.append(f"connection {c} is of {' and '.join(sorted(kinds))} variables: the master "
+                                "exchanges Real signals only")
         if problems:
             raise StructureError("; ".join(problems))
         if undeclared:
             warnings.warn(f"the FMUs declare no unit for {', '.join(undeclared)}: the SSD's units are assumed",
                           UnitWarning, stacklevel=3)
+        unrecorded = [f"{name}.{v.name}" for name, c in self.components.items() for v in c.description.modelVariables
+                      if v.causality == "output" and v.type != "Real"]
+        if unrecorded:
+            warnings.warn(f"the outputs {', '.join(unrecorded)} are not Real: the master neither records nor "
+                          "exchanges them", UserWarning, stacklevel=3)
 
     # -- the plan -----------------------------------------------------------
     def _sources(self) -> dict[str, dict[str, int]]:
@@ -221,7 +232,7 @@ class CoSimulation:
         members = []
         for name in order:
             c = self.components[name]
-            outputs = c.names("output")
+            outputs = c.names("output", "Real")
             if jacobi:
                 state, feed, feed_inputs = outputs, [], []
             else:
@@ -253,7 +264,7 @@ class CoSimulation:
             c = self.components[name]
             if sources[name]:
                 c.set(dict(zip(sources[name], values[list(sources[name].values())])))
-            outputs = c.names("output")
+            outputs = c.names("output", "Real")
             values[[self.column[f"{name}.{o}"] for o in outputs]] = c.get(outputs)
         for name in order:
             c = self.components[name]
@@ -326,13 +337,21 @@ class CoSimulation:
 
 
 def _check_memory(points: int, signals: int) -> None:
-    """Refuse a run whose record would not fit in this machine's memory, before allocating it."""
-    needed = points * (signals + 1) * 8
+    """Refuse a run whose record would not fit in the memory this process may use, before allocating it.
+
+    The record is counted twice: the file written and the figure drawn from it take about as much again
+    (a 2000 s native run: 1.1 GB of record, 2.15 GB at its peak).  The memory is the machine's, or less where a
+    limit on the address space (``ulimit -v``) says so.
+    """
+    needed = 2 * points * (signals + 1) * 8
     memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    limit, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if limit != resource.RLIM_INFINITY:
+        memory = min(memory, limit)
     if needed > memory:
-        raise ConfigurationError(f"the run would record {points} points of {signals} signals, {needed / 2**30:.3g} "
-                                 f"GiB, more than this machine's memory ({memory / 2**30:.3g} GiB): use a larger "
-                                 "step or a shorter run")
+        raise ConfigurationError(f"the run would record {points} points of {signals} signals, and with its file "
+                                 f"and figure need {needed / 2**30:.3g} GiB, more than the {memory / 2**30:.3g} GiB "
+                                 "this process may use: use a larger step or a shorter run")
 
 
 class _Progress:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import csv
 import ctypes
 import fnmatch
 import gzip
+import io
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -115,11 +117,13 @@ class Result:
         return path
 
     def _write_csv_text(self, f: BinaryIO) -> None:
+        names = io.StringIO()  # a name with a comma or a quote is quoted, as RFC 4180 says
+        csv.writer(names, lineterminator="\n").writerow(["time", *self.names])
         header = "" if self.complete else f"# incomplete run: {self.error}\n"
-        f.write((header + ",".join(["time"] + self.names) + "\n").encode())
-        table = np.column_stack([self.time, self.data])
-        for first in range(0, len(table), _CSV_BLOCK):
-            f.write(format_csv(table[first:first + _CSV_BLOCK]))
+        f.write((header + names.getvalue()).encode())
+        for first in range(0, len(self.time), _CSV_BLOCK):  # a block at a time: no copy of the whole record
+            last = first + _CSV_BLOCK
+            f.write(format_csv(np.column_stack([self.time[first:last], self.data[first:last]])))
 
 
 #: Rows formatted per call of the formatter, which bounds the memory it needs.

@@ -132,7 +132,7 @@ class _WorkerSystem:
     """A worker's system: the archive unpacked and its FMUs instantiated once, reset between runs."""
 
     def __init__(self, job: Job) -> None:
-        context = load(job.system, job.experiment)
+        context = load(job.system, job.experiment, running=False)  # the sweep warned, once, before the runs
         loaded = context.__enter__()
         self.structure, self.parameter_set = loaded.structure, loaded.parameter_set
         self.cosim = CoSimulation(self.structure, log=lambda *message: None)

@@ -774,3 +774,73 @@ def test_every_entry_point_refuses_the_same_hostile_archive_in_the_same_line(nat
     lines["api"] = f"quadcosim: error: {error.value}"
     for entry, line in lines.items():
         assert re.fullmatch(f"quadcosim: error: {refusal}", line), (entry, line)
+
+
+def test_a_system_of_other_names_writes_a_quoted_header_and_skips_the_figure_with_a_line(fmu_paths, tmp_path):
+    """Components named "vehicle" and "tra,jectory" (legal in an SSD): the CSV's header quotes the name with a
+    comma, as RFC 4180 says, and the figure, which draws the components of Fig. 2 by name, is left out in a line."""
+    import csv
+
+    text = SSD_TEXT.replace('"plant"', '"vehicle"').replace('"trajectory"', '"tra,jectory"')
+    ssd = make_system(tmp_path / "renamed", fmu_paths, text)  # the sources keep their file names
+    process = cli("run", str(ssp.DIR / "fig6-force-k0.ssv"), "--system", str(ssd), "--stop-time", "2", "--out", "out",
+                  cwd=tmp_path)
+    assert process.returncode == 0 and "Traceback" not in process.stderr, process.stderr
+    assert "quadcosim: warning: no figure: it draws the components of Fig. 2 by their names" in process.stderr
+    [written] = process.stdout.split()
+    with open(tmp_path / written, newline="") as file:
+        header = next(csv.reader(file))
+    assert "tra,jectory.xd" in header and "vehicle.x" in header and len(header) == len(set(header))
+
+
+def test_a_swapped_fmu_with_an_integer_output_runs_and_says_it_is_not_recorded(archive, tmp_path):
+    """docs/swapping.md's push source with one more output, an Integer: the master reads Real outputs alone (it
+    read every output with fmi2GetReal), and says which it leaves out."""
+    text = (Path(__file__).parents[1] / "docs" / "swapping.md").read_text()
+    source = re.search(r"Save this as\n`push_source.py`:\n\n```python\n(.*?)```", text, re.S).group(1)
+    source = source.replace("from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real",
+                            "from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real")
+    source = source.replace("        for name in (\"Fx\", \"Fy\", \"Fz\"):",
+                            "        self.pushes = 0\n        self.register_variable(Integer(\"pushes\", "
+                            "causality=Fmi2Causality.output, variability=Fmi2Variability.discrete))\n"
+                            "        for name in (\"Fx\", \"Fy\", \"Fz\"):")
+    (tmp_path / "push_source.py").write_text(source)
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "push_source.py"], cwd=tmp_path, check=True,
+                   capture_output=True)
+    with zipfile.ZipFile(archive) as zf:
+        zf.extractall(tmp_path / "my")
+    shutil.copy(tmp_path / "PushSource.fmu", tmp_path / "my" / "resources" / "human.fmu")
+    with pytest.warns(UserWarning, match=r"the outputs human\.pushes are not Real: the master neither records nor "
+                                         "exchanges them"):
+        swapped = simulate(tmp_path / "my" / "SystemStructure.ssd", "fig7-force-k09", stop_time=2.0, progress=False)
+    assert "human.pushes" not in swapped.names and np.abs(swapped["human.Fx"]).max() > 0
+
+
+def test_the_memory_check_counts_the_record_twice_against_the_address_space_limit(monkeypatch):
+    """The file and the figure take about as much again as the record; under ``ulimit -v`` that limit counts."""
+    from quadcosim.orchestrator import master
+
+    points, signals = 1_000_000, 99  # a record of 0.8 GB
+    record = points * (signals + 1) * 8
+    monkeypatch.setattr(master.resource, "getrlimit", lambda _: (int(1.5 * record), master.resource.RLIM_INFINITY))
+    with pytest.raises(ConfigurationError, match=r"need 1\.49 GiB, more than the 1\.12 GiB this process may use"):
+        master._check_memory(points, signals)
+    monkeypatch.setattr(master.resource, "getrlimit", lambda _: (3 * record, master.resource.RLIM_INFINITY))
+    master._check_memory(points, signals)  # twice the record fits
+
+
+def test_an_archive_from_elsewhere_with_pythonfmu_fmus_is_run_with_a_line_that_says_so(archive, native_archive,
+                                                                                       tmp_path):
+    """Its FMUs run the Python they carry: a run says so in one line, unless quadcosim built the archive here."""
+    from quadcosim.orchestrator.loading import TrustWarning
+
+    received = tmp_path / "received.ssp"
+    shutil.copy(archive, received)
+    with pytest.warns(TrustWarning, match=r"received\.ssp was not built by quadcosim here, and its FMUs "
+                                          r"trajectory, human, admittance, controller, plant, estimator are pythonfmu"):
+        simulate(received, "fig7-force-k09", stop_time=0.01, progress=False)
+    shutil.copy(native_archive, received)  # native FMUs: machine code, which the README's warning covers
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", TrustWarning)
+        simulate(received, "fig7-force-k09", stop_time=0.01, progress=False)
+        simulate(archive, "fig7-force-k09", stop_time=0.01, progress=False)  # built here
