@@ -804,12 +804,14 @@ def test_a_swapped_fmu_with_an_integer_output_runs_and_says_it_is_not_recorded(a
                             "        self.pushes = 0\n        self.register_variable(Integer(\"pushes\", "
                             "causality=Fmi2Causality.output, variability=Fmi2Variability.discrete))\n"
                             "        for name in (\"Fx\", \"Fy\", \"Fz\"):")
-    (tmp_path / "push_source.py").write_text(source)
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "push_source.py"], cwd=tmp_path, check=True,
+    # a module and class of their own: a process keeps the first module of a name (the swapping page's test's)
+    source = source.replace("class PushSource(", "class PushCounter(")
+    (tmp_path / "push_counter.py").write_text(source)
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "push_counter.py"], cwd=tmp_path, check=True,
                    capture_output=True)
     with zipfile.ZipFile(archive) as zf:
         zf.extractall(tmp_path / "my")
-    shutil.copy(tmp_path / "PushSource.fmu", tmp_path / "my" / "resources" / "human.fmu")
+    shutil.copy(tmp_path / "PushCounter.fmu", tmp_path / "my" / "resources" / "human.fmu")
     with pytest.warns(UserWarning, match=r"the outputs human\.pushes are not Real: the master neither records nor "
                                          "exchanges them"):
         swapped = simulate(tmp_path / "my" / "SystemStructure.ssd", "fig7-force-k09", stop_time=2.0, progress=False)
