@@ -188,6 +188,8 @@ def _sweep(args: argparse.Namespace) -> None:
     for name in (f"sweep.{args.file_format}", "sweep.png"):
         if (args.out / name).is_file():
             print(args.out / name)
+    if frame.attrs.get("incomplete"):
+        raise UserError(f"the sweep is incomplete: {frame.attrs['incomplete']} (the rows are written, marked so)")
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *where: object) -> None:

@@ -26,6 +26,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
+from ..atomic import scratch_folder
 from .errors import UserError
 
 STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
@@ -78,7 +79,7 @@ class Component:
         self.name = name
         self.log = log
         self.messages: list[tuple[int, str]] = []
-        self.unzip_dir = fmpy.extract(str(fmu))
+        self.unzip_dir = fmpy.extract(str(fmu), str(scratch_folder("quadcosim-fmu")))
         self.description = read_model_description(self.unzip_dir)
         if self.description.coSimulation is None:
             raise ValueError(f"component {name}: {fmu} is not a co-simulation FMU")

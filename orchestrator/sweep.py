@@ -15,23 +15,24 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import logging
 import math
 import multiprocessing.util
 import os
+import shutil
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import AbstractContextManager
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..atomic import replacing
+from ..atomic import replacing, scratch_folder
 from . import builds, names
 from .errors import ConfigurationError, Diverged, SweepInterrupted
 from .loading import load, model_description_of
@@ -211,13 +212,20 @@ def run_one(job: Job, run: Run) -> dict[str, object]:
 # -- shipping the system to a Dask cluster ------------------------------------------------
 
 def _materialised(archive: bytes, digest: str, suffix: str) -> str:
-    """The archive as a file on this worker, written once per worker process."""
-    path = Path(tempfile.gettempdir()) / f"quadcosim-sweep-{os.getpid()}-{digest}{suffix}"
-    if not path.is_file():
-        with replacing(path) as temporary:
+    """The archive as a file on this worker, written once per worker process, in a `scratch_folder` (removed
+    when the process exits, or by a later one if it is killed)."""
+    if digest not in _SHIPPED:
+        folder = scratch_folder("quadcosim-sweep")
+        multiprocessing.util.Finalize(None, shutil.rmtree, args=(folder,), kwargs={"ignore_errors": True},
+                                      exitpriority=0)
+        with replacing(folder / f"{digest}{suffix}") as temporary:
             temporary.write_bytes(archive)
-        multiprocessing.util.Finalize(None, path.unlink, kwargs={"missing_ok": True}, exitpriority=0)
-    return str(path)
+        _SHIPPED[digest] = str(folder / f"{digest}{suffix}")
+    return _SHIPPED[digest]
+
+
+#: The archives this worker process was shipped, by digest.
+_SHIPPED: dict[str, str] = {}
 
 
 def _run_shipped(job: Job, runs: list[Run], archive: bytes, digest: str) -> list[dict[str, object]]:
@@ -238,9 +246,13 @@ class Outcome:
     interrupted: KeyboardInterrupt | None = None
 
 
+#: How the message of a run lost with its worker (or the scheduler) begins.
+LOST = "the worker failed: "
+
+
 def _lost(run: Run, error: BaseException) -> dict[str, object]:
-    """The row of a run whose worker failed (a crashed process, a lost Dask worker)."""
-    return {**_identity(run), "status": "error", "message": f"the worker failed: {type(error).__name__}: {error}",
+    """The row of a run whose worker failed (a crashed process, a lost Dask worker or scheduler)."""
+    return {**_identity(run), "status": "error", "message": f"{LOST}{type(error).__name__}: {error}",
             "wall_time": math.nan}
 
 
@@ -289,29 +301,46 @@ def _dask(job: Job, runs: list[Run], scheduler: str) -> Iterator[dict[str, objec
         raise ConfigurationError("--scheduler needs dask.distributed: pip install 'quadcosim[sweep]'") from None
     archive = Path(job.system).read_bytes()
     digest = hashlib.sha1(archive).hexdigest()[:16]
-    try:
-        client = Client(scheduler, timeout=30)
-    except (OSError, ValueError, TypeError) as error:
-        raise ConfigurationError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
-    try:
-        shipped = client.scatter(archive, broadcast=True)
-        # batches of runs, a few per worker thread: one task per run would cost the scheduler more than a run
-        size = max(1, len(runs) // (_BATCHES_PER_THREAD * max(1, sum(client.nthreads().values()))))
-        batches = [runs[i:i + size] for i in range(0, len(runs), size)]
-        futures = {client.submit(_run_shipped, job, batch, shipped, digest, pure=False): batch
-                   for batch in batches}
+    with _quiet_distributed():
         try:
-            for future in as_completed(futures):
-                try:
-                    rows = future.result()
-                except Exception as error:  # e.g. a worker that died: its runs are rows with the error
-                    rows = [_lost(run, error) for run in futures[future]]
-                yield from rows
-        except BaseException:
-            client.cancel(list(futures))
-            raise
+            client = Client(scheduler, timeout=30)
+        except (OSError, ValueError, TypeError) as error:
+            raise ConfigurationError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
+        try:
+            shipped = client.scatter(archive, broadcast=True)
+            # batches of runs, a few per worker thread: one task per run would cost the scheduler more than a run
+            size = max(1, len(runs) // (_BATCHES_PER_THREAD * max(1, sum(client.nthreads().values()))))
+            batches = [runs[i:i + size] for i in range(0, len(runs), size)]
+            futures = {client.submit(_run_shipped, job, batch, shipped, digest, pure=False): batch
+                       for batch in batches}
+            try:
+                for future in as_completed(futures):
+                    try:
+                        rows = future.result()
+                    except Exception as error:  # a worker or the scheduler lost: its runs are rows with the error
+                        rows = [_lost(run, error) for run in futures[future]]
+                    yield from rows
+            except BaseException:
+                client.cancel(list(futures))
+                raise
+        finally:
+            client.close()
+
+
+@contextmanager
+def _quiet_distributed() -> Iterator[None]:
+    """distributed's loggers above CRITICAL while the sweep runs, as they were after: a lost scheduler or worker
+    is a row per run and a line at the end, not pages of its tracebacks."""
+    loggers = [logging.getLogger(name) for name in list(logging.root.manager.loggerDict)
+               if name == "distributed" or name.startswith("distributed.")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
     finally:
-        client.close()
+        for logger, level in zip(loggers, levels):
+            logger.setLevel(level)
 
 
 def execute(job: Job, runs: list[Run], workers: int | None = None, scheduler: str | None = None,
@@ -448,8 +477,11 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     outcome = execute(job, runs, workers, scheduler, progress)
     columns = ["run", *vary, SEED_COLUMN, *chosen, "status", "message", "wall_time"]
     frame = pd.DataFrame(outcome.rows, columns=columns)
+    lost = sum(str(row.get("message", "")).startswith(LOST) for row in outcome.rows)
     if outcome.interrupted is not None:
         frame.attrs["incomplete"] = f"interrupted after {len(outcome.rows)} of {outcome.total} runs"
+    elif lost:  # rows of errors that are no run's: the sweep says it is incomplete, and the command fails
+        frame.attrs["incomplete"] = f"{lost} of {outcome.total} runs were lost with their worker or the scheduler"
     if out is not None:
         write_table(frame, out / f"sweep.{file_format}")
         from . import figures  # matplotlib, loaded only to draw

@@ -3,7 +3,7 @@
 Builds and results use `replacing`, so an interrupted or failed write, a full
 disk or a second process writing the same file never leaves a file cut short
 under the final name.  `locked` serialises the builds of one folder between
-processes.
+processes; `scratch_folder` makes a temporary folder that a later process removes if this one is killed.
 """
 
 from __future__ import annotations
@@ -11,6 +11,8 @@ from __future__ import annotations
 import fcntl
 import os
 import secrets
+import shutil
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -44,3 +46,35 @@ def locked(folder: Path | str) -> Iterator[None]:
             yield
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def scratch_folder(prefix: str) -> Path:
+    """A new folder ``<prefix>-<pid>-<random>`` in the temporary folder, for this process to remove.
+
+    A process killed with SIGKILL removes nothing: so each call first removes the folders and files of
+    ``prefix`` that this user's processes, now gone, left behind (their pid names no running process).
+    """
+    root = Path(tempfile.gettempdir())
+    for left in root.glob(f"{prefix}-*"):
+        pid = left.name[len(prefix) + 1:].partition("-")[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not _running(int(pid)):
+            try:
+                if left.lstat().st_uid != os.getuid():
+                    continue
+                if left.is_dir() and not left.is_symlink():
+                    shutil.rmtree(left)
+                else:
+                    left.unlink()
+            except OSError:  # another process took it first, or it is not ours to remove
+                continue
+    return Path(tempfile.mkdtemp(prefix=f"{prefix}-{os.getpid()}-", dir=root))
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's
+        return True
+    return True

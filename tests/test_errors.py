@@ -846,3 +846,21 @@ def test_an_archive_from_elsewhere_with_pythonfmu_fmus_is_run_with_a_line_that_s
         warnings.simplefilter("error", TrustWarning)
         simulate(received, "fig7-force-k09", stop_time=0.01, progress=False)
         simulate(archive, "fig7-force-k09", stop_time=0.01, progress=False)  # built here
+
+
+def test_what_a_killed_process_left_in_the_temporary_folder_is_removed_by_the_next(archive, tmp_path, monkeypatch):
+    """SIGKILL removes nothing: the unpacked FMUs (and a sweep worker's archive) of a process that is gone are
+    removed when the next process makes its own; a running process's are left alone."""
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead = int(gone.stdout)
+    left = [tmp_path / f"quadcosim-fmu-{dead}-abc", tmp_path / f"quadcosim-sweep-{dead}-def"]
+    for folder in left:
+        (folder / "binaries").mkdir(parents=True)
+    running = tmp_path / f"quadcosim-fmu-{os.getppid()}-ghi"
+    running.mkdir()
+    simulate(archive, "fig7-force-k09", stop_time=0.01, progress=False)
+    from quadcosim.atomic import scratch_folder
+
+    scratch_folder("quadcosim-sweep")
+    assert not any(folder.exists() for folder in left) and running.is_dir()

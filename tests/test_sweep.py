@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import shutil
@@ -139,6 +140,14 @@ def test_each_row_equals_a_single_run_of_the_same_parameters_and_seed(local_tabl
 @pytest.fixture
 def dask_processes(tmp_path):
     """A real `dask scheduler` with two `dask worker` processes on localhost, stopped at the end."""
+    with dask_cluster(tmp_path) as (address, _):
+        yield address
+
+
+@contextlib.contextmanager
+def dask_cluster(tmp_path):
+    """A `dask scheduler` and two `dask worker` processes: the scheduler's address and the processes (the
+    scheduler first)."""
     pytest.importorskip("distributed")
     dask = shutil.which("dask", path=str(Path(sys.executable).parent)) or shutil.which("dask")
     if dask is None:
@@ -158,7 +167,7 @@ def dask_processes(tmp_path):
 
         with Client(address, timeout=60) as client:
             client.wait_for_workers(2, timeout=60)
-        yield address
+        yield address, processes
     finally:
         for process in reversed(processes):
             process.send_signal(signal.SIGTERM)
@@ -231,6 +240,24 @@ def test_a_worker_that_dies_costs_its_runs_not_the_sweep(native_archive, tmp_pat
     assert lost.iloc[0] and 1 <= lost.sum() <= 2  # the run that died, and the one queued beside it
     assert table.loc[lost, "message"].str.startswith("the worker failed: BrokenProcessPool").all()
     assert (table.loc[~lost, "status"] == "ok").all() and (table.loc[~lost, "dies_once"] == 0.0).all()
+    assert table.attrs["incomplete"] == f"{lost.sum()} of 5 runs were lost with their worker or the scheduler"
+
+
+def test_a_sweep_that_loses_its_scheduler_says_it_is_incomplete_and_fails(native_archive, tmp_path):
+    """The rows done are kept, the table is marked incomplete, the command exits 1 in one line."""
+    with dask_cluster(tmp_path) as (address, processes):
+        sweeping = subprocess.Popen([sys.executable, "-m", "quadcosim", "sweep", EXPERIMENT, "--vary",
+                                     "admittance.Dx=0.5:3:400", "--system", str(native_archive), "--scheduler",
+                                     address, "--out", "out"], cwd=tmp_path, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True)
+        time.sleep(8)  # the archive shipped, and some runs done
+        processes[0].kill()  # the scheduler
+        out, err = sweeping.communicate(timeout=300)
+    assert sweeping.returncode == 1, err
+    assert err.strip().splitlines()[-1].startswith("quadcosim: error: the sweep is incomplete: ")
+    assert "Traceback" not in err and len(err.strip().splitlines()) <= 3, err
+    first = (tmp_path / "out" / "sweep.csv").read_text().splitlines()[0]
+    assert first.startswith("# incomplete sweep: ") and "runs were lost with their worker or the scheduler" in first
 
 
 # -- the command line -------------------------------------------------------------------
