@@ -34,7 +34,7 @@ import fmpy
 import numpy as np
 
 from quadcosim import ssp
-from quadcosim.orchestrator.builds import build_native_system, build_system
+from quadcosim.orchestrator.builds import ensure_built
 from quadcosim.orchestrator.container import build_container
 from quadcosim.orchestrator.errors import ConfigurationError
 from quadcosim.orchestrator.loading import load
@@ -113,13 +113,12 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory(prefix="quadcosim_bench_") as folder:
         folder = Path(folder)
-        built = build_system(folder)
-        archive = built["linear"]
-
-        systems = {"pythonfmu": archive, "pythonfmu nonlinear": built["nonlinear"]}
+        # the archives that `quadcosim run` uses, from the user's cache (built there first if need be)
+        archive = ensure_built()
+        systems = {"pythonfmu": archive, "pythonfmu nonlinear": ensure_built(plant="nonlinear")}
         if shutil.which("cc"):
-            native = build_native_system(folder / "native")
-            systems.update({"native": native["linear"], "native nonlinear": native["nonlinear"]})
+            systems.update({"native": ensure_built(native=True),
+                            "native nonlinear": ensure_built(plant="nonlinear", native=True)})
         if args.engines_only:
             engines(systems, min(args.stop_time, 20.0), args.repeat, folder)
             return

@@ -24,7 +24,7 @@ from quadcosim.fmus import FMUS
 from quadcosim.fmus.build import build_fmu
 from quadcosim.fmus.native import build_native, build_native_fmu
 from quadcosim.fmus.native.generate import NativeModel
-from quadcosim.orchestrator.builds import archive_name, build_native_system, ensure_built
+from quadcosim.orchestrator.builds import archive_name, ensure_built
 from quadcosim.orchestrator.component import Component
 from quadcosim.orchestrator.loading import cache_folder
 
@@ -90,10 +90,13 @@ def build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture
-def cache(build_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """A user cache for the test, already holding the session's build, so that a run finds it up to date."""
+def cache(build_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, request: pytest.FixtureRequest) -> Path:
+    """A user cache for the test, already holding the session's builds (the native one where a C compiler is),
+    so that a run finds them up to date."""
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     shutil.copytree(build_dir, cache_folder() / "fmus")
+    if shutil.which("cc") is not None:
+        shutil.copytree(request.getfixturevalue("native_build_dir"), cache_folder() / "native")
     return cache_folder()
 
 
@@ -134,11 +137,19 @@ def archive(build_dir: Path) -> Path:
 
 
 @pytest.fixture(scope="session")
-def native_archive(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The native system (quadcopter-native.ssp), one for every experiment."""
+def native_build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The native FMUs and an archive per vehicle, built once (stamped as `ensure_built` stamps its builds)."""
     if shutil.which("cc") is None:
         pytest.skip("no C compiler for the native build")
-    return build_native_system(tmp_path_factory.mktemp("native-system"))["linear"]
+    out = tmp_path_factory.mktemp("native-system")
+    ensure_built(out, native=True)
+    return out
+
+
+@pytest.fixture(scope="session")
+def native_archive(native_build_dir: Path) -> Path:
+    """The native system (quadcopter-native.ssp), one for every experiment."""
+    return native_build_dir / archive_name(native=True)
 
 
 class NativeBuilds:

@@ -10,8 +10,8 @@ from quadcosim.orchestrator.stepping import DEFAULT_LOOP
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_cosim.py"
 
 
-def test_benchmark_runs_briefly_and_prints_its_figures():
-    """Everything but the other engines, which the next test runs."""
+def test_benchmark_runs_briefly_and_prints_its_figures(cache):
+    """Everything but the other engines, which the next test runs (both on the session's builds, in ``cache``)."""
     process = subprocess.run([sys.executable, str(BENCH), "--stop-time", "0.2", "--repeat", "1", "--no-engines"],
                              capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr
@@ -29,7 +29,7 @@ def test_benchmark_runs_briefly_and_prints_its_figures():
     assert "other engines" not in out
 
 
-def test_benchmark_runs_the_other_engines_alone():
+def test_benchmark_runs_the_other_engines_alone(cache):
     process = subprocess.run([sys.executable, str(BENCH), "--engines-only", "--stop-time", "0.2", "--repeat", "1"],
                              capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import shutil
 
 import numpy as np
 import pytest
@@ -60,8 +59,9 @@ def archives(build_dir):
 
 
 def test_rk4_inside_dostep_agrees_with_solve_ivp_over_fig7(archives):
-    """The FMU's Runge-Kutta against scipy's solve_ivp (rtol 1e-10) on the same ODE, inputs held per step."""
-    r = simulate(archives["nonlinear"], "fig7-force-k09", overrides=QUIET, progress=False)
+    """The FMU's Runge-Kutta against scipy's solve_ivp (rtol 1e-10) on the same ODE, inputs held per step, over
+    the push (1 s to 6 s) and two seconds after it."""
+    r = simulate(archives["nonlinear"], "fig7-force-k09", stop_time=8.0, overrides=QUIET, progress=False)
     inputs = np.column_stack([r[f"controller.{n}"] for n in model.INPUT_NAMES]
                              + [r[f"human.{n}"] for n in model.FORCE_NAMES])
     x, worst = np.zeros(15), 0.0
@@ -103,11 +103,11 @@ def test_authors_variant_runs_every_experiment_and_stays_bounded(archives, name)
     assert np.linalg.norm(final(r) - final(linear)) < 0.5
 
 
-@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
 @pytest.mark.parametrize("name", ["fig7-force-k09", "fig8-circle-force"])
-def test_native_nonlinear_loop_equals_the_pythonfmu_loop(archives, tmp_path, name):
-    """Differential test of the two builds of the nonlinear vehicle, noise off."""
-    native = builds.build_native_system(tmp_path)["nonlinear"]
+def test_native_nonlinear_loop_equals_the_pythonfmu_loop(archives, native_archive, name):
+    """Differential test of the two builds of the nonlinear vehicle, noise off (the session's native build
+    holds both vehicles' archives)."""
+    native = native_archive.parent / builds.archive_name("nonlinear", native=True)
     for variant in model.NONLINEAR_VARIANTS:
         overrides = {**QUIET, "plant.variant": variant}
         got = simulate(native, name, overrides=overrides, progress=False)
