@@ -1,7 +1,11 @@
 /*
- * CSV text of a table of doubles, each value in the fewest significant digits
- * (15, 16 or 17, as "%.*g") that read back as the same double, with a '.' for
- * the decimal point whatever the process's locale, formatted by several threads.
+ * CSV text of a table of doubles, formatted by several threads with a '.' for
+ * the decimal point whatever the process's locale: each value of the first
+ * `shortest` columns (the time) in the fewest significant digits that read
+ * back as the same double (0.1, not 0.10000000000000001), each other value as
+ * printf's "%.17g", which reads back exactly too.  The fewest digits cost a
+ * parse of each candidate (strtod): three times the time of "%.17g", for a
+ * noisy signal that needs 16 or 17 digits anyway.
  *
  * Formatting the digits is most of the cost of writing a result,
  * so `Result.write_csv` hands blocks of rows to `quadcosim_format_csv`, which
@@ -28,13 +32,22 @@ typedef struct {
     int64_t rows, columns;
     char *text;
     int64_t length;
+    int64_t shortest;   /* the leading columns written in their fewest digits */
     char decimal_point; /* the locale's, which snprintf and strtod use */
 } Part;
+
+/* The locale's decimal point in p[0 .. n) made a '.'. */
+static void point(char *p, int n, char decimal_point) {
+    if (decimal_point == '.') return;
+    for (int i = 0; i < n; i++) {
+        if (p[i] == decimal_point) p[i] = '.';
+    }
+}
 
 /* `value` into p in the fewest digits that read back as it; its length.
  * A normal double needs 15 at most where fewer would do ("%g" drops the zeros), so 16 is tried first:
  * a simulated value needs 16 or 17 about equally often.  A subnormal one may need any number. */
-static int shortest(char *p, double value, char decimal_point) {
+static int write_shortest(char *p, double value, char decimal_point) {
     int n = 0;
     if (value != 0 && fabs(value) < DBL_MIN) {
         for (int digits = 1; digits <= 17; digits++) {
@@ -54,11 +67,7 @@ static int shortest(char *p, double value, char decimal_point) {
             }
         }
     }
-    if (decimal_point != '.') {
-        for (int i = 0; i < n; i++) {
-            if (p[i] == decimal_point) p[i] = '.';
-        }
-    }
+    point(p, n, decimal_point);
     return n;
 }
 
@@ -71,8 +80,12 @@ static void *format_part(void *argument) {
             if (isnan(value)) { /* C prints NaN's sign bit; Python's "%g" does not */
                 memcpy(p, "nan", 3);
                 p += 3;
+            } else if (c < part->shortest) {
+                p += write_shortest(p, value, part->decimal_point);
             } else {
-                p += shortest(p, value, part->decimal_point);
+                int n = snprintf(p, MAX_FIELD, "%.17g", value);
+                point(p, n, part->decimal_point);
+                p += n;
             }
             *p++ = c + 1 < part->columns ? ',' : '\n';
         }
@@ -87,15 +100,17 @@ __attribute__((visibility("default"))) int64_t quadcosim_csv_field_width(void) {
 /*
  * Format `rows` rows of `columns` values from `data` (row-major) into `text`,
  * which holds at least rows * columns * MAX_FIELD bytes, with up to `threads`
- * threads.  Returns the length of the text, or -1 if memory ran out.
+ * threads, the first `shortest` columns in their fewest digits.  Returns the
+ * length of the text, or -1 if memory ran out.
  */
 __attribute__((visibility("default"))) int64_t quadcosim_format_csv(const double *data, int64_t rows,
-                                                                    int64_t columns, int64_t threads, char *text) {
+                                                                    int64_t columns, int64_t shortest,
+                                                                    int64_t threads, char *text) {
     Part *parts;
     pthread_t *ids;
     char *running;
     int64_t length = 0, per;
-    const char *point = localeconv()->decimal_point;
+    const char *decimal = localeconv()->decimal_point;
     if (threads > rows) threads = rows;
     if (threads < 1) threads = 1;
     per = (rows + threads - 1) / threads;
@@ -111,7 +126,7 @@ __attribute__((visibility("default"))) int64_t quadcosim_format_csv(const double
     for (int64_t i = 0; i < threads; i++) {
         int64_t first = i * per < rows ? i * per : rows, last = first + per < rows ? first + per : rows;
         parts[i] = (Part){data + first * columns, last - first, columns, text + first * columns * MAX_FIELD, 0,
-                          point[0] && !point[1] ? point[0] : '.'};
+                          shortest, decimal[0] && !decimal[1] ? decimal[0] : '.'};
         /* part 0 is formatted by this thread, as is any part no thread could be started for */
         running[i] = i > 0 && pthread_create(&ids[i], NULL, format_part, &parts[i]) == 0;
     }

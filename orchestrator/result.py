@@ -134,14 +134,17 @@ COMPILED_CSV = _CSV is not None
 if COMPILED_CSV:
     _format_csv = _CSV.quadcosim_format_csv
     _format_csv.restype = ctypes.c_int64
-    _format_csv.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p]
+    _format_csv.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64,
+                            ctypes.c_void_p]
     _CSV.quadcosim_csv_field_width.restype = ctypes.c_int64
     _FIELD_WIDTH = _CSV.quadcosim_csv_field_width()
 
 
-def format_csv(table: np.ndarray, compiled: bool | None = None) -> bytes | memoryview:
-    """CSV lines of a 2-D table, each value in the fewest of 15, 16 or 17 significant digits (``"%.15g"``
-    to ``"%.17g"``) that read back as the same double (``0.1``, not ``0.10000000000000001``), ``nan`` for NaN.
+def format_csv(table: np.ndarray, compiled: bool | None = None, shortest: int = 1) -> bytes | memoryview:
+    """CSV lines of a 2-D table, ``nan`` for NaN.  Each value of the first ``shortest`` columns (the time) is
+    written in the fewest of 15, 16 or 17 significant digits that read back as the same double (``0.1``, not
+    ``0.10000000000000001``); each other value as ``"%.17g"``, which reads back exactly too, at a third of the
+    cost (a noisy signal needs 16 or 17 digits anyway).
 
     Formatted in C by as many threads as this process may use cores or, where
     the C extension was not built (or ``compiled`` is false), by Python's
@@ -152,18 +155,27 @@ def format_csv(table: np.ndarray, compiled: bool | None = None) -> bytes | memor
     if compiled is None:
         compiled = COMPILED_CSV
     if not compiled:
-        text = np.char.mod("%.15g", table).astype("<U24")  # room for 17 digits
-        for digits in (16, 17):
-            redo = (text.astype(float) != table) & ~np.isnan(table)
-            if not redo.any():
-                break
-            text[redo] = np.char.mod(f"%.{digits}g", table[redo])
-        subnormal = (table != 0) & (np.abs(table) < np.finfo(float).tiny)  # may need fewer than 15
-        for i, j in zip(*np.nonzero(subnormal)):
-            text[i, j] = next(t for t in (f"%.{d}g" % table[i, j] for d in range(1, 18)) if float(t) == table[i, j])
-        return "".join(",".join(row) + "\n" for row in text.tolist()).encode()
+        few = _fewest_digits(table[:, :shortest])
+        line = ",".join(["%s"] * min(shortest, columns) + ["%.17g"] * max(0, columns - shortest)) + "\n"
+        return "".join([line % (*head, *rest) for head, rest in zip(few.tolist(), table[:, shortest:].tolist())
+                        ]).encode()
     text = np.empty(rows * columns * _FIELD_WIDTH, dtype=np.uint8)
-    length = _format_csv(table.ctypes.data, rows, columns, len(os.sched_getaffinity(0)), text.ctypes.data)
+    length = _format_csv(table.ctypes.data, rows, columns, shortest, len(os.sched_getaffinity(0)), text.ctypes.data)
     if length < 0:
         raise MemoryError(f"formatting {rows} rows of CSV")
     return memoryview(text)[:length]
+
+
+def _fewest_digits(table: np.ndarray) -> np.ndarray:
+    """Each value of ``table`` as the text of the fewest of 15, 16 or 17 significant digits that read back as it
+    (fewer for a subnormal, which may need any number), ``nan`` for NaN: the C writer's, value for value."""
+    text = np.char.mod("%.15g", table).astype("<U24")  # room for 17 digits
+    for digits in (16, 17):
+        redo = (text.astype(float) != table) & ~np.isnan(table)
+        if not redo.any():
+            break
+        text[redo] = np.char.mod(f"%.{digits}g", table[redo])
+    subnormal = (table != 0) & (np.abs(table) < np.finfo(float).tiny)
+    for i, j in zip(*np.nonzero(subnormal)):
+        text[i, j] = next(t for t in (f"%.{d}g" % table[i, j] for d in range(1, 18)) if float(t) == table[i, j])
+    return text

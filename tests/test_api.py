@@ -44,28 +44,35 @@ def test_csv_round_trip(short_run, tmp_path):
 
 @pytest.mark.parametrize("compiled", [
     pytest.param(True, marks=pytest.mark.skipif(not COMPILED_CSV, reason="the C formatter was not built")), False])
-def test_csv_values_read_back_exactly_in_the_fewest_digits_pythons_repr_needs(compiled):
-    """Each formatter against Python's repr, the shortest digits that read back (David Gay's algorithm):
-    the same significant digits, and the same double read back; extremes, signed zeros, NaN, infinities."""
+def test_csv_values_read_back_exactly_and_times_in_the_fewest_digits_pythons_repr_needs(compiled):
+    """Each formatter against Python's own formatting: the first column (the time) in the digits of repr, the
+    shortest that read back (David Gay's algorithm), and the others as "%.17g"; every value reads back to the
+    bit.  Extremes, signed zeros, NaN, infinities, subnormals, in either place."""
     rng = np.random.default_rng(5)
     table = rng.normal(size=(3000, 9)) * 10.0 ** rng.integers(-320, 308, size=(3000, 9))
-    table[0] = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -2.2250738585072014e-308, 1.7976931348623157e308]
-    table[1] = [0.1, 1 / 3, 1e16, 1e17, 123456789012345678.0, 1e-5, -1.5, 2.0**-1074, 1.0]
-    table[2] = 0.001 * np.arange(100, 109)  # times: 0.1, not 0.10000000000000001
+    special = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -2.2250738585072014e-308,
+               1.7976931348623157e308, 0.1, 1 / 3, 1e16, 1e17, 123456789012345678.0, 1e-5, -1.5, 2.0**-1074, 1.0]
+    table[:len(special), 0] = special
+    table[0, 1:] = special[:8]
+    table[len(special):len(special) + 9, 0] = 0.001 * np.arange(100, 109)  # times: 0.1, not 0.10000000000000001
     text = bytes(format_csv(table, compiled)).decode()
     fields = [line.split(",") for line in text.splitlines()]
-    assert fields[2][0] == "0.1" and fields[0][2:4] == ["nan", "nan"] and fields[0][4:6] == ["inf", "-inf"]
+    assert fields[len(special)][0] == "0.1" and [row[0] for row in fields[2:6]] == ["nan", "nan", "inf", "-inf"]
 
     def digits(number: str) -> str:  # the significant digits of a decimal, as repr or "%g" writes it
         mantissa = number.lstrip("-").split("e")[0].replace(".", "").lstrip("0").rstrip("0")
         return mantissa or "0"
 
     for row, values in zip(fields, table.tolist()):
-        for field, value in zip(row, values):
+        for column, (field, value) in enumerate(zip(row, values)):
             if math.isnan(value):
+                assert field == "nan"
                 continue
             assert struct.pack("<d", float(field)) == struct.pack("<d", value), (field, value)
-            assert digits(field) == digits(repr(value)), (field, repr(value))
+            if column == 0:
+                assert digits(field) == digits(repr(value)), (field, repr(value))
+            else:
+                assert field == f"{value:.17g}", (field, value)
     assert bytes(format_csv(table[:0], compiled)) == b""
 
 
@@ -110,6 +117,7 @@ def test_overrides_reach_the_fmus(archive, short_run):
         short_run["plant.w"]
 
 
+@pytest.mark.slow
 def test_an_experiments_name_runs_in_the_cached_build(cache, archive, native_archive):
     """Differential: simulate(NAME) is the run of that experiment in the archive the cache holds."""
     by_name = simulate("fig7-force-k09", stop_time=0.5, progress=False)

@@ -5,11 +5,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from quadcosim.orchestrator.stepping import DEFAULT_LOOP
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_cosim.py"
 
 
+@pytest.mark.slow
 def test_benchmark_runs_briefly_and_prints_its_figures(cache):
     """Everything but the other engines, which the next test runs (both on the session's builds, in ``cache``)."""
     process = subprocess.run([sys.executable, str(BENCH), "--stop-time", "0.2", "--repeat", "1", "--no-engines"],
@@ -29,6 +32,7 @@ def test_benchmark_runs_briefly_and_prints_its_figures(cache):
     assert "other engines" not in out
 
 
+@pytest.mark.slow
 def test_benchmark_runs_the_other_engines_alone(cache):
     process = subprocess.run([sys.executable, str(BENCH), "--engines-only", "--stop-time", "0.2", "--repeat", "1"],
                              capture_output=True, text=True, timeout=600)

@@ -76,6 +76,7 @@ def test_a_container_of_the_pythonfmu_fmus_runs_as_their_jacobi_master(archive, 
         np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
 def test_the_command_line_builds_a_container_and_refuses_an_unknown_experiment_before_building(tmp_path, capsys):
     from quadcosim.orchestrator.cli import main

@@ -277,6 +277,7 @@ def documented_block(language: str, after: str) -> str:
     return re.search(rf"```{language}\n(.*?)```", text[text.index(after):], re.S).group(1)
 
 
+@pytest.mark.slow
 def test_the_ecos_and_libcosim_instructions_run_as_written(native_archive, tmp_path):
     """docs/other-tools.md's ecos command lines and libcosim snippet, verbatim, in a folder holding the
     native build where the page says it is."""

@@ -225,6 +225,7 @@ def test_the_command_line_prints_warnings_to_the_user_in_one_line_and_no_library
     assert "quadcosim: warning: a library's" not in error
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
 def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, capsys):
     from quadcosim.fmus import native
@@ -258,6 +259,7 @@ def test_native_build_without_a_compiler_says_so_in_one_line(tmp_path, monkeypat
     assert "'cc' is not on PATH" in error[0] and "apt install gcc" in error[0]
 
 
+@pytest.mark.slow
 def test_a_changed_run_is_written_beside_the_published_one_not_over_it(cache, archive, tmp_path):
     """Every change of what runs names the run: the values set, the step, the stop time, the native FMUs, the
     vehicle, the system."""
@@ -507,6 +509,7 @@ def _fmus_of(archive: Path, folder: Path) -> dict[str, Path]:
     return {path.stem: path for path in (folder / "resources").glob("*.fmu")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
 @pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signalling_human, tmp_path, build,

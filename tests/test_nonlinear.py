@@ -58,6 +58,7 @@ def archives(build_dir):
     return {plant: build_dir / builds.archive_name(plant) for plant in ("linear", "nonlinear")}
 
 
+@pytest.mark.slow
 def test_rk4_inside_dostep_agrees_with_solve_ivp_over_fig7(archives):
     """The FMU's Runge-Kutta against scipy's solve_ivp (rtol 1e-10) on the same ODE, inputs held per step, over
     the push (1 s to 6 s) and two seconds after it."""
@@ -103,6 +104,7 @@ def test_authors_variant_runs_every_experiment_and_stays_bounded(archives, name)
     assert np.linalg.norm(final(r) - final(linear)) < 0.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["fig7-force-k09", "fig8-circle-force"])
 def test_native_nonlinear_loop_equals_the_pythonfmu_loop(archives, native_archive, name):
     """Differential test of the two builds of the nonlinear vehicle, noise off (the session's native build
@@ -131,6 +133,7 @@ def test_run_with_the_nonlinear_plant_and_refuse_it_beside_a_system(cache, archi
     assert "--plant" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_paper_draws_both_forms_of_fig8_and_compares_the_vehicles(cache, tmp_path, monkeypatch, capsys):
     from quadcosim.orchestrator.cli import main
 

@@ -243,6 +243,7 @@ def test_a_worker_that_dies_costs_its_runs_not_the_sweep(native_archive, tmp_pat
     assert table.attrs["incomplete"] == f"{lost.sum()} of 5 runs were lost with their worker or the scheduler"
 
 
+@pytest.mark.slow
 def test_a_sweep_that_loses_its_scheduler_says_it_is_incomplete_and_fails(native_archive, tmp_path):
     """The rows done are kept, the table is marked incomplete, the command exits 1 in one line."""
     with dask_cluster(tmp_path) as (address, processes):
