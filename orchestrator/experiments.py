@@ -211,12 +211,13 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
 
     suffix = changes(plant=plant, native=native)  # the published runs' names are the linear pythonfmu loop's
     other = next(p for p in PLANTS if p != plant)
-    stages = iter(range(1, 2 * len(listed) + 2))
+    total = 2 * len(listed) + 1  # each experiment with both vehicles, and Fig. 8's second form
+    stages = iter(range(1, total + 1))
 
     def stage(what: str) -> None:
         """A line per run, so that a paper off a terminal is seen to go on."""
         if progress is not False:
-            print(f"quadcosim: paper: {what} ({next(stages)} of {2 * len(listed) + 1})", file=sys.stderr, flush=True)
+            print(f"quadcosim: paper: {what} ({next(stages)} of {total})", file=sys.stderr, flush=True)
 
     runs, rows, stopped = {}, [], []
     for name in listed:
