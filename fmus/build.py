@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import re
 import shutil
@@ -48,10 +49,10 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
     """Build one FMU from a pythonfmu slave module of ``fmus``.
 
     The FMU holds the module (named after it and its digest, its imports of
-    ``fmus`` made imports of `vendored_package`) and, under
-    ``resources/``, the shared modules `SUPPORT_MODULES` as that package,
-    and for linux64 the status shim as its binary, with pythonfmu's library
-    beside it.
+    ``fmus`` made imports of `vendored_package`), the `entry_script` that
+    pythonfmu loads it by, and, under ``resources/``, the shared modules
+    `SUPPORT_MODULES` as that package, and for linux64 the status shim as its
+    binary, with pythonfmu's library beside it.
     The file appears whole, or not at all (`replacing`).
     """
     fmu.parent.mkdir(parents=True, exist_ok=True)
@@ -66,18 +67,46 @@ def build_fmu(source: Path, fmu: Path, shim_binary: Path = shim.BINARY) -> Path:
         modules = ", ".join(Path(name).stem for name in SUPPORT_MODULES if name != "__init__.py")
         with open(support / "__init__.py", "a") as init:
             init.write(f"\nfrom . import {modules}  # noqa: E402\n")
-        # pythonfmu imports the slave module by its name, and a process keeps the first module of a name it
-        # imports: the name carries a digest of the module, so another build's module is never taken for it.
+        # A process keeps the first module of a name it imports: the name carries a digest of the module, so
+        # another build's module is never taken for it.
         text = _PACKAGE_IMPORT.sub(lambda m: m[1] + package + (f".{m[2]}" if m[2] else ""), source.read_text())
-        script = Path(staging) / f"{source.stem}_{hashlib.sha1(text.encode()).hexdigest()[:12]}.py"
-        script.write_text(text)
+        module = Path(staging) / f"{source.stem}_{hashlib.sha1(text.encode()).hexdigest()[:12]}.py"
+        module.write_text(text)
+        script = module.with_name(f"{module.stem}_entry.py")
+        script.write_text(entry_script(module.stem, slave_class_name(source), package))
         folder = Path(staging) / "built"  # a folder: pythonfmu names the FMU after the model
-        FmuBuilder.build_FMU(script, dest=folder, project_files=[support],
+        FmuBuilder.build_FMU(script, dest=folder, project_files=[support, module],
                              canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         built = next(folder.glob("*.fmu"))
         with replacing(fmu) as temporary:
             _install_shim(built, shim_binary, temporary)
     return fmu
+
+
+def slave_class_name(source: Path) -> str:
+    """The name of the one class that the FMU source ``source`` defines: its pythonfmu slave."""
+    classes = [node.name for node in ast.parse(source.read_text()).body if isinstance(node, ast.ClassDef)]
+    if len(classes) != 1:
+        raise ValueError(f"{source} defines {len(classes)} classes ({', '.join(classes) or 'none'}): an FMU "
+                         "source defines its slave class alone")
+    return classes[0]
+
+
+def entry_script(module: str, class_name: str, package: str) -> str:
+    """The script that pythonfmu names in ``slavemodule.txt``: it imports ``class_name`` from ``module``.
+
+    pythonfmu (0.6.5 to 0.7) imports this script, then executes it again on
+    every fmi2Instantiate, in a fresh namespace, to find the slave class in
+    it.  So the class is defined once, in ``module``: a script that defined
+    it would make a new class, with new functions, on every instantiation, and
+    pythonfmu keeps each of them for good.  The execution then releases a
+    reference to the script's globals that it never took, which the script
+    gives back (`slave.give_back_reference`).
+    """
+    return ('"""The FMU\'s entry for pythonfmu, which executes it on every fmi2Instantiate (build.entry_script)."""\n'
+            f"from {module} import {class_name}  # noqa: F401\n"
+            f"from {package}.slave import give_back_reference\n\n"
+            "give_back_reference(globals())\n")
 
 
 def _install_shim(built: Path, shim_binary: Path, fmu: Path) -> None:

@@ -26,6 +26,7 @@ step in `advance`.
 from __future__ import annotations
 
 import copy
+import ctypes
 import math
 import sys
 import threading
@@ -45,6 +46,17 @@ from .interface import Interface, ParameterError, Variable, model_description
 _KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 #: How pythonfmu's setters' values become a parameter's, by kind (as its get_real, get_integer and get_boolean do).
 _CONVERSIONS = {"Real": float, "Integer": int, "Boolean": bool}
+
+
+def give_back_reference(namespace: dict[str, Any]) -> None:
+    """Add one reference to ``namespace``, the globals of an FMU's entry script (``build.entry_script``).
+
+    pythonfmu's lookup of the slave class, on every fmi2Instantiate, ends by
+    releasing the script module's ``__dict__``, a reference it borrowed and
+    never took; the script gives it back as it runs, or the dict would be freed
+    under its module.
+    """
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
 
 
 class QuadcosimSlave(Fmi2Slave):
@@ -267,6 +279,10 @@ class QuadcosimSlave(Fmi2Slave):
         ``booleans`` hold the Integer and Boolean parameters, as fmi2Integer and
         fmi2Boolean (C ``int``).
         """
+        # pythonfmu put the resources folder first on sys.path to import this FMU's modules, as it does on every
+        # instantiation; they are imported, so it comes off again (sys.path would grow by one an instance).
+        if sys.path and sys.path[0] == self.resources:
+            del sys.path[0]
         meta = self._meta
         inputs, outputs, *parameters = self._shim_groups()
         buffer, start = np.frombuffer(reals), 0

@@ -41,3 +41,14 @@ def test_benchmark_runs_the_other_engines_alone(cache):
     assert "monolithic reference" not in process.stdout
     if shutil.which("cc") and "ecos: not measured" not in process.stdout:
         assert "floor of the pythonfmu archive in ecos" in process.stdout
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("cc") is None, reason="the native FMUs and the thread host need a C compiler")
+def test_memory_benchmark_runs_briefly_and_prints_its_figures(cache):
+    process = subprocess.run([sys.executable, str(BENCH.with_name("bench_memory.py")), "--cycles", "3",
+                              "--threads", "20"], capture_output=True, text=True, timeout=600)
+    assert process.returncode == 0, process.stderr
+    lines = process.stdout.splitlines()
+    assert [line.split()[0] for line in lines if "pythonfmu" in line] == ["plant", "estimator", "human", "plant"]
+    assert "left behind by one host thread" in process.stdout

@@ -22,6 +22,7 @@ from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, build_container
 from quadcosim.orchestrator.master import simulate
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
+THREAD_HOST_SOURCE = HOST_SOURCE.with_name("thread_host.c")
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 # The native FMUs need no Python at all, the pythonfmu FMUs load the one that built them.
 
@@ -162,6 +163,25 @@ def test_pythonfmu_fmu_starts_the_python_that_built_it_whatever_the_environment(
     assert clean.returncode == 0, clean.stderr[-1000:]
     assert hostile.returncode == 0, hostile.stderr[-1000:]
     assert hostile.stdout == clean.stdout
+
+
+@needs_libpython
+def test_host_threads_free_their_python_thread_states_as_they_exit(fmu_paths, tmp_path):
+    """100 steps, each on a thread of its own that then exits, in each of two copies of the plant loaded and
+    unloaded in turn, one thread lingering past the unloading of its copy: CPython is left holding the thread
+    state of the host's main thread alone, which started it."""
+    binary = tmp_path / "thread_host"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-O1", f"-I{HEADERS}", str(THREAD_HOST_SOURCE), "-o", str(binary),
+                    "-ldl", "-lpthread"], check=True)
+    folders = [tmp_path / "first", tmp_path / "second"]
+    for folder in folders:
+        with zipfile.ZipFile(fmu_paths["plant"]) as archive:
+            archive.extractall(folder)
+    identifier = fmpy.read_model_description(str(fmu_paths["plant"])).coSimulation.modelIdentifier
+    process = subprocess.run([str(binary), identifier, "100", *map(str, folders)], capture_output=True, text=True,
+                             timeout=300, env={})
+    assert process.returncode == 0, process.stderr[-2000:]
+    assert process.stdout.splitlines() == ["python-thread-states 1"] * 2
 
 
 @needs_libpython

@@ -784,6 +784,45 @@ def test_a_python_host_exits_cleanly_after_using_the_fmus(fmu_paths, tmp_path):
         assert process.returncode == 0, (mode, process.returncode, process.stderr[-500:])
 
 
+CYCLES_PROBE = """
+import gc, re, sys
+from quadcosim.orchestrator.component import Component
+
+def cycle():
+    with Component(sys.argv[1], "vehicle") as vehicle:
+        vehicle.setup(0.0)
+        vehicle.exit_initialization()
+        vehicle.step(0.0, 1e-3)
+
+def census():
+    gc.collect()
+    classes = sum(isinstance(o, type) and o.__name__ == sys.argv[2] for o in gc.get_objects())
+    with open("/proc/self/maps") as maps:
+        libraries = len(set(re.findall(r"\\S*pythonfmu-export\\.so", maps.read())))
+    return {"slave classes": classes, "sys.path entries": len(sys.path), "pythonfmu libraries loaded": libraries}
+
+cycle()
+before = census()
+for _ in range(20):
+    cycle()
+print(before, census(), sep="\\n")
+"""
+
+
+@pytest.mark.parametrize("fmu, class_name", [("plant", "Plant"), ("plant_nonlinear", "PlantNonlinear")])
+def test_instantiate_and_free_cycles_leave_no_class_path_entry_or_library_behind(fmu_paths, fmu, class_name):
+    """Twenty instances, each unpacked, instantiated, stepped and freed, leave the process as one did.
+
+    pythonfmu executes the FMU's entry script on every fmi2Instantiate (a class made anew each time would stay
+    for good), puts the resources folder on sys.path each time, and its library, which the shim loads, would
+    stay loaded after the shim is unloaded with the instance."""
+    process = subprocess.run([sys.executable, "-c", CYCLES_PROBE, str(fmu_paths[fmu]), class_name],
+                             capture_output=True, text=True, timeout=300)
+    assert process.returncode == 0, process.stderr[-2000:]
+    before, after = process.stdout.splitlines()
+    assert after == before
+
+
 def test_fmus_run_their_own_code_beside_another_fmus_package(fmu_paths, tmp_path):
     """The FMUs carry a private copy of the package; a host's unrelated ``fmus`` does not shadow it."""
     script = tmp_path / "host.py"

@@ -32,10 +32,10 @@
  * is added with site.addsitedir.  What is missing (the file, the library,
  * the executable) is named in the fmi2Instantiate failure's log message.
  * The interpreter is never finalised, so no FMU's Python objects are torn
- * down under another FMU that still uses them.  Each host thread that calls
- * into Python keeps its Python thread state for good: PyGILState_Release
- * would free it after every call, and the next call would allocate it
- * again.
+ * down under another FMU that still uses them.  A host thread that calls
+ * into Python keeps its Python thread state until it exits:
+ * PyGILState_Release would free it after every call, and the next call
+ * would allocate it again.
  *
  * Fast path.  Each call through pythonfmu crosses into Python once, with
  * per-call conversions.  The shim keeps the value of every variable of the
@@ -120,6 +120,12 @@ static struct {
     PyObject *(*capsule_new)(void *, const char *, void *);
     void *(*capsule_pointer)(PyObject *, const char *);
     int (*sys_set)(const char *, PyObject *);
+    void *(*this_thread_state)(void);
+    void (*restore_thread)(void *);
+    void (*clear_thread_state)(void *);
+    void (*delete_current_thread_state)(void);
+    int (*is_initialized)(void);
+    int (*is_finalizing)(void); /* Py_IsFinalizing from 3.13, _Py_IsFinalizing before */
 } py;
 
 /* -- starting Python in a host that has none ----------------------------------------------------------------- */
@@ -274,8 +280,13 @@ static int load_python_api(void *library) {
     FIND(as_long, "PyLong_AsLong") FIND(decref, "Py_DecRef")
     FIND(print_error, "PyErr_Print") FIND(capsule_new, "PyCapsule_New")
     FIND(capsule_pointer, "PyCapsule_GetPointer") FIND(sys_set, "PySys_SetObject")
+    FIND(this_thread_state, "PyGILState_GetThisThreadState") FIND(restore_thread, "PyEval_RestoreThread")
+    FIND(clear_thread_state, "PyThreadState_Clear") FIND(delete_current_thread_state, "PyThreadState_DeleteCurrent")
+    FIND(is_initialized, "Py_IsInitialized")
 #undef FIND
-    return loaded;
+    *(void **)&py.is_finalizing = dlsym(library, "Py_IsFinalizing");
+    if (!py.is_finalizing) *(void **)&py.is_finalizing = dlsym(library, "_Py_IsFinalizing");
+    return loaded && py.is_finalizing;
 }
 
 /* Make the Python C-API available in a host that does not have it; 0 and `failure` if it cannot be. */
@@ -320,21 +331,36 @@ typedef struct {
     int *turn; /* the turn taken, if any */
 } PythonCall;
 
-/* Take the turn and the GIL; python_leave gives them back.  A host thread without a Python thread state gets one
-   on its first call, and keeps it. */
+/* glibc's registration of a thread's exit handlers, which C++ thread_local destructors use.  They run before the
+   thread's pthread keys are destroyed, CPython's among them, and the shim stays loaded until they have run. */
+extern int __cxa_thread_atexit_impl(void (*handler)(void *), void *argument, void *dso);
+extern void *__dso_handle;
+
+/* At the exit of a host thread: free the Python thread state it kept (keep_thread_state), unless Python is gone or
+   going, or the state is not this thread's any more. */
+static void free_kept_thread_state(void *state) {
+    if (!py.is_initialized() || py.is_finalizing() || py.this_thread_state() != state) return;
+    py.restore_thread(state); /* takes the GIL */
+    py.clear_thread_state(state);
+    py.delete_current_thread_state(); /* and releases it */
+}
+
+/* Give a host thread that has no Python thread state one, to keep until the thread exits. */
+static void keep_thread_state(void) {
+    py.gil_ensure(); /* never released: the state outlives each call's Release */
+    __cxa_thread_atexit_impl(free_kept_thread_state, py.this_thread_state(), &__dso_handle);
+    py.save_thread();
+}
+
+/* Take the turn and the GIL; python_leave gives them back. */
 static PythonCall python_enter(void) {
-    static __thread int kept;
     PythonCall call = {0, NULL};
     unsigned int spins = 0;
     if (py.gil_check()) { /* called with the GIL held: waiting for a turn could deadlock */
         call.gil = py.gil_ensure();
         return call;
     }
-    if (!kept) { /* an Ensure never released: the state outlives each call's Release */
-        py.gil_ensure();
-        py.save_thread();
-        kept = 1;
-    }
+    if (!py.this_thread_state()) keep_thread_state();
     call.turn = __atomic_load_n(&turn, __ATOMIC_ACQUIRE);
     while (call.turn && __atomic_exchange_n(call.turn, 1, __ATOMIC_ACQUIRE))
         if (++spins % 64 == 0) sched_yield();
@@ -369,18 +395,31 @@ static void find_turn(void) {
 
 /* -- pythonfmu's library ---------------------------------------------------------------------------------------- */
 
+static void *inner_library;
 static void (*inner_finalize)(void);
 
+/* Once: at process exit (atexit, see the top) and again when this copy is unloaded. */
 static void finalize_inner(void) {
-    if (inner_finalize) inner_finalize();
+    void (*finalize)(void) = inner_finalize;
+    inner_finalize = NULL;
+    if (finalize) finalize();
+}
+
+/* pythonfmu's library goes with this copy of the shim.  A host unloads the shim with each FMU it frees (fmpy
+   does), and loads it again from each FMU it unpacks: pythonfmu's library would otherwise stay loaded, one copy
+   for each (280 kB of memory an instance). */
+__attribute__((destructor)) static void unload_inner(void) {
+    finalize_inner();
+    if (inner_library) dlclose(inner_library);
+    inner_library = NULL;
 }
 
 static int load_inner(void) {
-    static void *library = NULL;
+    void *library;
     Dl_info self;
     char path[4096];
     char *slash;
-    if (library) return 1;
+    if (inner_library) return 1;
     if (!dladdr((void *)&load_inner, &self) || !self.dli_fname) return fail("the shim cannot find itself");
     strncpy(path, self.dli_fname, sizeof path - sizeof INNER_NAME - 1);
     path[sizeof path - sizeof INNER_NAME - 1] = '\0';
@@ -389,9 +428,10 @@ static int load_inner(void) {
     library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!library) return fail("cannot load " INNER_NAME " beside the FMU binary: %s", dlerror());
 #define BIND(name) *(void **)&inner.name = dlsym(library, #name); \
-    if (!inner.name) return fail(INNER_NAME " lacks " #name);
+    if (!inner.name) { dlclose(library); return fail(INNER_NAME " lacks " #name); }
     FMI2_API(BIND)
 #undef BIND
+    inner_library = library;
     *(void **)&inner_finalize = dlsym(library, "finalizePythonInterpreter");
     if (inner_finalize) atexit(finalize_inner);
     return 1;
