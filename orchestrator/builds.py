@@ -108,7 +108,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
     the FMUs' start values, in whichever vehicle is the plant; every parameter
     stays settable, as in the pythonfmu FMUs.
     """
-    from ..fmus import native  # imports sympy, which costs start-up time that only native builds need
+    from ..fmus import native  # with the FMUs' declarations, which only native builds need
     from ..fmus.interface import ParameterError
 
     out = Path(out)
@@ -160,7 +160,10 @@ def ensure_built(out: Path | str | None = None, plant: str = "linear", native: b
     out = Path(out) if out is not None else cache_folder() / ("native" if native else "fmus")
     if native:
         sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), *ssp.DIR.glob("*.ss[dv]")]
-        wanted, build_into = _digest(sources), build_native_system
+        from ..fmus import native
+
+        # the platforms too: a machine that gained a cross-compiler builds again, with their binaries
+        wanted, build_into = _digest(sources, *(p.name for p in native.platforms()[0])), build_native_system
     else:
         sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
         wanted, build_into = _digest(sources, sys.version, shim.python_runtime()), build_system

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import signal
 import sys
 import threading
@@ -36,16 +35,6 @@ def _assignment(text: str) -> tuple[str, str]:
     if not sep or "." not in name:
         raise argparse.ArgumentTypeError(f"{text!r} is not of the form component.parameter=value")
     return name.strip(), value.strip()
-
-
-def _platforms() -> str:
-    """Which binaries a native build carries, and how to get win64 where it carries none."""
-    from ..fmus.native import WIN64_COMPILER
-
-    if shutil.which(WIN64_COMPILER):
-        return f"quadcosim: binaries for linux64 and win64 (cross-compiled with {WIN64_COMPILER})"
-    return (f"quadcosim: binaries for linux64 only; for win64 too, install mingw-w64 ({WIN64_COMPILER}; "
-            "Debian or Ubuntu: apt install gcc-mingw-w64-x86-64)")
 
 
 def _version() -> str:
@@ -234,7 +223,9 @@ def main(argv: list[str] | None = None) -> int:
             if args.native:
                 archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
                                                       _overrides(args.set), progress=False if args.quiet else None)
-                print(_platforms(), file=sys.stderr)
+                from ..fmus.native import platform_line  # the build imported it
+
+                print(platform_line(), file=sys.stderr)
             elif args.set:
                 raise ConfigurationError("--set applies to native builds only: add --native")
             else:

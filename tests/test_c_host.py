@@ -311,8 +311,23 @@ def test_native_fmu_in_the_c_host_is_clean_under_valgrind(host, native_builds, t
 WINE = shutil.which("wine")
 win64 = pytest.mark.skipif(shutil.which(native.WIN64_COMPILER) is None or WINE is None,
                            reason=f"{native.WIN64_COMPILER} or wine is not installed")
-#: What a DLL may import: Windows' own system DLLs, no compiler runtime beside it.
-SYSTEM_DLLS = {"kernel32.dll", "msvcrt.dll", "ucrtbase.dll", "user32.dll", "advapi32.dll"}
+#: What a DLL may import: Windows' own system DLLs, no compiler runtime beside it (zig's links the universal C
+#: runtime, ucrtbase, through its API sets).
+SYSTEM_DLLS = {"kernel32.dll", "msvcrt.dll", "ucrtbase.dll", "user32.dll", "advapi32.dll",
+               *(f"api-ms-win-crt-{part}-l1-1-0.dll" for part in ("convert", "environment", "filesystem", "heap",
+                                                                  "locale", "math", "private", "runtime", "stdio",
+                                                                  "string", "time", "utility"))}
+
+
+def objdump(dll: Path) -> str:
+    """What mingw's objdump says of ``dll``'s headers, its import and export tables among them."""
+    return subprocess.run([shutil.which("x86_64-w64-mingw32-objdump"), "-p", str(dll)], capture_output=True,
+                          text=True, check=True).stdout
+
+
+def imported_dlls(dll: Path) -> set[str]:
+    """The DLLs that ``dll`` imports from, in lower case."""
+    return {line.split(":", 1)[1].strip().lower() for line in objdump(dll).splitlines() if "DLL Name:" in line}
 
 
 @pytest.fixture(scope="module")
@@ -329,13 +344,19 @@ def win64_host(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str
 @pytest.mark.parametrize("component", list(FMUS))
 def test_native_fmu_runs_on_win64_under_wine_with_the_linux64_numbers(host, win64_host, native_builds, tmp_path,
                                                                      component):
-    fmu = native_builds(component)
+    assert_wine_gives_the_linux64_numbers(host, win64_host, native_builds(component), tmp_path / "fmu")
+
+
+def assert_wine_gives_the_linux64_numbers(host: Path, win64_host: tuple[Path, dict[str, str]], fmu: Path,
+                                          folder: Path) -> None:
+    """Every output of ``fmu`` after 300 steps with its inputs held: the win64 DLL under wine, to 1e-12, gives what
+    the linux64 binary does."""
     md = fmpy.read_model_description(str(fmu))
     inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(md.modelVariables) if v.causality == "input"}
     outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-    linux = run_in_c(host, fmu, tmp_path / "fmu", 300, 1e-3, inputs, outputs)
+    linux = run_in_c(host, fmu, folder, 300, 1e-3, inputs, outputs)
     exe, env = win64_host
-    windows = run_in_c(exe, fmu, tmp_path / "fmu", 300, 1e-3, inputs, outputs, wrapper=(WINE,), env=env)
+    windows = run_in_c(exe, fmu, folder, 300, 1e-3, inputs, outputs, wrapper=(WINE,), env=env)
     assert linux.returncode == 0 and windows.returncode == 0, windows.stderr[-1000:]
     got, expected = outputs_of(windows), outputs_of(linux)
     assert sorted(got) == sorted(expected) == sorted(outputs)
@@ -350,13 +371,24 @@ def test_win64_dll_exports_fmi2_and_needs_only_windows_system_dlls(native_builds
     with zipfile.ZipFile(fmu) as zf:
         dll = tmp_path / f"{identifier}.dll"
         dll.write_bytes(zf.read(f"binaries/win64/{identifier}.dll"))
-    objdump = shutil.which("x86_64-w64-mingw32-objdump")
-    text = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True).stdout
-    imported = {line.split(":", 1)[1].strip().lower() for line in text.splitlines() if "DLL Name:" in line}
+    imported = imported_dlls(dll)
     assert imported and imported <= SYSTEM_DLLS, imported
-    exported = set(re.findall(r"\]\s+(fmi2\w+)", text))
+    exported = set(re.findall(r"\]\s+(fmi2\w+)", objdump(dll)))
     assert {"fmi2Instantiate", "fmi2DoStep", "fmi2GetReal", "fmi2SetReal", "fmi2FreeInstance",
             "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SerializeFMUstate"} <= exported
+
+
+@win64
+@pytest.mark.slow
+def test_a_win64_dll_from_zig_runs_under_wine_with_the_linux64_numbers(host, win64_host, tmp_path, monkeypatch):
+    """Where mingw-w64 is missing, zig's C compiler builds the win64 DLL (its first build compiles zig's own
+    mingw C library, a few minutes, then cached): the same numbers under wine, Windows' own DLLs alone."""
+    if native.zig_cc() is None:
+        pytest.skip("zig is not installed: pip install 'quadcosim[cross]'")
+    monkeypatch.setattr(native, "WIN64_COMPILER", "no-such-mingw-gcc")
+    fmu = native.build_native_fmu("plant", tmp_path / "plant.fmu")
+    assert_wine_gives_the_linux64_numbers(host, win64_host, fmu, tmp_path / "fmu")
+    assert imported_dlls(tmp_path / "fmu" / "binaries" / "win64" / "Plant.dll") <= SYSTEM_DLLS
 
 
 def test_a_container_of_the_loop_runs_in_the_c_host_as_the_jacobi_master(host, native_archive, tmp_path):

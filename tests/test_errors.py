@@ -230,20 +230,20 @@ def test_the_command_line_prints_warnings_to_the_user_in_one_line_and_no_library
 def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, capsys):
     from quadcosim.fmus import native
 
-    assert main(["build", "--native", "--out", str(tmp_path / "both")]) == 0
-    with_mingw = shutil.which(native.WIN64_COMPILER) is not None
+    assert main(["build", "--native", "--out", str(tmp_path / "all")]) == 0
     line = capsys.readouterr().err.strip()
-    assert line == ("quadcosim: binaries for linux64 and win64 (cross-compiled with x86_64-w64-mingw32-gcc)"
-                    if with_mingw else
-                    "quadcosim: binaries for linux64 only; for win64 too, install mingw-w64 "
-                    "(x86_64-w64-mingw32-gcc; Debian or Ubuntu: apt install gcc-mingw-w64-x86-64)")
-    with zipfile.ZipFile(tmp_path / "both" / "plant.fmu") as zf:
-        assert ("binaries/win64/Plant.dll" in zf.namelist()) == with_mingw
+    named = re.findall(r"(linux64|win64|darwin64) \(", line.split("; none for")[0])
+    with zipfile.ZipFile(tmp_path / "all" / "plant.fmu") as zf:
+        folders = sorted({n.split("/")[1] for n in zf.namelist() if n.startswith("binaries/")})
+    assert named[0] == "linux64" and sorted(named) == folders
     monkeypatch.setattr(native, "WIN64_COMPILER", "no-such-mingw-gcc")
+    monkeypatch.setattr(native, "zig_cc", lambda: None)
     assert main(["build", "--native", "--out", str(tmp_path / "linux")]) == 0
-    assert "binaries for linux64 only" in capsys.readouterr().err
+    assert capsys.readouterr().err.strip() == (
+        "quadcosim: binaries for linux64 (cc); none for win64 (neither no-such-mingw-gcc nor zig is installed), "
+        "darwin64 (zig is not installed): pip install 'quadcosim[cross]' for zig's C compiler")
     with zipfile.ZipFile(tmp_path / "linux" / "plant.fmu") as zf:
-        assert not [n for n in zf.namelist() if n.startswith("binaries/win64/")]
+        assert {n.split("/")[1] for n in zf.namelist() if n.startswith("binaries/")} == {"linux64"}
 
 
 def test_set_on_a_build_needs_native(tmp_path):

@@ -7,6 +7,7 @@ import subprocess
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
+from xml.etree import ElementTree
 
 import fmpy
 import numpy as np
@@ -160,6 +161,56 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
     inputs = {"x": 0.3, "vy": -0.2, "theta": 0.01, "xr": 1.0, "azr": 0.5, "psir": 0.1}
     np.testing.assert_array_equal(run_steps(rebuilt, "controller", inputs, 5, 1e-3),
                                   run_steps(original, "controller", inputs, 5, 1e-3))
+
+
+def test_the_sources_alone_rebuild_the_binary_with_a_plain_cc(native_builds, tmp_path):
+    """``sources/`` is complete: the files the model description lists, compiled by ``cc`` with no option but
+    those any shared library needs, give the FMU's outputs bit for bit."""
+    original = native_builds("estimator")
+    folder = extract(original, tmp_path / "unpacked")
+    md = fmpy.read_model_description(str(original))
+    binary = folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    binary.unlink()
+    listed = ElementTree.parse(folder / "modelDescription.xml").findall("CoSimulation/SourceFiles/File")
+    sources = [str(folder / "sources" / f.get("name")) for f in listed]
+    subprocess.run(["cc", "-shared", "-fPIC", *sources, "-o", str(binary), "-lm"], check=True)
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as zf:
+        for path in folder.rglob("*"):
+            if path.is_file():
+                zf.write(path, path.relative_to(folder).as_posix())
+    inputs = {"T": 9.9, "p_cmd": 0.01, "meas_x": 0.2, "meas_theta": -0.01}
+    np.testing.assert_array_equal(run_steps(rebuilt, "estimator", inputs, 50, 1e-3),
+                                  run_steps(original, "estimator", inputs, 50, 1e-3))
+
+
+@pytest.mark.parametrize("component", list(FMUS))
+def test_darwin64_binary_is_universal_exports_fmi2_and_links_libsystem_alone(native_builds, tmp_path, component):
+    """macOS cannot run here: each darwin64 binary is checked as a file.  One universal binary with an x86_64
+    and an arm64 slice; each exports every fmi2 function the linux64 binary does, loads libSystem alone, and
+    takes every symbol it does not define from it."""
+    macho = pytest.importorskip("lief", reason="pip install lief: it reads the macOS binaries").MachO
+    fmu = native_builds(component)
+    identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
+    folder = extract(fmu, tmp_path)
+    dylib = folder / "binaries" / "darwin64" / f"{identifier}.dylib"
+    if not dylib.exists():
+        pytest.skip("no darwin64 binary: pip install 'quadcosim[cross]' for zig's C compiler")
+    exported = subprocess.run(["nm", "-D", "--defined-only", str(folder / "binaries" / "linux64" / f"{identifier}.so")],
+                              capture_output=True, text=True, check=True).stdout.split()
+    fmi2 = {f"_{name}" for name in exported if name.startswith("fmi2")}
+    assert {"_fmi2Instantiate", "_fmi2DoStep", "_fmi2SerializeFMUstate"} <= fmi2
+    universal = macho.parse(str(dylib))
+    slices = [universal.at(k) for k in range(universal.size)]
+    assert sorted(str(b.header.cpu_type) for b in slices) == ["CPU_TYPE.ARM64", "CPU_TYPE.X86_64"]
+    for binary in slices:
+        assert fmi2 <= {symbol.name for symbol in binary.exported_symbols}
+        loaded = [command.name for command in binary.libraries if command.command == macho.LoadCommand.TYPE.LOAD_DYLIB]
+        assert loaded == ["/usr/lib/libSystem.B.dylib"]
+        defined = {symbol.name for symbol in binary.exported_symbols}
+        undefined = [s for s in binary.imported_symbols if s.name not in defined]
+        assert undefined and all(s.has_binding_info and s.binding_info.library.name == "/usr/lib/libSystem.B.dylib"
+                                 for s in undefined), [s.name for s in undefined]
 
 
 def test_run_native_uses_one_build_for_every_experiment(archive, cache, tmp_path, monkeypatch):
