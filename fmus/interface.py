@@ -1,4 +1,4 @@
-"""An FMU's interface as data: its variables, and the FMI 2.0 model description written from them.
+"""An FMU's interface as data: its variables, and the FMI 2.0 and 3.0 model descriptions written from them.
 
 A component declares an `Interface` once (``declarations.py``).  From it come
 the pythonfmu registration (``slave.py``), both builds' ``modelDescription.xml``
@@ -240,10 +240,17 @@ def start_text(kind: Kind, value: float | int | bool) -> str:
     return str(int(value)) if kind == "Integer" else f"{float(value):.16g}"
 
 
+#: The name of FMI 3.0's independent variable; its value reference follows every other variable's.
+TIME = "time"
+#: The element of each kind of variable, by FMI version.
+_TYPE_ELEMENTS = {2: {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"},
+                  3: {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}}
+
+
 def model_description(interface: Interface, *, guid: str, generation_tool: str, needs_execution_tool: bool,
                       source_files: Sequence[str] = (), starts: Mapping[str, object] | None = None,
-                      version: str = "0.1.0") -> Element:
-    """The FMI 2.0 co-simulation model description of ``interface``.
+                      version: str = "0.1.0", fmi_version: int = 2) -> Element:
+    """The FMI 2.0 (or, with ``fmi_version=3``, 3.0) co-simulation model description of ``interface``.
 
     ``starts`` replaces declared start values.  Every Real has its unit, with
     the `UnitDefinitions` they use.  The admissible range is written as far as
@@ -251,36 +258,50 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
     rule as ``min="0"``; "> 0" is added to the description).  The
     ModelStructure lists each output's feed-through in ``Outputs`` and what its
     initial value depends on in ``InitialUnknowns``.
+
+    The two versions say the same in their own words: FMI 3.0 names the GUID
+    the ``instantiationToken``, writes a variable as one element of its type
+    (Real is ``Float64``, Integer ``Int32``), refers to variables by value
+    reference where FMI 2.0 counts their position from 1, and lists the
+    ``source_files`` in ``sources/buildDescription.xml`` instead.  FMI 3.0
+    also declares the independent variable, `TIME`.
     """
+    if fmi_version not in _TYPE_ELEMENTS:
+        raise ValueError(f"FMI version {fmi_version!r} is not 2 or 3")
+    fmi3 = fmi_version == 3
     starts = {**interface.start_values(), **(starts or {})}
-    root = Element("fmiModelDescription", fmiVersion="2.0", modelName=interface.model_name, guid=guid,
-                   generationTool=generation_tool, variableNamingConvention="structured",
-                   description=interface.description, author="quadcosim developers", license="MIT",
-                   version=version)
-    cosimulation = SubElement(root, "CoSimulation", {
-        "needsExecutionTool": str(needs_execution_tool).lower(), "canHandleVariableCommunicationStepSize": "true",
-        "canInterpolateInputs": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
-        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true", "modelIdentifier": interface.model_name,
-        "canNotUseMemoryManagementFunctions": "true"})
-    if source_files:
+    root = Element("fmiModelDescription", fmiVersion=f"{fmi_version}.0", modelName=interface.model_name,
+                   **{"instantiationToken" if fmi3 else "guid": guid}, generationTool=generation_tool,
+                   variableNamingConvention="structured", description=interface.description,
+                   author="quadcosim developers", license="MIT", version=version)
+    state = "FMUState" if fmi3 else "FMUstate"
+    attributes = {"modelIdentifier": interface.model_name, "needsExecutionTool": str(needs_execution_tool).lower(),
+                  "canBeInstantiatedOnlyOncePerProcess": "false", f"canGetAndSet{state}": "true",
+                  f"canSerialize{state}": "true", "canHandleVariableCommunicationStepSize": "true"}
+    if fmi3:
+        attributes.update(hasEventMode="false", providesIntermediateUpdate="false")
+    else:
+        attributes.update(canInterpolateInputs="false", canNotUseMemoryManagementFunctions="true")
+    cosimulation = SubElement(root, "CoSimulation", attributes)
+    if source_files and not fmi3:
         files = SubElement(cosimulation, "SourceFiles")
         for name in source_files:
             SubElement(files, "File", name=name)
 
     units = SubElement(root, "UnitDefinitions")
-    for name in sorted({v.unit for v in interface.variables if v.unit is not None}):
+    for name in sorted({v.unit for v in interface.variables if v.unit is not None} | ({"s"} if fmi3 else set())):
         SubElement(SubElement(units, "Unit", name=name), "BaseUnit", {si: str(e) for si, e in UNITS[name].items()})
     categories = SubElement(root, "LogCategories")
     for name, text in LOG_CATEGORIES.items():
-        SubElement(categories, "Category", name=name, description=text)
+        SubElement(categories, "Category", name=name, description=text.replace("fmi2", f"fmi{fmi_version}"))
     SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=str(interface.stop_time),
                stepSize=str(interface.step_size))
 
     variables = SubElement(root, "ModelVariables")
     for vr, v in enumerate(interface.variables):
         description = f"{v.description} (must be > 0)" if v.rule == "> 0" and not v.choices else v.description
-        node = SubElement(variables, "ScalarVariable", name=v.name, valueReference=str(vr), description=description,
-                          causality=v.causality, variability=v.variability)
+        common = {"name": v.name, "valueReference": str(vr), "description": description, "causality": v.causality,
+                  "variability": v.variability}
         attributes = {}
         if v.causality != "output":
             attributes["start"] = start_text(v.kind, starts.get(v.name, v.start))
@@ -290,13 +311,23 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
             attributes.update(min=str(min(v.choices)), max=str(max(v.choices)))
         elif v.rule in ("> 0", ">= 0"):
             attributes["min"] = "0"
-        SubElement(node, v.kind, attributes)
+        element = _TYPE_ELEMENTS[fmi_version][v.kind]
+        if fmi3:
+            SubElement(variables, element, {**common, **attributes})
+        else:
+            SubElement(SubElement(variables, "ScalarVariable", common), element, attributes)
+    if fmi3:  # FMI 3.0 declares the independent variable, with the value reference after every other one
+        SubElement(variables, "Float64", name=TIME, valueReference=str(len(interface.variables)),
+                   description="Simulation time", causality="independent", variability="continuous", unit="s")
 
     structure = SubElement(root, "ModelStructure")
-    for section, dependencies in (("Outputs", "depends"), ("InitialUnknowns", "initial_depends")):
-        element = SubElement(structure, section)
+    # FMI 2.0 refers to a variable by its position in ModelVariables, from 1; FMI 3.0 by its value reference
+    reference = (lambda name: interface.index[name]) if fmi3 else (lambda name: interface.index[name] + 1)
+    for section, dependencies in (("Output" if fmi3 else "Outputs", "depends"),
+                                  ("InitialUnknown" if fmi3 else "InitialUnknowns", "initial_depends")):
+        parent, tag, key = (structure, section, "valueReference") if fmi3 else \
+            (SubElement(structure, section), "Unknown", "index")
         for v in interface.outputs:
-            indices = sorted(interface.index[n] + 1 for n in getattr(v, dependencies))
-            SubElement(element, "Unknown", index=str(interface.index[v.name] + 1),
-                       dependencies=" ".join(map(str, indices)))
+            indices = sorted(reference(n) for n in getattr(v, dependencies))
+            SubElement(parent, tag, {key: str(reference(v.name)), "dependencies": " ".join(map(str, indices))})
     return root

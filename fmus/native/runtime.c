@@ -1,9 +1,10 @@
 /*
- * quadcosim native FMUs: FMI 2.0 co-simulation functions over the generated
- * model (see runtime.h).  Behaviour follows the pythonfmu FMUs: refusals of
- * bad parameters and of non-finite inputs return fmi2Error with a message
- * naming the variable and its value.  Every parameter can be set until
- * initialisation ends, and the tunable ones after it; any step size is taken.
+ * quadcosim native FMUs: an instance's life over the generated model, whatever
+ * the FMI version (see runtime.h; fmi2.c and fmi3.c call it).  Behaviour
+ * follows the pythonfmu FMUs: refusals of bad parameters and of non-finite
+ * inputs are errors with a message naming the variable and its value.  Every
+ * parameter can be set until initialisation ends, and the tunable ones after
+ * it; any step size is taken.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -12,23 +13,24 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
 #include "runtime.h"
 #include "saved_states.h"
 
 #define STATE_MAGIC 0x71636f73696d3031ULL
 
-typedef struct {
+struct Instance {
     State s;
-    int terminated; /* fmi2Terminate was called: only fmi2Reset and fmi2FreeInstance remain */
+    int terminated; /* Terminate was called: only Reset and FreeInstance remain */
     char name[256];
-    const fmi2CallbackFunctions *callbacks;
+    Logger log;
+    void (*logger)(void);
+    void *environment;
     SavedStates saved;
     /* model_prepare's results for the parameters in s, while prepared; discretised for step h */
     Derived *derived;
     int prepared;
     double h;
-} Instance;
+};
 
 /* A serialised state: STATE_MAGIC, MODEL_DIGEST (this FMU's sources), the State's checksum, then the State. */
 #define HEADER_WORDS 3
@@ -61,28 +63,17 @@ void format_real(double x, char *buf, size_t size) {
     }
 }
 
-static fmi2Status refuse(Instance *c, const char *format, ...);
-
-/* As Reference-FMUs do, every entry point checks its instance, then its pointers, before it reads them: a NULL
-   instance is fmi2Error (there is no one to tell), a NULL array of n > 0 values a refusal naming the call. */
-#define INSTANCE(c) \
-    Instance *i = (Instance *)(c); \
-    if (!i) return fmi2Error
-#define NOT_NULL(pointer, call) \
-    if (!(pointer)) return refuse(i, "%s is refused: its argument %s is NULL", call, #pointer)
 #define NOT_TERMINATED(call) \
-    if (i->terminated) return refuse(i, "%s is refused: the FMU was terminated (fmi2Reset starts it again)", call)
+    if (i->terminated) return refuse(i, "%s is refused: the FMU was terminated (%sReset starts it again)", call, FMI)
 
-static fmi2Status refuse(Instance *c, const char *format, ...) {
+int refuse(Instance *i, const char *format, ...) {
     char message[1024];
     va_list args;
     va_start(args, format);
     vsnprintf(message, sizeof message, format, args);
     va_end(args);
-    if (c->callbacks && c->callbacks->logger)
-        c->callbacks->logger(c->callbacks->componentEnvironment, c->name, fmi2Error, "logStatusError", "%s",
-                             message);
-    return fmi2Error;
+    if (i->logger) i->log(i->logger, i->environment, i->name, message);
+    return STATUS_ERROR;
 }
 
 void matvec(int rows, int cols, const double *M, const double *z, double *out) {
@@ -154,24 +145,24 @@ const double *noise_at(State *s, double t, const double variance[2], double samp
 }
 
 /* Parameter v = x, refused unless admissible. */
-static fmi2Status check(Instance *c, const Variable *v, double x) {
+static int check(Instance *c, const Variable *v, double x) {
     const char *rule = NULL;
     char value[64];
     if (v->type == INTEGER && v->choices > 0 && (x < 0 || x >= v->choices)) {
         return refuse(c, "parameter %s = %.0f is refused: it must be one of %s", v->name, x, v->choices_text);
     }
-    if (v->type == BOOLEAN) return fmi2OK;
+    if (v->type == BOOLEAN) return STATUS_OK;
     if (!isfinite(x)) rule = "it must be finite";
     else if (v->rule == POSITIVE && !(x > 0)) rule = "it must be > 0";
     else if (v->rule == NON_NEGATIVE && !(x >= 0)) rule = "it must be >= 0";
-    if (!rule) return fmi2OK;
+    if (!rule) return STATUS_OK;
     if (v->type == INTEGER) return refuse(c, "parameter %s = %.0f is refused: %s", v->name, x, rule);
     format_real(x, value, sizeof value);
     return refuse(c, "parameter %s = %s is refused: %s", v->name, value, rule);
 }
 
-/* The first pair of parameters out of order, refused; fmi2OK if none is. */
-static fmi2Status check_order(Instance *c) {
+/* The first pair of parameters out of order, refused; STATUS_OK if none is. */
+static int check_order(Instance *c) {
     int k;
     char first[64], second[64];
     for (k = 0; k < N_ORDERED; k++) {
@@ -182,39 +173,30 @@ static fmi2Status check_order(Instance *c) {
         return refuse(c, "parameter %s = %s is refused: it must be >= %s = %s", VARIABLES[ORDERED[k][1]].name, second,
                       VARIABLES[ORDERED[k][0]].name, first);
     }
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-/* The first inadmissible parameter, refused; fmi2OK if all are admissible. */
-static fmi2Status validate(Instance *c) {
+/* The first inadmissible parameter, refused; STATUS_OK if all are admissible. */
+static int validate(Instance *c) {
     int vr;
     for (vr = 0; vr < N_VARIABLES; vr++) {
         const Variable *v = &VARIABLES[vr];
-        if (v->causality == PARAMETER && check(c, v, c->s.v[vr]) != fmi2OK) return fmi2Error;
+        if (v->causality == PARAMETER && check(c, v, c->s.v[vr]) != STATUS_OK) return STATUS_ERROR;
     }
     return check_order(c);
 }
 
 /* Validate the parameters and compute what they determine, unless that is done. */
-static fmi2Status prepare(Instance *c) {
+static int prepare(Instance *c) {
     char message[1024];
-    if (c->prepared) return fmi2OK;
-    if (validate(c) != fmi2OK) return fmi2Error;
+    if (c->prepared) return STATUS_OK;
+    if (validate(c) != STATUS_OK) return STATUS_ERROR;
     if (!model_prepare(&c->s, c->derived, message, sizeof message)) return refuse(c, "%s", message);
     c->prepared = 1;
     c->h = 0.0; /* no step is discretised yet */
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
-    INSTANCE(c);
-    (void)on;
-    if (n > 0) NOT_NULL(categories, "fmi2SetDebugLogging");
-    return fmi2OK;
-}
 
 static void reset(Instance *c) {
     int vr;
@@ -223,19 +205,8 @@ static void reset(Instance *c) {
     for (vr = 0; vr < N_VARIABLES; vr++) c->s.v[vr] = VARIABLES[vr].start;
 }
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
-                              const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean logging) {
-    Instance *c;
-    (void)resources; (void)visible; (void)logging;
-    if (type != fmi2CoSimulation) return NULL;
-    if (!guid || strcmp(guid, MODEL_GUID) != 0) { /* the model description of another FMU, or of another build */
-        if (callbacks && callbacks->logger)
-            callbacks->logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmi2Instantiate is refused: GUID %s is not this FMU's, %s", guid ? guid : "NULL",
-                              MODEL_GUID);
-        return NULL;
-    }
-    c = calloc(1, sizeof *c);
+Instance *instance_new(const char *name, Logger log, void (*logger)(void), void *environment) {
+    Instance *c = calloc(1, sizeof *c);
     if (!c) return NULL;
     c->derived = calloc(1, DERIVED_SIZE);
     if (!c->derived) {
@@ -243,13 +214,14 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
         return NULL;
     }
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
-    c->callbacks = callbacks;
+    c->log = log;
+    c->logger = logger;
+    c->environment = environment;
     reset(c);
     return c;
 }
 
-void fmi2FreeInstance(fmi2Component c) {
-    Instance *i = c;
+void instance_free(Instance *i) {
     size_t k;
     if (!i) return;
     for (k = 0; k < i->saved.n; k++) free(i->saved.items[k]);
@@ -258,76 +230,52 @@ void fmi2FreeInstance(fmi2Component c) {
     free(i);
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
-                               fmi2Boolean stopDefined, fmi2Real stop) {
-    INSTANCE(c);
-    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
-    NOT_TERMINATED("fmi2SetupExperiment");
-    if (i->s.initialized) return refuse(i, "fmi2SetupExperiment is refused: initialisation has already ended");
-    i->s.time = i->s.start_time = start;
-    return fmi2OK;
+int instance_setup(Instance *i, const char *call, double start_time) {
+    NOT_TERMINATED(call);
+    if (i->s.initialized) return refuse(i, "%s is refused: initialisation has already ended", call);
+    i->s.time = i->s.start_time = start_time;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    INSTANCE(c);
-    NOT_TERMINATED("fmi2EnterInitializationMode");
-    if (i->s.initialized) return refuse(i, "fmi2EnterInitializationMode is refused: initialisation has already ended");
-    return fmi2OK;
+int instance_enter_initialization(Instance *i, const char *call) {
+    NOT_TERMINATED(call);
+    if (i->s.initialized) return refuse(i, "%s is refused: initialisation has already ended", call);
+    return STATUS_OK;
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    INSTANCE(c);
-    NOT_TERMINATED("fmi2ExitInitializationMode");
-    if (i->s.initialized) return refuse(i, "fmi2ExitInitializationMode is refused: initialisation has already ended");
-    if (prepare(i) != fmi2OK) return fmi2Error;
+int instance_exit_initialization(Instance *i, const char *call) {
+    NOT_TERMINATED(call);
+    if (i->s.initialized) return refuse(i, "%s is refused: initialisation has already ended", call);
+    if (prepare(i) != STATUS_OK) return STATUS_ERROR;
     model_start(&i->s, i->derived);
     i->s.initialized = 1;
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) {
-    INSTANCE(c);
-    i->terminated = 1;
-    return fmi2OK;
-}
+void instance_terminate(Instance *i) { i->terminated = 1; }
 
-fmi2Status fmi2Reset(fmi2Component c) {
-    INSTANCE(c);
-    reset(i);
-    return fmi2OK;
-}
+void instance_reset(Instance *i) { reset(i); }
 
-/* The checks that every fmi2Get and fmi2Set function of variables of `type` makes before it reads its
-   arguments. */
-#define ARGUMENTS_CALL(call) \
-    INSTANCE(c); \
-    if (n > 0) { \
-        NOT_NULL(vr, call); \
-        NOT_NULL(values, call); \
-    }
-#define VALUES_CALL(call, type) \
-    ARGUMENTS_CALL(call) \
-    if (check_references(i, call, vr, n, type) != fmi2OK) return fmi2Error
+double instance_time(const Instance *i) { return i->s.time; }
 
-/* fmi2Error (and a refusal of `call`) unless every reference names a variable of the call's `type`. */
-static fmi2Status check_references(Instance *c, const char *call, const fmi2ValueReference vr[], size_t n,
-                                   int type) {
-    static const char *const names[] = {[REAL] = "a Real", [INTEGER] = "an Integer", [BOOLEAN] = "a Boolean"};
+/* STATUS_ERROR (and a refusal of `call`) unless every reference names a variable of `kind`. */
+static int check_references(Instance *c, const char *call, const unsigned int vr[], size_t n, int kind) {
     size_t k;
     for (k = 0; k < n; k++)
-        if (vr[k] >= N_VARIABLES || VARIABLES[vr[k]].type != type)
+        if (vr[k] >= N_VARIABLES || VARIABLES[vr[k]].type != kind)
             return refuse(c, "%s is refused: value reference %u is not %s variable of this FMU", call, vr[k],
-                          names[type]);
-    return fmi2OK;
+                          KIND_NAMES[kind]);
+    return STATUS_OK;
 }
 
-static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, double *values) {
+int instance_get(Instance *c, const char *call, const unsigned int vr[], size_t n, double values[], int kind) {
     double out[N_OUTPUTS > 0 ? N_OUTPUTS : 1];
     size_t k;
     int computed = 0;
+    if (check_references(c, call, vr, n, kind) != STATUS_OK) return STATUS_ERROR;
     for (k = 0; k < n; k++) {
         if (VARIABLES[vr[k]].causality == OUTPUT && !computed) {
-            if (prepare(c) != fmi2OK) return fmi2Error;
+            if (prepare(c) != STATUS_OK) return STATUS_ERROR;
             if (c->s.initialized) {
                 model_outputs(&c->s, c->derived, out);
             } else {
@@ -340,13 +288,15 @@ static fmi2Status get(Instance *c, const fmi2ValueReference vr[], size_t n, doub
         }
         values[k] = VARIABLES[vr[k]].causality == OUTPUT ? out[VARIABLES[vr[k]].output] : c->s.v[vr[k]];
     }
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, const double *values) {
+int instance_set(Instance *c, const char *call, const unsigned int vr[], size_t n, const double values[], int kind) {
     size_t k;
     char value[64];
-    if (c->terminated) return refuse(c, "a set is refused: the FMU was terminated (fmi2Reset starts it again)");
+    if (check_references(c, call, vr, n, kind) != STATUS_OK) return STATUS_ERROR;
+    if (c->terminated)
+        return refuse(c, "a set is refused: the FMU was terminated (%sReset starts it again)", FMI);
     for (k = 0; k < n; k++) {
         const Variable *v = &VARIABLES[vr[k]];
         if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
@@ -357,84 +307,20 @@ static fmi2Status set(Instance *c, const fmi2ValueReference vr[], size_t n, cons
                     return refuse(c, "parameter %s = %s is refused: %s is fixed once initialisation has ended",
                                   v->name, value, v->name);
                 }
-                if (check(c, v, values[k]) != fmi2OK) return fmi2Error;
+                if (check(c, v, values[k]) != STATUS_OK) return STATUS_ERROR;
             } else {
                 c->prepared = 0; /* model_prepare reads the fixed parameters */
             }
         }
         c->s.v[vr[k]] = values[k];
     }
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real values[]) {
-    VALUES_CALL("fmi2GetReal", REAL);
-    return get(i, vr, n, values);
-}
-
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real values[]) {
-    VALUES_CALL("fmi2SetReal", REAL);
-    return set(i, vr, n, values);
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer values[]) {
-    size_t k;
-    VALUES_CALL("fmi2GetInteger", INTEGER);
-    for (k = 0; k < n; k++) {
-        double x;
-        if (get(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
-        values[k] = (fmi2Integer)x;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer values[]) {
-    size_t k;
-    VALUES_CALL("fmi2SetInteger", INTEGER);
-    for (k = 0; k < n; k++) {
-        double x = values[k];
-        if (set(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean values[]) {
-    size_t k;
-    VALUES_CALL("fmi2GetBoolean", BOOLEAN);
-    for (k = 0; k < n; k++) {
-        double x;
-        if (get(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
-        values[k] = x != 0.0;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean values[]) {
-    size_t k;
-    VALUES_CALL("fmi2SetBoolean", BOOLEAN);
-    for (k = 0; k < n; k++) {
-        double x = values[k] ? 1.0 : 0.0;
-        if (set(i, &vr[k], 1, &x) != fmi2OK) return fmi2Error;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String values[]) {
-    ARGUMENTS_CALL("fmi2GetString");
-    return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String values[]) {
-    ARGUMENTS_CALL("fmi2SetString");
-    return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
-}
-
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+int instance_step(Instance *i, const char *call, double t, double h) {
     char value[64], at[64];
     int vr;
-    INSTANCE(c);
-    (void)noSetPrior;
-    NOT_TERMINATED("fmi2DoStep");
+    NOT_TERMINATED(call);
     if (!i->s.initialized) return refuse(i, "cannot step: initialisation did not complete");
     /* values are formatted only for a message: Python's repr costs microseconds */
     if (!isfinite(t)) {
@@ -445,7 +331,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         format_real(h, value, sizeof value);
         return refuse(i, "communication step size %s is refused: it must be > 0", value);
     }
-    if (check_order(i) != fmi2OK) return fmi2Error; /* tunable parameters may have changed since initialisation */
+    if (check_order(i) != STATUS_OK) return STATUS_ERROR; /* tunable parameters may have changed since initialisation */
     for (vr = 0; vr < N_VARIABLES; vr++) {
         if (VARIABLES[vr].causality == INPUT && !isfinite(i->s.v[vr])) {
             format_real(i->s.v[vr], value, sizeof value);
@@ -463,31 +349,25 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
                           at, samples, MAX_NOISE_SAMPLES_PER_STEP, value);
         }
     }
-    if (prepare(i) != fmi2OK) return fmi2Error; /* after fmi2SetFMUstate, again */
+    if (prepare(i) != STATUS_OK) return STATUS_ERROR; /* after a state was set, again */
     if (h != i->h) {
         if (!model_discretize(&i->s, i->derived, h)) return refuse(i, "out of memory");
         i->h = h;
     }
     model_advance(&i->s, i->derived, h);
     i->s.time = t + h;
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component c) {
-    INSTANCE(c);
-    return refuse(i, "fmi2CancelStep is not supported");
-}
-
-static fmi2Status refuse_state(Instance *c, const char *call) {
+static int refuse_state(Instance *c, const char *call) {
     return refuse(c, "%s is refused: the FMU state was not made by this instance (or was freed)", call);
 }
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+int state_get(Instance *i, const char *call, void **state) {
     State *copy;
-    INSTANCE(c);
-    NOT_NULL(state, "fmi2GetFMUstate");
+    NOT_NULL(state, call);
     copy = *state;
-    if (copy && !saved_has(&i->saved, copy)) return refuse_state(i, "fmi2GetFMUstate");
+    if (copy && !saved_has(&i->saved, copy)) return refuse_state(i, call);
     if (!copy) {
         copy = malloc(sizeof *copy);
         if (!copy || !saved_add(&i->saved, copy)) {
@@ -497,55 +377,50 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     }
     *copy = i->s;
     *state = copy;
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    INSTANCE(c);
-    if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SetFMUstate");
+int state_set(Instance *i, const char *call, void *state) {
+    if (!saved_has(&i->saved, state)) return refuse_state(i, call);
     i->s = *(State *)state;
     i->prepared = 0; /* the state may hold other parameters */
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    INSTANCE(c);
-    if (!state || !*state) return fmi2OK;
-    if (!saved_has(&i->saved, *state)) return refuse_state(i, "fmi2FreeFMUstate");
+int state_free(Instance *i, const char *call, void **state) {
+    if (!state || !*state) return STATUS_OK;
+    if (!saved_has(&i->saved, *state)) return refuse_state(i, call);
     saved_remove(&i->saved, *state);
     free(*state);
     *state = NULL;
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    INSTANCE(c);
-    NOT_NULL(size, "fmi2SerializedFMUstateSize");
-    if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SerializedFMUstateSize");
+int state_size(Instance *i, const char *call, void *state, size_t *size) {
+    NOT_NULL(size, call);
+    if (!saved_has(&i->saved, state)) return refuse_state(i, call);
     *size = SERIALIZED_SIZE;
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+int state_serialize(Instance *i, const char *call, void *state, unsigned char bytes[], size_t size) {
     uint64_t header[HEADER_WORDS];
-    INSTANCE(c);
-    NOT_NULL(bytes, "fmi2SerializeFMUstate");
-    if (!saved_has(&i->saved, state)) return refuse_state(i, "fmi2SerializeFMUstate");
+    NOT_NULL(bytes, call);
+    if (!saved_has(&i->saved, state)) return refuse_state(i, call);
     if (size < SERIALIZED_SIZE) return refuse(i, "serialisation buffer too small");
     header[0] = STATE_MAGIC;
     header[1] = MODEL_DIGEST;
     header[2] = checksum(state, sizeof(State));
     memcpy(bytes, header, sizeof header);
     memcpy(bytes + sizeof header, state, sizeof(State));
-    return fmi2OK;
+    return STATUS_OK;
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+int state_deserialize(Instance *i, const char *call, const unsigned char bytes[], size_t size, void **state) {
     uint64_t header[HEADER_WORDS];
     State *copy;
-    INSTANCE(c);
-    NOT_NULL(bytes, "fmi2DeSerializeFMUstate");
-    NOT_NULL(state, "fmi2DeSerializeFMUstate");
+    NOT_NULL(bytes, call);
+    NOT_NULL(state, call);
     if (size < sizeof header) return refuse(i, "the serialised state is truncated (%zu bytes)", size);
     memcpy(header, bytes, sizeof header);
     if (header[0] != STATE_MAGIC) return refuse(i, "the bytes are not a serialised quadcosim FMU state");
@@ -563,59 +438,5 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
     }
     memcpy(copy, bytes + sizeof header, sizeof *copy);
     *state = copy;
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
-                                        fmi2Real dz[]) {
-    INSTANCE(c);
-    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
-    return refuse(i, "fmi2GetDirectionalDerivative is not supported");
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       const fmi2Integer order[], const fmi2Real values[]) {
-    INSTANCE(c);
-    (void)vr; (void)n; (void)order; (void)values;
-    return refuse(i, "fmi2SetRealInputDerivatives is not supported");
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                        const fmi2Integer order[], fmi2Real values[]) {
-    INSTANCE(c);
-    (void)vr; (void)n; (void)order; (void)values;
-    return refuse(i, "fmi2GetRealOutputDerivatives is not supported");
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    INSTANCE(c);
-    (void)s; (void)value;
-    return refuse(i, "fmi2GetStatus is not supported");
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    INSTANCE(c);
-    NOT_NULL(value, "fmi2GetRealStatus");
-    if (s != fmi2LastSuccessfulTime) return refuse(i, "fmi2GetRealStatus supports fmi2LastSuccessfulTime only");
-    *value = i->s.time;
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    INSTANCE(c);
-    (void)s; (void)value;
-    return refuse(i, "fmi2GetIntegerStatus is not supported");
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    INSTANCE(c);
-    (void)s; (void)value;
-    return refuse(i, "fmi2GetBooleanStatus is not supported");
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    INSTANCE(c);
-    (void)s; (void)value;
-    return refuse(i, "fmi2GetStringStatus is not supported");
+    return STATUS_OK;
 }

@@ -1,9 +1,12 @@
 /*
- * quadcosim native FMUs: the FMI 2.0 co-simulation plumbing shared by every
- * component.  Each component's model is a C file of this folder (plant.c,
- * estimator.c, ...) that implements the model_ functions below; model.h and
- * model_equations.h are generated per component by fmus/native/__init__.py
- * from fmus/model.py.  This file and runtime.c know nothing of the mathematics.
+ * quadcosim native FMUs: the co-simulation plumbing shared by every component
+ * and by both FMI versions.  Each component's model is a C file of this folder
+ * (plant.c, estimator.c, ...) that implements the model_ functions below;
+ * model.h and model_equations.h are generated per component by
+ * fmus/native/generate.py from fmus/model.py.  runtime.c implements an
+ * instance's life (the instance_ functions below) whatever the FMI version;
+ * fmi2.c and fmi3.c are the FMI 2.0 and 3.0 entry points over it.  None of
+ * them knows the mathematics.
  */
 #ifndef QUADCOSIM_RUNTIME_H
 #define QUADCOSIM_RUNTIME_H
@@ -76,5 +79,50 @@ void format_real(double x, char *buf, size_t size); /* as Python's repr */
 /* variance: {position [m2], attitude [rad2]} */
 void noise_start(State *s, const double variance[2], double sample_time, double seed);
 const double *noise_at(State *s, double t, const double variance[2], double sample_time);
+
+/* -- an instance, whatever the FMI version (runtime.c) ------------------------------------------------- */
+
+/* What an instance's calls return: the values FMI 2.0 and 3.0 both give OK and Error. */
+enum { STATUS_OK = 0, STATUS_ERROR = 3 };
+
+/* The FMI version's side (fmi2.c or fmi3.c): "fmi2" or "fmi3", and "a Real" ... in its own type names. */
+extern const char FMI[];
+extern const char *const KIND_NAMES[3];
+
+/* An instance (runtime.c); `Logger` is how the version's entry points pass the importer's logger `logger` (of
+   `environment`) an error message of the instance `name`. */
+typedef struct Instance Instance;
+typedef void (*Logger)(void (*logger)(void), void *environment, const char *name, const char *message);
+
+/* A new instance with every variable at its start value; NULL if memory ran out. */
+Instance *instance_new(const char *name, Logger log, void (*logger)(void), void *environment);
+void instance_free(Instance *i);
+/* Log the message (printf's format) as an error of the instance and return STATUS_ERROR. */
+int refuse(Instance *i, const char *format, ...);
+int instance_setup(Instance *i, const char *call, double start_time);
+int instance_enter_initialization(Instance *i, const char *call);
+int instance_exit_initialization(Instance *i, const char *call);
+void instance_terminate(Instance *i);
+void instance_reset(Instance *i);
+double instance_time(const Instance *i);
+/* Get or set the n variables vr, each of `kind`, as doubles. */
+int instance_get(Instance *i, const char *call, const unsigned int vr[], size_t n, double values[], int kind);
+int instance_set(Instance *i, const char *call, const unsigned int vr[], size_t n, const double values[], int kind);
+int instance_step(Instance *i, const char *call, double t, double h);
+/* The FMU states of the instance: get, set, free, and their serialised form. */
+int state_get(Instance *i, const char *call, void **state);
+int state_set(Instance *i, const char *call, void *state);
+int state_free(Instance *i, const char *call, void **state);
+int state_size(Instance *i, const char *call, void *state, size_t *size);
+int state_serialize(Instance *i, const char *call, void *state, unsigned char bytes[], size_t size);
+int state_deserialize(Instance *i, const char *call, const unsigned char bytes[], size_t size, void **state);
+
+/* As Reference-FMUs do, every entry point checks its instance, then its pointers, before it reads them: a NULL
+   instance is an error (there is no one to tell), a NULL array of n > 0 values a refusal naming the call. */
+#define INSTANCE(c) \
+    Instance *i = (Instance *)(c); \
+    if (!i) return STATUS_ERROR
+#define NOT_NULL(pointer, call) \
+    if (!(pointer)) return refuse(i, "%s is refused: its argument %s is NULL", call, #pointer)
 
 #endif

@@ -3,6 +3,7 @@
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />
+      <File name="fmi2.c" />
       <File name="admittance.c" />
     </SourceFiles>
   </CoSimulation>

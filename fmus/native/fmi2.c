@@ -1,0 +1,229 @@
+/*
+ * quadcosim native FMUs: the FMI 2.0 co-simulation entry points, each a thin
+ * call of an instance's life (runtime.c).
+ */
+#include <stdarg.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "runtime.h"
+
+const char FMI[] = "fmi2";
+const char *const KIND_NAMES[3] = {[REAL] = "a Real", [INTEGER] = "an Integer", [BOOLEAN] = "a Boolean"};
+
+static void log_error(void (*logger)(void), void *environment, const char *name, const char *message) {
+    ((fmi2CallbackLogger)logger)(environment, name, fmi2Error, "logStatusError", "%s", message);
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
+    INSTANCE(c);
+    (void)on;
+    if (n > 0) NOT_NULL(categories, "fmi2SetDebugLogging");
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
+                              const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean logging) {
+    fmi2CallbackLogger logger = callbacks ? callbacks->logger : NULL;
+    (void)resources; (void)visible; (void)logging;
+    if (type != fmi2CoSimulation) return NULL;
+    if (!guid || strcmp(guid, MODEL_GUID) != 0) { /* the model description of another FMU, or of another build */
+        if (logger)
+            logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError",
+                   "fmi2Instantiate is refused: GUID %s is not this FMU's, %s", guid ? guid : "NULL", MODEL_GUID);
+        return NULL;
+    }
+    return instance_new(name, log_error, (void (*)(void))logger, callbacks ? callbacks->componentEnvironment : NULL);
+}
+
+void fmi2FreeInstance(fmi2Component c) { instance_free(c); }
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
+                               fmi2Boolean stopDefined, fmi2Real stop) {
+    INSTANCE(c);
+    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
+    return instance_setup(i, "fmi2SetupExperiment", start);
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    INSTANCE(c);
+    return instance_enter_initialization(i, "fmi2EnterInitializationMode");
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    INSTANCE(c);
+    return instance_exit_initialization(i, "fmi2ExitInitializationMode");
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    INSTANCE(c);
+    instance_terminate(i);
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    INSTANCE(c);
+    instance_reset(i);
+    return fmi2OK;
+}
+
+/* The checks that every fmi2Get and fmi2Set function makes before it reads its arguments. */
+#define ARGUMENTS_CALL(call) \
+    INSTANCE(c); \
+    if (n > 0) { \
+        NOT_NULL(vr, call); \
+        NOT_NULL(values, call); \
+    }
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real values[]) {
+    ARGUMENTS_CALL("fmi2GetReal");
+    return instance_get(i, "fmi2GetReal", vr, n, values, REAL);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real values[]) {
+    ARGUMENTS_CALL("fmi2SetReal");
+    return instance_set(i, "fmi2SetReal", vr, n, values, REAL);
+}
+
+/* An Integer or Boolean get or set, one value at a time through a double. */
+#define GET_EACH(call, kind, convert) \
+    size_t k; \
+    ARGUMENTS_CALL(call); \
+    for (k = 0; k < n; k++) { \
+        double x; \
+        if (instance_get(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi2Error; \
+        values[k] = convert; \
+    } \
+    return fmi2OK
+#define SET_EACH(call, kind, convert) \
+    size_t k; \
+    ARGUMENTS_CALL(call); \
+    for (k = 0; k < n; k++) { \
+        double x = convert; \
+        if (instance_set(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi2Error; \
+    } \
+    return fmi2OK
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer values[]) {
+    GET_EACH("fmi2GetInteger", INTEGER, (fmi2Integer)x);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer values[]) {
+    SET_EACH("fmi2SetInteger", INTEGER, values[k]);
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean values[]) {
+    GET_EACH("fmi2GetBoolean", BOOLEAN, x != 0.0);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean values[]) {
+    SET_EACH("fmi2SetBoolean", BOOLEAN, values[k] ? 1.0 : 0.0);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String values[]) {
+    ARGUMENTS_CALL("fmi2GetString");
+    return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String values[]) {
+    ARGUMENTS_CALL("fmi2SetString");
+    return n ? refuse(i, "this FMU has no String variables") : fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+    INSTANCE(c);
+    (void)noSetPrior;
+    return instance_step(i, "fmi2DoStep", t, h);
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    INSTANCE(c);
+    return refuse(i, "fmi2CancelStep is not supported");
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    INSTANCE(c);
+    return state_get(i, "fmi2GetFMUstate", state);
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    INSTANCE(c);
+    return state_set(i, "fmi2SetFMUstate", state);
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    INSTANCE(c);
+    return state_free(i, "fmi2FreeFMUstate", state);
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    INSTANCE(c);
+    return state_size(i, "fmi2SerializedFMUstateSize", state, size);
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    INSTANCE(c);
+    return state_serialize(i, "fmi2SerializeFMUstate", state, (unsigned char *)bytes, size);
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
+    INSTANCE(c);
+    return state_deserialize(i, "fmi2DeSerializeFMUstate", (const unsigned char *)bytes, size, state);
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
+                                        fmi2Real dz[]) {
+    INSTANCE(c);
+    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
+    return refuse(i, "fmi2GetDirectionalDerivative is not supported");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real values[]) {
+    INSTANCE(c);
+    (void)vr; (void)n; (void)order; (void)values;
+    return refuse(i, "fmi2SetRealInputDerivatives is not supported");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                        const fmi2Integer order[], fmi2Real values[]) {
+    INSTANCE(c);
+    (void)vr; (void)n; (void)order; (void)values;
+    return refuse(i, "fmi2GetRealOutputDerivatives is not supported");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    INSTANCE(c);
+    (void)s; (void)value;
+    return refuse(i, "fmi2GetStatus is not supported");
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    INSTANCE(c);
+    NOT_NULL(value, "fmi2GetRealStatus");
+    if (s != fmi2LastSuccessfulTime) return refuse(i, "fmi2GetRealStatus supports fmi2LastSuccessfulTime only");
+    *value = instance_time(i);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    INSTANCE(c);
+    (void)s; (void)value;
+    return refuse(i, "fmi2GetIntegerStatus is not supported");
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    INSTANCE(c);
+    (void)s; (void)value;
+    return refuse(i, "fmi2GetBooleanStatus is not supported");
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    INSTANCE(c);
+    (void)s; (void)value;
+    return refuse(i, "fmi2GetStringStatus is not supported");
+}

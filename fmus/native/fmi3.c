@@ -1,0 +1,329 @@
+/*
+ * quadcosim native FMUs: the FMI 3.0 co-simulation entry points, each a thin
+ * call of an instance's life (runtime.c), as fmi2.c is for FMI 2.0.  The
+ * variables are scalars of the types Float64, Int32 and Boolean; every other
+ * type, the event mode and the clocks are absent, and calls of them are
+ * refused with fmi3Error and a message saying so.
+ */
+#include <stdbool.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fmi3Functions.h"
+#include "runtime.h"
+
+const char FMI[] = "fmi3";
+const char *const KIND_NAMES[3] = {[REAL] = "a Float64", [INTEGER] = "an Int32", [BOOLEAN] = "a Boolean"};
+
+static void log_error(void (*logger)(void), void *environment, const char *name, const char *message) {
+    (void)name; /* FMI 3.0's logger knows its instance by its environment */
+    ((fmi3LogMessageCallback)logger)(environment, fmi3Error, "logStatusError", message);
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String categories[]) {
+    INSTANCE(c);
+    (void)on;
+    if (n > 0) NOT_NULL(categories, "fmi3SetDebugLogging");
+    return fmi3OK;
+}
+
+/* The instance, or NULL (and a message) unless `token` is this FMU's. */
+static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String token, fmi3InstanceEnvironment environment,
+                                fmi3LogMessageCallback logger) {
+    if (!token || strcmp(token, MODEL_GUID) != 0) { /* the model description of another FMU, or of another build */
+        if (logger) {
+            char message[512];
+            snprintf(message, sizeof message, "%s is refused: instantiation token %s is not this FMU's, %s", call,
+                     token ? token : "NULL", MODEL_GUID);
+            logger(environment, fmi3Error, "logStatusError", message);
+        }
+        return NULL;
+    }
+    return instance_new(name, log_error, (void (*)(void))logger, environment);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+                                         fmi3Boolean logging, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference required[], size_t nRequired,
+                                         fmi3InstanceEnvironment environment, fmi3LogMessageCallback logger,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
+    (void)resources; (void)visible; (void)logging; (void)earlyReturnAllowed; (void)required; (void)nRequired;
+    (void)intermediateUpdate;
+    if (eventModeUsed) { /* the model description says hasEventMode="false" */
+        if (logger)
+            logger(environment, fmi3Error, "logStatusError",
+                   "fmi3InstantiateCoSimulation is refused: this FMU has no event mode (eventModeUsed must be false)");
+        return NULL;
+    }
+    return instantiate("fmi3InstantiateCoSimulation", name, token, environment, logger);
+}
+
+/* The interface types this build does not implement: no instance, and the reason in the log. */
+static fmi3Instance not_this_interface(const char *call, fmi3InstanceEnvironment environment,
+                                       fmi3LogMessageCallback logger) {
+    if (logger) {
+        char message[256];
+        snprintf(message, sizeof message, "%s is refused: this FMU implements Co-Simulation only", call);
+        logger(environment, fmi3Error, "logStatusError", message);
+    }
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String resources,
+                                          fmi3Boolean visible, fmi3Boolean logging,
+                                          fmi3InstanceEnvironment environment, fmi3LogMessageCallback logger) {
+    (void)name; (void)token; (void)resources; (void)visible; (void)logging;
+    return not_this_interface("fmi3InstantiateModelExchange", environment, logger);
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token, fmi3String resources,
+                                               fmi3Boolean visible, fmi3Boolean logging,
+                                               fmi3InstanceEnvironment environment, fmi3LogMessageCallback logger,
+                                               fmi3ClockUpdateCallback clockUpdate,
+                                               fmi3LockPreemptionCallback lockPreemption,
+                                               fmi3UnlockPreemptionCallback unlockPreemption) {
+    (void)name; (void)token; (void)resources; (void)visible; (void)logging; (void)clockUpdate;
+    (void)lockPreemption; (void)unlockPreemption;
+    return not_this_interface("fmi3InstantiateScheduledExecution", environment, logger);
+}
+
+void fmi3FreeInstance(fmi3Instance c) { instance_free(c); }
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
+                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+    INSTANCE(c);
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    if (instance_setup(i, "fmi3EnterInitializationMode", startTime) != STATUS_OK) return fmi3Error;
+    return instance_enter_initialization(i, "fmi3EnterInitializationMode");
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
+    INSTANCE(c);
+    return instance_exit_initialization(i, "fmi3ExitInitializationMode");
+}
+
+fmi3Status fmi3Terminate(fmi3Instance c) {
+    INSTANCE(c);
+    instance_terminate(i);
+    return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance c) {
+    INSTANCE(c);
+    instance_reset(i);
+    return fmi3OK;
+}
+
+/* The checks that every fmi3Get and fmi3Set function makes before it reads its arguments: every variable is a
+   scalar, so there are as many values as value references. */
+#define ARGUMENTS_CALL(call) \
+    INSTANCE(c); \
+    if (n > 0) { \
+        NOT_NULL(vr, call); \
+        NOT_NULL(values, call); \
+    } \
+    if (nValues != n) \
+        return refuse(i, "%s is refused: %zu values for %zu value references (every variable is a scalar)", call, \
+                      nValues, n)
+
+/* The independent variable, time, whose value reference follows every other variable's (model description). */
+#define TIME_REFERENCE N_VARIABLES
+
+fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 values[],
+                          size_t nValues) {
+    size_t k;
+    ARGUMENTS_CALL("fmi3GetFloat64");
+    for (k = 0; k < n && vr[k] != TIME_REFERENCE; k++) {}
+    if (k == n) return instance_get(i, "fmi3GetFloat64", vr, n, values, REAL); /* one evaluation of the outputs */
+    for (k = 0; k < n; k++) {
+        if (vr[k] == TIME_REFERENCE) values[k] = instance_time(i);
+        else if (instance_get(i, "fmi3GetFloat64", &vr[k], 1, &values[k], REAL) != STATUS_OK) return fmi3Error;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Float64 values[],
+                          size_t nValues) {
+    ARGUMENTS_CALL("fmi3SetFloat64");
+    return instance_set(i, "fmi3SetFloat64", vr, n, values, REAL);
+}
+
+/* An Int32 or Boolean get or set, one value at a time through a double. */
+#define GET_EACH(call, kind, convert) \
+    size_t k; \
+    ARGUMENTS_CALL(call); \
+    for (k = 0; k < n; k++) { \
+        double x; \
+        if (instance_get(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi3Error; \
+        values[k] = convert; \
+    } \
+    return fmi3OK
+#define SET_EACH(call, kind, convert) \
+    size_t k; \
+    ARGUMENTS_CALL(call); \
+    for (k = 0; k < n; k++) { \
+        double x = convert; \
+        if (instance_set(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi3Error; \
+    } \
+    return fmi3OK
+
+fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 values[], size_t nValues) {
+    GET_EACH("fmi3GetInt32", INTEGER, (fmi3Int32)x);
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Int32 values[],
+                        size_t nValues) {
+    SET_EACH("fmi3SetInt32", INTEGER, values[k]);
+}
+
+fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Boolean values[],
+                          size_t nValues) {
+    GET_EACH("fmi3GetBoolean", BOOLEAN, x != 0.0);
+}
+
+fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Boolean values[],
+                          size_t nValues) {
+    SET_EACH("fmi3SetBoolean", BOOLEAN, values[k] ? 1.0 : 0.0);
+}
+
+/* The get and set of a type this FMU has no variables of: nothing to do for no values, else a refusal. */
+#define ABSENT_TYPE(Type, type) \
+    fmi3Status fmi3Get##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t n, type values[], \
+                             size_t nValues) { \
+        ARGUMENTS_CALL("fmi3Get" #Type); \
+        return n ? refuse(i, "this FMU has no " #Type " variables") : fmi3OK; \
+    } \
+    fmi3Status fmi3Set##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const type values[], \
+                             size_t nValues) { \
+        ARGUMENTS_CALL("fmi3Set" #Type); \
+        return n ? refuse(i, "this FMU has no " #Type " variables") : fmi3OK; \
+    }
+ABSENT_TYPE(Float32, fmi3Float32)
+ABSENT_TYPE(Int8, fmi3Int8)
+ABSENT_TYPE(UInt8, fmi3UInt8)
+ABSENT_TYPE(Int16, fmi3Int16)
+ABSENT_TYPE(UInt16, fmi3UInt16)
+ABSENT_TYPE(UInt32, fmi3UInt32)
+ABSENT_TYPE(Int64, fmi3Int64)
+ABSENT_TYPE(UInt64, fmi3UInt64)
+ABSENT_TYPE(String, fmi3String)
+
+fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n, size_t sizes[], fmi3Binary values[],
+                         size_t nValues) {
+    (void)sizes;
+    ARGUMENTS_CALL("fmi3GetBinary");
+    return n ? refuse(i, "this FMU has no Binary variables") : fmi3OK;
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const size_t sizes[],
+                         const fmi3Binary values[], size_t nValues) {
+    (void)sizes;
+    ARGUMENTS_CALL("fmi3SetBinary");
+    return n ? refuse(i, "this FMU has no Binary variables") : fmi3OK;
+}
+
+fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
+                      fmi3Float64 *lastSuccessfulTime) {
+    INSTANCE(c);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    NOT_NULL(eventHandlingNeeded, "fmi3DoStep");
+    NOT_NULL(terminateSimulation, "fmi3DoStep");
+    NOT_NULL(earlyReturn, "fmi3DoStep");
+    NOT_NULL(lastSuccessfulTime, "fmi3DoStep");
+    *eventHandlingNeeded = *terminateSimulation = *earlyReturn = false;
+    if (instance_step(i, "fmi3DoStep", t, h) != STATUS_OK) return fmi3Error;
+    *lastSuccessfulTime = instance_time(i);
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *state) {
+    INSTANCE(c);
+    return state_get(i, "fmi3GetFMUState", state);
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState state) {
+    INSTANCE(c);
+    return state_set(i, "fmi3SetFMUState", state);
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *state) {
+    INSTANCE(c);
+    return state_free(i, "fmi3FreeFMUState", state);
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState state, size_t *size) {
+    INSTANCE(c);
+    return state_size(i, "fmi3SerializedFMUStateSize", state, size);
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState state, fmi3Byte bytes[], size_t size) {
+    INSTANCE(c);
+    return state_serialize(i, "fmi3SerializeFMUState", state, bytes, size);
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_t size, fmi3FMUState *state) {
+    INSTANCE(c);
+    return state_deserialize(i, "fmi3DeserializeFMUState", bytes, size, state);
+}
+
+/* The functions of what this FMU does not have (event mode, clocks, Model Exchange, Scheduled Execution,
+   derivatives, configuration): a refusal naming the call.  Their arguments go unread. */
+#define NOT_SUPPORTED(call, ...) \
+    fmi3Status call(fmi3Instance c, __VA_ARGS__) { \
+        INSTANCE(c); \
+        return refuse(i, #call " is not supported by this FMU"); \
+    }
+#define NOT_SUPPORTED_0(call) \
+    fmi3Status call(fmi3Instance c) { \
+        INSTANCE(c); \
+        return refuse(i, #call " is not supported by this FMU"); \
+    }
+NOT_SUPPORTED_0(fmi3EnterEventMode)
+NOT_SUPPORTED_0(fmi3EnterStepMode)
+NOT_SUPPORTED_0(fmi3EnterConfigurationMode)
+NOT_SUPPORTED_0(fmi3ExitConfigurationMode)
+NOT_SUPPORTED_0(fmi3EvaluateDiscreteStates)
+NOT_SUPPORTED_0(fmi3EnterContinuousTimeMode)
+NOT_SUPPORTED(fmi3GetClock, const fmi3ValueReference vr[], size_t n, fmi3Clock values[])
+NOT_SUPPORTED(fmi3SetClock, const fmi3ValueReference vr[], size_t n, const fmi3Clock values[])
+NOT_SUPPORTED(fmi3GetNumberOfVariableDependencies, fmi3ValueReference vr, size_t *n)
+NOT_SUPPORTED(fmi3GetVariableDependencies, fmi3ValueReference dependent, size_t elements[],
+              fmi3ValueReference independents[], size_t independentElements[], fmi3DependencyKind kinds[], size_t n)
+NOT_SUPPORTED(fmi3GetDirectionalDerivative, const fmi3ValueReference unknowns[], size_t nUnknowns,
+              const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+              fmi3Float64 sensitivity[], size_t nSensitivity)
+NOT_SUPPORTED(fmi3GetAdjointDerivative, const fmi3ValueReference unknowns[], size_t nUnknowns,
+              const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+              fmi3Float64 sensitivity[], size_t nSensitivity)
+NOT_SUPPORTED(fmi3GetIntervalDecimal, const fmi3ValueReference vr[], size_t n, fmi3Float64 intervals[],
+              fmi3IntervalQualifier qualifiers[])
+NOT_SUPPORTED(fmi3GetIntervalFraction, const fmi3ValueReference vr[], size_t n, fmi3UInt64 counters[],
+              fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[])
+NOT_SUPPORTED(fmi3GetShiftDecimal, const fmi3ValueReference vr[], size_t n, fmi3Float64 shifts[])
+NOT_SUPPORTED(fmi3GetShiftFraction, const fmi3ValueReference vr[], size_t n, fmi3UInt64 counters[],
+              fmi3UInt64 resolutions[])
+NOT_SUPPORTED(fmi3SetIntervalDecimal, const fmi3ValueReference vr[], size_t n, const fmi3Float64 intervals[])
+NOT_SUPPORTED(fmi3SetIntervalFraction, const fmi3ValueReference vr[], size_t n, const fmi3UInt64 counters[],
+              const fmi3UInt64 resolutions[])
+NOT_SUPPORTED(fmi3SetShiftDecimal, const fmi3ValueReference vr[], size_t n, const fmi3Float64 shifts[])
+NOT_SUPPORTED(fmi3SetShiftFraction, const fmi3ValueReference vr[], size_t n, const fmi3UInt64 counters[],
+              const fmi3UInt64 resolutions[])
+NOT_SUPPORTED(fmi3UpdateDiscreteStates, fmi3Boolean *discreteStatesNeedUpdate, fmi3Boolean *terminateSimulation,
+              fmi3Boolean *nominalsChanged, fmi3Boolean *valuesChanged, fmi3Boolean *nextEventTimeDefined,
+              fmi3Float64 *nextEventTime)
+NOT_SUPPORTED(fmi3CompletedIntegratorStep, fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *enterEventMode,
+              fmi3Boolean *terminateSimulation)
+NOT_SUPPORTED(fmi3SetTime, fmi3Float64 time)
+NOT_SUPPORTED(fmi3SetContinuousStates, const fmi3Float64 x[], size_t nx)
+NOT_SUPPORTED(fmi3GetContinuousStateDerivatives, fmi3Float64 derivatives[], size_t nx)
+NOT_SUPPORTED(fmi3GetEventIndicators, fmi3Float64 indicators[], size_t n)
+NOT_SUPPORTED(fmi3GetContinuousStates, fmi3Float64 x[], size_t nx)
+NOT_SUPPORTED(fmi3GetNominalsOfContinuousStates, fmi3Float64 nominals[], size_t nx)
+NOT_SUPPORTED(fmi3GetNumberOfEventIndicators, size_t *n)
+NOT_SUPPORTED(fmi3GetNumberOfContinuousStates, size_t *n)
+NOT_SUPPORTED(fmi3GetOutputDerivatives, const fmi3ValueReference vr[], size_t n, const fmi3Int32 orders[],
+              fmi3Float64 values[], size_t nValues)
+NOT_SUPPORTED(fmi3ActivateModelPartition, fmi3ValueReference clock, fmi3Float64 activationTime)
