@@ -15,13 +15,17 @@
  *   3. record the signal vector as row k and check every value against the bound;
  *   4. unless k is the last point: set every other input, and step every member.
  *
- * The FMI 2.0 types are declared here, as the standard fixes them, so the
- * build needs no FMI headers.
+ * A member is an FMU of FMI 2.0 or 3.0: FMI 3.0's get and set take the
+ * number of values too, and its doStep returns four results, which are not
+ * read (quadcosim asks for no event mode and no early return).  The types of
+ * both are declared here, as the standards fix them, so the build needs no
+ * FMI headers.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <string.h>
 #include <time.h>
@@ -36,6 +40,9 @@ enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending };
 typedef fmi2Status GetRealFunction(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
 typedef fmi2Status SetRealFunction(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
 typedef fmi2Status DoStepFunction(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+typedef int Get3Function(void *, const unsigned int[], size_t, double[], size_t);
+typedef int Set3Function(void *, const unsigned int[], size_t, const double[], size_t);
+typedef int DoStep3Function(void *, double, double, bool, bool *, bool *, bool *, double *);
 
 /* Values moved between one FMU and the signal vector in one FMI call. */
 typedef struct {
@@ -53,6 +60,7 @@ typedef struct {
     Transfer feed_inputs; /* inputs that feed an output */
     Transfer feed;        /* outputs that depend on an input */
     Transfer inputs;      /* every other connected input */
+    int64_t fmi_version;  /* 2, or 3: the functions above are FMI 3.0's */
 } Member;
 
 /* The calls timed per member, as in `seconds[member * CALLS + call]`. */
@@ -87,14 +95,27 @@ static void tock(Clock *clock, int64_t member, int call) {
 }
 
 static fmi2Status get(const Member *m, const Transfer *t, double *values, double *scratch) {
-    fmi2Status status = m->get_real(m->instance, t->refs, (size_t)t->n, scratch);
+    fmi2Status status = m->fmi_version == 3
+                            ? ((Get3Function *)(void *)m->get_real)(m->instance, t->refs, (size_t)t->n, scratch,
+                                                                    (size_t)t->n)
+                            : m->get_real(m->instance, t->refs, (size_t)t->n, scratch);
     for (int64_t i = 0; i < t->n; i++) values[t->columns[i]] = scratch[i];
     return status;
 }
 
 static fmi2Status set(const Member *m, const Transfer *t, const double *values, double *scratch) {
     for (int64_t i = 0; i < t->n; i++) scratch[i] = values[t->columns[i]];
+    if (m->fmi_version == 3)
+        return ((Set3Function *)(void *)m->set_real)(m->instance, t->refs, (size_t)t->n, scratch, (size_t)t->n);
     return m->set_real(m->instance, t->refs, (size_t)t->n, scratch);
+}
+
+static fmi2Status step(const Member *m, double t, double h) {
+    bool event, terminate, early;
+    double reached;
+    if (m->fmi_version == 3)
+        return ((DoStep3Function *)(void *)m->do_step)(m->instance, t, h, true, &event, &terminate, &early, &reached);
+    return m->do_step(m->instance, t, h, 1);
 }
 
 #define CALL(member_index, kind, expression)                                  \
@@ -151,7 +172,7 @@ __attribute__((visibility("default"))) int quadcosim_run(
         }
         for (int64_t j = 0; j < n_members; j++) {
             const Member *m = &members[j];
-            CALL(j, CALL_STEP, m->do_step(m->instance, t, h, 1));
+            CALL(j, CALL_STEP, step(m, t, h));
         }
     }
     return RUN_DONE;

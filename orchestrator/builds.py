@@ -31,9 +31,15 @@ from .structure import write_archive, write_ssd, write_ssv
 SSD = ssp.DIR / "SystemStructure.ssd"
 
 
-def archive_name(plant: str = "linear", native: bool = False) -> str:
-    """The archive of one vehicle of `PLANTS`: ``quadcopter[-nonlinear][-native].ssp``."""
-    return "quadcopter" + ("" if plant == "linear" else f"-{plant}") + ("-native" if native else "") + ".ssp"
+def archive_name(plant: str = "linear", native: bool = False, fmi_version: int = 2) -> str:
+    """The archive of one vehicle of `PLANTS`: ``quadcopter[-nonlinear][-native[-fmi3]].ssp``."""
+    return ("quadcopter" + ("" if plant == "linear" else f"-{plant}") + ("-native" if native else "")
+            + ("-fmi3" if fmi_version == 3 else "") + ".ssp")
+
+
+def fmu_folder(out: Path, fmi_version: int = 2) -> Path:
+    """Where a build into ``out`` writes its FMUs: ``out``, or ``out/fmi3`` for FMI 3.0's, beside FMI 2.0's."""
+    return out / "fmi3" if fmi_version == 3 else out
 
 
 def variant_name(experiment: str) -> str:
@@ -48,7 +54,7 @@ def experiment_archives(archive: Path) -> dict[str, Path]:
     return {name: archive.parent / archive.stem / f"{name}.ssp" for name in catalogue.names()}
 
 
-def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[str, Path]:
+def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool, fmi_version: int = 2) -> dict[str, Path]:
     """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``, and
     beside it the archives of one experiment each (`experiment_archives`).
 
@@ -75,7 +81,7 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool) -> dict[s
                     for file, experiment, ssd_name in [
                         ("SystemStructure.ssd", ssp.DEFAULT_EXPERIMENT, None),
                         *((f"{name}.ssd", name, variant_name(name)) for name in parameter_sets)]}
-            archives[plant] = write_archive(ssds, {**members, **ssvs}, out / archive_name(plant, native))
+            archives[plant] = write_archive(ssds, {**members, **ssvs}, out / archive_name(plant, native, fmi_version))
             for name, path in experiment_archives(archives[plant]).items():
                 path.parent.mkdir(exist_ok=True)
                 write_archive({"SystemStructure.ssd": ssds[f"{name}.ssd"]},
@@ -101,12 +107,14 @@ def build_system(out: Path | str = DEFAULT_BUILD, progress: bool | None = False)
 
 
 def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mapping[str, object] | None = None,
-                        progress: bool | None = False) -> dict[str, Path]:
+                        progress: bool | None = False, fmi_version: int = 2) -> dict[str, Path]:
     """Build the native FMUs and an archive per vehicle; return the archives by vehicle.
 
     ``overrides`` (``{"component.parameter": value}``, strings allowed) become
     the FMUs' start values, in whichever vehicle is the plant; every parameter
-    stays settable, as in the pythonfmu FMUs.
+    stays settable, as in the pythonfmu FMUs.  With ``fmi_version=3`` the FMUs
+    are FMI 3.0's, in `fmu_folder`, and the archives are named so
+    (`archive_name`), beside FMI 2.0's.
     """
     from ..fmus import native  # with the FMUs' declarations, which only native builds need
     from ..fmus.interface import ParameterError
@@ -118,10 +126,11 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
                                  "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")
     by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
-        fmus = native.build_native_fmus(out, by_fmu, names=_building(progress))
+        fmus = native.build_native_fmus(fmu_folder(out, fmi_version), by_fmu, names=_building(progress),
+                                        fmi_version=fmi_version)
     except ParameterError as error:
         raise ConfigurationError(str(error)) from None
-    return _write_archives(out, fmus, native=True)
+    return _write_archives(out, fmus, native=True, fmi_version=fmi_version)
 
 
 def _digest(paths: list[Path], *also: str) -> str:
@@ -150,20 +159,24 @@ def _build_once(out: Path, wanted: str, products: list[Path], build: Callable[[]
 
 
 def ensure_built(out: Path | str | None = None, plant: str = "linear", native: bool = False,
-                 progress: bool | None = None) -> Path:
-    """The archive of vehicle ``plant`` (with ``native``, of the native FMUs) in ``out``, by default in
-    `cache_folder`, built if it is not there or was built from other sources.
+                 progress: bool | None = None, fmi_version: int = 2) -> Path:
+    """The archive of vehicle ``plant`` (with ``native``, of the native FMUs, in FMI ``fmi_version``) in ``out``,
+    by default in `cache_folder`, built if it is not there or was built from other sources.
 
     A build says so in a line on stderr, and shows its progress on a terminal, unless ``progress`` is False.
     """
     kind = "native" if native else "pythonfmu"
-    out = Path(out) if out is not None else cache_folder() / ("native" if native else "fmus")
+    folder = "native" + ("-fmi3" if fmi_version == 3 else "") if native else "fmus"
+    out = Path(out) if out is not None else cache_folder() / folder
     if native:
         sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), *ssp.DIR.glob("*.ss[dv]")]
         from ..fmus import native
 
         # the platforms too: a machine that gained a cross-compiler builds again, with their binaries
-        wanted, build_into = _digest(sources, *(p.name for p in native.platforms()[0])), build_native_system
+        wanted = _digest(sources, *(p.name for p in native.platforms(fmi_version=fmi_version)[0]))
+
+        def build_into(out: Path, progress: bool | None) -> object:
+            return build_native_system(out, progress=progress, fmi_version=fmi_version)
     else:
         sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
         wanted, build_into = _digest(sources, sys.version, shim.python_runtime()), build_system
@@ -174,6 +187,6 @@ def ensure_built(out: Path | str | None = None, plant: str = "linear", native: b
                   file=sys.stderr, flush=True)
         build_into(out, progress=progress)
 
-    archives = [out / archive_name(vehicle, native) for vehicle in PLANTS]
+    archives = [out / archive_name(vehicle, native, fmi_version) for vehicle in PLANTS]
     _build_once(out, wanted, [*archives, *(p for a in archives for p in experiment_archives(a).values())], build)
-    return out / archive_name(plant, native)
+    return out / archive_name(plant, native, fmi_version)

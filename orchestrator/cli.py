@@ -69,6 +69,9 @@ def _parser() -> argparse.ArgumentParser:
     build.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
                        help="with --native: make this value the parameter's default (it stays settable); "
                        "may be repeated")
+    build.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                       help="with --native: the FMI version, 2 (default) or 3: FMI 3.0's FMUs go into OUT/fmi3/ "
+                       "and its archives are quadcopter-native-fmi3.ssp, ...")
     build.add_argument("--container", nargs="*", metavar="EXPERIMENT",
                        help="also pack the loop as one FMU per experiment (default: every experiment), for tools "
                        "that import FMUs but not SSP, into OUT/containers/ (needs pip install "
@@ -222,18 +225,20 @@ def main(argv: list[str] | None = None) -> int:
                 toolbox()
             if args.native:
                 archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
-                                                      _overrides(args.set), progress=False if args.quiet else None)
+                                                      _overrides(args.set), progress=False if args.quiet else None,
+                                                      fmi_version=args.fmi)
                 from ..fmus.native import platform_line  # the build imported it
 
-                print(platform_line(), file=sys.stderr)
-            elif args.set:
-                raise ConfigurationError("--set applies to native builds only: add --native")
+                print(platform_line(args.fmi), file=sys.stderr)
+            elif args.set or args.fmi != 2:
+                raise ConfigurationError(f"{'--set' if args.set else '--fmi 3'} applies to native builds only: "
+                                         "add --native (the pythonfmu FMUs are FMI 2.0's)")
             else:
                 archives = builds.build_system(args.out or DEFAULT_BUILD,
                                                progress=False if args.quiet else None)
             folder = next(iter(archives.values())).parent
             for name in FMUS:
-                print(folder / f"{name}.fmu")
+                print(builds.fmu_folder(folder, args.fmi) / f"{name}.fmu")
             for archive in archives.values():
                 print(archive)
                 for one in builds.experiment_archives(archive).values():

@@ -41,7 +41,7 @@ from .errors import ConfigurationError, Diverged, SimulationError, UserError, su
 from .loading import check_fmu, load
 from .options import ALGORITHMS, DEFAULT_ALGORITHM, ProgressLines, on_a_terminal
 from .result import Result
-from .stepping import CALLS, DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
+from .stepping import DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
 from .structure import ComponentSpec, ParameterSet, StructureError, SystemStructure
 
 #: Default bound on every recorded signal; beyond it the run is stopped.
@@ -245,7 +245,7 @@ class CoSimulation:
             column = {**{o: self.column[f"{name}.{o}"] for o in outputs}, **sources[name]}
             phase = [([c.variable(v).valueReference for v in names], [column[v] for v in names])
                      for names in (state, feed_inputs, feed, inputs)]
-            members.append(Member(c.instance, c.addresses(CALLS), *phase))
+            members.append(Member(c.instance, c.addresses(c.loop_calls), *phase, c.fmi_version))
         return order, make_loop(members, len(self.columns), loop)
 
     # -- initialisation ---------------------------------------------------------
@@ -301,7 +301,7 @@ class CoSimulation:
                     points = stop.points
                     if outcome == FMI_FAILED:
                         name = order[stop.member]
-                        raise self.components[name].failure(CALLS[stop.call], stop.status,
+                        raise self.components[name].failure(self.components[name].loop_calls[stop.call], stop.status,
                                                             float(time[stop.point]), first[name])
                     if outcome == DIVERGED:
                         i = stop.column
@@ -321,12 +321,12 @@ class CoSimulation:
         finally:
             if bar is not None:
                 bar.close()
-            self.call_seconds = {(name, call): float(plan.seconds[j, i])
-                                 for j, name in enumerate(order) for i, call in enumerate(CALLS)}
+            self.call_seconds = {(name, call): float(plan.seconds[j, i]) for j, name in enumerate(order)
+                                 for i, call in enumerate(self.components[name].loop_calls)}
         return Result(self.columns, time, record)
 
     def reset(self) -> None:
-        """fmi2Reset every FMU, so that the same instances can be initialised and run again."""
+        """Reset every FMU, so that the same instances can be initialised and run again."""
         for c in self.components.values():
             c.reset()
 

@@ -35,7 +35,8 @@ _LIBRARY = library("_stepping", keep_gil=True)
 LOOPS = ("compiled", "python")
 DEFAULT_LOOP = "compiled" if _LIBRARY is not None else "python"
 
-#: The FMI functions of a member, in the order of ``_stepping.c``'s CALL_* values.
+#: The FMI functions of a member, in the order of ``_stepping.c``'s CALL_* values (FMI 3.0's are
+#: fmi3GetFloat64, fmi3SetFloat64 and fmi3DoStep).
 CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
 #: Results of `run`, as ``_stepping.c``'s RUN_* values.
 DONE, FMI_FAILED, DIVERGED = 0, 1, 2
@@ -51,7 +52,7 @@ class _Transfer(ctypes.Structure):
 class _Member(ctypes.Structure):
     _fields_ = [("instance", ctypes.c_void_p), ("get_real", ctypes.c_void_p), ("set_real", ctypes.c_void_p),
                 ("do_step", ctypes.c_void_p), ("state", _Transfer), ("feed_inputs", _Transfer),
-                ("feed", _Transfer), ("inputs", _Transfer)]
+                ("feed", _Transfer), ("inputs", _Transfer), ("fmi_version", ctypes.c_int64)]
 
 
 class Stop(ctypes.Structure):
@@ -77,7 +78,9 @@ class Member:
     """One FMU's share of a communication point.
 
     ``functions`` are the addresses of its fmi2GetReal, fmi2SetReal and
-    fmi2DoStep; each phase pairs value references with signal columns.
+    fmi2DoStep, or in FMI 3.0 (``fmi_version`` 3) of fmi3GetFloat64,
+    fmi3SetFloat64 and fmi3DoStep; each phase pairs value references with
+    signal columns.
     """
 
     instance: int
@@ -86,6 +89,7 @@ class Member:
     feed_inputs: Phase
     feed: Phase
     inputs: Phase
+    fmi_version: int = 2
 
 
 class CompiledLoop:
@@ -111,7 +115,7 @@ class CompiledLoop:
 
     def _member(self, m: Member) -> _Member:
         return _Member(m.instance, *m.functions, self._transfer(m.state), self._transfer(m.feed_inputs),
-                       self._transfer(m.feed), self._transfer(m.inputs))
+                       self._transfer(m.feed), self._transfer(m.inputs), m.fmi_version)
 
     def run(self, values: np.ndarray, record: np.ndarray, k_begin: int, k_end: int, n_steps: int,
             t0: float, h: float, bound: float, timed: bool = False) -> tuple[int, Stop]:
@@ -133,7 +137,29 @@ _TRANSFER_FUNCTION = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_v
                                        ctypes.c_void_p)
 _DO_STEP_FUNCTION = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
                                       ctypes.c_int)
+# FMI 3.0's: the number of values after the values, and doStep's four results
+_TRANSFER3_FUNCTION = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                                        ctypes.c_void_p, ctypes.c_size_t)
+_DO_STEP3_FUNCTION = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
+                                       ctypes.c_bool, *[ctypes.POINTER(ctypes.c_bool)] * 3,
+                                       ctypes.POINTER(ctypes.c_double))
 _GET, _SET, _STEP = range(len(CALLS))
+
+
+def _python_functions(m: Member) -> tuple[Callable[..., int], ...]:
+    """The member's FMI functions, each called with FMI 2.0's arguments."""
+    if m.fmi_version == 2:
+        return (_TRANSFER_FUNCTION(m.functions[_GET]), _TRANSFER_FUNCTION(m.functions[_SET]),
+                _DO_STEP_FUNCTION(m.functions[_STEP]))
+    get, set_ = _TRANSFER3_FUNCTION(m.functions[_GET]), _TRANSFER3_FUNCTION(m.functions[_SET])
+    do_step = _DO_STEP3_FUNCTION(m.functions[_STEP])
+    # quadcosim asks for no event mode and no early return: doStep's results are not read
+    event, terminate, early, reached = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double()
+
+    def step(instance: int, t: float, h: float, no_set_prior: int) -> int:
+        return do_step(instance, t, h, bool(no_set_prior), event, terminate, early, reached)
+    return (lambda instance, refs, n, values: get(instance, refs, n, values, n),
+            lambda instance, refs, n, values: set_(instance, refs, n, values, n), step)
 
 
 class _PythonTransfer:
@@ -179,9 +205,7 @@ class PythonLoop:
 
     def __init__(self, members: Sequence[Member], n_columns: int) -> None:
         self.n_columns = n_columns
-        self._members = [_PythonMember(m.instance, (_TRANSFER_FUNCTION(m.functions[_GET]),
-                                                    _TRANSFER_FUNCTION(m.functions[_SET]),
-                                                    _DO_STEP_FUNCTION(m.functions[_STEP])),
+        self._members = [_PythonMember(m.instance, _python_functions(m),
                                        *[_PythonTransfer(p) for p in (m.state, m.feed_inputs, m.feed, m.inputs)])
                          for m in members]
         self.seconds = np.zeros((len(members), len(CALLS)))

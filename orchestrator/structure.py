@@ -365,7 +365,9 @@ def place_in_archive(structure: SystemStructure, folder: Path, archive: Path, al
 
 
 #: The SSP connector type of each FMI variable type.
-_CONNECTOR_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "Enumeration": "Integer"}
+# SSP 1.0 names FMI 2.0's types; FMI 3.0's Float64 and Int32 are its Real and Integer
+_CONNECTOR_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "Enumeration": "Integer",
+                    "Float64": "Real", "Int32": "Integer"}
 
 
 def write_ssd(ssd: Path, out: Path, sources: Mapping[str, tuple[str, str]],

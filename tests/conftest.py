@@ -24,7 +24,7 @@ from quadcosim.fmus import FMUS
 from quadcosim.fmus.build import build_fmu
 from quadcosim.fmus.native import build_native, build_native_fmu
 from quadcosim.fmus.native.generate import NativeModel
-from quadcosim.orchestrator.builds import archive_name, ensure_built
+from quadcosim.orchestrator.builds import archive_name, ensure_built, fmu_folder
 from quadcosim.orchestrator.component import Component
 from quadcosim.orchestrator.loading import cache_folder
 
@@ -153,28 +153,45 @@ def native_archive(native_build_dir: Path) -> Path:
 
 
 class NativeBuilds:
-    """Native FMUs built on demand, one per (component, start values other than the defaults)."""
+    """Native FMUs built on demand, one per (component, start values other than the defaults, FMI version)."""
 
     def __init__(self, folder: Path) -> None:
         self.folder, self.built = folder, {}
 
-    def __call__(self, component: str, parameters: Mapping[str, object] | None = None) -> Path:
-        key = (component, tuple(sorted((parameters or {}).items())))
+    def __call__(self, component: str, parameters: Mapping[str, object] | None = None, fmi_version: int = 2) -> Path:
+        key = (component, tuple(sorted((parameters or {}).items())), fmi_version)
         if key not in self.built:
             if shutil.which("cc") is None:
                 pytest.skip("no C compiler for the native build")
             fmu = self.folder / f"{len(self.built)}" / f"{component}.fmu"
             if component in DECLARED_FOR_TESTS:
                 self.built[key] = build_native(declared_interface(component), DECLARED_FOR_TESTS[component], fmu,
-                                               parameters)
+                                               parameters, fmi_version=fmi_version)
             else:
-                self.built[key] = build_native_fmu(component, fmu, parameters)
+                self.built[key] = build_native_fmu(component, fmu, parameters, fmi_version=fmi_version)
         return self.built[key]
 
 
 @pytest.fixture(scope="session")
 def native_builds(tmp_path_factory: pytest.TempPathFactory) -> NativeBuilds:
     return NativeBuilds(tmp_path_factory.mktemp("native"))
+
+
+@pytest.fixture(scope="session")
+def native3_build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The FMI 3.0 native FMUs and archives, built once for the session's test workers (they share the folder,
+    and `ensure_built` locks it)."""
+    base = tmp_path_factory.getbasetemp()
+    out = (base.parent if "PYTEST_XDIST_WORKER" in os.environ else base) / "native-fmi3-system"
+    ensure_built(out, native=True, fmi_version=3, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def fmi3_fmus(native3_build_dir: Path, native_builds: NativeBuilds) -> dict[str, Path]:
+    """The FMI 3.0 FMU of every component under test."""
+    fmus = {name: fmu_folder(native3_build_dir, 3) / f"{name}.fmu" for name in FMUS}
+    return {name: fmus.get(name) or native_builds(name, fmi_version=3) for name in UNDER_TEST}
 
 
 class Opener:

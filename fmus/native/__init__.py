@@ -67,7 +67,7 @@ ZIG_TARGETS = {"x86_64-linux": "x86_64-linux-gnu", "aarch64-linux": "aarch64-lin
 FMI2_PLATFORMS = {"linux64": ("x86_64-linux",), "win64": ("x86_64-windows",),
                   "darwin64": ("x86_64-darwin", "aarch64-darwin")}
 _SUFFIXES = {"linux": ".so", "windows": ".dll", "darwin": ".dylib"}
-_FLAGS = ["-std=c99", "-O2", "-Wall", "-shared"]
+_FLAGS = ["-std=c99", "-O2", "-Wall", "-shared", "-ffp-contract=off"]
 # C99 printf (%zu) from mingw's own stdio, and libgcc linked in: the DLL needs only Windows' system DLLs.
 _WIN64_FLAGS = [*_FLAGS, "-D__USE_MINGW_ANSI_STDIO=1", "-static", "-static-libgcc", "-s", "-lm"]
 _ZIG_WIN64_FLAGS = [*_FLAGS, "-D__USE_MINGW_ANSI_STDIO=1", "-s", "-lm"]

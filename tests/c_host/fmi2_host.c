@@ -18,24 +18,7 @@
 
 #include "fmi2Functions.h"
 #include "guid.h"
-
-#ifdef _WIN32
-#include <windows.h>
-#define PLATFORM "win64"
-#define SUFFIX ".dll"
-typedef HMODULE Library;
-static Library open_library(const char *path) { return LoadLibraryA(path); }
-static void *find(Library library, const char *name) { return (void *)GetProcAddress(library, name); }
-static const char *load_error(void) { return "LoadLibrary failed"; }
-#else
-#include <dlfcn.h>
-#define PLATFORM "linux64"
-#define SUFFIX ".so"
-typedef void *Library;
-static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *find(Library library, const char *name) { return dlsym(library, name); }
-static const char *load_error(void) { return dlerror(); }
-#endif
+#include "library.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -58,10 +41,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
         }                                                                  \
     } while (0)
 
-#define BIND(type, name)                                                   \
-    type *name = (type *)find(library, #name);                             \
-    if (!name) { fprintf(stderr, "missing %s\n", #name); return 1; }
-
 int main(int argc, char **argv) {
     char path[4096], uri[4200], guid[128];
     Library library;
@@ -78,7 +57,7 @@ int main(int argc, char **argv) {
     }
     steps = strtol(argv[3], NULL, 10);
     h = strtod(argv[4], NULL);
-    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" SUFFIX, argv[1], argv[2]);
+    snprintf(path, sizeof path, "%s/binaries/" FMI2_PLATFORM "/%s" SUFFIX, argv[1], argv[2]);
     library = open_library(path);
     if (!library) {
         fprintf(stderr, "cannot load %s: %s\n", path, load_error());
@@ -96,7 +75,7 @@ int main(int argc, char **argv) {
         BIND(fmi2FreeInstanceTYPE, fmi2FreeInstance)
 
         snprintf(uri, sizeof uri, "file://%s/resources", argv[1]);
-        if (!read_guid(argv[1], guid, sizeof guid)) {
+        if (!read_guid(argv[1], "guid", guid, sizeof guid)) {
             fprintf(stderr, "no guid in %s/modelDescription.xml\n", argv[1]);
             return 1;
         }

@@ -82,7 +82,7 @@ static int run(const char *folder, const char *identifier, long steps) {
     long k;
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", folder, identifier);
     snprintf(uri, sizeof uri, "file://%s/resources", folder);
-    if (!(library = dlopen(path, RTLD_NOW | RTLD_LOCAL)) || !read_guid(folder, guid, sizeof guid)) {
+    if (!(library = dlopen(path, RTLD_NOW | RTLD_LOCAL)) || !read_guid(folder, "guid", guid, sizeof guid)) {
         fprintf(stderr, "cannot load %s: %s\n", path, library ? "no guid" : dlerror());
         return 0;
     }
