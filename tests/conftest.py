@@ -14,10 +14,13 @@ import importlib.util
 import os
 import shlex
 import shutil
+import subprocess
 import sys
+import zipfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
+import fmpy
 import pytest
 
 from quadcosim.fmus import FMUS
@@ -181,6 +184,8 @@ def native_builds(tmp_path_factory: pytest.TempPathFactory) -> NativeBuilds:
 def native3_build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The FMI 3.0 native FMUs and archives, built once for the session's test workers (they share the folder,
     and `ensure_built` locks it)."""
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler for the native build")
     base = tmp_path_factory.getbasetemp()
     out = (base.parent if "PYTEST_XDIST_WORKER" in os.environ else base) / "native-fmi3-system"
     ensure_built(out, native=True, fmi_version=3, progress=False)
@@ -192,6 +197,26 @@ def fmi3_fmus(native3_build_dir: Path, native_builds: NativeBuilds) -> dict[str,
     """The FMI 3.0 FMU of every component under test."""
     fmus = {name: fmu_folder(native3_build_dir, 3) / f"{name}.fmu" for name in FMUS}
     return {name: fmus.get(name) or native_builds(name, fmi_version=3) for name in UNDER_TEST}
+
+
+def extract_member(fmu: Path, member: str, folder: Path) -> Path:
+    """One file of ``fmu`` (``binaries/...``), written into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(fmu) as zf:
+        path = folder / Path(member).name
+        path.write_bytes(zf.read(member))
+    return path
+
+
+def linux_exports(fmu: Path, folder: Path) -> set[str]:
+    """The FMI functions (fmi2... or fmi3...) that ``fmu``'s Linux x86_64 binary exports: what every other
+    platform's binary must export."""
+    md = fmpy.read_model_description(str(fmu))
+    platform = "x86_64-linux" if md.fmiVersion.startswith("3") else "linux64"
+    binary = extract_member(fmu, f"binaries/{platform}/{md.coSimulation.modelIdentifier}.so", folder)
+    names = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True,
+                           check=True).stdout.split()
+    return {name for name in names if name.startswith(f"fmi{md.fmiVersion[0]}")}
 
 
 class Opener:

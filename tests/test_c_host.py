@@ -1,4 +1,8 @@
-"""The pythonfmu FMUs in a host that is not a Python process: a small FMI 2.0 host written in C."""
+"""The FMUs in a host that is not a Python process: small FMI 2.0 and FMI 3.0 hosts written in C.
+
+The native FMUs' binaries for other platforms run here too, each in the host built for that platform: the
+Windows DLLs under wine, and FMI 3.0's Linux arm64 binaries under qemu-aarch64.
+"""
 
 from __future__ import annotations
 
@@ -10,11 +14,13 @@ import subprocess
 import sys
 import sysconfig
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import fmpy
 import numpy as np
 import pytest
+from conftest import extract_member, linux_exports
 
 from quadcosim.fmus import FMUS, native, shim
 from quadcosim.orchestrator.component import Component
@@ -22,6 +28,7 @@ from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, build_container
 from quadcosim.orchestrator.master import simulate
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
+FMI3_HOST_SOURCE = HOST_SOURCE.with_name("fmi3_host.c")
 THREAD_HOST_SOURCE = HOST_SOURCE.with_name("thread_host.c")
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 # The native FMUs need no Python at all, the pythonfmu FMUs load the one that built them.
@@ -30,12 +37,21 @@ pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compile
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 
 
-@pytest.fixture(scope="module")
-def host(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    binary = tmp_path_factory.mktemp("host") / "fmi2_host"
-    subprocess.run(["cc", "-std=c99", "-Wall", "-O1", f"-I{HEADERS}", str(HOST_SOURCE), "-o", str(binary), "-ldl"],
+def build_host(compiler: Sequence[str], source: Path, binary: Path, *flags: str) -> Path:
+    """One of the C hosts, compiled by ``compiler`` (a command) with the FMI headers."""
+    subprocess.run([*compiler, "-std=c99", "-Wall", "-O1", f"-I{HEADERS}", str(source), "-o", str(binary), *flags],
                    check=True)
     return binary
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return build_host(["cc"], HOST_SOURCE, tmp_path_factory.mktemp("host") / "fmi2_host", "-ldl")
+
+
+@pytest.fixture(scope="module")
+def fmi3_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return build_host(["cc"], FMI3_HOST_SOURCE, tmp_path_factory.mktemp("host") / "fmi3_host", "-ldl")
 
 
 def run_in_c(host: Path, fmu: Path, folder: Path, steps: int, h: float, inputs: dict[int, float],
@@ -54,6 +70,20 @@ def run_in_c(host: Path, fmu: Path, folder: Path, steps: int, h: float, inputs: 
 
 def outputs_of(process: subprocess.CompletedProcess) -> dict[int, float]:
     return {int(vr): float(value) for vr, value in (line.split() for line in process.stdout.splitlines())}
+
+
+def held_outputs(host: Path, fmu: Path, folder: Path, wrapper: tuple[str, ...] = (),
+                 env: dict[str, str] | None = None) -> list[float]:
+    """Every output of ``fmu`` after 300 steps of 1 ms in ``host``, with input k held at 0.1 (k + 1)."""
+    md = fmpy.read_model_description(str(fmu))
+    inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(v for v in md.modelVariables
+                                                                    if v.causality == "input")}
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    process = run_in_c(host, fmu, folder, 300, 1e-3, inputs, outputs, wrapper, env)
+    assert process.returncode == 0, process.stderr[-1000:]
+    got = outputs_of(process)
+    assert sorted(got) == sorted(outputs)
+    return [got[vr] for vr in outputs]
 
 
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
@@ -306,6 +336,64 @@ def test_native_fmu_in_the_c_host_is_clean_under_valgrind(host, native_builds, t
     assert "ERROR SUMMARY: 0 errors" in process.stderr
 
 
+@pytest.mark.parametrize("component", list(FMUS))
+def test_fmi3_fmu_runs_in_a_c_host_with_the_fmi2_numbers(host, fmi3_host, fmi3_fmus, native_builds, tmp_path,
+                                                         component):
+    """FMI 3.0's calling sequence in C (fmi3InstantiateCoSimulation, fmi3EnterInitializationMode with the start
+    time, fmi3DoStep and its results): FMI 2.0's numbers, bit for bit."""
+    assert held_outputs(fmi3_host, fmi3_fmus[component], tmp_path / "3") == \
+        held_outputs(host, native_builds(component), tmp_path / "2")
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_fmi3_fmu_in_the_c_host_is_clean_under_valgrind(fmi3_host, fmi3_fmus, tmp_path):
+    valgrind = (shutil.which("valgrind"), "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite")
+    held_outputs(fmi3_host, fmi3_fmus["estimator"], tmp_path / "fmu", wrapper=valgrind)
+
+
+# -- aarch64-linux: FMI 3.0's Linux arm64 binaries, cross-compiled with zig, run under qemu-aarch64 -----------
+
+#: Debian's arm64 C library (libc6-arm64-cross), which qemu-aarch64 loads the host and the FMU with.
+ARM64_SYSROOT = Path("/usr/aarch64-linux-gnu")
+QEMU = shutil.which("qemu-aarch64")
+aarch64 = pytest.mark.skipif(QEMU is None or not (ARM64_SYSROOT / "lib" / "ld-linux-aarch64.so.1").exists()
+                             or native.zig_cc() is None,
+                             reason="qemu-aarch64 (qemu-user), the arm64 C library (libc6-arm64-cross) or zig "
+                             "(pip install 'quadcosim[cross]') is not installed")
+
+
+@pytest.fixture(scope="module")
+def aarch64_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The FMI 3.0 C host, built for Linux on arm64 by zig."""
+    return build_host([*native.zig_cc(), "-target", native.ZIG_TARGETS["aarch64-linux"]], FMI3_HOST_SOURCE,
+                      tmp_path_factory.mktemp("aarch64") / "fmi3_host", "-ldl")
+
+
+@aarch64
+@pytest.mark.parametrize("component", list(FMUS))
+def test_aarch64_binary_runs_under_qemu_with_the_x86_64_numbers(fmi3_host, aarch64_host, fmi3_fmus, tmp_path,
+                                                                component):
+    """Bit for bit: the binaries are compiled without contracting a * b + c into one fused multiply-add
+    (``-ffp-contract=off``), which arm64 has and x86_64's baseline has not, and glibc's libm gives both CPUs
+    the same results."""
+    arm64 = held_outputs(aarch64_host, fmi3_fmus[component], tmp_path / "fmu", wrapper=(QEMU, "-L", str(ARM64_SYSROOT)))
+    assert arm64 == held_outputs(fmi3_host, fmi3_fmus[component], tmp_path / "fmu")
+
+
+@aarch64
+@pytest.mark.parametrize("component", list(FMUS))
+def test_aarch64_binary_is_an_arm64_library_needing_only_libc_and_libm(fmi3_fmus, tmp_path, component):
+    fmu = fmi3_fmus[component]
+    identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
+    binary = extract_member(fmu, f"binaries/aarch64-linux/{identifier}.so", tmp_path)
+    header = subprocess.run(["readelf", "-h", "-d", str(binary)], capture_output=True, text=True, check=True).stdout
+    assert re.search(r"Machine:\s+AArch64", header) and re.search(r"Type:\s+DYN", header)
+    assert set(re.findall(r"Shared library: \[([^]]+)\]", header)) <= {"libc.so.6", "libm.so.6"}
+    exported = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True,
+                              check=True).stdout.split()
+    assert {name for name in exported if name.startswith("fmi3")} == linux_exports(fmu, tmp_path / "linux")
+
+
 # -- win64: the native FMUs' DLLs, cross-compiled with mingw-w64, run under wine ---------------------
 
 WINE = shutil.which("wine")
@@ -331,63 +419,68 @@ def imported_dlls(dll: Path) -> set[str]:
 
 
 @pytest.fixture(scope="module")
-def win64_host(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, str]]:
-    """The C host built for Windows, and the environment that runs it under wine in a prefix of its own."""
+def win64_hosts(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[int, Path], dict[str, str]]:
+    """The C hosts built for Windows, by FMI version, and the environment that runs them under wine in a prefix
+    of their own."""
     folder = tmp_path_factory.mktemp("win64")
-    binary = folder / "fmi2_host.exe"
-    subprocess.run([native.WIN64_COMPILER, "-std=c99", "-Wall", "-O1", f"-I{HEADERS}", str(HOST_SOURCE), "-o",
-                    str(binary), "-static"], check=True)
-    return binary, {"WINEPREFIX": str(folder / "prefix"), "WINEDEBUG": "-all", "HOME": str(folder)}
+    hosts = {version: build_host([native.WIN64_COMPILER], source, folder / f"{source.stem}.exe", "-static")
+             for version, source in ((2, HOST_SOURCE), (3, FMI3_HOST_SOURCE))}
+    return hosts, {"WINEPREFIX": str(folder / "prefix"), "WINEDEBUG": "-all", "HOME": str(folder)}
 
 
 @win64
 @pytest.mark.parametrize("component", list(FMUS))
-def test_native_fmu_runs_on_win64_under_wine_with_the_linux64_numbers(host, win64_host, native_builds, tmp_path,
+def test_native_fmu_runs_on_win64_under_wine_with_the_linux64_numbers(host, win64_hosts, native_builds, tmp_path,
                                                                      component):
-    assert_wine_gives_the_linux64_numbers(host, win64_host, native_builds(component), tmp_path / "fmu")
-
-
-def assert_wine_gives_the_linux64_numbers(host: Path, win64_host: tuple[Path, dict[str, str]], fmu: Path,
-                                          folder: Path) -> None:
-    """Every output of ``fmu`` after 300 steps with its inputs held: the win64 DLL under wine, to 1e-12, gives what
-    the linux64 binary does."""
-    md = fmpy.read_model_description(str(fmu))
-    inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(md.modelVariables) if v.causality == "input"}
-    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-    linux = run_in_c(host, fmu, folder, 300, 1e-3, inputs, outputs)
-    exe, env = win64_host
-    windows = run_in_c(exe, fmu, folder, 300, 1e-3, inputs, outputs, wrapper=(WINE,), env=env)
-    assert linux.returncode == 0 and windows.returncode == 0, windows.stderr[-1000:]
-    got, expected = outputs_of(windows), outputs_of(linux)
-    assert sorted(got) == sorted(expected) == sorted(outputs)
-    np.testing.assert_allclose([got[vr] for vr in outputs], [expected[vr] for vr in outputs], rtol=1e-12, atol=1e-12)
+    assert_wine_gives_the_linux_numbers(host, win64_hosts, native_builds(component), tmp_path / "fmu")
 
 
 @win64
 @pytest.mark.parametrize("component", list(FMUS))
-def test_win64_dll_exports_fmi2_and_needs_only_windows_system_dlls(native_builds, tmp_path, component):
-    fmu = native_builds(component)
+def test_fmi3_dll_runs_on_x86_64_windows_under_wine_with_the_x86_64_linux_numbers(fmi3_host, win64_hosts,
+                                                                                  fmi3_fmus, tmp_path, component):
+    assert_wine_gives_the_linux_numbers(fmi3_host, win64_hosts, fmi3_fmus[component], tmp_path / "fmu", 3)
+
+
+def assert_wine_gives_the_linux_numbers(host: Path, win64_hosts: tuple[dict[int, Path], dict[str, str]], fmu: Path,
+                                        folder: Path, fmi_version: int = 2) -> None:
+    """Every output of ``fmu`` after 300 steps with its inputs held: the Windows DLL under wine, to 1e-12 (mingw's
+    and Windows' libm are not glibc's), gives what the Linux x86_64 binary does."""
+    hosts, env = win64_hosts
+    windows = held_outputs(hosts[fmi_version], fmu, folder, wrapper=(WINE,), env=env)
+    np.testing.assert_allclose(windows, held_outputs(host, fmu, folder), rtol=1e-12, atol=1e-12)
+
+
+@win64
+@pytest.mark.parametrize("fmi_version", [2, 3])
+@pytest.mark.parametrize("component", list(FMUS))
+def test_windows_dll_exports_every_entry_point_and_needs_only_windows_system_dlls(native_builds, fmi3_fmus, tmp_path,
+                                                                                  component, fmi_version):
+    """Each DLL (FMI 2.0's win64, FMI 3.0's x86_64-windows) exports every fmi2 or fmi3 function the Linux binary
+    does, and imports from Windows' own DLLs alone."""
+    fmu = fmi3_fmus[component] if fmi_version == 3 else native_builds(component)
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
+    folder = {2: "win64", 3: "x86_64-windows"}[fmi_version]
     with zipfile.ZipFile(fmu) as zf:
         dll = tmp_path / f"{identifier}.dll"
-        dll.write_bytes(zf.read(f"binaries/win64/{identifier}.dll"))
+        dll.write_bytes(zf.read(f"binaries/{folder}/{identifier}.dll"))
     imported = imported_dlls(dll)
     assert imported and imported <= SYSTEM_DLLS, imported
-    exported = set(re.findall(r"\]\s+(fmi2\w+)", objdump(dll)))
-    assert {"fmi2Instantiate", "fmi2DoStep", "fmi2GetReal", "fmi2SetReal", "fmi2FreeInstance",
-            "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SerializeFMUstate"} <= exported
+    exported = set(re.findall(rf"\]\s+(fmi{fmi_version}\w+)", objdump(dll)))
+    assert exported == linux_exports(fmu, tmp_path / "linux")
+    assert {f"fmi{fmi_version}DoStep", f"fmi{fmi_version}FreeInstance"} <= exported
 
 
 @win64
 @pytest.mark.slow
-def test_a_win64_dll_from_zig_runs_under_wine_with_the_linux64_numbers(host, win64_host, tmp_path, monkeypatch):
+def test_a_win64_dll_from_zig_runs_under_wine_with_the_linux64_numbers(host, win64_hosts, tmp_path, monkeypatch):
     """Where mingw-w64 is missing, zig's C compiler builds the win64 DLL (its first build compiles zig's own
     mingw C library, a few minutes, then cached): the same numbers under wine, Windows' own DLLs alone."""
     if native.zig_cc() is None:
         pytest.skip("zig is not installed: pip install 'quadcosim[cross]'")
     monkeypatch.setattr(native, "WIN64_COMPILER", "no-such-mingw-gcc")
     fmu = native.build_native_fmu("plant", tmp_path / "plant.fmu")
-    assert_wine_gives_the_linux64_numbers(host, win64_host, fmu, tmp_path / "fmu")
+    assert_wine_gives_the_linux_numbers(host, win64_hosts, fmu, tmp_path / "fmu")
     assert imported_dlls(tmp_path / "fmu" / "binaries" / "win64" / "Plant.dll") <= SYSTEM_DLLS
 
 

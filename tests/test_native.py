@@ -12,12 +12,12 @@ from xml.etree import ElementTree
 import fmpy
 import numpy as np
 import pytest
-from conftest import QUIET, QUIET_SET, UNDER_TEST
+from conftest import QUIET, QUIET_SET, UNDER_TEST, extract_member, linux_exports
 from fmpy.build import build_platform_binary
 from fmpy.fmi2 import fmi2Error, fmi2OK, fmi2ValueReference
 from fmpy.validation import validate_fmu
 
-from quadcosim.fmus import FMUS, model
+from quadcosim.fmus import FMUS, model, native
 from quadcosim.orchestrator.cli import main
 from quadcosim.orchestrator.component import Component
 
@@ -163,15 +163,20 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
                                   run_steps(original, "controller", inputs, 5, 1e-3))
 
 
-def test_the_sources_alone_rebuild_the_binary_with_a_plain_cc(native_builds, tmp_path):
-    """``sources/`` is complete: the files the model description lists, compiled by ``cc`` with no option but
-    those any shared library needs, give the FMU's outputs bit for bit."""
-    original = native_builds("estimator")
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_the_sources_alone_rebuild_the_binary_with_a_plain_cc(native_builds, fmi3_fmus, tmp_path, fmi_version):
+    """``sources/`` is complete: the files the model description (FMI 2.0) or ``sources/buildDescription.xml``
+    (FMI 3.0) lists, compiled by ``cc`` with no option but those any shared library needs, give the FMU's
+    outputs bit for bit."""
+    original = fmi3_fmus["estimator"] if fmi_version == 3 else native_builds("estimator")
     folder = extract(original, tmp_path / "unpacked")
     md = fmpy.read_model_description(str(original))
-    binary = folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    platform = "x86_64-linux" if fmi_version == 3 else "linux64"
+    binary = folder / "binaries" / platform / f"{md.coSimulation.modelIdentifier}.so"
     binary.unlink()
-    listed = ElementTree.parse(folder / "modelDescription.xml").findall("CoSimulation/SourceFiles/File")
+    listed = (ElementTree.parse(folder / "sources" / "buildDescription.xml").findall(".//SourceFile")
+              if fmi_version == 3 else ElementTree.parse(folder / "modelDescription.xml").findall(
+                  "CoSimulation/SourceFiles/File"))
     sources = [str(folder / "sources" / f.get("name")) for f in listed]
     subprocess.run(["cc", "-shared", "-fPIC", *sources, "-o", str(binary), "-lm"], check=True)
     rebuilt = tmp_path / "rebuilt.fmu"
@@ -184,33 +189,59 @@ def test_the_sources_alone_rebuild_the_binary_with_a_plain_cc(native_builds, tmp
                                   run_steps(original, "estimator", inputs, 50, 1e-3))
 
 
+def lief_macho():
+    return pytest.importorskip("lief", reason="pip install lief: it reads the macOS binaries").MachO
+
+
+def assert_exports_and_links_libsystem_alone(binary: object, exported: set[str]) -> None:
+    """A Mach-O ``binary`` (as LIEF reads it) exports every function of ``exported``, loads libSystem alone, and
+    takes every symbol it does not define from it."""
+    macho = lief_macho()
+    assert {f"_{name}" for name in exported} <= {symbol.name for symbol in binary.exported_symbols}
+    loaded = [command.name for command in binary.libraries if command.command == macho.LoadCommand.TYPE.LOAD_DYLIB]
+    assert loaded == ["/usr/lib/libSystem.B.dylib"]
+    defined = {symbol.name for symbol in binary.exported_symbols}
+    undefined = [s for s in binary.imported_symbols if s.name not in defined]
+    assert undefined and all(s.has_binding_info and s.binding_info.library.name == "/usr/lib/libSystem.B.dylib"
+                             for s in undefined), [s.name for s in undefined]
+
+
 @pytest.mark.parametrize("component", list(FMUS))
 def test_darwin64_binary_is_universal_exports_fmi2_and_links_libsystem_alone(native_builds, tmp_path, component):
     """macOS cannot run here: each darwin64 binary is checked as a file.  One universal binary with an x86_64
     and an arm64 slice; each exports every fmi2 function the linux64 binary does, loads libSystem alone, and
     takes every symbol it does not define from it."""
-    macho = pytest.importorskip("lief", reason="pip install lief: it reads the macOS binaries").MachO
+    macho = lief_macho()
     fmu = native_builds(component)
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
     folder = extract(fmu, tmp_path)
     dylib = folder / "binaries" / "darwin64" / f"{identifier}.dylib"
     if not dylib.exists():
         pytest.skip("no darwin64 binary: pip install 'quadcosim[cross]' for zig's C compiler")
-    exported = subprocess.run(["nm", "-D", "--defined-only", str(folder / "binaries" / "linux64" / f"{identifier}.so")],
-                              capture_output=True, text=True, check=True).stdout.split()
-    fmi2 = {f"_{name}" for name in exported if name.startswith("fmi2")}
-    assert {"_fmi2Instantiate", "_fmi2DoStep", "_fmi2SerializeFMUstate"} <= fmi2
+    exported = linux_exports(fmu, tmp_path / "linux")
+    assert {"fmi2Instantiate", "fmi2DoStep", "fmi2SerializeFMUstate"} <= exported
     universal = macho.parse(str(dylib))
     slices = [universal.at(k) for k in range(universal.size)]
     assert sorted(str(b.header.cpu_type) for b in slices) == ["CPU_TYPE.ARM64", "CPU_TYPE.X86_64"]
     for binary in slices:
-        assert fmi2 <= {symbol.name for symbol in binary.exported_symbols}
-        loaded = [command.name for command in binary.libraries if command.command == macho.LoadCommand.TYPE.LOAD_DYLIB]
-        assert loaded == ["/usr/lib/libSystem.B.dylib"]
-        defined = {symbol.name for symbol in binary.exported_symbols}
-        undefined = [s for s in binary.imported_symbols if s.name not in defined]
-        assert undefined and all(s.has_binding_info and s.binding_info.library.name == "/usr/lib/libSystem.B.dylib"
-                                 for s in undefined), [s.name for s in undefined]
+        assert_exports_and_links_libsystem_alone(binary, exported)
+
+
+@pytest.mark.parametrize("platform, cpu", [("x86_64-darwin", "CPU_TYPE.X86_64"), ("aarch64-darwin", "CPU_TYPE.ARM64")])
+@pytest.mark.parametrize("component", list(FMUS))
+def test_fmi3_darwin_binaries_are_of_their_cpu_export_fmi3_and_link_libsystem_alone(fmi3_fmus, tmp_path, component,
+                                                                                    platform, cpu):
+    """FMI 3.0 has a folder per CPU: each holds a Mach-O of that CPU alone, checked as darwin64's slices are."""
+    fmu = fmi3_fmus[component]
+    identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
+    if platform not in {p.name for p in native.platforms(fmi_version=3)[0]}:
+        pytest.skip(f"no {platform} binary: pip install 'quadcosim[cross]' for zig's C compiler")
+    dylib = extract_member(fmu, f"binaries/{platform}/{identifier}.dylib", tmp_path)
+    fat = lief_macho().parse(str(dylib))
+    assert fat.size == 1 and str(fat.at(0).header.cpu_type) == cpu
+    exported = linux_exports(fmu, tmp_path / "linux")
+    assert {"fmi3InstantiateCoSimulation", "fmi3DoStep", "fmi3GetFloat64"} <= exported
+    assert_exports_and_links_libsystem_alone(fat.at(0), exported)
 
 
 def test_run_native_uses_one_build_for_every_experiment(archive, cache, tmp_path, monkeypatch):

@@ -88,25 +88,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     return instance_set(i, "fmi2SetReal", vr, n, values, REAL);
 }
 
-/* An Integer or Boolean get or set, one value at a time through a double. */
-#define GET_EACH(call, kind, convert) \
-    size_t k; \
-    ARGUMENTS_CALL(call); \
-    for (k = 0; k < n; k++) { \
-        double x; \
-        if (instance_get(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi2Error; \
-        values[k] = convert; \
-    } \
-    return fmi2OK
-#define SET_EACH(call, kind, convert) \
-    size_t k; \
-    ARGUMENTS_CALL(call); \
-    for (k = 0; k < n; k++) { \
-        double x = convert; \
-        if (instance_set(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi2Error; \
-    } \
-    return fmi2OK
-
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer values[]) {
     GET_EACH("fmi2GetInteger", INTEGER, (fmi2Integer)x);
 }

@@ -150,25 +150,6 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
     return instance_set(i, "fmi3SetFloat64", vr, n, values, REAL);
 }
 
-/* An Int32 or Boolean get or set, one value at a time through a double. */
-#define GET_EACH(call, kind, convert) \
-    size_t k; \
-    ARGUMENTS_CALL(call); \
-    for (k = 0; k < n; k++) { \
-        double x; \
-        if (instance_get(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi3Error; \
-        values[k] = convert; \
-    } \
-    return fmi3OK
-#define SET_EACH(call, kind, convert) \
-    size_t k; \
-    ARGUMENTS_CALL(call); \
-    for (k = 0; k < n; k++) { \
-        double x = convert; \
-        if (instance_set(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return fmi3Error; \
-    } \
-    return fmi3OK
-
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 values[], size_t nValues) {
     GET_EACH("fmi3GetInt32", INTEGER, (fmi3Int32)x);
 }

@@ -124,5 +124,24 @@ int state_deserialize(Instance *i, const char *call, const unsigned char bytes[]
     if (!i) return STATUS_ERROR
 #define NOT_NULL(pointer, call) \
     if (!(pointer)) return refuse(i, "%s is refused: its argument %s is NULL", call, #pointer)
+/* The body of an Integer or Boolean get or set of either version: one value at a time, through a double.  Each
+   version defines ARGUMENTS_CALL(call), the checks its get and set functions make of their arguments. */
+#define GET_EACH(call, kind, convert) \
+    size_t k; \
+    ARGUMENTS_CALL(call); \
+    for (k = 0; k < n; k++) { \
+        double x; \
+        if (instance_get(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return STATUS_ERROR; \
+        values[k] = convert; \
+    } \
+    return STATUS_OK
+#define SET_EACH(call, kind, convert) \
+    size_t k; \
+    ARGUMENTS_CALL(call); \
+    for (k = 0; k < n; k++) { \
+        double x = convert; \
+        if (instance_set(i, call, &vr[k], 1, &x, kind) != STATUS_OK) return STATUS_ERROR; \
+    } \
+    return STATUS_OK
 
 #endif

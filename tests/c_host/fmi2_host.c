@@ -42,27 +42,15 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     } while (0)
 
 int main(int argc, char **argv) {
-    char path[4096], uri[4200], guid[128];
+    char uri[4200], guid[128];
     Library library;
-    int i, k, separator = argc;
+    int i, k, status, separator = argc;
     long steps;
     double h;
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     fmi2Component c;
 
-    if (argc < 5) {
-        fprintf(stderr, "usage: %s UNZIPPED_FMU MODEL_IDENTIFIER STEPS STEP_SIZE [VR=VALUE ...] -- [VR ...]\n",
-                argv[0]);
-        return 2;
-    }
-    steps = strtol(argv[3], NULL, 10);
-    h = strtod(argv[4], NULL);
-    snprintf(path, sizeof path, "%s/binaries/" FMI2_PLATFORM "/%s" SUFFIX, argv[1], argv[2]);
-    library = open_library(path);
-    if (!library) {
-        fprintf(stderr, "cannot load %s: %s\n", path, load_error());
-        return 1;
-    }
+    if ((status = open_fmu(argc, argv, FMI2_PLATFORM, &steps, &h, &library)) != 0) return status;
     {
         BIND(fmi2InstantiateTYPE, fmi2Instantiate)
         BIND(fmi2SetupExperimentTYPE, fmi2SetupExperiment)

@@ -36,26 +36,14 @@ static void log_message(fmi3InstanceEnvironment environment, fmi3Status status, 
     } while (0)
 
 int main(int argc, char **argv) {
-    char path[4096], resources[4200], token[128];
+    char resources[4200], token[128];
     Library library;
-    int i, k, separator = argc;
+    int i, k, status, separator = argc;
     long steps;
     double h;
     fmi3Instance c;
 
-    if (argc < 5) {
-        fprintf(stderr, "usage: %s UNZIPPED_FMU MODEL_IDENTIFIER STEPS STEP_SIZE [VR=VALUE ...] -- [VR ...]\n",
-                argv[0]);
-        return 2;
-    }
-    steps = strtol(argv[3], NULL, 10);
-    h = strtod(argv[4], NULL);
-    snprintf(path, sizeof path, "%s/binaries/" FMI3_PLATFORM "/%s" SUFFIX, argv[1], argv[2]);
-    library = open_library(path);
-    if (!library) {
-        fprintf(stderr, "cannot load %s: %s\n", path, load_error());
-        return 1;
-    }
+    if ((status = open_fmu(argc, argv, FMI3_PLATFORM, &steps, &h, &library)) != 0) return status;
     {
         BIND(fmi3InstantiateCoSimulationTYPE, fmi3InstantiateCoSimulation)
         BIND(fmi3EnterInitializationModeTYPE, fmi3EnterInitializationMode)
