@@ -336,6 +336,7 @@ def test_native_fmu_in_the_c_host_is_clean_under_valgrind(host, native_builds, t
     assert "ERROR SUMMARY: 0 errors" in process.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("component", list(FMUS))
 def test_fmi3_fmu_runs_in_a_c_host_with_the_fmi2_numbers(host, fmi3_host, fmi3_fmus, native_builds, tmp_path,
                                                          component):
@@ -345,6 +346,7 @@ def test_fmi3_fmu_runs_in_a_c_host_with_the_fmi2_numbers(host, fmi3_host, fmi3_f
         held_outputs(host, native_builds(component), tmp_path / "2")
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 def test_fmi3_fmu_in_the_c_host_is_clean_under_valgrind(fmi3_host, fmi3_fmus, tmp_path):
     valgrind = (shutil.which("valgrind"), "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite")
@@ -369,6 +371,7 @@ def aarch64_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
                       tmp_path_factory.mktemp("aarch64") / "fmi3_host", "-ldl")
 
 
+@pytest.mark.slow
 @aarch64
 @pytest.mark.parametrize("component", list(FMUS))
 def test_aarch64_binary_runs_under_qemu_with_the_x86_64_numbers(fmi3_host, aarch64_host, fmi3_fmus, tmp_path,
@@ -380,6 +383,7 @@ def test_aarch64_binary_runs_under_qemu_with_the_x86_64_numbers(fmi3_host, aarch
     assert arm64 == held_outputs(fmi3_host, fmi3_fmus[component], tmp_path / "fmu")
 
 
+@pytest.mark.slow
 @aarch64
 @pytest.mark.parametrize("component", list(FMUS))
 def test_aarch64_binary_is_an_arm64_library_needing_only_libc_and_libm(fmi3_fmus, tmp_path, component):
@@ -435,6 +439,7 @@ def test_native_fmu_runs_on_win64_under_wine_with_the_linux64_numbers(host, win6
     assert_wine_gives_the_linux_numbers(host, win64_hosts, native_builds(component), tmp_path / "fmu")
 
 
+@pytest.mark.slow
 @win64
 @pytest.mark.parametrize("component", list(FMUS))
 def test_fmi3_dll_runs_on_x86_64_windows_under_wine_with_the_x86_64_linux_numbers(fmi3_host, win64_hosts,
@@ -452,13 +457,13 @@ def assert_wine_gives_the_linux_numbers(host: Path, win64_hosts: tuple[dict[int,
 
 
 @win64
-@pytest.mark.parametrize("fmi_version", [2, 3])
+@pytest.mark.parametrize("fmi_version", [2, pytest.param(3, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("component", list(FMUS))
-def test_windows_dll_exports_every_entry_point_and_needs_only_windows_system_dlls(native_builds, fmi3_fmus, tmp_path,
+def test_windows_dll_exports_every_entry_point_and_needs_only_windows_system_dlls(native_builds, request, tmp_path,
                                                                                   component, fmi_version):
     """Each DLL (FMI 2.0's win64, FMI 3.0's x86_64-windows) exports every fmi2 or fmi3 function the Linux binary
     does, and imports from Windows' own DLLs alone."""
-    fmu = fmi3_fmus[component] if fmi_version == 3 else native_builds(component)
+    fmu = request.getfixturevalue("fmi3_fmus")[component] if fmi_version == 3 else native_builds(component)
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
     folder = {2: "win64", 3: "x86_64-windows"}[fmi_version]
     with zipfile.ZipFile(fmu) as zf:

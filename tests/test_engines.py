@@ -33,7 +33,7 @@ from conftest import import_engine
 
 from quadcosim import ssp
 from quadcosim.orchestrator import catalogue
-from quadcosim.orchestrator.builds import experiment_archives, variant_name
+from quadcosim.orchestrator.builds import archive_name, experiment_archives, variant_name
 from quadcosim.orchestrator.master import simulate
 from quadcosim.orchestrator.structure import read_ssv
 
@@ -47,9 +47,11 @@ STEP = 1e-3
 PYTHONFMU_STOP = 5.0
 
 
-@pytest.fixture(params=["pythonfmu", "native"])
+@pytest.fixture(params=["pythonfmu", "native", pytest.param("native-fmi3", marks=pytest.mark.slow)])
 def build(request: pytest.FixtureRequest) -> tuple[str, Path]:
-    """(build, archive): the pythonfmu archive, or the native one."""
+    """(build, archive): the pythonfmu archive, the native one, or the native one in FMI 3.0."""
+    if request.param == "native-fmi3":
+        return request.param, request.getfixturevalue("native3_build_dir") / archive_name(native=True, fmi_version=3)
     name = "archive" if request.param == "pythonfmu" else "native_archive"
     return request.param, request.getfixturevalue(name)
 
@@ -158,11 +160,26 @@ def libcosim(ssd: Path, stop: float) -> np.ndarray:
 def test_libcosim_runs_each_experiment_ssd_as_quadcosim_does(build, tmp_path, experiment):
     """libcosim reads the SSD it is given: EXPERIMENT.ssd binds that experiment alone."""
     kind, archive = build
+    if kind == "native-fmi3":
+        pytest.skip("libcosim imports FMI 1.0 and 2.0 FMUs only (test_libcosim_refuses_fmi3_fmus_naming_one)")
     stop = stop_time(kind, experiment)
     with zipfile.ZipFile(archive) as zf:
         zf.extractall(tmp_path)
     np.testing.assert_allclose(libcosim(tmp_path / f"{experiment}.ssd", stop),
                                quadcosim(archive, experiment, stop)[:round(stop / STEP)], rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_libcosim_refuses_fmi3_fmus_naming_one(native3_build_dir, tmp_path):
+    """What libcosim does with the FMI 3.0 archive: it refuses it, and says why."""
+    from libcosimpy._internal import get_last_error_message
+    from libcosimpy.CosimExecution import CosimExecution
+
+    with zipfile.ZipFile(native3_build_dir / archive_name(native=True, fmi_version=3)) as zf:
+        zf.extractall(tmp_path)
+    with pytest.raises(AssertionError):
+        CosimExecution.from_ssp_file(str(tmp_path / "fig6-force-k0.ssd"), step_size=round(STEP * 1e9))
+    assert get_last_error_message().startswith("Unsupported feature: Unsupported FMI version for FMU")
 
 
 def test_ecos_and_libcosim_run_the_archives_default_experiment_as_quadcosim_does(native_archive, ecos_cli,

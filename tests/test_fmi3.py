@@ -15,6 +15,7 @@ from conftest import QUIET, UNDER_TEST
 from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
+from test_native import run_steps
 
 from quadcosim.fmus import FMUS, native
 from quadcosim.orchestrator import catalogue
@@ -24,6 +25,8 @@ from quadcosim.orchestrator.component import Component, ComponentError
 from quadcosim.orchestrator.master import simulate
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+# The tests of the whole FMI 3.0 build (a minute of compiling, five binaries an FMU) are among the slow ones
+# (pytest -m slow); the refusals and one FMU run in the README's command.
 
 
 def held_inputs(fmu: Path) -> dict[str, float]:
@@ -31,6 +34,7 @@ def held_inputs(fmu: Path) -> dict[str, float]:
     return {v.name: 0.1 * (i + 1) for i, v in enumerate(v for v in md.modelVariables if v.causality == "input")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("component", UNDER_TEST)
 def test_fmi3_fmu_passes_fmpys_validation_and_builds_from_its_build_description(fmi3_fmus, component):
     """fmpy validates the model description against the FMI 3.0 schema and its own rules, and the build
@@ -51,6 +55,7 @@ def test_fmi3_fmu_passes_fmpys_validation_and_builds_from_its_build_description(
     assert "x86_64-linux" in built
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("component", UNDER_TEST)
 def test_fmi3_fmu_declares_the_variables_of_the_fmi2_fmu(fmi3_fmus, native_builds, component):
     """The same names, value references, causalities, variabilities, units, descriptions, start values and
@@ -71,6 +76,7 @@ def test_fmi3_fmu_declares_the_variables_of_the_fmi2_fmu(fmi3_fmus, native_build
                                                                        len(md.modelVariables) - 1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("component", list(FMUS))
 def test_fmpy_simulates_the_fmi3_fmu_as_the_fmi2_fmu_and_the_pythonfmu_fmu(fmi3_fmus, native_builds, fmu_paths,
                                                                             component):
@@ -87,6 +93,15 @@ def test_fmpy_simulates_the_fmi3_fmu_as_the_fmi2_fmu_and_the_pythonfmu_fmu(fmi3_
     np.testing.assert_allclose(fmi3, simulated(fmu_paths[component]), rtol=1e-12, atol=1e-12)
 
 
+def test_one_fmi3_fmu_validates_and_steps_to_the_fmi2_numbers(native_builds):
+    """One FMU of each version, in fmpy's validation and through quadcosim's Component, inputs held."""
+    fmu3, fmu2 = native_builds("admittance", fmi_version=3), native_builds("admittance")
+    assert validate_fmu(str(fmu3)) == []
+    inputs = held_inputs(fmu3)
+    np.testing.assert_array_equal(run_steps(fmu3, "admittance", inputs, 200, 1e-3),
+                                  run_steps(fmu2, "admittance", inputs, 200, 1e-3))
+
+
 #: Calls that an FMU refuses, each as what the Component does before it fails.
 REFUSED = {
     "a parameter out of range": lambda c: (c.setup(0.0, parameters={"Mx": -1.0}), c.exit_initialization()),
@@ -101,13 +116,13 @@ REFUSED = {
 
 
 @pytest.mark.parametrize("case", list(REFUSED))
-def test_fmi3_fmu_refuses_what_the_fmi2_fmu_refuses_with_the_same_message(fmi3_fmus, native_builds, case):
+def test_fmi3_fmu_refuses_what_the_fmi2_fmu_refuses_with_the_same_message(native_builds, case):
     """The same refusal, fmi3Error for fmi2Error, and the same message but for the calls' names."""
     def refusal(fmu: Path) -> tuple[str, str]:
         with Component(fmu, "admittance") as c, pytest.raises(ComponentError) as error:
             REFUSED[case](c)
         return error.value.call, str(error.value)
-    call3, text3 = refusal(fmi3_fmus["admittance"])
+    call3, text3 = refusal(native_builds("admittance", fmi_version=3))
     call2, text2 = refusal(native_builds("admittance"))
     assert call3.startswith("fmi3") and call2.startswith("fmi2")
     assert "returned fmi3Error" in text3
@@ -115,6 +130,7 @@ def test_fmi3_fmu_refuses_what_the_fmi2_fmu_refuses_with_the_same_message(fmi3_f
     assert text3 == expected
 
 
+@pytest.mark.slow
 def test_fmi3_state_is_saved_restored_and_serialised(fmi3_fmus):
     """fmi3GetFMUState, fmi3SetFMUState and the serialised state, through fmpy: a restored state steps to the
     same outputs as the original; a corrupted serialised state is refused."""
@@ -152,18 +168,28 @@ def test_fmi3_state_is_saved_restored_and_serialised(fmi3_fmus):
     slave.freeInstance()
 
 
-@pytest.mark.parametrize("loop", ["compiled", "python"])
+@pytest.mark.slow
 @pytest.mark.parametrize("name", catalogue.names())
 def test_every_experiment_runs_from_the_fmi3_archive_as_from_the_fmi2_archive(native3_build_dir, native_archive,
-                                                                              name, loop):
-    """quadcosim's master runs the FMI 3.0 archive (fmi3GetFloat64, fmi3SetFloat64 and fmi3DoStep, from C or
-    from Python) to the FMI 2.0 archive's numbers, bit for bit."""
-    fmi3 = simulate(native3_build_dir / archive_name(native=True, fmi_version=3), name, progress=False, loop=loop)
-    fmi2 = simulate(native_archive, name, progress=False, loop=loop)
+                                                                              name):
+    """quadcosim's master runs the FMI 3.0 archive (fmi3GetFloat64, fmi3SetFloat64 and fmi3DoStep, from C) to
+    the FMI 2.0 archive's numbers, bit for bit."""
+    fmi3 = simulate(native3_build_dir / archive_name(native=True, fmi_version=3), name, progress=False)
+    fmi2 = simulate(native_archive, name, progress=False)
     assert fmi3.names == fmi2.names
     np.testing.assert_array_equal(fmi3.data, fmi2.data)
 
 
+@pytest.mark.slow
+def test_differential_python_loop_runs_the_fmi3_archive_as_the_compiled_loop(native3_build_dir):
+    """The plain-Python loop calls FMI 3.0's functions through ctypes, to the compiled loop's numbers."""
+    archive = native3_build_dir / archive_name(native=True, fmi_version=3)
+    python = simulate(archive, "fig8-circle-force", stop_time=4.0, progress=False, loop="python")
+    compiled = simulate(archive, "fig8-circle-force", stop_time=4.0, progress=False, loop="compiled")
+    np.testing.assert_array_equal(python.data, compiled.data)
+
+
+@pytest.mark.slow
 def test_a_system_of_fmi2_and_fmi3_fmus_runs_as_either(native3_build_dir, native_archive, tmp_path):
     """The FMI 2.0 archive with its plant and estimator replaced by their FMI 3.0 FMUs: the same numbers."""
     mixed = tmp_path / "mixed.ssp"
@@ -178,6 +204,7 @@ def test_a_system_of_fmi2_and_fmi3_fmus_runs_as_either(native3_build_dir, native
     np.testing.assert_array_equal(both.data, fmi2.data)
 
 
+@pytest.mark.slow
 def test_build_native_fmi3_says_which_platforms_it_built(native3_build_dir, capsys):
     """``--fmi 3`` names FMI 3.0's platform tuples; without ``--native`` it is refused, with no traceback."""
     assert "quadcosim: FMI 3.0 binaries for x86_64-linux (cc)" in native.platform_line(3)

@@ -145,10 +145,13 @@ def test_native_build_with_set_changes_the_default_only(native_builds):
             assert c.get(["x"])[0] == pytest.approx(5.0 / (mass or 2.5) / 2, rel=1e-9)  # x = F t^2 / (2 m)
 
 
-def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_path):
+@pytest.mark.parametrize("fmi_version", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, request, tmp_path, fmi_version):
+    """fmpy's own build (CMake) from the sources the FMU lists: its model description's in FMI 2.0, its
+    ``sources/buildDescription.xml`` in FMI 3.0."""
     if shutil.which("cmake") is None:
         pytest.skip("cmake is not installed")
-    original = native_builds("controller")
+    original = request.getfixturevalue("fmi3_fmus")["controller"] if fmi_version == 3 else native_builds("controller")
     folder = extract(original, tmp_path / "unpacked")
     shutil.rmtree(folder / "binaries")
     (tmp_path / "cmake").mkdir()
@@ -163,12 +166,12 @@ def test_fmpy_compile_rebuilds_the_binary_from_the_sources(native_builds, tmp_pa
                                   run_steps(original, "controller", inputs, 5, 1e-3))
 
 
-@pytest.mark.parametrize("fmi_version", [2, 3])
-def test_the_sources_alone_rebuild_the_binary_with_a_plain_cc(native_builds, fmi3_fmus, tmp_path, fmi_version):
+@pytest.mark.parametrize("fmi_version", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_the_sources_alone_rebuild_the_binary_with_a_plain_cc(native_builds, request, tmp_path, fmi_version):
     """``sources/`` is complete: the files the model description (FMI 2.0) or ``sources/buildDescription.xml``
     (FMI 3.0) lists, compiled by ``cc`` with no option but those any shared library needs, give the FMU's
     outputs bit for bit."""
-    original = fmi3_fmus["estimator"] if fmi_version == 3 else native_builds("estimator")
+    original = request.getfixturevalue("fmi3_fmus")["estimator"] if fmi_version == 3 else native_builds("estimator")
     folder = extract(original, tmp_path / "unpacked")
     md = fmpy.read_model_description(str(original))
     platform = "x86_64-linux" if fmi_version == 3 else "linux64"
@@ -227,6 +230,7 @@ def test_darwin64_binary_is_universal_exports_fmi2_and_links_libsystem_alone(nat
         assert_exports_and_links_libsystem_alone(binary, exported)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("platform, cpu", [("x86_64-darwin", "CPU_TYPE.X86_64"), ("aarch64-darwin", "CPU_TYPE.ARM64")])
 @pytest.mark.parametrize("component", list(FMUS))
 def test_fmi3_darwin_binaries_are_of_their_cpu_export_fmi3_and_link_libsystem_alone(fmi3_fmus, tmp_path, component,
