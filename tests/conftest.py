@@ -84,12 +84,22 @@ def _session_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
         os.environ["XDG_CACHE_HOME"] = saved
 
 
+def shared_build(tmp_path_factory: pytest.TempPathFactory, name: str, native: bool = False,
+                 fmi_version: int = 2) -> Path:
+    """The folder `name` of this session's builds (`ensure_built`'s), built once for all the test workers: they
+    share the folder, and `ensure_built` locks it while one of them builds."""
+    if native and shutil.which("cc") is None:
+        pytest.skip("no C compiler for the native build")
+    base = tmp_path_factory.getbasetemp()
+    out = (base.parent if "PYTEST_XDIST_WORKER" in os.environ else base) / name
+    ensure_built(out, native=native, fmi_version=fmi_version, progress=False)
+    return out
+
+
 @pytest.fixture(scope="session")
 def build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The FMUs and an archive per vehicle, built once (stamped as `ensure_built` stamps its builds)."""
-    out = tmp_path_factory.mktemp("build")
-    ensure_built(out)
-    return out
+    """The FMUs and an archive per vehicle."""
+    return shared_build(tmp_path_factory, "build")
 
 
 @pytest.fixture
@@ -141,12 +151,8 @@ def archive(build_dir: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def native_build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The native FMUs and an archive per vehicle, built once (stamped as `ensure_built` stamps its builds)."""
-    if shutil.which("cc") is None:
-        pytest.skip("no C compiler for the native build")
-    out = tmp_path_factory.mktemp("native-system")
-    ensure_built(out, native=True)
-    return out
+    """The native FMUs and an archive per vehicle."""
+    return shared_build(tmp_path_factory, "native-system", native=True)
 
 
 @pytest.fixture(scope="session")
@@ -182,14 +188,8 @@ def native_builds(tmp_path_factory: pytest.TempPathFactory) -> NativeBuilds:
 
 @pytest.fixture(scope="session")
 def native3_build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The FMI 3.0 native FMUs and archives, built once for the session's test workers (they share the folder,
-    and `ensure_built` locks it)."""
-    if shutil.which("cc") is None:
-        pytest.skip("no C compiler for the native build")
-    base = tmp_path_factory.getbasetemp()
-    out = (base.parent if "PYTEST_XDIST_WORKER" in os.environ else base) / "native-fmi3-system"
-    ensure_built(out, native=True, fmi_version=3, progress=False)
-    return out
+    """The FMI 3.0 native FMUs and archives."""
+    return shared_build(tmp_path_factory, "native-fmi3-system", native=True, fmi_version=3)
 
 
 @pytest.fixture(scope="session")
