@@ -2,9 +2,11 @@
  * The admittance controller (fmus/admittance.py): eq. (16), or eq. (15) with
  * track_desired_motion, as the system of model.admittance_system
  * (model_equations.h) with state (X_r, v_r) and input
- * z = (X_d, Xd', Xd'', F~), integrated exactly for z held over each step.
- * F~ is the estimated force after the switch of model.switch_force, with
- * model.DwellSwitch for switch rule 2.
+ * z = (X_d, Xd', Xd'', F~), integrated exactly for z held over each step
+ * (co-simulation) or as it comes (Model Exchange).  F~ is the estimated force
+ * after the switch of model.switch_force, with model.DwellSwitch for switch
+ * rule 2.  For Model Exchange the switch's thresholds are event indicators, and
+ * the end of a dwell a time event.
  */
 #include <math.h>
 #include <string.h>
@@ -43,6 +45,12 @@ int model_discretize(const State *s, Derived *d, double h) {
 /* The estimated force F^, the last three inputs. */
 static double estimated(const State *s, int axis) { return s->v[INPUTS_U_AD[9 + axis]]; }
 
+/* |F^|, which model.DwellSwitch holds against the threshold */
+static double force_norm(const State *s) {
+    const double F[3] = {estimated(s, 0), estimated(s, 1), estimated(s, 2)};
+    return sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]);
+}
+
 /* model.switch_force */
 static void applied_force(const State *s, double a[3]) {
     const double threshold = V(threshold);
@@ -79,6 +87,7 @@ void model_start(State *s, const Derived *d) {
     }
     s->switch_on = 0;
     s->elapsed = 0.0;
+    s->dwell_since = NAN;
 }
 
 void model_outputs(State *s, const Derived *d, double *out) {
@@ -101,8 +110,7 @@ void model_advance(State *s, const Derived *d, double h) {
     matvec(NX, NX + NZ, d->step, z, next);
     memcpy(s->x, next, sizeof next);
     if ((int)V(switch_mode) == SWITCH_DWELL) { /* model.DwellSwitch.advance */
-        const double F[3] = {estimated(s, 0), estimated(s, 1), estimated(s, 2)};
-        const int above = sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2]) > V(threshold);
+        const int above = force_norm(s) > V(threshold);
         if (above == s->switch_on) {
             s->elapsed = 0.0;
         } else {
@@ -113,4 +121,46 @@ void model_advance(State *s, const Derived *d, double h) {
             }
         }
     }
+}
+
+void model_derivatives(State *s, const Derived *d, double *dx) {
+    double z[NX + NZ], a[3];
+    int i;
+    if (V(bypass) != 0.0) { /* the state rests */
+        for (i = 0; i < NX; i++) dx[i] = 0.0;
+        return;
+    }
+    operand(s, z, a);
+    linear_derivative(s, NX, d->A, d->B, z + NX, NZ, dx);
+}
+
+/* Where the switch turns: F^i - threshold per axis (switch rules 0 and 1: F^i, |F^i|), |F^| - threshold (rule 2). */
+void model_event_indicators(State *s, const Derived *d, double *z) {
+    const int mode = (int)V(switch_mode);
+    int i;
+    (void)d;
+    for (i = 0; i < 3; i++) {
+        const double F = estimated(s, i);
+        z[i] = (mode == SWITCH_ABSOLUTE ? fabs(F) : F) - V(threshold);
+    }
+    if (mode == SWITCH_DWELL) {
+        z[0] = force_norm(s) - V(threshold);
+        z[1] = z[2] = 1.0;
+    }
+}
+
+/* model.DwellSwitch in continuous time: the switch follows |F^| > threshold once that has held for `dwell`
+   seconds since it last changed; the time event is that moment. */
+double model_event(State *s, const Derived *d) {
+    int above;
+    (void)d;
+    if ((int)V(switch_mode) != SWITCH_DWELL || V(bypass) != 0.0) return INFINITY;
+    above = force_norm(s) > V(threshold);
+    if (above == s->switch_on) s->dwell_since = NAN;
+    else if (isnan(s->dwell_since)) s->dwell_since = s->time;
+    if (!isnan(s->dwell_since) && s->time >= s->dwell_since + V(dwell)) {
+        s->switch_on = above;
+        s->dwell_since = NAN;
+    }
+    return isnan(s->dwell_since) ? INFINITY : s->dwell_since + V(dwell);
 }

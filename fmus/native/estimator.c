@@ -1,7 +1,7 @@
 /*
  * The Kalman filter with the force-augmented state (fmus/estimator.py):
  * d xi_k/dt = (Ak - L Ck) xi_k + Bk u + L y, eq. (23), integrated exactly for
- * (u, y) held over each step.  Ak, Bk, Ck (model.augmented_model) and W, V
+ * (u, y) held over each step (co-simulation) or as they come (Model Exchange).  Ak, Bk, Ck (model.augmented_model) and W, V
  * (model.covariances) come from model_equations.h; the gain
  * L = P Ck' V^-1 (model.kalman_gain) is computed here when initialisation
  * ends, P solving Ak P + P Ak' - P Ck' V^-1 Ck P + W = 0.
@@ -97,4 +97,8 @@ void model_outputs(State *s, const Derived *d, double *out) {
 void model_advance(State *s, const Derived *d, double h) {
     (void)h;
     advance_linear(s, NA, d->step, INPUTS_UY, N_INPUTS_UY);
+}
+
+void model_derivatives(State *s, const Derived *d, double *dx) {
+    linear_derivative_of(s, NA, d->A, d->B, INPUTS_UY, N_INPUTS_UY, dx);
 }

@@ -1,7 +1,8 @@
 /*
- * quadcosim native FMUs: the FMI 2.0 co-simulation entry points, each a thin
- * call of an instance's life (runtime.c).
+ * quadcosim native FMUs: the FMI 2.0 entry points, co-simulation and Model
+ * Exchange, each a thin call of an instance's life (runtime.c).
  */
+#include <math.h>
 #include <stdarg.h>
 #include <string.h>
 
@@ -29,14 +30,14 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
                               const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean logging) {
     fmi2CallbackLogger logger = callbacks ? callbacks->logger : NULL;
     (void)resources; (void)visible; (void)logging;
-    if (type != fmi2CoSimulation) return NULL;
+    if (type != fmi2CoSimulation && type != fmi2ModelExchange) return NULL;
     if (!guid || strcmp(guid, MODEL_GUID) != 0) { /* the model description of another FMU, or of another build */
         if (logger)
             logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError",
                    "fmi2Instantiate is refused: GUID %s is not this FMU's, %s", guid ? guid : "NULL", MODEL_GUID);
         return NULL;
     }
-    return instance_new(name, log_error, (void (*)(void))logger, callbacks ? callbacks->componentEnvironment : NULL);
+    return instance_new(name, type == fmi2ModelExchange, log_error, (void (*)(void))logger, callbacks ? callbacks->componentEnvironment : NULL);
 }
 
 void fmi2FreeInstance(fmi2Component c) { instance_free(c); }
@@ -207,4 +208,75 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     INSTANCE(c);
     (void)s; (void)value;
     return refuse(i, "fmi2GetStringStatus is not supported");
+}
+
+/* -- Model Exchange ------------------------------------------------------------------------------------------ */
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) {
+    INSTANCE(c);
+    return instance_model_exchange(i, "fmi2EnterEventMode");
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
+    double next;
+    INSTANCE(c);
+    NOT_NULL(info, "fmi2NewDiscreteStates");
+    if (instance_event_update(i, "fmi2NewDiscreteStates", &next) != fmi2OK) return fmi2Error;
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->nextEventTimeDefined = isfinite(next) ? fmi2True : fmi2False;
+    info->nextEventTime = isfinite(next) ? next : 0.0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+    INSTANCE(c);
+    return instance_model_exchange(i, "fmi2EnterContinuousTimeMode");
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
+    INSTANCE(c);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    NOT_NULL(enterEventMode, "fmi2CompletedIntegratorStep");
+    NOT_NULL(terminateSimulation, "fmi2CompletedIntegratorStep");
+    *enterEventMode = *terminateSimulation = fmi2False;
+    return instance_model_exchange(i, "fmi2CompletedIntegratorStep");
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
+    INSTANCE(c);
+    return instance_set_time(i, "fmi2SetTime", time);
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(x, "fmi2SetContinuousStates");
+    return instance_states(i, "fmi2SetContinuousStates", (double *)x, nx, 1);
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(x, "fmi2GetContinuousStates");
+    return instance_states(i, "fmi2GetContinuousStates", x, nx, 0);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(x_nominal, "fmi2GetNominalsOfContinuousStates");
+    return instance_nominals(i, "fmi2GetNominalsOfContinuousStates", x_nominal, nx);
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(derivatives, "fmi2GetDerivatives");
+    return instance_derivatives(i, "fmi2GetDerivatives", derivatives, nx);
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
+    INSTANCE(c);
+    if (ni > 0) NOT_NULL(eventIndicators, "fmi2GetEventIndicators");
+    return instance_event_indicators(i, "fmi2GetEventIndicators", eventIndicators, ni);
 }

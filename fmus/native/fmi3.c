@@ -41,7 +41,7 @@ static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String to
         }
         return NULL;
     }
-    return instance_new(name, log_error, (void (*)(void))logger, environment);
+    return instance_new(name, 0, log_error, (void (*)(void))logger, environment);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
@@ -129,7 +129,7 @@ fmi3Status fmi3Reset(fmi3Instance c) {
                       nValues, n)
 
 /* The independent variable, time, whose value reference follows every other variable's (model description). */
-#define TIME_REFERENCE N_VARIABLES
+#define TIME_REFERENCE N_REFERENCES
 
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 values[],
                           size_t nValues) {

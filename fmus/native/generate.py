@@ -65,15 +65,24 @@ class NativeModel:
     """What the native build needs of a component beside its interface.
 
     ``source`` implements the ``model_`` functions of ``runtime.h``;
-    ``n_states`` is the length of its state ``s->x``; ``equations`` prints
+    ``n_states`` is the length of its state ``s->x``, whose first values its
+    first outputs are (for Model Exchange, its continuous states);
+    ``event_indicators`` counts its Model Exchange event indicators, and
+    ``time_events`` says whether it has time events; ``equations`` prints
     the C functions it calls (the model's matrices); ``data`` gives the integer
     arrays it reads (value references) beside its input vectors.
     """
 
     source: Path
     n_states: int = 0
+    event_indicators: int = 0
+    time_events: bool = False
     equations: Callable[[Names], str] = field(default=_no_equations)
     data: Callable[[Names], dict[str, list[int]]] = field(default=_no_data)
+
+    def state_outputs(self, interface: Interface) -> tuple[str, ...]:
+        """The outputs whose values the states hold: the first `n_states`."""
+        return tuple(v.name for v in interface.outputs[:self.n_states])
 
 
 def _number(x: float) -> str:
@@ -190,14 +199,15 @@ def _vehicle_data(V: Names) -> dict[str, list[int]]:
 
 #: The native model of every FMU of `quadcosim.fmus.FMUS`.
 NATIVE_MODELS = {
-    "plant": NativeModel(HERE / "plant.c", model.N_STATES, _plant_equations, _vehicle_data),
-    "plant_nonlinear": NativeModel(HERE / "plant_nonlinear.c", model.N_STATES, _nonlinear_equations, _vehicle_data),
-    "estimator": NativeModel(HERE / "estimator.c", model.N_AUGMENTED, _estimator_equations,
-                             lambda V: {"COVARIANCES": [V.vr[n] for n in model.COVARIANCE_PARAMETERS]}),
-    "admittance": NativeModel(HERE / "admittance.c", 6, _admittance_equations),
-    "controller": NativeModel(HERE / "controller.c", 0, _controller_equations),
-    "trajectory": NativeModel(HERE / "trajectory.c", 0, _trajectory_equations),
-    "human": NativeModel(HERE / "human.c"),
+    "plant": NativeModel(HERE / "plant.c", model.N_STATES, 0, True, _plant_equations, _vehicle_data),
+    "plant_nonlinear": NativeModel(HERE / "plant_nonlinear.c", model.N_STATES, 0, True, _nonlinear_equations,
+                                   _vehicle_data),
+    "estimator": NativeModel(HERE / "estimator.c", model.N_AUGMENTED, equations=_estimator_equations,
+                             data=lambda V: {"COVARIANCES": [V.vr[n] for n in model.COVARIANCE_PARAMETERS]}),
+    "admittance": NativeModel(HERE / "admittance.c", 6, 3, True, _admittance_equations),
+    "controller": NativeModel(HERE / "controller.c", equations=_controller_equations),
+    "trajectory": NativeModel(HERE / "trajectory.c", equations=_trajectory_equations),
+    "human": NativeModel(HERE / "human.c", time_events=True),
 }
 
 
@@ -237,6 +247,7 @@ def model_h(interface: Interface, native: NativeModel, digest: str, guid: str = 
     ``guid`` of its model description."""
     return _template("model.h.in").substitute(
         n_variables=len(interface.variables), n_outputs=len(interface.outputs), n_states=native.n_states,
+        n_event_indicators=native.event_indicators, has_time_events=int(native.time_events),
         n_measured=len(model.MEASURED_STATES),
         constants="\n".join(f"#define {name} {getattr(model, name)!r}" for name in _CONSTANTS),
         input_sizes="\n".join(f"#define N_INPUTS_{attribute.upper()} {len(names)}"

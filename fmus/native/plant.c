@@ -1,8 +1,8 @@
 /*
  * The linear near-hover quadrotor (fmus/plant.py): xi' = A xi + B u with
  * u = (T, p_cmd, q_cmd, r_cmd, Fx, Fy, Fz), eqs. (1)-(6), integrated exactly
- * for u held over each step; y = C xi + v (eq. 18).  A and B are
- * model.plant_matrices (model_equations.h).
+ * for u held over each step (co-simulation) or as it comes (Model Exchange);
+ * y = C xi + v (eq. 18).  A and B are model.plant_matrices (model_equations.h).
  */
 #include "linalg.h"
 #include "model_equations.h"
@@ -30,4 +30,8 @@ int model_discretize(const State *s, Derived *d, double h) {
 void model_advance(State *s, const Derived *d, double h) {
     (void)h;
     advance_linear(s, N_STATES, d->step, INPUTS_U, N_INPUTS_U);
+}
+
+void model_derivatives(State *s, const Derived *d, double *dx) {
+    linear_derivative_of(s, N_STATES, d->A, d->B, INPUTS_U, N_INPUTS_U, dx);
 }

@@ -85,13 +85,32 @@ void matvec(int rows, int cols, const double *M, const double *z, double *out) {
     }
 }
 
+void gather(const State *s, const int *inputs, int m, double *z) {
+    int i;
+    for (i = 0; i < m; i++) z[i] = s->v[inputs[i]];
+}
+
 void advance_linear(State *s, int n, const double *step, const int *inputs, int m) {
     double z[N_STATES + N_VARIABLES], next[N_STATES > 0 ? N_STATES : 1];
-    int i;
-    for (i = 0; i < n; i++) z[i] = s->x[i];
-    for (i = 0; i < m; i++) z[n + i] = s->v[inputs[i]];
+    memcpy(z, s->x, sizeof(double) * n);
+    gather(s, inputs, m, z + n);
     matvec(n, n + m, step, z, next);
     memcpy(s->x, next, sizeof(double) * n);
+}
+
+void linear_derivative(const State *s, int n, const double *A, const double *B, const double *z, int m, double *dx) {
+    double forced[N_STATES > 0 ? N_STATES : 1];
+    int i;
+    matvec(n, n, A, s->x, dx);
+    matvec(n, m, B, z, forced);
+    for (i = 0; i < n; i++) dx[i] += forced[i];
+}
+
+void linear_derivative_of(const State *s, int n, const double *A, const double *B, const int *inputs, int m,
+                          double *dx) {
+    double z[N_VARIABLES];
+    gather(s, inputs, m, z);
+    linear_derivative(s, n, A, B, z, m, dx);
 }
 
 /* splitmix64 and the Box-Muller transform: reproducible for a seed, not numpy's stream. */
@@ -142,6 +161,11 @@ const double *noise_at(State *s, double t, const double variance[2], double samp
         draw(s, variance);
     }
     return s->noise;
+}
+
+double noise_next_time(const State *s, const double variance[2]) {
+    if (!(s->noise_sample_time > 0) || (variance[0] == 0.0 && variance[1] == 0.0)) return INFINITY;
+    return s->start_time + (double)(s->noise_index + 1) * s->noise_sample_time;
 }
 
 /* Parameter v = x, refused unless admissible. */
@@ -199,13 +223,15 @@ static int prepare(Instance *c) {
 
 
 static void reset(Instance *c) {
+    const int model_exchange = c->s.model_exchange;
     int vr;
     memset(&c->s, 0, sizeof c->s);
+    c->s.model_exchange = model_exchange;
     c->prepared = c->terminated = 0;
     for (vr = 0; vr < N_VARIABLES; vr++) c->s.v[vr] = VARIABLES[vr].start;
 }
 
-Instance *instance_new(const char *name, Logger log, void (*logger)(void), void *environment) {
+Instance *instance_new(const char *name, int model_exchange, Logger log, void (*logger)(void), void *environment) {
     Instance *c = calloc(1, sizeof *c);
     if (!c) return NULL;
     c->derived = calloc(1, DERIVED_SIZE);
@@ -217,6 +243,7 @@ Instance *instance_new(const char *name, Logger log, void (*logger)(void), void 
     c->log = log;
     c->logger = logger;
     c->environment = environment;
+    c->s.model_exchange = model_exchange;
     reset(c);
     return c;
 }
@@ -258,11 +285,14 @@ void instance_reset(Instance *i) { reset(i); }
 
 double instance_time(const Instance *i) { return i->s.time; }
 
+/* The value references of the continuous states and their derivatives, which follow the variables'. */
+#define IS_STATE_REFERENCE(vr) ((vr) >= N_VARIABLES && (vr) < N_REFERENCES)
+
 /* STATUS_ERROR (and a refusal of `call`) unless every reference names a variable of `kind`. */
 static int check_references(Instance *c, const char *call, const unsigned int vr[], size_t n, int kind) {
     size_t k;
     for (k = 0; k < n; k++)
-        if (vr[k] >= N_VARIABLES || VARIABLES[vr[k]].type != kind)
+        if (IS_STATE_REFERENCE(vr[k]) ? kind != REAL : vr[k] >= N_VARIABLES || VARIABLES[vr[k]].type != kind)
             return refuse(c, "%s is refused: value reference %u is not %s variable of this FMU", call, vr[k],
                           KIND_NAMES[kind]);
     return STATUS_OK;
@@ -270,23 +300,44 @@ static int check_references(Instance *c, const char *call, const unsigned int vr
 
 int instance_get(Instance *c, const char *call, const unsigned int vr[], size_t n, double values[], int kind) {
     double out[N_OUTPUTS > 0 ? N_OUTPUTS : 1];
+#if N_STATES > 0
+    double dx[N_STATES];
+    int derivatives = 0;
+#endif
+    State trial;
+    State *now = &c->s; /* what the outputs, states and derivatives are of */
     size_t k;
-    int computed = 0;
+    int prepared = 0, outputs = 0;
     if (check_references(c, call, vr, n, kind) != STATUS_OK) return STATUS_ERROR;
     for (k = 0; k < n; k++) {
-        if (VARIABLES[vr[k]].causality == OUTPUT && !computed) {
-            if (prepare(c) != STATUS_OK) return STATUS_ERROR;
-            if (c->s.initialized) {
-                model_outputs(&c->s, c->derived, out);
-            } else {
-                /* before initialisation ends, outputs follow the values set so far */
-                State trial = c->s;
-                model_start(&trial, c->derived);
-                model_outputs(&trial, c->derived, out);
-            }
-            computed = 1;
+        const unsigned int r = vr[k];
+        if (r < N_VARIABLES && VARIABLES[r].causality != OUTPUT) {
+            values[k] = c->s.v[r];
+            continue;
         }
-        values[k] = VARIABLES[vr[k]].causality == OUTPUT ? out[VARIABLES[vr[k]].output] : c->s.v[vr[k]];
+        if (!prepared) {
+            if (prepare(c) != STATUS_OK) return STATUS_ERROR;
+            if (!c->s.initialized) { /* before initialisation ends, they follow the values set so far */
+                trial = c->s;
+                model_start(&trial, c->derived);
+                now = &trial;
+            }
+            prepared = 1;
+        }
+        if (r < N_VARIABLES) {
+            if (!outputs) model_outputs(now, c->derived, out);
+            outputs = 1;
+            values[k] = out[VARIABLES[r].output];
+        }
+#if N_STATES > 0 /* else no reference names a state (check_references) */
+        else if (r < N_VARIABLES + N_STATES) {
+            values[k] = now->x[r - N_VARIABLES];
+        } else {
+            if (!derivatives) model_derivatives(now, c->derived, dx);
+            derivatives = 1;
+            values[k] = dx[r - N_VARIABLES - N_STATES];
+        }
+#endif
     }
     return STATUS_OK;
 }
@@ -299,6 +350,9 @@ int instance_set(Instance *c, const char *call, const unsigned int vr[], size_t 
         return refuse(c, "a set is refused: the FMU was terminated (%sReset starts it again)", FMI);
     for (k = 0; k < n; k++) {
         const Variable *v = &VARIABLES[vr[k]];
+        if (IS_STATE_REFERENCE(vr[k]))
+            return refuse(c, "%s is refused: value reference %u is a continuous state or its derivative, which "
+                          "cannot be set (Model Exchange sets the states with %sSetContinuousStates)", call, vr[k], FMI);
         if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
         if (v->causality == PARAMETER) {
             if (c->s.initialized) { /* checked now: no later call would */
@@ -317,10 +371,25 @@ int instance_set(Instance *c, const char *call, const unsigned int vr[], size_t 
     return STATUS_OK;
 }
 
-int instance_step(Instance *i, const char *call, double t, double h) {
+/* The tunable parameters (which may have changed since initialisation) in order, and the inputs finite at t. */
+static int check_inputs(Instance *i, double t) {
     char value[64], at[64];
     int vr;
+    if (check_order(i) != STATUS_OK) return STATUS_ERROR;
+    for (vr = 0; vr < N_VARIABLES; vr++) {
+        if (VARIABLES[vr].causality == INPUT && !isfinite(i->s.v[vr])) {
+            format_real(i->s.v[vr], value, sizeof value);
+            format_real(t, at, sizeof at);
+            return refuse(i, "input %s = %s at t = %s is refused: it must be finite", VARIABLES[vr].name, value, at);
+        }
+    }
+    return STATUS_OK;
+}
+
+int instance_step(Instance *i, const char *call, double t, double h) {
+    char value[64], at[64];
     NOT_TERMINATED(call);
+    if (i->s.model_exchange) return refuse(i, "%s is refused: the FMU was instantiated for Model Exchange", call);
     if (!i->s.initialized) return refuse(i, "cannot step: initialisation did not complete");
     /* values are formatted only for a message: Python's repr costs microseconds */
     if (!isfinite(t)) {
@@ -331,14 +400,7 @@ int instance_step(Instance *i, const char *call, double t, double h) {
         format_real(h, value, sizeof value);
         return refuse(i, "communication step size %s is refused: it must be > 0", value);
     }
-    if (check_order(i) != STATUS_OK) return STATUS_ERROR; /* tunable parameters may have changed since initialisation */
-    for (vr = 0; vr < N_VARIABLES; vr++) {
-        if (VARIABLES[vr].causality == INPUT && !isfinite(i->s.v[vr])) {
-            format_real(i->s.v[vr], value, sizeof value);
-            format_real(t, at, sizeof at);
-            return refuse(i, "input %s = %s at t = %s is refused: it must be finite", VARIABLES[vr].name, value, at);
-        }
-    }
+    if (check_inputs(i, t) != STATUS_OK) return STATUS_ERROR;
     if (i->s.noise_sample_time > 0) {
         double samples = noise_index_at(&i->s, t + h) - (double)i->s.noise_index;
         if (samples > MAX_NOISE_SAMPLES_PER_STEP) {
@@ -356,6 +418,91 @@ int instance_step(Instance *i, const char *call, double t, double h) {
     }
     model_advance(&i->s, i->derived, h);
     i->s.time = t + h;
+    return STATUS_OK;
+}
+
+/* -- Model Exchange ------------------------------------------------------------------------------------------ */
+
+int instance_model_exchange(Instance *i, const char *call) {
+    NOT_TERMINATED(call);
+    if (!i->s.model_exchange) return refuse(i, "%s is refused: the FMU was instantiated for co-simulation", call);
+    return STATUS_OK;
+}
+
+/* The checks of a call that reads or sets n values of which the FMU has `expected`, after initialisation. */
+static int model_exchange_call(Instance *i, const char *call, size_t n, size_t expected, const char *what) {
+    if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
+    if (!i->s.initialized) return refuse(i, "%s is refused: initialisation did not complete", call);
+    if (n != expected) return refuse(i, "%s is refused: n = %zu, and this FMU has %zu %s", call, n, expected, what);
+    return prepare(i); /* after a state was set, again */
+}
+
+int instance_set_time(Instance *i, const char *call, double t) {
+    char at[64];
+    if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
+    if (!isfinite(t)) {
+        format_real(t, at, sizeof at);
+        return refuse(i, "%s is refused: time %s must be finite", call, at);
+    }
+    i->s.time = t;
+    return STATUS_OK;
+}
+
+int instance_states(Instance *i, const char *call, double x[], size_t n, int set) {
+    char value[64];
+    size_t k;
+    if (model_exchange_call(i, call, n, N_STATES, "continuous states") != STATUS_OK) return STATUS_ERROR;
+    for (k = 0; k < n && set; k++) {
+        if (!isfinite(x[k])) {
+            format_real(x[k], value, sizeof value);
+            return refuse(i, "%s is refused: continuous state %zu = %s must be finite", call, k, value);
+        }
+    }
+    for (k = 0; k < n; k++) {
+        if (set) i->s.x[k] = x[k];
+        else x[k] = i->s.x[k];
+    }
+    return STATUS_OK;
+}
+
+int instance_nominals(Instance *i, const char *call, double x[], size_t n) {
+    size_t k;
+    if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
+    if (n != N_STATES)
+        return refuse(i, "%s is refused: n = %zu, and this FMU has %d continuous states", call, n, N_STATES);
+    for (k = 0; k < n; k++) x[k] = 1.0;
+    return STATUS_OK;
+}
+
+int instance_derivatives(Instance *i, const char *call, double dx[], size_t n) {
+    if (model_exchange_call(i, call, n, N_STATES, "continuous states") != STATUS_OK) return STATUS_ERROR;
+    if (check_inputs(i, i->s.time) != STATUS_OK) return STATUS_ERROR;
+#if N_STATES > 0
+    model_derivatives(&i->s, i->derived, dx);
+#else
+    (void)dx;
+#endif
+    return STATUS_OK;
+}
+
+int instance_event_indicators(Instance *i, const char *call, double z[], size_t n) {
+    if (model_exchange_call(i, call, n, N_EVENT_INDICATORS, "event indicators") != STATUS_OK) return STATUS_ERROR;
+#if N_EVENT_INDICATORS > 0
+    model_event_indicators(&i->s, i->derived, z);
+#else
+    (void)z;
+#endif
+    return STATUS_OK;
+}
+
+int instance_event_update(Instance *i, const char *call, double *next_time) {
+    if (model_exchange_call(i, call, 0, 0, "values") != STATUS_OK) return STATUS_ERROR;
+    if (check_inputs(i, i->s.time) != STATUS_OK) return STATUS_ERROR;
+#if HAS_TIME_EVENTS
+    *next_time = model_event(&i->s, i->derived);
+#else
+    *next_time = INFINITY;
+#endif
     return STATUS_OK;
 }
 

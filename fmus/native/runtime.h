@@ -43,12 +43,16 @@ typedef struct {
     int64_t noise_index;
     double noise_sample_time; /* 0: this FMU draws no noise */
     double noise[6];
-    /* the dwell switch of the admittance */
+    /* the dwell switch of the admittance: co-simulation counts the time elapsed, Model Exchange the time since */
     int switch_on;
-    double elapsed;
+    double elapsed, dwell_since;
+    int push_on;        /* Model Exchange: the human's push, held between its time events */
+    int model_exchange; /* the instance was instantiated for Model Exchange */
 } State;
 
 extern const Variable VARIABLES[N_VARIABLES];
+/* The value references: the variables, then the N_STATES continuous states, then their derivatives. */
+#define N_REFERENCES (N_VARIABLES + 2 * N_STATES)
 /* Pairs of parameters (value references) that must be in order: the first <= the second. */
 extern const int N_ORDERED;
 extern const int ORDERED[][2];
@@ -69,16 +73,40 @@ int model_discretize(const State *s, Derived *d, double h);
 void model_start(State *s, const Derived *d);
 void model_outputs(State *s, const Derived *d, double *out);
 void model_advance(State *s, const Derived *d, double h);
+/*
+ * Model Exchange.  The derivative dx of the states s->x at s->time with the inputs as they are (N_STATES > 0);
+ * the N_EVENT_INDICATORS event indicators z, whose sign changes are the state events; and, where
+ * HAS_TIME_EVENTS, the event at s->time: it updates the discrete state and returns the next time event (INFINITY
+ * if none).
+ */
+#if N_STATES > 0
+void model_derivatives(State *s, const Derived *d, double *dx);
+#endif
+#if N_EVENT_INDICATORS > 0
+void model_event_indicators(State *s, const Derived *d, double *z);
+#endif
+#if HAS_TIME_EVENTS
+double model_event(State *s, const Derived *d);
+#endif
 
 /* Helpers for the models. */
 #define V(name) (s->v[VR_##name])
 void matvec(int rows, int cols, const double *M, const double *z, double *out);
 /* x <- [Phi Gamma] (x, u) for the n states s->x and the inputs u = the variables `inputs` (m of them) */
 void advance_linear(State *s, int n, const double *step, const int *inputs, int m);
+/* dx = A x + B z for the n states s->x and the m values z */
+void linear_derivative(const State *s, int n, const double *A, const double *B, const double *z, int m, double *dx);
+/* z: the m variables `inputs`, as doubles */
+void gather(const State *s, const int *inputs, int m, double *z);
+/* linear_derivative with z the m variables `inputs` */
+void linear_derivative_of(const State *s, int n, const double *A, const double *B, const int *inputs, int m,
+                          double *dx);
 void format_real(double x, char *buf, size_t size); /* as Python's repr */
 /* variance: {position [m2], attitude [rad2]} */
 void noise_start(State *s, const double variance[2], double sample_time, double seed);
 const double *noise_at(State *s, double t, const double variance[2], double sample_time);
+/* The time of the noise sample after the current one; INFINITY if the noise is off. */
+double noise_next_time(const State *s, const double variance[2]);
 
 /* -- an instance, whatever the FMI version (runtime.c) ------------------------------------------------- */
 
@@ -94,8 +122,9 @@ extern const char *const KIND_NAMES[3];
 typedef struct Instance Instance;
 typedef void (*Logger)(void (*logger)(void), void *environment, const char *name, const char *message);
 
-/* A new instance with every variable at its start value; NULL if memory ran out. */
-Instance *instance_new(const char *name, Logger log, void (*logger)(void), void *environment);
+/* A new instance with every variable at its start value, for co-simulation or (model_exchange) Model Exchange;
+   NULL if memory ran out. */
+Instance *instance_new(const char *name, int model_exchange, Logger log, void (*logger)(void), void *environment);
 void instance_free(Instance *i);
 /* Log the message (printf's format) as an error of the instance and return STATUS_ERROR. */
 int refuse(Instance *i, const char *format, ...);
@@ -109,6 +138,16 @@ double instance_time(const Instance *i);
 int instance_get(Instance *i, const char *call, const unsigned int vr[], size_t n, double values[], int kind);
 int instance_set(Instance *i, const char *call, const unsigned int vr[], size_t n, const double values[], int kind);
 int instance_step(Instance *i, const char *call, double t, double h);
+/* Model Exchange: the time; the continuous states (get or set), their nominal values and derivatives; the event
+   indicators; the event update, which says when the next time event is (INFINITY: none).  Each refuses a co-simulation instance, and an n other than the FMU's number. */
+int instance_set_time(Instance *i, const char *call, double t);
+int instance_states(Instance *i, const char *call, double x[], size_t n, int set);
+int instance_nominals(Instance *i, const char *call, double x[], size_t n);
+int instance_derivatives(Instance *i, const char *call, double dx[], size_t n);
+int instance_event_indicators(Instance *i, const char *call, double z[], size_t n);
+int instance_event_update(Instance *i, const char *call, double *next_time);
+/* STATUS_ERROR, and the refusal of `call`, unless the instance was instantiated for Model Exchange. */
+int instance_model_exchange(Instance *i, const char *call);
 /* The FMU states of the instance: get, set, free, and their serialised form. */
 int state_get(Instance *i, const char *call, void **state);
 int state_set(Instance *i, const char *call, void *state);

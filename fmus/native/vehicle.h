@@ -1,8 +1,9 @@
 /*
  * What both vehicles (plant.c, plant_nonlinear.c) share, as fmus/plant.py's
  * Plant.start_state and Plant.outputs: the initial state and the noise
- * generator, and the outputs xi, then y = C xi + v (eq. 18).  Included once,
- * by the vehicle's C file.
+ * generator, and the outputs xi, then y = C xi + v (eq. 18); for Model
+ * Exchange, each noise sample is drawn at a time event.  Included once, by
+ * the vehicle's C file.
  */
 #ifndef QUADCOSIM_VEHICLE_H
 #define QUADCOSIM_VEHICLE_H
@@ -22,11 +23,19 @@ void model_start(State *s, const Derived *d) {
 
 void model_outputs(State *s, const Derived *d, double *out) {
     const double variance[2] = NOISE_VARIANCE;
-    const double *noise = noise_at(s, s->time, variance, V(noise_sample_time));
+    /* Model Exchange draws each sample at its time event (model_event) */
+    const double *noise = s->model_exchange ? s->noise : noise_at(s, s->time, variance, V(noise_sample_time));
     int i;
     (void)d;
     for (i = 0; i < N_STATES; i++) out[i] = s->x[i];
     for (i = 0; i < N_MEASURED; i++) out[N_STATES + i] = s->x[MEASURED_STATES[i]] + noise[i];
+}
+
+double model_event(State *s, const Derived *d) {
+    const double variance[2] = NOISE_VARIANCE;
+    (void)d;
+    noise_at(s, s->time, variance, V(noise_sample_time));
+    return noise_next_time(s, variance);
 }
 
 #endif

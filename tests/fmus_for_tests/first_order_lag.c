@@ -1,4 +1,4 @@
-/* The native model of the test component first_order_lag.py: tau y' = k u - y, exact for u held. */
+/* The native model of the test component first_order_lag.py: tau y' = k u - y, exact for u held (co-simulation). */
 #include <math.h>
 
 #include "model_equations.h"
@@ -33,4 +33,9 @@ void model_outputs(State *s, const Derived *d, double *out) {
 void model_advance(State *s, const Derived *d, double h) {
     (void)h;
     s->x[0] = d->a * s->x[0] + (1.0 - d->a) * V(k) * s->v[INPUTS_U[0]];
+}
+
+void model_derivatives(State *s, const Derived *d, double *dx) {
+    (void)d;
+    dx[0] = (V(k) * s->v[INPUTS_U[0]] - s->x[0]) / V(tau);
 }

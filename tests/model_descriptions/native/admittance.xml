@@ -1,4 +1,12 @@
-<fmiModelDescription author="quadcosim developers" description="Admittance controller, eqs. (15), (16) and (25)-(28) of the report" fmiVersion="2.0" license="MIT" modelName="Admittance" variableNamingConvention="structured" version="0.1.0">
+<fmiModelDescription author="quadcosim developers" description="Admittance controller, eqs. (15), (16) and (25)-(28) of the report" fmiVersion="2.0" license="MIT" modelName="Admittance" numberOfEventIndicators="3" variableNamingConvention="structured" version="0.1.0">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Admittance" needsExecutionTool="false">
+    <SourceFiles>
+      <File name="runtime.c" />
+      <File name="linalg.c" />
+      <File name="fmi2.c" />
+      <File name="admittance.c" />
+    </SourceFiles>
+  </ModelExchange>
   <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Admittance" needsExecutionTool="false">
     <SourceFiles>
       <File name="runtime.c" />
@@ -165,6 +173,42 @@
     <ScalarVariable causality="output" description="Force Fz after the switch, seen by the admittance" name="Fz_applied" valueReference="40" variability="continuous">
       <Real unit="N" />
     </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 0, which holds the value of output xr" name="state.xr" valueReference="41" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 1, which holds the value of output yr" name="state.yr" valueReference="42" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 2, which holds the value of output zr" name="state.zr" valueReference="43" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 3, which holds the value of output vxr" name="state.vxr" valueReference="44" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 4, which holds the value of output vyr" name="state.vyr" valueReference="45" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 5, which holds the value of output vzr" name="state.vzr" valueReference="46" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.xr" name="der(state.xr)" valueReference="47" variability="continuous">
+      <Real derivative="42" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.yr" name="der(state.yr)" valueReference="48" variability="continuous">
+      <Real derivative="43" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.zr" name="der(state.zr)" valueReference="49" variability="continuous">
+      <Real derivative="44" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vxr" name="der(state.vxr)" valueReference="50" variability="continuous">
+      <Real derivative="45" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vyr" name="der(state.vyr)" valueReference="51" variability="continuous">
+      <Real derivative="46" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vzr" name="der(state.vzr)" valueReference="52" variability="continuous">
+      <Real derivative="47" unit="m/s2" />
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -181,6 +225,14 @@
       <Unknown dependencies="28" index="40" />
       <Unknown dependencies="29" index="41" />
     </Outputs>
+    <Derivatives>
+      <Unknown index="48" />
+      <Unknown index="49" />
+      <Unknown index="50" />
+      <Unknown index="51" />
+      <Unknown index="52" />
+      <Unknown index="53" />
+    </Derivatives>
     <InitialUnknowns>
       <Unknown dependencies="1 4 7 10 11 13 14 15 18" index="30" />
       <Unknown dependencies="2 5 8 10 11 13 14 16 19" index="31" />
@@ -194,6 +246,18 @@
       <Unknown dependencies="10 11 13 27" index="39" />
       <Unknown dependencies="10 11 13 28" index="40" />
       <Unknown dependencies="10 11 13 29" index="41" />
+      <Unknown index="42" />
+      <Unknown index="43" />
+      <Unknown index="44" />
+      <Unknown index="45" />
+      <Unknown index="46" />
+      <Unknown index="47" />
+      <Unknown index="48" />
+      <Unknown index="49" />
+      <Unknown index="50" />
+      <Unknown index="51" />
+      <Unknown index="52" />
+      <Unknown index="53" />
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,4 +1,12 @@
-<fmiModelDescription author="quadcosim developers" description="Position and attitude controller, eqs. (9), (10), (13) and (14) of the report" fmiVersion="2.0" license="MIT" modelName="Controller" variableNamingConvention="structured" version="0.1.0">
+<fmiModelDescription author="quadcosim developers" description="Position and attitude controller, eqs. (9), (10), (13) and (14) of the report" fmiVersion="2.0" license="MIT" modelName="Controller" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Controller" needsExecutionTool="false">
+    <SourceFiles>
+      <File name="runtime.c" />
+      <File name="linalg.c" />
+      <File name="fmi2.c" />
+      <File name="controller.c" />
+    </SourceFiles>
+  </ModelExchange>
   <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Controller" needsExecutionTool="false">
     <SourceFiles>
       <File name="runtime.c" />

@@ -1,4 +1,12 @@
-<fmiModelDescription author="quadcosim developers" description="Kalman filter with force-augmented state, eqs. (17) and (19)-(23) of the report" fmiVersion="2.0" license="MIT" modelName="Estimator" variableNamingConvention="structured" version="0.1.0">
+<fmiModelDescription author="quadcosim developers" description="Kalman filter with force-augmented state, eqs. (17) and (19)-(23) of the report" fmiVersion="2.0" license="MIT" modelName="Estimator" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Estimator" needsExecutionTool="false">
+    <SourceFiles>
+      <File name="runtime.c" />
+      <File name="linalg.c" />
+      <File name="fmi2.c" />
+      <File name="estimator.c" />
+    </SourceFiles>
+  </ModelExchange>
   <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Estimator" needsExecutionTool="false">
     <SourceFiles>
       <File name="runtime.c" />
@@ -16,6 +24,12 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2" />
+    </Unit>
+    <Unit name="N.m/s">
+      <BaseUnit kg="1" m="2" s="-3" />
+    </Unit>
+    <Unit name="N/s">
+      <BaseUnit kg="1" m="1" s="-3" />
     </Unit>
     <Unit name="kg">
       <BaseUnit kg="1" />
@@ -37,6 +51,9 @@
     </Unit>
     <Unit name="rad/s">
       <BaseUnit rad="1" s="-1" />
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit rad="1" s="-2" />
     </Unit>
     <Unit name="s">
       <BaseUnit s="1" />
@@ -168,6 +185,114 @@
     <ScalarVariable causality="output" description="Estimate of the external force Fz" name="Fz" valueReference="38" variability="continuous">
       <Real unit="N" />
     </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 0, which holds the value of output x" name="state.x" valueReference="39" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 1, which holds the value of output y" name="state.y" valueReference="40" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 2, which holds the value of output z" name="state.z" valueReference="41" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 3, which holds the value of output vx" name="state.vx" valueReference="42" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 4, which holds the value of output vy" name="state.vy" valueReference="43" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 5, which holds the value of output vz" name="state.vz" valueReference="44" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 6, which holds the value of output phi" name="state.phi" valueReference="45" variability="continuous">
+      <Real unit="rad" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 7, which holds the value of output theta" name="state.theta" valueReference="46" variability="continuous">
+      <Real unit="rad" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 8, which holds the value of output psi" name="state.psi" valueReference="47" variability="continuous">
+      <Real unit="rad" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 9, which holds the value of output p" name="state.p" valueReference="48" variability="continuous">
+      <Real unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 10, which holds the value of output q" name="state.q" valueReference="49" variability="continuous">
+      <Real unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 11, which holds the value of output r" name="state.r" valueReference="50" variability="continuous">
+      <Real unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 12, which holds the value of output tau_phi" name="state.tau_phi" valueReference="51" variability="continuous">
+      <Real unit="N.m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 13, which holds the value of output tau_theta" name="state.tau_theta" valueReference="52" variability="continuous">
+      <Real unit="N.m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 14, which holds the value of output tau_psi" name="state.tau_psi" valueReference="53" variability="continuous">
+      <Real unit="N.m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 15, which holds the value of output Fx" name="state.Fx" valueReference="54" variability="continuous">
+      <Real unit="N" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 16, which holds the value of output Fy" name="state.Fy" valueReference="55" variability="continuous">
+      <Real unit="N" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 17, which holds the value of output Fz" name="state.Fz" valueReference="56" variability="continuous">
+      <Real unit="N" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.x" name="der(state.x)" valueReference="57" variability="continuous">
+      <Real derivative="40" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.y" name="der(state.y)" valueReference="58" variability="continuous">
+      <Real derivative="41" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.z" name="der(state.z)" valueReference="59" variability="continuous">
+      <Real derivative="42" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vx" name="der(state.vx)" valueReference="60" variability="continuous">
+      <Real derivative="43" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vy" name="der(state.vy)" valueReference="61" variability="continuous">
+      <Real derivative="44" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vz" name="der(state.vz)" valueReference="62" variability="continuous">
+      <Real derivative="45" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.phi" name="der(state.phi)" valueReference="63" variability="continuous">
+      <Real derivative="46" unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.theta" name="der(state.theta)" valueReference="64" variability="continuous">
+      <Real derivative="47" unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.psi" name="der(state.psi)" valueReference="65" variability="continuous">
+      <Real derivative="48" unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.p" name="der(state.p)" valueReference="66" variability="continuous">
+      <Real derivative="49" unit="rad/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.q" name="der(state.q)" valueReference="67" variability="continuous">
+      <Real derivative="50" unit="rad/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.r" name="der(state.r)" valueReference="68" variability="continuous">
+      <Real derivative="51" unit="rad/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.tau_phi" name="der(state.tau_phi)" valueReference="69" variability="continuous">
+      <Real derivative="52" unit="N.m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.tau_theta" name="der(state.tau_theta)" valueReference="70" variability="continuous">
+      <Real derivative="53" unit="N.m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.tau_psi" name="der(state.tau_psi)" valueReference="71" variability="continuous">
+      <Real derivative="54" unit="N.m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.Fx" name="der(state.Fx)" valueReference="72" variability="continuous">
+      <Real derivative="55" unit="N/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.Fy" name="der(state.Fy)" valueReference="73" variability="continuous">
+      <Real derivative="56" unit="N/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.Fz" name="der(state.Fz)" valueReference="74" variability="continuous">
+      <Real derivative="57" unit="N/s" />
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -190,6 +315,26 @@
       <Unknown dependencies="" index="38" />
       <Unknown dependencies="" index="39" />
     </Outputs>
+    <Derivatives>
+      <Unknown index="58" />
+      <Unknown index="59" />
+      <Unknown index="60" />
+      <Unknown index="61" />
+      <Unknown index="62" />
+      <Unknown index="63" />
+      <Unknown index="64" />
+      <Unknown index="65" />
+      <Unknown index="66" />
+      <Unknown index="67" />
+      <Unknown index="68" />
+      <Unknown index="69" />
+      <Unknown index="70" />
+      <Unknown index="71" />
+      <Unknown index="72" />
+      <Unknown index="73" />
+      <Unknown index="74" />
+      <Unknown index="75" />
+    </Derivatives>
     <InitialUnknowns>
       <Unknown dependencies="" index="22" />
       <Unknown dependencies="" index="23" />
@@ -209,6 +354,42 @@
       <Unknown dependencies="" index="37" />
       <Unknown dependencies="" index="38" />
       <Unknown dependencies="" index="39" />
+      <Unknown index="40" />
+      <Unknown index="41" />
+      <Unknown index="42" />
+      <Unknown index="43" />
+      <Unknown index="44" />
+      <Unknown index="45" />
+      <Unknown index="46" />
+      <Unknown index="47" />
+      <Unknown index="48" />
+      <Unknown index="49" />
+      <Unknown index="50" />
+      <Unknown index="51" />
+      <Unknown index="52" />
+      <Unknown index="53" />
+      <Unknown index="54" />
+      <Unknown index="55" />
+      <Unknown index="56" />
+      <Unknown index="57" />
+      <Unknown index="58" />
+      <Unknown index="59" />
+      <Unknown index="60" />
+      <Unknown index="61" />
+      <Unknown index="62" />
+      <Unknown index="63" />
+      <Unknown index="64" />
+      <Unknown index="65" />
+      <Unknown index="66" />
+      <Unknown index="67" />
+      <Unknown index="68" />
+      <Unknown index="69" />
+      <Unknown index="70" />
+      <Unknown index="71" />
+      <Unknown index="72" />
+      <Unknown index="73" />
+      <Unknown index="74" />
+      <Unknown index="75" />
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,4 +1,12 @@
-<fmiModelDescription author="quadcosim developers" description="The human's push: a constant force over a time window" fmiVersion="2.0" license="MIT" modelName="Human" variableNamingConvention="structured" version="0.1.0">
+<fmiModelDescription author="quadcosim developers" description="The human's push: a constant force over a time window" fmiVersion="2.0" license="MIT" modelName="Human" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Human" needsExecutionTool="false">
+    <SourceFiles>
+      <File name="runtime.c" />
+      <File name="linalg.c" />
+      <File name="fmi2.c" />
+      <File name="human.c" />
+    </SourceFiles>
+  </ModelExchange>
   <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Human" needsExecutionTool="false">
     <SourceFiles>
       <File name="runtime.c" />

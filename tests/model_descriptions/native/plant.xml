@@ -1,4 +1,12 @@
-<fmiModelDescription author="quadcosim developers" description="Linear near-hover quadrotor, eqs. (1)-(6) and (18) of the report" fmiVersion="2.0" license="MIT" modelName="Plant" variableNamingConvention="structured" version="0.1.0">
+<fmiModelDescription author="quadcosim developers" description="Linear near-hover quadrotor, eqs. (1)-(6) and (18) of the report" fmiVersion="2.0" license="MIT" modelName="Plant" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Plant" needsExecutionTool="false">
+    <SourceFiles>
+      <File name="runtime.c" />
+      <File name="linalg.c" />
+      <File name="fmi2.c" />
+      <File name="plant.c" />
+    </SourceFiles>
+  </ModelExchange>
   <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Plant" needsExecutionTool="false">
     <SourceFiles>
       <File name="runtime.c" />
@@ -13,6 +21,9 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2" />
+    </Unit>
+    <Unit name="N.m/s">
+      <BaseUnit kg="1" m="2" s="-3" />
     </Unit>
     <Unit name="kg">
       <BaseUnit kg="1" />
@@ -37,6 +48,9 @@
     </Unit>
     <Unit name="rad/s">
       <BaseUnit rad="1" s="-1" />
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit rad="1" s="-2" />
     </Unit>
     <Unit name="rad2">
       <BaseUnit rad="2" />
@@ -216,6 +230,96 @@
     <ScalarVariable causality="output" description="Measured psi, y = C xi + v" name="meas_psi" valueReference="53" variability="continuous">
       <Real unit="rad" />
     </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 0, which holds the value of output x" name="state.x" valueReference="54" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 1, which holds the value of output y" name="state.y" valueReference="55" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 2, which holds the value of output z" name="state.z" valueReference="56" variability="continuous">
+      <Real unit="m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 3, which holds the value of output vx" name="state.vx" valueReference="57" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 4, which holds the value of output vy" name="state.vy" valueReference="58" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 5, which holds the value of output vz" name="state.vz" valueReference="59" variability="continuous">
+      <Real unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 6, which holds the value of output phi" name="state.phi" valueReference="60" variability="continuous">
+      <Real unit="rad" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 7, which holds the value of output theta" name="state.theta" valueReference="61" variability="continuous">
+      <Real unit="rad" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 8, which holds the value of output psi" name="state.psi" valueReference="62" variability="continuous">
+      <Real unit="rad" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 9, which holds the value of output p" name="state.p" valueReference="63" variability="continuous">
+      <Real unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 10, which holds the value of output q" name="state.q" valueReference="64" variability="continuous">
+      <Real unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 11, which holds the value of output r" name="state.r" valueReference="65" variability="continuous">
+      <Real unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 12, which holds the value of output tau_phi" name="state.tau_phi" valueReference="66" variability="continuous">
+      <Real unit="N.m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 13, which holds the value of output tau_theta" name="state.tau_theta" valueReference="67" variability="continuous">
+      <Real unit="N.m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Continuous state 14, which holds the value of output tau_psi" name="state.tau_psi" valueReference="68" variability="continuous">
+      <Real unit="N.m" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.x" name="der(state.x)" valueReference="69" variability="continuous">
+      <Real derivative="55" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.y" name="der(state.y)" valueReference="70" variability="continuous">
+      <Real derivative="56" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.z" name="der(state.z)" valueReference="71" variability="continuous">
+      <Real derivative="57" unit="m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vx" name="der(state.vx)" valueReference="72" variability="continuous">
+      <Real derivative="58" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vy" name="der(state.vy)" valueReference="73" variability="continuous">
+      <Real derivative="59" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.vz" name="der(state.vz)" valueReference="74" variability="continuous">
+      <Real derivative="60" unit="m/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.phi" name="der(state.phi)" valueReference="75" variability="continuous">
+      <Real derivative="61" unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.theta" name="der(state.theta)" valueReference="76" variability="continuous">
+      <Real derivative="62" unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.psi" name="der(state.psi)" valueReference="77" variability="continuous">
+      <Real derivative="63" unit="rad/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.p" name="der(state.p)" valueReference="78" variability="continuous">
+      <Real derivative="64" unit="rad/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.q" name="der(state.q)" valueReference="79" variability="continuous">
+      <Real derivative="65" unit="rad/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.r" name="der(state.r)" valueReference="80" variability="continuous">
+      <Real derivative="66" unit="rad/s2" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.tau_phi" name="der(state.tau_phi)" valueReference="81" variability="continuous">
+      <Real derivative="67" unit="N.m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.tau_theta" name="der(state.tau_theta)" valueReference="82" variability="continuous">
+      <Real derivative="68" unit="N.m/s" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Time derivative of state.tau_psi" name="der(state.tau_psi)" valueReference="83" variability="continuous">
+      <Real derivative="69" unit="N.m/s" />
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -241,6 +345,23 @@
       <Unknown dependencies="" index="53" />
       <Unknown dependencies="" index="54" />
     </Outputs>
+    <Derivatives>
+      <Unknown index="70" />
+      <Unknown index="71" />
+      <Unknown index="72" />
+      <Unknown index="73" />
+      <Unknown index="74" />
+      <Unknown index="75" />
+      <Unknown index="76" />
+      <Unknown index="77" />
+      <Unknown index="78" />
+      <Unknown index="79" />
+      <Unknown index="80" />
+      <Unknown index="81" />
+      <Unknown index="82" />
+      <Unknown index="83" />
+      <Unknown index="84" />
+    </Derivatives>
     <InitialUnknowns>
       <Unknown dependencies="12" index="34" />
       <Unknown dependencies="13" index="35" />
@@ -263,6 +384,36 @@
       <Unknown dependencies="8 9 10 11 18" index="52" />
       <Unknown dependencies="8 9 10 11 19" index="53" />
       <Unknown dependencies="8 9 10 11 20" index="54" />
+      <Unknown index="55" />
+      <Unknown index="56" />
+      <Unknown index="57" />
+      <Unknown index="58" />
+      <Unknown index="59" />
+      <Unknown index="60" />
+      <Unknown index="61" />
+      <Unknown index="62" />
+      <Unknown index="63" />
+      <Unknown index="64" />
+      <Unknown index="65" />
+      <Unknown index="66" />
+      <Unknown index="67" />
+      <Unknown index="68" />
+      <Unknown index="69" />
+      <Unknown index="70" />
+      <Unknown index="71" />
+      <Unknown index="72" />
+      <Unknown index="73" />
+      <Unknown index="74" />
+      <Unknown index="75" />
+      <Unknown index="76" />
+      <Unknown index="77" />
+      <Unknown index="78" />
+      <Unknown index="79" />
+      <Unknown index="80" />
+      <Unknown index="81" />
+      <Unknown index="82" />
+      <Unknown index="83" />
+      <Unknown index="84" />
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,4 +1,12 @@
-<fmiModelDescription author="quadcosim developers" description="Desired trajectory X_d(t) with its first and second derivatives" fmiVersion="2.0" license="MIT" modelName="Trajectory" variableNamingConvention="structured" version="0.1.0">
+<fmiModelDescription author="quadcosim developers" description="Desired trajectory X_d(t) with its first and second derivatives" fmiVersion="2.0" license="MIT" modelName="Trajectory" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Trajectory" needsExecutionTool="false">
+    <SourceFiles>
+      <File name="runtime.c" />
+      <File name="linalg.c" />
+      <File name="fmi2.c" />
+      <File name="trajectory.c" />
+    </SourceFiles>
+  </ModelExchange>
   <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Trajectory" needsExecutionTool="false">
     <SourceFiles>
       <File name="runtime.c" />
