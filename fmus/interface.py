@@ -387,7 +387,9 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
         unknown(derivatives, vr)
     for v in interface.outputs:
         unknown(initial, interface.index[v.name], v.initial_depends)
-    for vr in (*state_references, *derivative_references):
+    for vr, output in zip(state_references, states):  # a state starts where its output does
+        unknown(initial, vr, interface[output].initial_depends)
+    for vr in derivative_references:
         unknown(initial, vr)
     for section in list(structure):  # FMI 2.0's sections hold at least one Unknown
         if not fmi3 and len(section) == 0:

@@ -100,6 +100,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--algorithm", choices=ALGORITHMS, default=DEFAULT_ALGORITHM,
                      help="ordered (default): each output of a point is of that point's inputs; jacobi: as ecos "
                      "and libcosim step, every input from the outputs read after the previous step")
+    run.add_argument("--interface", choices=["cs", "me"], default="cs",
+                     help="cs (default): co-simulation at the step; me: the native FMUs' Model Exchange, integrated "
+                     "as one ODE with its events (scipy's solve_ivp, LSODA, rtol 1e-8), recorded at every step")
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -273,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
                                                     plant=args.plant, allow_external_fmus=args.allow_external_fmus,
                                                     output_interval=args.output_interval, outputs=args.outputs,
                                                     file_format=args.file_format, algorithm=args.algorithm,
-                                                    draw=args.draw)
+                                                    draw=args.draw, interface=args.interface)
             for path in written:
                 print(path)
         elif args.command == "sweep":

@@ -1,6 +1,7 @@
-"""One FMU instance, driven through fmpy with the FMI 2.0 or 3.0 co-simulation calling sequence.
+"""One FMU instance, driven through fmpy with the FMI 2.0 or 3.0 co-simulation calling sequence, or FMI 2.0's
+Model Exchange one.
 
-A thin wrapper around `fmpy.fmi2.FMU2Slave` and `fmpy.fmi3.FMU3Slave`:
+A thin wrapper around `fmpy.fmi2.FMU2Slave`, `fmpy.fmi3.FMU3Slave` and `fmpy.fmi2.FMU2Model`:
 variables by name, typed set and get, log messages collected and passed on
 with the instance name, and FMI failures turned into `ComponentError`, which
 names the component, the call, the time and the FMI status.  The FMI version
@@ -12,14 +13,17 @@ from __future__ import annotations
 
 import ctypes
 import itertools
+import math
 import shutil
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 import fmpy
+import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
+    FMU2Model,
     FMU2Slave,
     defaultCallbacks,
     fmi2CallbackFunctions,
@@ -43,8 +47,16 @@ _SET_CALLS = {2: {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean":
               3: {"Real": "fmi3SetFloat64", "Integer": "fmi3SetInt32", "Boolean": "fmi3SetBoolean",
                   "String": "fmi3SetString"}}
 
+#: The most fmi2NewDiscreteStates calls of one event (an FMU that never settles is refused).
+_MAX_EVENT_ITERATIONS = 100
+
 #: Called with (instance name, FMI status, message) for every log message.
 LogSink = Callable[[str, int, str], None]
+
+
+def _doubles(values: np.ndarray) -> ctypes._Pointer:
+    """A C pointer to the (contiguous, float64) array ``values``, which must outlive the call."""
+    return values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
 
 class ComponentError(UserError, RuntimeError):
@@ -86,26 +98,33 @@ class Component:
     log : where log messages go, besides `messages`
     logging : the ``loggingOn`` the FMU is instantiated with; the FMUs of
         quadcosim log their errors either way
+    interface : ``"cs"`` (co-simulation) or ``"me"`` (Model Exchange, FMI 2.0)
     """
 
-    def __init__(self, fmu: Path | str, name: str, log: LogSink | None = None, logging: bool = True) -> None:
+    def __init__(self, fmu: Path | str, name: str, log: LogSink | None = None, logging: bool = True,
+                 interface: str = "cs") -> None:
         self.name = name
         self.log = log
         self.messages: list[tuple[int, str]] = []
         self.unzip_dir = fmpy.extract(str(fmu), str(scratch_folder("quadcosim-fmu")))
         self.description = read_model_description(self.unzip_dir)
-        if self.description.coSimulation is None:
-            raise ValueError(f"component {name}: {fmu} is not a co-simulation FMU")
         #: The FMI version, 2 or 3.
         self.fmi_version = int(self.description.fmiVersion.split(".")[0])
+        kind = self.description.modelExchange if interface == "me" else self.description.coSimulation
+        if kind is None or (interface == "me" and self.fmi_version != 2):
+            what = "an FMI 2.0 Model Exchange" if interface == "me" else "a co-simulation"
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+            raise UserError(f"component {name}: FMU {fmu} is not {what} FMU")
         self._fmi = f"fmi{self.fmi_version}"
         for v in self.description.modelVariables:
             v.type = FMI2_TYPES.get(v.type, v.type)
         self.variables = {v.name: v for v in self.description.modelVariables if v.causality != "independent"}
+        self._states = np.zeros(self.n_states)  # what set_states passes (Model Exchange)
+        self._states_pointer = _doubles(self._states)
         self._key = next(_keys)
         self.time: float | None = None
         self.initializing = False  # between EnterInitializationMode and ExitInitializationMode
-        identifier = self.description.coSimulation.modelIdentifier
+        identifier = kind.modelIdentifier
         if self.fmi_version == 3:
             # FMI 3.0's logger takes the message as it is, and fmpy passes no instance environment: one per instance
             self.fmu = FMU3Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
@@ -121,8 +140,8 @@ class Component:
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         self._callbacks.componentEnvironment = self._key
         addLoggerProxy(ctypes.byref(self._callbacks))
-        self.fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir, modelIdentifier=identifier,
-                             instanceName=name)
+        self.fmu = (FMU2Model if interface == "me" else FMU2Slave)(
+            guid=self.description.guid, unzipDirectory=self.unzip_dir, modelIdentifier=identifier, instanceName=name)
         self._call("fmi2Instantiate", lambda: self.fmu.instantiate(callbacks=self._callbacks, loggingOn=logging))
 
     def on_log(self, status: int, text: str) -> None:
@@ -245,6 +264,88 @@ class Component:
             self._call("fmi3SetFMUState", lambda: self.fmu.setFMUState(state))
         else:
             self._call("fmi2SetFMUstate", lambda: self.fmu.setFMUstate(state))
+
+    # -- Model Exchange (FMI 2.0) --------------------------------------------
+    @property
+    def n_states(self) -> int:
+        """The number of continuous states (Model Exchange)."""
+        return len(self.description.derivatives)
+
+    @property
+    def n_event_indicators(self) -> int:
+        return self.description.numberOfEventIndicators
+
+    def _direct(self, call: str, *arguments: object) -> None:
+        """Call the FMU's function ``call`` on the instance straight through ctypes (fmpy set its argument types),
+        without fmpy's per-call wrapping: the continuous-time master makes dozens per derivative."""
+        first = len(self.messages)
+        status = getattr(self.fmu.dll, call)(self.fmu.component, *arguments)
+        if status >= fmi2Error:
+            raise self._failure(call, status, first)
+
+    def real_reader(self, names: list[str]) -> Callable[[], np.ndarray]:
+        """A function reading the Real variables ``names`` (FMI 2.0) into an array that it reuses."""
+        refs = (ctypes.c_uint * len(names))(*(self.variable(n).valueReference for n in names))
+        values = np.zeros(len(names))
+        pointer = _doubles(values)
+
+        def read() -> np.ndarray:
+            if names:
+                self._direct("fmi2GetReal", refs, len(names), pointer)
+            return values
+        return read
+
+    def real_writer(self, names: list[str]) -> Callable[[np.ndarray], None]:
+        """A function setting the Real variables ``names`` (FMI 2.0) to the values it is given."""
+        refs = (ctypes.c_uint * len(names))(*(self.variable(n).valueReference for n in names))
+        buffer = np.zeros(len(names))
+        pointer = _doubles(buffer)
+
+        def write(values: np.ndarray) -> None:
+            if names:
+                buffer[:] = values
+                self._direct("fmi2SetReal", refs, len(names), pointer)
+        return write
+
+    def set_time(self, t: float) -> None:
+        self.time = t
+        self._direct("fmi2SetTime", t)
+
+    def set_states(self, x: np.ndarray) -> None:
+        self._states[:] = x
+        self._direct("fmi2SetContinuousStates", self._states_pointer, self._states.size)
+
+    def _read(self, call: str, n: int) -> np.ndarray:
+        values = np.empty(n)
+        self._direct(call, _doubles(values), n)
+        return values
+
+    def states(self) -> np.ndarray:
+        return self._read("fmi2GetContinuousStates", self.n_states)
+
+    def derivatives(self) -> np.ndarray:
+        return self._read("fmi2GetDerivatives", self.n_states)
+
+    def event_indicators(self) -> np.ndarray:
+        return self._read("fmi2GetEventIndicators", self.n_event_indicators)
+
+    def event_update(self, at_initialisation: bool = False) -> float:
+        """Handle an event at the current time (after initialisation, the first): event mode, discrete states
+        updated until the FMU needs no more, continuous-time mode.  Returns the next time event (inf: none)."""
+        if not at_initialisation:
+            self._call("fmi2EnterEventMode", self.fmu.enterEventMode)
+        for _ in range(_MAX_EVENT_ITERATIONS):
+            needed, terminate, _, _, defined, next_time = self._call("fmi2NewDiscreteStates",
+                                                                     self.fmu.newDiscreteStates)
+            if not needed:
+                break
+        else:
+            raise UserError(f"component {self.name}: at t = {self.time!r} s its discrete states did not settle in "
+                            f"{_MAX_EVENT_ITERATIONS} iterations of fmi2NewDiscreteStates")
+        if terminate:
+            raise UserError(f"component {self.name}: the FMU asked to terminate the simulation at t = {self.time!r} s")
+        self._call("fmi2EnterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
+        return next_time if defined else math.inf
 
     def close(self) -> None:
         """terminate (if it still can) and freeInstance, then remove the unpacked files."""

@@ -30,22 +30,24 @@ from .result import Result
 
 def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,
                 step_size: float | None = None, plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM,
-                stop_time: float | None = None, native: bool = False, system: Path | str | None = None) -> str:
+                stop_time: float | None = None, native: bool = False, system: Path | str | None = None,
+                interface: str = "cs") -> str:
     """The name of a run's CSV and figure: the experiment's, plus what the run changed (`changes`).
 
     ``fig8-circle-force`` for the experiment as published;
     ``fig8-circle-force--admittance.Kx=2,step=0.002`` with ``--set`` and ``--step``,
     so that a changed run never replaces the published one.
     """
-    return Path(experiment).stem + changes(overrides, step_size, plant, algorithm, stop_time, native, system)
+    return Path(experiment).stem + changes(overrides, step_size, plant, algorithm, stop_time, native, system,
+                                           interface)
 
 
 def changes(overrides: Mapping[str, object] | None = None, step_size: float | None = None, plant: str = "linear",
             algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None, native: bool = False,
-            system: Path | str | None = None) -> str:
+            system: Path | str | None = None, interface: str = "cs") -> str:
     """``""`` for the published run; else ``--`` and what differs from it (`differences`).
     A long summary becomes its digest."""
-    listed = differences(overrides, step_size, plant, algorithm, stop_time, native, system)
+    listed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface)
     if not listed:
         return ""
     summary = ",".join(listed).replace("/", "_")
@@ -56,9 +58,9 @@ def changes(overrides: Mapping[str, object] | None = None, step_size: float | No
 
 def differences(overrides: Mapping[str, object] | None = None, step_size: float | None = None,
                 plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None,
-                native: bool = False, system: Path | str | None = None) -> list[str]:
+                native: bool = False, system: Path | str | None = None, interface: str = "cs") -> list[str]:
     """What a run changes from the published one: the values set, the step, the stop time, the vehicle,
-    the native FMUs, the algorithm and the system run, each as ``name=value``."""
+    the native FMUs, the algorithm, the system run and the interface, each as ``name=value``."""
     if system is not None:  # an unpacked archive's SSD is known by its folder
         system = Path(system).parent.name if Path(system).stem == "SystemStructure" else Path(system).stem
     listed = [f"{key}={value}" for key, value in (overrides or {}).items()]
@@ -68,6 +70,7 @@ def differences(overrides: Mapping[str, object] | None = None, step_size: float 
     listed += ["native"] if native else []
     listed += [f"algorithm={algorithm}"] if algorithm != DEFAULT_ALGORITHM else []
     listed += [f"system={system}"] if system is not None else []
+    listed += [f"interface={interface}"] if interface != "cs" else []
     return listed
 
 
@@ -78,13 +81,14 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
                    name: str | None = None, allow_external_fmus: bool = False,
                    output_interval: float | None = None, outputs: Sequence[str] | None = None,
                    file_format: str = "csv", algorithm: str = DEFAULT_ALGORITHM,
-                   draw: bool = True) -> tuple[Result, list[Path]]:
+                   draw: bool = True, interface: str = "cs") -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.<file_format>`` and, with ``draw``, ``out/<name>.png``
     (``name``: `result_name`).
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
-    (by default the archive of vehicle ``plant``, of the native FMUs with ``native``,
-    that `ensure_built` keeps, built if needed).
+    (by default the archive of vehicle ``plant``, of the native FMUs with ``native``
+    or ``interface="me"``, that `ensure_built` keeps, built if needed).  ``interface="me"``
+    runs it under the continuous-time master (`simulate`'s ``interface``).
     The file holds every point, or every ``output_interval`` seconds (a
     multiple of the step), and every output or those matching the glob
     patterns ``outputs``; the figure and the returned result hold everything.
@@ -93,12 +97,13 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     """
     if file_format not in FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(FORMATS)}")
-    changed = differences(overrides, step_size, plant, algorithm, stop_time, native, system)
-    name = name or result_name(experiment, overrides, step_size, plant, algorithm, stop_time, native, system)
+    changed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface)
+    name = name or result_name(experiment, overrides, step_size, plant, algorithm, stop_time, native, system,
+                               interface)
     out = Path(out)
     data = out / f"{name}.{file_format}"
     if system is None:
-        system = ensure_built(plant=plant, native=native, progress=progress)
+        system = ensure_built(plant=plant, native=native or interface == "me", progress=progress)
     every = 1
     if output_interval is not None:  # refused before the run; after it, no computed point is thrown away
         step = step_size
@@ -113,7 +118,7 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
                           progress=progress, bound=bound, allow_external_fmus=allow_external_fmus, label=f"{name} ",
-                          algorithm=algorithm)
+                          algorithm=algorithm, interface=interface)
     except SimulationError as error:
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file

@@ -44,6 +44,8 @@ from .result import Result
 from .stepping import DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
 from .structure import ComponentSpec, ParameterSet, StructureError, SystemStructure
 
+#: The FMI interfaces a system runs through: co-simulation, or Model Exchange under the continuous-time master.
+INTERFACES = ("cs", "me")
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
 #: The most steps a run may take (its record would need petabytes long before).
@@ -91,11 +93,12 @@ class _Interrupts:
             signal.signal(number, handler)
 
 
-def _open_component(name: str, spec: ComponentSpec, log: LogSink | None) -> Component:
-    """Instantiate one component's FMU, refusing a file that is not a usable FMU with a clear error."""
+def _open_component(name: str, spec: ComponentSpec, log: LogSink | None, interface: str) -> Component:
+    """Instantiate one component's FMU for ``interface`` ("cs", "me"), refusing a file that is not a usable FMU
+    with a clear error."""
     check_fmu(name, spec)
     try:
-        return Component(spec.source, name, log)
+        return Component(spec.source, name, log, interface=interface)
     except UserError:
         raise
     except Exception as error:  # fmpy's: no modelDescription.xml, no binary for this platform, ...
@@ -131,12 +134,15 @@ def _topological(nodes: list[str], edges: set[tuple[str, str]], what: str) -> li
 class CoSimulation:
     """A system of FMUs instantiated from a `SystemStructure`, ready to run once."""
 
+    #: The FMI interface the FMUs are instantiated for (`Component`'s ``interface``).
+    INTERFACE = "cs"
+
     def __init__(self, structure: SystemStructure, log: LogSink | None = None) -> None:
         self.structure = structure
         self.components: dict[str, Component] = {}
         try:
             for name, spec in structure.components.items():
-                self.components[name] = _open_component(name, spec, log)
+                self.components[name] = _open_component(name, spec, log, self.INTERFACE)
             self._check_connectors()
         except BaseException:
             self.close()
@@ -199,9 +205,10 @@ class CoSimulation:
         md = component.description
         unknowns = md.initialUnknowns if initial else md.outputs
         inputs = set(component.names("input"))
-        # An absent dependency list means "depends on all inputs" (FMI 2.0, 2.2.8).
+        # An absent dependency list means "depends on all inputs" (FMI 2.0, 2.2.8).  Of the initial unknowns,
+        # the outputs: a Model Exchange FMU's states and derivatives are its own business.
         return {u.variable.name: ({d.name for d in u.dependencies} & inputs if u.dependencies is not None
-                                  else set(inputs)) for u in unknowns}
+                                  else set(inputs)) for u in unknowns if u.variable.causality == "output"}
 
     def _order(self, initial: bool) -> tuple[list[str], dict[str, dict[str, set[str]]]]:
         """All components, each after those its (initial or feed-through) outputs depend on."""
@@ -443,8 +450,10 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
              progress: bool | None = None, log: LogSink | None = None,
              fmu_dir: Path | str | None = None, loop: str | None = None,
              allow_external_fmus: bool = False, label: str | None = None,
-             algorithm: str = DEFAULT_ALGORITHM, native: bool = False, plant: str = "linear") -> Result:
-    """Co-simulate an SSP system, or one of the shipped experiments.
+             algorithm: str = DEFAULT_ALGORITHM, native: bool = False, plant: str = "linear",
+             interface: str = "cs", integration: Mapping[str, object] | None = None) -> Result:
+    """Co-simulate an SSP system, or one of the shipped experiments; or integrate it as one ODE of Model Exchange
+    FMUs.
 
     Parameters
     ----------
@@ -487,6 +496,14 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
         With an experiment's name, the archive of the native FMUs.
     plant : {"linear", "nonlinear"}
         With an experiment's name, the vehicle.
+    interface : {"cs", "me"}
+        ``"cs"``: co-simulation at step ``step_size``. ``"me"``: the continuous-time master
+        (`quadcosim.orchestrator.continuous`), which integrates the FMUs' Model Exchange interface
+        with scipy's ``solve_ivp`` and records at every ``step_size``; an experiment's name then runs
+        the native FMUs.
+    integration : mapping, optional
+        With ``interface="me"``: ``method``, ``rtol``, ``atol`` of
+        `ContinuousSystem.run <quadcosim.orchestrator.continuous.ContinuousSystem.run>`.
 
     Returns
     -------
@@ -501,22 +518,37 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     check_algorithm(algorithm)
     if not (math.isfinite(bound) and bound > 0):
         raise ConfigurationError(f"bound {bound!r} is refused: it must be finite and > 0")
-    system, parameter_set = _system_of(system, parameter_set, native, plant, progress)
+    if interface not in INTERFACES:
+        raise ConfigurationError(f"unknown interface {interface!r}; the interfaces are {', '.join(INTERFACES)}")
+    if interface == "me":
+        from .continuous import ContinuousSystem, check_integration  # scipy's integrators: loaded when asked for
+
+        if loop is not None or algorithm != DEFAULT_ALGORITHM:
+            raise ConfigurationError("loop and algorithm choose how a co-simulation steps: the continuous-time "
+                                     "master (interface 'me') has neither")
+        check_integration(**(integration or {}))
+    elif integration:
+        raise ConfigurationError("integration settings are for the continuous-time master (interface 'me')")
+    system, parameter_set = _system_of(system, parameter_set, native, plant, progress, interface)
     with load(system, parameter_set, fmu_dir, allow_external_fmus) as loaded:
         start, h, n_steps = run_grid(loaded.structure, loaded.parameter_set, start_time, stop_time, step_size)
-        cosim = CoSimulation(loaded.structure, log if log is not None else _print_log)
+        system_class = ContinuousSystem if interface == "me" else CoSimulation
+        cosim = system_class(loaded.structure, log if log is not None else _print_log)
         try:
             values = dict(loaded.parameter_set.values) if loaded.parameter_set else {}
             values.update(overrides or {})
             cosim.initialize(start, start + n_steps * h, group_parameters(cosim, values))
+            if interface == "me":
+                return cosim.run(start, h, n_steps, bound, progress, label=label, **(integration or {}))
             return cosim.run(start, h, n_steps, bound, progress, loop=loop, label=label, algorithm=algorithm)
         finally:
             cosim.close()
 
 
 def _system_of(system: Path | str, parameter_set: Path | str | None, native: bool, plant: str,
-               progress: bool | None) -> tuple[Path | str, Path | str | None]:
-    """The archive and parameter set that `simulate` runs: an experiment's name runs in the cached build."""
+               progress: bool | None, interface: str = "cs") -> tuple[Path | str, Path | str | None]:
+    """The archive and parameter set that `simulate` runs: an experiment's name runs in the cached build (the
+    native one for Model Exchange)."""
     if isinstance(system, str) and system in catalogue.names() and not Path(system).exists():
         if parameter_set is not None:
             raise ConfigurationError(f"simulate({system!r}) runs that experiment: give a parameter_set with an "
@@ -525,7 +557,7 @@ def _system_of(system: Path | str, parameter_set: Path | str | None, native: boo
             raise ConfigurationError(f"unknown vehicle {plant!r}; the vehicles are {', '.join(PLANTS)}")
         from .builds import ensure_built  # the FMUs' build (pythonfmu): loaded only when a name asks for it
 
-        return ensure_built(plant=plant, native=native, progress=progress), system
+        return ensure_built(plant=plant, native=native or interface == "me", progress=progress), system
     if native or plant != "linear":
         raise ConfigurationError("native and plant choose the built archive of an experiment's name: with an "
                                  f"archive or an SSD ({str(system)!r}) they have no meaning")

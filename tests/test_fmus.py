@@ -21,6 +21,7 @@ from fmpy.validation import validate_fmu
 
 from quadcosim.fmus import FMUS, model, shim, slave_class
 from quadcosim.fmus.build import build_fmu, build_fmus
+from quadcosim.fmus.interface import state_names
 from quadcosim.orchestrator.component import Component, ComponentError
 
 STATES = list(model.STATE_NAMES)
@@ -327,8 +328,10 @@ def test_a_component_declared_in_a_few_lines_follows_its_analytic_solution_in_bo
     of any size, and e = k u - y fed through."""
     tau, k, y0, u = 0.4, 3.0, 0.5, 2.0
     c = open_fmu("first_order_lag", {"tau": tau, "k": k, "y0": y0})
-    assert [v.name for v in c.description.modelVariables] == [v.name for v in declared_interface("first_order_lag")
-                                                              .variables]
+    declared = [v.name for v in declared_interface("first_order_lag").variables]
+    names = [v.name for v in c.description.modelVariables]
+    # the native build adds its continuous state for Model Exchange after the declared variables
+    assert names[:len(declared)] == declared and names[len(declared):] in ([], list(state_names("y")))
     c.set({"u": u})
     t = 0.0
     for h in (0.05, 0.2, 0.001, 0.5, 0.249):

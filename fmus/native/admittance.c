@@ -52,16 +52,23 @@ static double force_norm(const State *s) {
 }
 
 /* model.switch_force */
-static void applied_force(const State *s, double a[3]) {
-    const double threshold = V(threshold);
+/* Whether the switch passes axis i now. */
+static int passes(const State *s, int i) {
+    const double F = estimated(s, i), threshold = V(threshold);
     const int mode = (int)V(switch_mode);
+    return mode == SWITCH_POSITIVE ? F > threshold : mode == SWITCH_ABSOLUTE ? fabs(F) > threshold : s->switch_on;
+}
+
+/* Model Exchange holds the switch between events (where co-simulation tests it at each step): it is tested
+   again at each event.  The absolute rule with threshold 0 passes every F^, 0 included, which it turns into the
+   same 0 as a closed switch: that switch never jumps, and makes no event. */
+static int passes_at_events(const State *s, int i) {
+    return passes(s, i) || ((int)V(switch_mode) == SWITCH_ABSOLUTE && V(threshold) == 0.0);
+}
+
+static void applied_force(const State *s, double a[3]) {
     int i;
-    for (i = 0; i < 3; i++) {
-        const double F = estimated(s, i);
-        int pass = mode == SWITCH_POSITIVE ? F > threshold : mode == SWITCH_ABSOLUTE ? fabs(F) > threshold
-                                                                                     : s->switch_on;
-        a[i] = pass ? F : 0.0;
-    }
+    for (i = 0; i < 3; i++) a[i] = (s->model_exchange ? s->passing[i] : passes(s, i)) ? estimated(s, i) : 0.0;
 }
 
 /* (X_r, v_r, X_d, Xd', Xd'', F~): what the maps act on */
@@ -88,6 +95,7 @@ void model_start(State *s, const Derived *d) {
     s->switch_on = 0;
     s->elapsed = 0.0;
     s->dwell_since = NAN;
+    for (i = 0; i < 3; i++) s->passing[i] = passes_at_events(s, i);
 }
 
 void model_outputs(State *s, const Derived *d, double *out) {
@@ -141,7 +149,8 @@ void model_event_indicators(State *s, const Derived *d, double *z) {
     (void)d;
     for (i = 0; i < 3; i++) {
         const double F = estimated(s, i);
-        z[i] = (mode == SWITCH_ABSOLUTE ? fabs(F) : F) - V(threshold);
+        if (mode == SWITCH_ABSOLUTE) z[i] = V(threshold) == 0.0 ? 1.0 : fabs(F) - V(threshold); /* no jump at 0 */
+        else z[i] = F - V(threshold);
     }
     if (mode == SWITCH_DWELL) {
         z[0] = force_norm(s) - V(threshold);
@@ -149,18 +158,21 @@ void model_event_indicators(State *s, const Derived *d, double *z) {
     }
 }
 
-/* model.DwellSwitch in continuous time: the switch follows |F^| > threshold once that has held for `dwell`
-   seconds since it last changed; the time event is that moment. */
+/* The switch, tested again at an event and held until the next.  Rule 2, model.DwellSwitch in continuous time:
+   the switch follows |F^| > threshold once that has held for `dwell` seconds since it last changed; the time
+   event is that moment. */
 double model_event(State *s, const Derived *d) {
-    int above;
+    int above, i;
     (void)d;
-    if ((int)V(switch_mode) != SWITCH_DWELL || V(bypass) != 0.0) return INFINITY;
-    above = force_norm(s) > V(threshold);
-    if (above == s->switch_on) s->dwell_since = NAN;
-    else if (isnan(s->dwell_since)) s->dwell_since = s->time;
-    if (!isnan(s->dwell_since) && s->time >= s->dwell_since + V(dwell)) {
-        s->switch_on = above;
-        s->dwell_since = NAN;
+    if ((int)V(switch_mode) == SWITCH_DWELL) {
+        above = force_norm(s) > V(threshold);
+        if (above == s->switch_on) s->dwell_since = NAN;
+        else if (isnan(s->dwell_since)) s->dwell_since = s->time;
+        if (!isnan(s->dwell_since) && s->time >= s->dwell_since + V(dwell)) {
+            s->switch_on = above;
+            s->dwell_since = NAN;
+        }
     }
+    for (i = 0; i < 3; i++) s->passing[i] = passes_at_events(s, i);
     return isnan(s->dwell_since) ? INFINITY : s->dwell_since + V(dwell);
 }

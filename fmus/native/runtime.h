@@ -47,6 +47,7 @@ typedef struct {
     int switch_on;
     double elapsed, dwell_since;
     int push_on;        /* Model Exchange: the human's push, held between its time events */
+    int passing[3];     /* Model Exchange: the admittance's switch per axis, held between events */
     int model_exchange; /* the instance was instantiated for Model Exchange */
 } State;
 

@@ -246,12 +246,12 @@
       <Unknown dependencies="10 11 13 27" index="39" />
       <Unknown dependencies="10 11 13 28" index="40" />
       <Unknown dependencies="10 11 13 29" index="41" />
-      <Unknown index="42" />
-      <Unknown index="43" />
-      <Unknown index="44" />
-      <Unknown index="45" />
-      <Unknown index="46" />
-      <Unknown index="47" />
+      <Unknown dependencies="1 4 7 10 11 13 14 15 18" index="42" />
+      <Unknown dependencies="2 5 8 10 11 13 14 16 19" index="43" />
+      <Unknown dependencies="3 6 9 10 11 13 14 17 20" index="44" />
+      <Unknown dependencies="1 4 7 10 11 13 14 15 21" index="45" />
+      <Unknown dependencies="2 5 8 10 11 13 14 16 22" index="46" />
+      <Unknown dependencies="3 6 9 10 11 13 14 17 23" index="47" />
       <Unknown index="48" />
       <Unknown index="49" />
       <Unknown index="50" />

@@ -354,24 +354,24 @@
       <Unknown dependencies="" index="37" />
       <Unknown dependencies="" index="38" />
       <Unknown dependencies="" index="39" />
-      <Unknown index="40" />
-      <Unknown index="41" />
-      <Unknown index="42" />
-      <Unknown index="43" />
-      <Unknown index="44" />
-      <Unknown index="45" />
-      <Unknown index="46" />
-      <Unknown index="47" />
-      <Unknown index="48" />
-      <Unknown index="49" />
-      <Unknown index="50" />
-      <Unknown index="51" />
-      <Unknown index="52" />
-      <Unknown index="53" />
-      <Unknown index="54" />
-      <Unknown index="55" />
-      <Unknown index="56" />
-      <Unknown index="57" />
+      <Unknown dependencies="" index="40" />
+      <Unknown dependencies="" index="41" />
+      <Unknown dependencies="" index="42" />
+      <Unknown dependencies="" index="43" />
+      <Unknown dependencies="" index="44" />
+      <Unknown dependencies="" index="45" />
+      <Unknown dependencies="" index="46" />
+      <Unknown dependencies="" index="47" />
+      <Unknown dependencies="" index="48" />
+      <Unknown dependencies="" index="49" />
+      <Unknown dependencies="" index="50" />
+      <Unknown dependencies="" index="51" />
+      <Unknown dependencies="" index="52" />
+      <Unknown dependencies="" index="53" />
+      <Unknown dependencies="" index="54" />
+      <Unknown dependencies="" index="55" />
+      <Unknown dependencies="" index="56" />
+      <Unknown dependencies="" index="57" />
       <Unknown index="58" />
       <Unknown index="59" />
       <Unknown index="60" />

@@ -399,21 +399,21 @@
       <Unknown dependencies="8 9 10 11 18" index="52" />
       <Unknown dependencies="8 9 10 11 19" index="53" />
       <Unknown dependencies="8 9 10 11 20" index="54" />
-      <Unknown index="60" />
-      <Unknown index="61" />
-      <Unknown index="62" />
-      <Unknown index="63" />
-      <Unknown index="64" />
-      <Unknown index="65" />
-      <Unknown index="66" />
-      <Unknown index="67" />
-      <Unknown index="68" />
-      <Unknown index="69" />
-      <Unknown index="70" />
-      <Unknown index="71" />
-      <Unknown index="72" />
-      <Unknown index="73" />
-      <Unknown index="74" />
+      <Unknown dependencies="12" index="60" />
+      <Unknown dependencies="13" index="61" />
+      <Unknown dependencies="14" index="62" />
+      <Unknown dependencies="15" index="63" />
+      <Unknown dependencies="16" index="64" />
+      <Unknown dependencies="17" index="65" />
+      <Unknown dependencies="18" index="66" />
+      <Unknown dependencies="19" index="67" />
+      <Unknown dependencies="20" index="68" />
+      <Unknown dependencies="21" index="69" />
+      <Unknown dependencies="22" index="70" />
+      <Unknown dependencies="23" index="71" />
+      <Unknown dependencies="24" index="72" />
+      <Unknown dependencies="25" index="73" />
+      <Unknown dependencies="26" index="74" />
       <Unknown index="75" />
       <Unknown index="76" />
       <Unknown index="77" />

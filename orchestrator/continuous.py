@@ -1,0 +1,229 @@
+"""The continuous-time master: a system of FMI 2.0 Model Exchange FMUs integrated as one ODE, with its events.
+
+The continuous states of every FMU form one vector X.  Its derivative at
+(t, X) is evaluated as the co-simulation evaluates a communication point
+(`CoSimulation._plan`): every FMU gets t and its states; the outputs that
+depend on no input are read; in the feed-through order, each FMU's inputs
+that feed its other outputs are set and those outputs read; every other input
+is set; then every FMU's derivatives are read.  scipy's `solve_ivp` integrates X from event to event:
+
+* a time event is the earliest next event time an FMU announced;
+* a state event is a sign change of an FMU's event indicator, which
+  ``solve_ivp`` locates;
+
+at each, every FMU updates its discrete states (``fmi2NewDiscreteStates``).
+The outputs are recorded on the co-simulation's grid t_k = t0 + k·h; at a
+point that is an event, after it, as a co-simulation step ending there sees
+it.  The co-simulation at step h is this loop's zero-order-hold discretisation:
+its deviation from this run shrinks like h.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import ConfigurationError, SimulationError, UserError
+from .master import DIVERGENCE_BOUND, CoSimulation, Diverged, Interrupted, _check_memory, _Divergence, _Interrupts
+from .result import Result
+
+#: The integration methods of `solve_ivp` the continuous-time master takes: implicit ones and LSODA, which
+#: switches to one where the loop is stiff (the estimator's fast poles).
+METHODS = ("LSODA", "BDF", "Radau", "RK45", "DOP853")
+DEFAULT_METHOD = "LSODA"
+#: Relative and absolute tolerances of the integration (solve_ivp's rtol, atol).
+DEFAULT_RTOL, DEFAULT_ATOL = 1e-8, 1e-10
+#: How long after an indicator's root (s) its state event is handled: the root is found to rounding error,
+#: where the indicator may still be on its old side, and the event is not to be found again.
+EVENT_HYSTERESIS = 1e-10
+#: The most events per recorded point (an FMU whose events pile up, or a chattering switch, is stopped).
+MAX_EVENTS_PER_POINT = 1000
+
+
+class ContinuousSystem(CoSimulation):
+    """A system of Model Exchange FMUs instantiated from a `SystemStructure`, ready to run once."""
+
+    INTERFACE = "me"
+
+    def _prepare(self) -> None:
+        """The evaluation plan: each FMU's slice of X, what is read first, and what is set and read in order."""
+        order, depends = self._order(initial=False)
+        sources = self._sources()
+        self._members, offset = [], 0
+        for c in self.components.values():
+            self._members.append((c, slice(offset, offset + c.n_states)))
+            offset += c.n_states
+        self._n_states = offset
+        self._free, self._fed, self._rest = [], [], []
+        for name in order:
+            c = self.components[name]
+            outputs = c.names("output", "Real")
+            free = [o for o in outputs if not depends[name][o]]
+            fed = [o for o in outputs if depends[name][o]]
+            feeding = sorted(set().union(*depends[name].values()) & set(sources[name]))
+            rest = sorted(set(sources[name]) - set(feeding))
+            self._free.append((c.real_reader(free), self._columns(name, free)))
+            self._fed.append((c.real_writer(feeding), np.array([sources[name][i] for i in feeding], dtype=int),
+                              c.real_reader(fed), self._columns(name, fed)))
+            self._rest.append((c.real_writer(rest), np.array([sources[name][i] for i in rest], dtype=int)))
+        self._indicators = [(c, j) for c, _ in self._members for j in range(c.n_event_indicators)]
+        self._cached: tuple[float, bytes, np.ndarray] | None = None
+
+    def _columns(self, name: str, outputs: list[str]) -> np.ndarray:
+        return np.array([self.column[f"{name}.{o}"] for o in outputs], dtype=int)
+
+    def _evaluate(self, t: float, X: np.ndarray, values: np.ndarray) -> None:
+        """Give every FMU time t and its states of X, and propagate the outputs into ``values`` and the inputs."""
+        for c, states in self._members:
+            c.set_time(t)
+            if c.n_states:
+                c.set_states(X[states])
+        for read, columns in self._free:
+            values[columns] = read()
+        for write, sources, read, columns in self._fed:
+            write(values[sources])
+            values[columns] = read()
+        for write, sources in self._rest:
+            write(values[sources])
+
+    def _derivative(self, t: float, X: np.ndarray, values: np.ndarray) -> np.ndarray:
+        self._evaluate(t, X, values)
+        return np.concatenate([c.derivatives() for c, states in self._members if c.n_states] or [np.zeros(0)])
+
+    def _indicator(self, t: float, X: np.ndarray, values: np.ndarray, k: int) -> float:
+        """Event indicator k of the system at (t, X); the indicators of one point are evaluated once.
+
+        FMI's events are changes between the domains z > 0 and z <= 0: a z of 0 is given to solve_ivp, which
+        finds sign changes, as the least negative number, so that an indicator resting at 0 makes no event and
+        one leaving 0 upwards makes one."""
+        key = X.tobytes()
+        if self._cached is None or self._cached[0] != t or self._cached[1] != key:
+            self._evaluate(t, X, values)
+            self._cached = (t, key, np.concatenate([c.event_indicators() for c, _ in self._members
+                                                    if c.n_event_indicators]))
+        z = float(self._cached[2][k])
+        return z if z != 0.0 else -5e-324
+
+    def _states(self) -> np.ndarray:
+        return np.concatenate([c.states() for c, _ in self._members if c.n_states] or [np.zeros(0)])
+
+    def _event(self, t: float, X: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, float]:
+        """Every FMU's event update at (t, X): the states after it and the next time event."""
+        self._evaluate(t, X, values)
+        next_time = min(c.event_update() for c, _ in self._members)
+        self._cached = None
+        return self._states(), next_time
+
+    def run(self, start_time: float, step_size: float, n_steps: int, bound: float = DIVERGENCE_BOUND,
+            progress: bool | None = None, label: str | None = None, method: str = DEFAULT_METHOD,
+            rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL) -> Result:
+        """Integrate the initialised system from ``start_time`` over ``n_steps`` output intervals ``step_size``,
+        recording every output at each t_k = t0 + k·h.
+
+        ``method`` is one of `METHODS`; ``rtol`` and ``atol`` are solve_ivp's tolerances.  `statistics`
+        then holds the numbers of derivative evaluations, events and integrations.
+        """
+        check_integration(method, rtol, atol)
+        _check_memory(n_steps + 1, len(self.columns))
+        self._prepare()
+        time = start_time + step_size * np.arange(n_steps + 1)
+        record = np.empty((n_steps + 1, len(self.columns)))
+        values = np.zeros(len(self.columns))
+        self.statistics = {"derivatives": 0, "time events": 0, "state events": 0, "integrations": 0}
+        k = 0
+        interrupts = _Interrupts()
+
+        def interrupted(t: float) -> None:
+            if interrupts.received is not None:
+                raise Interrupted(f"interrupted by {signal.Signals(interrupts.received).name} at t = {t:.6g} s",
+                                  interrupts.received)
+
+        def derivative(t: float, X: np.ndarray) -> np.ndarray:
+            interrupted(t)  # a signal stops the integration where it is, a long one too
+            self.statistics["derivatives"] += 1
+            return self._derivative(t, X, values)
+
+        def keep(t: float, X: np.ndarray) -> None:
+            nonlocal k
+            self._evaluate(t, X, values)
+            record[k] = values
+            bad = np.flatnonzero(~(np.abs(values) <= bound))
+            k += 1
+            if bad.size:
+                raise _Divergence(f"divergence: {self.columns[bad[0]]} = {float(values[bad[0]])!r} at "
+                                  f"t = {t:.6g} s is not finite or exceeds the bound {bound:g}")
+
+        events = [lambda t, X, j=j: self._indicator(t, X, values, j) for j in range(len(self._indicators))]
+        for event in events:
+            event.terminal = True
+        on_grid = 1e-9 * step_size  # an event this close to a grid point is at it
+        t, stop = start_time, float(time[-1])
+        try:
+            with interrupts:
+                X = self._states()
+                self._evaluate(t, X, values)
+                next_event = min(c.event_update(at_initialisation=True) for c, _ in self._members)
+                X = self._states()
+                keep(t, X)
+                # a state event is handled EVENT_HYSTERESIS after the root, where its indicator has
+                # clearly changed sign (at the root itself it may be on either side)
+                beyond_root: float | None = None
+                for _ in range(MAX_EVENTS_PER_POINT * (n_steps + 1)):
+                    if k > n_steps:
+                        break
+                    end = min(next_event, stop, beyond_root if beyond_root is not None else math.inf)
+                    inside = time[k:][time[k:] < end - on_grid]
+                    detect = events if beyond_root is None and self._indicators else None
+                    if end > t:
+                        self.statistics["integrations"] += 1
+                        solution = solve_ivp(derivative, (t, end), X, method=method, t_eval=[*inside, end],
+                                             events=detect, rtol=rtol, atol=atol)
+                        if solution.status == -1:
+                            raise UserError(f"the integration from t = {t!r} s failed: {solution.message}")
+                        # an event before the first point of t_eval leaves t and y empty lists
+                        times = np.asarray(solution.t, dtype=float)
+                        points = np.reshape(np.asarray(solution.y, dtype=float), (X.size, times.size))
+                        for t_k, X_k in zip(times, points.T):
+                            if t_k < end - on_grid:
+                                keep(float(t_k), X_k)
+                        if solution.status == 1:  # a root of an indicator, before end
+                            t = float(min(e[0] for e in solution.t_events if e.size))
+                            X = next(y[0] for e, y in zip(solution.t_events, solution.y_events)
+                                     if e.size and e[0] == t)
+                            self.statistics["state events"] += 1
+                            beyond_root = t + EVENT_HYSTERESIS
+                            continue
+                        t, X = end, solution.y[:, -1]
+                    if t >= next_event or (beyond_root is not None and t >= beyond_root):
+                        self.statistics["time events"] += t >= next_event
+                        X, next_event = self._event(t, X, values)
+                        beyond_root = None
+                    if k <= n_steps and abs(t - time[k]) <= on_grid:
+                        keep(float(time[k]), X)
+                    if k <= n_steps:
+                        interrupted(t)
+                else:
+                    raise UserError(f"more than {MAX_EVENTS_PER_POINT} events per recorded point before "
+                                    f"t = {t:.6g} s: the events pile up (a switch chatters, or an FMU's time events "
+                                    "come too close)")
+        except UserError as error:
+            partial = Result(self.columns, time[:k], record[:k], error=str(error))
+            stopped = Diverged if isinstance(error, _Divergence) else SimulationError
+            raise stopped(str(error), partial, getattr(error, "signal", None)) from None
+        return Result(self.columns, time, record)
+
+
+def check_integration(method: str = DEFAULT_METHOD, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+                      **unknown: object) -> None:
+    """Refuse a method that is not one of `METHODS`, tolerances that are not finite and > 0, and other names."""
+    if unknown:
+        raise ConfigurationError(f"unknown integration setting {sorted(unknown)[0]!r}; the settings are method, "
+                                 "rtol and atol")
+    if method not in METHODS:
+        raise ConfigurationError(f"unknown integration method {method!r}; the methods are {', '.join(METHODS)}")
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigurationError(f"{name} {value!r} is refused: it must be > 0")

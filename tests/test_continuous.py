@@ -1,0 +1,119 @@
+"""The continuous-time master (``interface="me"``): the native FMUs' Model Exchange integrated as one ODE.
+
+Its truth is python-control's exact response of the same loop assembled in
+continuous time (`test_system.continuous_loop`); against it, the
+co-simulation's deviation is O(h).  Where the comparison is the
+co-simulation, the test is named differential.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+from conftest import QUIET_PLANT
+from test_system import continuous_loop
+
+from quadcosim.fmus import model
+from quadcosim.orchestrator.errors import SimulationError, UserError
+from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.reference import parameters_with
+
+#: The switch passes F^ as soon as it leaves 0 (absolute rule, threshold 0): the loop is linear, as
+#: python-control assembles it; a push of (3, 1, 0) N from 1 s to 6 s.
+LINEAR = {**QUIET_PLANT, "admittance.switch_mode": model.SWITCH_ABSOLUTE, "admittance.threshold": 0.0,
+          "admittance.Kx": 0.9, "admittance.Ky": 0.9, "admittance.Kz": 0.9,
+          "human.amplitude_x": 3.0, "human.amplitude_y": 1.0, "human.t_start": 1.0, "human.t_end": 6.0}
+STOP, GRID = 8.0, 0.01
+
+
+@pytest.fixture(scope="module")
+def truth() -> np.ndarray:
+    """python-control's exact response of the continuous loop to the piecewise-constant push, on the grid."""
+    loop = continuous_loop(parameters_with(LINEAR))
+    outputs, x0 = [], np.zeros(loop.nstates)
+    for t0, t1, F in [(0.0, 1.0, [0, 0, 0]), (1.0, 6.0, [3, 1, 0]), (6.0, STOP, [0, 0, 0])]:
+        T = np.linspace(t0, t1, int(round((t1 - t0) / GRID)) + 1)
+        response = control.forced_response(loop, T - t0, np.tile(np.array(F, float)[:, None], len(T)), X0=x0)
+        x0 = response.states[:, -1]
+        outputs.append(response.outputs[:, :-1])
+    return np.hstack(outputs)
+
+
+def test_continuous_master_gives_python_controls_continuous_loop(native_archive, truth):
+    """The whole loop of Model Exchange FMUs under solve_ivp (LSODA, rtol 1e-8) against the exact response."""
+    r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
+                 progress=False)
+    got = np.vstack([r["plant.x"][:-1], r["plant.y"][:-1]])
+    assert np.abs(got - truth).max() < 1e-6
+
+
+def test_cosimulation_deviates_from_the_continuous_master_like_h(native_archive):
+    """Differential: the co-simulation at h against the continuous-time master, on the grid of the largest h;
+    the deviation of the position halves with h."""
+    r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
+                 progress=False)
+    deviations = {}
+    for h in (0.01, 0.005, 0.0025):
+        cs = simulate(native_archive, None, stop_time=STOP, step_size=h, overrides=LINEAR, progress=False)
+        every = int(round(GRID / h))
+        deviations[h] = max(np.abs(cs[n][::every] - r[n]).max() for n in ("plant.x", "plant.y"))
+    ratios = [deviations[h] / h for h in deviations]
+    assert max(ratios) / min(ratios) < 1.3, deviations
+
+
+def test_dwell_and_threshold_events_of_an_experiment_match_the_cosimulation_switch_times(native_archive):
+    """Differential: fig6's switch (rule 0, threshold crossings as state events) turns on where the
+    co-simulation at h = 0.25 ms turns it, within that step, on both axes."""
+    me = simulate(native_archive, "fig6-force-k0", stop_time=4.0, overrides=QUIET_PLANT, interface="me",
+                  progress=False)
+    cs = simulate(native_archive, "fig6-force-k0", stop_time=4.0, step_size=2.5e-4, overrides=QUIET_PLANT,
+                  progress=False)
+    for axis in "xy":
+        name = f"admittance.F{axis}_applied"
+        on_me, on_cs = (r.time[np.argmax(r[name] != 0)] for r in (me, cs))
+        assert on_me > 1.0 and abs(on_me - on_cs) <= 1e-3 + 2.5e-4, (axis, on_me, on_cs)
+
+
+@pytest.mark.parametrize("case", ["pythonfmu", "method", "rtol", "setting", "loop"])
+def test_continuous_master_refuses_what_it_cannot_run(archive, native_archive, case):
+    calls = {
+        "pythonfmu": lambda: simulate(archive, None, stop_time=0.1, interface="me", progress=False),
+        "method": lambda: simulate(native_archive, None, stop_time=0.1, interface="me",
+                                   integration={"method": "Euler"}),
+        "rtol": lambda: simulate(native_archive, None, stop_time=0.1, interface="me", integration={"rtol": 0.0}),
+        "setting": lambda: simulate(native_archive, None, stop_time=0.1, interface="me", integration={"tol": 1}),
+        "loop": lambda: simulate(native_archive, None, stop_time=0.1, interface="me", loop="python"),
+    }
+    expected = {"pythonfmu": "is not an FMI 2.0 Model Exchange FMU", "method": "unknown integration method 'Euler'",
+                "rtol": "rtol 0.0 is refused: it must be > 0", "setting": "unknown integration setting 'tol'",
+                "loop": "loop and algorithm choose how a co-simulation steps"}
+    with pytest.raises(UserError) as error:
+        calls[case]()
+    assert expected[case] in str(error.value)
+
+
+def test_a_run_leaving_the_bound_stops_there_and_keeps_the_points_before(native_archive):
+    """The push of 50 N at t = 1 s leaves the bound 10 at once: the run stops there and keeps every point up to it,
+    that one included, as the co-simulation does."""
+    with pytest.raises(SimulationError) as error:
+        simulate(native_archive, None, stop_time=3.0, step_size=0.01, interface="me", bound=10.0, progress=False,
+                 overrides={**LINEAR, "human.amplitude_x": 50.0})
+    assert "divergence: human.Fx = 50.0 at t = 1 s" in str(error.value)
+    partial = error.value.result
+    assert len(partial) == 101 and partial.time[-1] == pytest.approx(1.0) and partial["human.Fx"][-1] == 50.0
+
+
+def test_run_interface_me_from_the_command_line(tmp_path, cache):
+    """``quadcosim run EXPERIMENT --interface me`` runs the native archive and writes every point."""
+    process = subprocess.run([sys.executable, "-m", "quadcosim", "--quiet", "run", "fig3-regulation", "--interface",
+                              "me", "--stop-time", "0.5", "--no-figure", "--out", str(tmp_path),
+                              *(arg for name in QUIET_PLANT for arg in ("--set", f"{name}=0"))],
+                             capture_output=True, text=True, timeout=600)
+    assert process.returncode == 0, process.stderr[-800:]
+    written = process.stdout.split()
+    assert len(written) == 1 and len(Path(written[0]).read_text().splitlines()) == 1 + 501
