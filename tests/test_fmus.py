@@ -641,8 +641,8 @@ def test_fmpy_validate_finds_no_problem(fmu_paths, component):
 def test_model_description_is_complete(open_fmu, component):
     c = open_fmu(component, initialize=False)
     md = c.description
-    allowed = {"m", "m/s", "m/s2", "m2", "rad", "rad/s", "rad2", "N", "N.m", "kg", "kg.m2", "s", "1",
-               "N.s/m", "N/m", "1/s", "1/s2"}
+    allowed = {"m", "m/s", "m/s2", "m2", "rad", "rad/s", "rad/s2", "rad2", "N", "N/s", "N.m", "N.m/s", "kg",
+               "kg.m2", "s", "1", "N.s/m", "N/m", "1/s", "1/s2"}
     for v in md.modelVariables:
         assert v.description, v.name
         if v.type == "Real":
@@ -651,8 +651,12 @@ def test_model_description_is_complete(open_fmu, component):
     assert md.coSimulation.canGetAndSetFMUstate
     outputs = {v.name for v in md.modelVariables if v.causality == "output"}
     assert {u.variable.name for u in md.outputs} == outputs
-    assert {u.variable.name for u in md.initialUnknowns} == outputs
-    assert all(u.dependencies is not None for u in md.outputs + md.initialUnknowns)
+    # a native FMU's continuous states and their derivatives (Model Exchange) are initial unknowns too
+    derivatives = {u.variable.name for u in md.derivatives}
+    states = {u.variable.derivative.name for u in md.derivatives}
+    assert {u.variable.name for u in md.initialUnknowns} == outputs | states | derivatives
+    assert all(u.dependencies is not None for u in md.outputs + md.initialUnknowns
+               if u.variable.name not in derivatives)  # a derivative depends on every known
 
 
 def test_declared_feed_through_matches_behaviour(open_fmu):

@@ -48,11 +48,12 @@ def test_native_fmu_validates_and_needs_only_libc_and_libm(native_builds, tmp_pa
 @pytest.mark.parametrize("component", list(FMUS))
 def test_native_fmu_has_the_interface_of_the_pythonfmu_fmu(native_builds, fmu_paths, component):
     def interface(fmu: Path) -> tuple:
+        """The variables and their dependencies, without the native FMU's continuous states (Model Exchange)."""
         md = fmpy.read_model_description(str(fmu))
         variables = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.unit, v.description)
-                     for v in md.modelVariables]
-        structure = [[(u.variable.name, sorted(d.name for d in u.dependencies)) for u in unknowns]
-                     for unknowns in (md.outputs, md.initialUnknowns)]
+                     for v in md.modelVariables if v.causality != "local"]
+        structure = [[(u.variable.name, sorted(d.name for d in u.dependencies)) for u in unknowns
+                      if u.variable.causality == "output"] for unknowns in (md.outputs, md.initialUnknowns)]
         return variables, structure
     assert interface(native_builds(component)) == interface(fmu_paths[component])
 
