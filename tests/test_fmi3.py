@@ -66,8 +66,9 @@ def test_fmi3_fmu_declares_the_variables_of_the_fmi2_fmu(fmi3_fmus, native_build
         md = fmpy.read_model_description(str(fmu))
         listed = [(v.name, v.valueReference, rename.get(v.type, v.type), v.causality, v.variability, v.unit,
                    v.description, v.start) for v in md.modelVariables if v.causality != "independent"]
-        structure = [[(u.variable.name, sorted(d.name for d in u.dependencies)) for u in unknowns]
-                     for unknowns in (md.outputs, md.initialUnknowns)]
+        # a derivative depends on every known: no list
+        structure = [[(u.variable.name, u.dependencies and sorted(d.name for d in u.dependencies)) for u in unknowns]
+                     for unknowns in (md.outputs, md.derivatives, md.initialUnknowns)]
         return listed, structure
     assert variables(fmi3_fmus[component], {}) == variables(native_builds(component), types)
     md = fmpy.read_model_description(str(fmi3_fmus[component]))
