@@ -22,6 +22,7 @@ from quadcosim.fmus import FMUS, model
 from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.interface import state_names
 from quadcosim.orchestrator.builds import fmu_folder
+from quadcosim.orchestrator.component import Component
 
 #: The tolerance of CVode in these runs, and the bound of an ME run against the exact co-simulation.
 TOLERANCE, BOUND = 1e-10, 1e-6
@@ -103,28 +104,45 @@ def test_nonlinear_vehicle_under_cvode_follows_scipys_solution_of_the_model(nati
         np.testing.assert_allclose(me[name], truth.y[k], rtol=0, atol=BOUND, err_msg=name)
 
 
+def events_of(fmu: str, component: str, starts: dict, inputs: dict, stop: float) -> list[tuple[float, list]]:
+    """The FMU's own time events through FMI 2.0's Model Exchange calls (Component, interface "me"), from its
+    first event update to ``stop``: at each, the time and the outputs before and after it."""
+    with Component(fmu, component, interface="me") as c:
+        outputs = c.names("output", "Real")
+        c.setup(0.0, parameters=starts)
+        c.set(inputs)
+        c.exit_initialization()
+        t, events = c.event_update(at_initialisation=True), []
+        for _ in range(100):  # bounded: the tests' FMUs have a few events
+            if not t <= stop:
+                break
+            c.set_time(t)
+            before = c.get(outputs)
+            following = c.event_update()
+            events.append((t, before, c.get(outputs)))
+            t = following
+        return events
+
+
 def test_push_edges_are_time_events_at_t_start_and_t_end(native_build_dir):
-    """The push is on from t_start to t_end exactly: fmpy records both edges as events, with the values either
-    side."""
-    fmu = native_fmu(native_build_dir, "human")
+    """The push is on from t_start to t_end exactly: the FMU announces both edges as its next time events, and
+    its output changes at each, held in between."""
     case = {"t_start": 0.1234, "t_end": 0.3456, "amplitude_x": 2.0}
-    result = fmpy.simulate_fmu(fmu, fmi_type="ModelExchange", stop_time=0.5, output_interval=0.1, start_values=case)
-    edges = [t for t in np.unique(result["time"]) if np.sum(result["time"] == t) == 2]
-    assert np.allclose(edges, [case["t_start"] - model.EDGE_TOLERANCE, case["t_end"] - model.EDGE_TOLERANCE],
-                       rtol=0, atol=1e-15)
-    for edge, before, after in zip(edges, (0.0, 2.0), (2.0, 0.0)):
-        assert list(result["Fx"][result["time"] == edge]) == [before, after]
+    events = events_of(native_fmu(native_build_dir, "human"), "human", case, {}, stop=1.0)
+    assert [t for t, _, _ in events] == [case["t_start"] - model.EDGE_TOLERANCE,
+                                        case["t_end"] - model.EDGE_TOLERANCE]
+    assert [(before[0], after[0]) for _, before, after in events] == [(0.0, 2.0), (2.0, 0.0)]
 
 
 def test_dwell_switch_turns_on_at_a_time_event_dwell_seconds_after_the_force_rose(native_build_dir):
-    """Switch rule 2 (model.DwellSwitch) in continuous time: a held force above the threshold from t = 0 passes
-    at t = dwell exactly, and not before."""
+    """Switch rule 2 (model.DwellSwitch) in continuous time: a held force above the threshold from t = 0 makes
+    the FMU announce a time event at t = dwell exactly, where the switch passes it."""
     dwell = 0.0375
-    case = {"Fx": 3.0, "switch_mode": model.SWITCH_DWELL, "dwell": dwell, "threshold": 1.0}
-    result = simulate(native_fmu(native_build_dir, "admittance"), case, "ModelExchange", stop=0.1)
-    passing = result["time"][result["Fx_applied"] == 3.0]
-    assert passing[0] == pytest.approx(dwell, abs=1e-15)
-    assert np.all(result["Fx_applied"][result["time"] < dwell] == 0.0)
+    case = {"switch_mode": model.SWITCH_DWELL, "dwell": dwell, "threshold": 1.0}
+    events = events_of(native_fmu(native_build_dir, "admittance"), "admittance", case, {"Fx": 3.0}, stop=1.0)
+    [(t, before, after)] = events
+    applied = INTERFACES["admittance"].outputs.index(INTERFACES["admittance"]["Fx_applied"])
+    assert t == dwell and (before[applied], after[applied]) == (0.0, 3.0)
 
 
 def test_differential_noise_samples_are_time_events_with_the_cosimulation_samples(native_build_dir):
