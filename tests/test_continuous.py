@@ -108,8 +108,9 @@ def test_a_run_leaving_the_bound_stops_there_and_keeps_the_points_before(native_
     assert len(partial) == 101 and partial.time[-1] == pytest.approx(1.0) and partial["human.Fx"][-1] == 50.0
 
 
-def test_run_interface_me_from_the_command_line(tmp_path, cache):
-    """``quadcosim run EXPERIMENT --interface me`` runs the native archive and writes every point."""
+def test_run_interface_me_from_the_command_line(tmp_path, native_build_dir, cache):
+    """``quadcosim run EXPERIMENT --interface me`` runs the native archive (the cache holds the session's) and
+    writes every point."""
     process = subprocess.run([sys.executable, "-m", "quadcosim", "--quiet", "run", "fig3-regulation", "--interface",
                               "me", "--stop-time", "0.5", "--no-figure", "--out", str(tmp_path),
                               *(arg for name in QUIET_PLANT for arg in ("--set", f"{name}=0"))],
