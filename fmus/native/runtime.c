@@ -429,11 +429,17 @@ int instance_model_exchange(Instance *i, const char *call) {
     return STATUS_OK;
 }
 
+/* STATUS_ERROR, and the refusal of `call`, unless it passes n values of the `expected` that the FMU has. */
+static int check_count(Instance *i, const char *call, size_t n, size_t expected, const char *what) {
+    if (n != expected) return refuse(i, "%s is refused: n = %zu, and this FMU has %zu %s", call, n, expected, what);
+    return STATUS_OK;
+}
+
 /* The checks of a call that reads or sets n values of which the FMU has `expected`, after initialisation. */
 static int model_exchange_call(Instance *i, const char *call, size_t n, size_t expected, const char *what) {
     if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
     if (!i->s.initialized) return refuse(i, "%s is refused: initialisation did not complete", call);
-    if (n != expected) return refuse(i, "%s is refused: n = %zu, and this FMU has %zu %s", call, n, expected, what);
+    if (check_count(i, call, n, expected, what) != STATUS_OK) return STATUS_ERROR;
     return prepare(i); /* after a state was set, again */
 }
 
@@ -468,8 +474,7 @@ int instance_states(Instance *i, const char *call, double x[], size_t n, int set
 int instance_nominals(Instance *i, const char *call, double x[], size_t n) {
     size_t k;
     if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
-    if (n != N_STATES)
-        return refuse(i, "%s is refused: n = %zu, and this FMU has %d continuous states", call, n, N_STATES);
+    if (check_count(i, call, n, N_STATES, "continuous states") != STATUS_OK) return STATUS_ERROR;
     for (k = 0; k < n; k++) x[k] = 1.0;
     return STATUS_OK;
 }
