@@ -260,6 +260,16 @@ def rate_unit(unit: str) -> str:
 def state_names(output: str) -> tuple[str, str]:
     """The names of a continuous state that holds the value of ``output``, and of its derivative."""
     return f"state.{output}", f"der(state.{output})"
+
+
+@dataclass(frozen=True)
+class EventIndicator:
+    """A Model Exchange event indicator: a local Real whose sign change is a state event."""
+
+    name: str
+    unit: str
+    description: str
+
 #: The element of each kind of variable, by FMI version.
 _TYPE_ELEMENTS = {2: {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"},
                   3: {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}}
@@ -268,9 +278,9 @@ _TYPE_ELEMENTS = {2: {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"
 def model_description(interface: Interface, *, guid: str, generation_tool: str, needs_execution_tool: bool,
                       source_files: Sequence[str] = (), starts: Mapping[str, object] | None = None,
                       version: str = "0.1.0", fmi_version: int = 2, states: Sequence[str] = (),
-                      model_exchange: bool = False, event_indicators: int = 0) -> Element:
+                      model_exchange: bool = False, event_indicators: Sequence[EventIndicator] = ()) -> Element:
     """The FMI 2.0 (or, with ``fmi_version=3``, 3.0) co-simulation model description of ``interface``; with
-    ``model_exchange``, of FMI 2.0 Model Exchange too.
+    ``model_exchange``, of Model Exchange too.
 
     ``starts`` replaces declared start values.  Every Real has its unit, with
     the `UnitDefinitions` they use.  The admissible range is written as far as
@@ -289,20 +299,19 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
     ``states`` names the outputs whose values the continuous states hold, in
     the order of the states; each state and its derivative are local variables
     (`state_names`), with the value references after the interface's, the
-    states' first.  Model Exchange also declares ``event_indicators``.
+    states' first.  The ``event_indicators`` are local variables after them
+    (FMI 3.0's ``EventIndicator`` elements name them; FMI 2.0 counts them).
     """
     if fmi_version not in _TYPE_ELEMENTS:
         raise ValueError(f"FMI version {fmi_version!r} is not 2 or 3")
     fmi3 = fmi_version == 3
-    if model_exchange and fmi3:
-        raise ValueError("the native FMUs do not offer FMI 3.0 Model Exchange yet")
     starts = {**interface.start_values(), **(starts or {})}
     root = Element("fmiModelDescription", fmiVersion=f"{fmi_version}.0", modelName=interface.model_name,
                    **{"instantiationToken" if fmi3 else "guid": guid}, generationTool=generation_tool,
                    variableNamingConvention="structured", description=interface.description,
                    author="quadcosim developers", license="MIT", version=version)
-    if model_exchange:
-        root.set("numberOfEventIndicators", str(event_indicators))
+    if model_exchange and not fmi3:
+        root.set("numberOfEventIndicators", str(len(event_indicators)))
     state = "FMUState" if fmi3 else "FMUstate"
     shared = {"modelIdentifier": interface.model_name, "needsExecutionTool": str(needs_execution_tool).lower(),
               "canBeInstantiatedOnlyOncePerProcess": "false", f"canGetAndSet{state}": "true",
@@ -314,7 +323,9 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
         cosimulation.update(hasEventMode="false", providesIntermediateUpdate="false")
     else:
         cosimulation["canInterpolateInputs"] = "false"
-    kinds = [("ModelExchange", {**shared, "completedIntegratorStepNotNeeded": "true"})] if model_exchange else []
+    exchange = {**shared, **({"needsCompletedIntegratorStep": "false", "providesEvaluateDiscreteStates": "false"}
+                             if fmi3 else {"completedIntegratorStepNotNeeded": "true"})}
+    kinds = [("ModelExchange", exchange)] if model_exchange else []
     for tag, attributes in [*kinds, ("CoSimulation", cosimulation)]:
         kind = SubElement(root, tag, attributes)
         if source_files and not fmi3:
@@ -323,7 +334,8 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
                 SubElement(files, "File", name=name)
 
     units = SubElement(root, "UnitDefinitions")
-    used = {v.unit for v in interface.variables if v.unit is not None} | {rate_unit(interface[n].unit) for n in states}
+    used = ({v.unit for v in interface.variables if v.unit is not None} | {e.unit for e in event_indicators}
+            | {rate_unit(interface[n].unit) for n in states})
     for name in sorted(used | ({"s"} if fmi3 else set())):
         SubElement(SubElement(units, "Unit", name=name), "BaseUnit", {si: str(e) for si, e in UNITS[name].items()})
     categories = SubElement(root, "LogCategories")
@@ -364,8 +376,12 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
         _variable(variables, element["Real"], {"name": derivative, "valueReference": str(n + n_states + k),
                   "description": f"Time derivative of {state}", **local},
                   {"unit": rate_unit(interface[output].unit), "derivative": str(position(n + k))}, fmi3)
+    indicator_references = range(n + 2 * n_states, n + 2 * n_states + len(event_indicators))
+    for vr, e in zip(indicator_references, event_indicators):
+        _variable(variables, element["Real"], {"name": e.name, "valueReference": str(vr), "description": e.description,
+                  **local}, {"unit": e.unit}, fmi3)
     if fmi3:  # FMI 3.0 declares the independent variable, with the value reference after every other one
-        SubElement(variables, "Float64", name=TIME, valueReference=str(n + 2 * n_states),
+        SubElement(variables, "Float64", name=TIME, valueReference=str(n + 2 * n_states + len(event_indicators)),
                    description="Simulation time", causality="independent", variability="continuous", unit="s")
 
     structure = SubElement(root, "ModelStructure")
@@ -391,6 +407,9 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
         unknown(initial, vr, interface[output].initial_depends)
     for vr in derivative_references:
         unknown(initial, vr)
+    if fmi3 and model_exchange:
+        for vr in indicator_references:
+            unknown((structure, "EventIndicator", "valueReference"), vr)
     for section in list(structure):  # FMI 2.0's sections hold at least one Unknown
         if not fmi3 and len(section) == 0:
             structure.remove(section)

@@ -1,6 +1,6 @@
-"""The native FMUs in FMI 3.0 co-simulation: held to the FMI 3.0 schema and fmpy's checks, and to the FMI 2.0
-FMUs bit for bit, in fmpy and in quadcosim's master.  The C host and the other platforms' binaries are tested
-beside FMI 2.0's (``test_c_host.py``, ``test_native.py``)."""
+"""The native FMUs in FMI 3.0, co-simulation and Model Exchange: held to the FMI 3.0 schema and fmpy's checks,
+to the pythonfmu FMUs' numbers, and to the FMI 2.0 FMUs bit for bit, in fmpy and in quadcosim's master.  The C
+host and the other platforms' binaries are tested beside FMI 2.0's (``test_c_host.py``, ``test_native.py``)."""
 
 from __future__ import annotations
 
@@ -15,6 +15,8 @@ from conftest import QUIET, UNDER_TEST
 from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
+from test_model_exchange import BOUND, CASES, EVENT_INDICATORS, ME_REFUSED, at, largest_difference, refusal
+from test_model_exchange import simulate as simulate_held
 from test_native import run_steps
 
 from quadcosim.fmus import FMUS, native
@@ -42,8 +44,9 @@ def test_fmi3_fmu_passes_fmpys_validation_and_builds_from_its_build_description(
     fmu = fmi3_fmus[component]
     assert validate_fmu(str(fmu)) == []
     md = fmpy.read_model_description(str(fmu))
-    assert md.fmiVersion == "3.0" and md.modelExchange is None
+    assert md.fmiVersion == "3.0" and md.modelExchange is not None
     assert md.coSimulation.canHandleVariableCommunicationStepSize and md.coSimulation.canGetAndSetFMUstate
+    assert md.numberOfEventIndicators == EVENT_INDICATORS.get(component, 0)
     [configuration] = read_build_description(str(fmu), validate=True)
     with zipfile.ZipFile(fmu) as zf:
         names = zf.namelist()
@@ -94,13 +97,39 @@ def test_fmpy_simulates_the_fmi3_fmu_as_the_fmi2_fmu_and_the_pythonfmu_fmu(fmi3_
     np.testing.assert_allclose(fmi3, simulated(fmu_paths[component]), rtol=1e-12, atol=1e-12)
 
 
-def test_one_fmi3_fmu_validates_and_steps_to_the_fmi2_numbers(native_builds):
-    """One FMU of each version, in fmpy's validation and through quadcosim's Component, inputs held."""
+@pytest.mark.slow
+@pytest.mark.parametrize("component", list(CASES))
+def test_fmi3_model_exchange_under_cvode_gives_the_pythonfmu_cosimulation_and_the_fmi2_numbers(
+        fmi3_fmus, native_builds, fmu_paths, component):
+    """fmpy's CVode on FMI 3.0's Model Exchange, inputs held: the pythonfmu FMU's exact co-simulation to 1e-6 (as
+    FMI 2.0's), and FMI 2.0's Model Exchange run bit for bit (the same derivatives in fmpy's two loops)."""
+    case = CASES[component]
+    me = simulate_held(fmi3_fmus[component], case, "ModelExchange")
+    cs = simulate_held(fmu_paths[component], case, "CoSimulation")
+    difference, name = largest_difference(at(me, cs["time"]), cs)
+    assert difference < BOUND, (name, difference)
+    np.testing.assert_array_equal(np.array(me.tolist()),
+                                  np.array(simulate_held(native_builds(component), case, "ModelExchange").tolist()))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", list(ME_REFUSED))
+def test_fmi3_model_exchange_refuses_what_fmi2_refuses_with_the_same_message(fmi3_fmus, case):
+    component, starts, held, message = ME_REFUSED[case]
+    assert message in refusal(fmi3_fmus[component], {**starts, **held}, "ModelExchange")
+
+
+def test_one_fmi3_fmu_validates_and_steps_to_the_fmi2_numbers(native_builds, fmu_paths):
+    """One FMU of each version, in fmpy's validation and through quadcosim's Component, inputs held; and its
+    Model Exchange under fmpy's CVode against the pythonfmu FMU's exact co-simulation."""
     fmu3, fmu2 = native_builds("admittance", fmi_version=3), native_builds("admittance")
     assert validate_fmu(str(fmu3)) == []
     inputs = held_inputs(fmu3)
     np.testing.assert_array_equal(run_steps(fmu3, "admittance", inputs, 200, 1e-3),
                                   run_steps(fmu2, "admittance", inputs, 200, 1e-3))
+    me = simulate_held(fmu3, CASES["admittance"], "ModelExchange")
+    cs = simulate_held(fmu_paths["admittance"], CASES["admittance"], "CoSimulation")
+    assert largest_difference(at(me, cs["time"]), cs)[0] < BOUND
 
 
 #: Calls that an FMU refuses, each as what the Component does before it fails.

@@ -37,6 +37,10 @@ CASES = {
 }
 
 
+#: The event indicators of the FMUs that have them: the admittance's switch, one per axis.
+EVENT_INDICATORS = {"admittance": 3}
+
+
 def native_fmu(native_build_dir: Path, component: str) -> str:
     return str(fmu_folder(native_build_dir, 2) / f"{component}.fmu")
 
@@ -72,6 +76,7 @@ def test_native_fmu_declares_model_exchange_and_passes_fmpys_validation(native_b
     assert validate_fmu(fmu) == []
     description = fmpy.read_model_description(fmu)
     assert description.modelExchange is not None and description.coSimulation is not None
+    assert description.numberOfEventIndicators == EVENT_INDICATORS.get(component, 0)
     states = [d.variable.derivative.name for d in description.derivatives]
     outputs = [v.name for v in INTERFACES[component].outputs]
     assert states == [state_names(name)[0] for name in outputs[:len(states)]]
@@ -145,6 +150,23 @@ def test_dwell_switch_turns_on_at_a_time_event_dwell_seconds_after_the_force_ros
     assert t == dwell and (before[applied], after[applied]) == (0.0, 3.0)
 
 
+@pytest.mark.parametrize("switch_mode", model.SWITCH_MODES)
+def test_event_indicators_are_where_the_admittances_switch_turns_and_read_as_variables(native_build_dir,
+                                                                                       switch_mode):
+    """Each rule's indicators from the held estimated force (F^ = (3, -1, 0) N, threshold 0.5 N): F^i - 0.5 for
+    rule 0, |F^i| - 0.5 for rule 1, |F^| - 0.5 (then 1, 1) for rule 2; fmi2GetReal of switch.x, .y, .z gives
+    fmi2GetEventIndicators' values."""
+    force, threshold = np.array([3.0, -1.0, 0.0]), 0.5
+    expected = {model.SWITCH_POSITIVE: force - threshold, model.SWITCH_ABSOLUTE: np.abs(force) - threshold,
+                model.SWITCH_DWELL: [np.linalg.norm(force) - threshold, 1.0, 1.0]}[switch_mode]
+    with Component(native_fmu(native_build_dir, "admittance"), "admittance", interface="me") as c:
+        c.setup(0.0, parameters={"threshold": threshold, "switch_mode": switch_mode})
+        c.set(dict(zip(("Fx", "Fy", "Fz"), force)))
+        c.exit_initialization()
+        np.testing.assert_allclose(c.event_indicators(), expected, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(c.get(["switch.x", "switch.y", "switch.z"]), c.event_indicators())
+
+
 def test_differential_noise_samples_are_time_events_with_the_cosimulation_samples(native_build_dir):
     """The measurement noise is drawn at a time event per sample: y - C xi under Model Exchange is the native
     co-simulation's noise, sample for sample."""
@@ -169,17 +191,18 @@ ME_REFUSED = {
 }
 
 
+def refusal(fmu: str | Path, values: dict, fmi_type: str) -> list[str]:
+    """The messages of ``fmu``'s refused run with the start values and held inputs ``values``."""
+    messages: list[str] = []
+    with pytest.raises(Exception, match="status 3"):  # the message is the logger's last argument in either FMI
+        simulate(fmu, values, fmi_type, stop=0.01, logger=lambda *arguments: messages.append(arguments[-1].decode()))
+    return messages
+
+
 @pytest.mark.parametrize("case", list(ME_REFUSED))
 def test_model_exchange_refuses_what_cosimulation_refuses_with_the_same_message(native_build_dir, case):
     component, starts, held, message = ME_REFUSED[case]
     fmu = native_fmu(native_build_dir, component)
-
-    def refusal(fmi_type: str) -> list[str]:
-        messages: list[str] = []
-        with pytest.raises(Exception, match="status 3"):
-            simulate(fmu, {**starts, **held}, fmi_type, stop=0.01,
-                     logger=lambda component, name, status, category, text: messages.append(text.decode()))
-        return messages
-    assert message in refusal("ModelExchange")
+    assert message in refusal(fmu, {**starts, **held}, "ModelExchange")
     if case != "the authors' vehicle":  # co-simulation integrates that one
-        assert message in refusal("CoSimulation")
+        assert message in refusal(fmu, {**starts, **held}, "CoSimulation")

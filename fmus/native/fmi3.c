@@ -1,10 +1,12 @@
 /*
- * quadcosim native FMUs: the FMI 3.0 co-simulation entry points, each a thin
- * call of an instance's life (runtime.c), as fmi2.c is for FMI 2.0.  The
- * variables are scalars of the types Float64, Int32 and Boolean; every other
- * type, the event mode and the clocks are absent, and calls of them are
- * refused with fmi3Error and a message saying so.
+ * quadcosim native FMUs: the FMI 3.0 Co-Simulation and Model Exchange entry
+ * points, each a thin call of an instance's life (runtime.c), as fmi2.c is for
+ * FMI 2.0.  The variables are scalars of the types Float64, Int32 and Boolean;
+ * every other type, co-simulation's event mode, Scheduled Execution and the
+ * clocks are absent, and calls of them are refused with fmi3Error and a
+ * message saying so.
  */
+#include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
@@ -30,8 +32,8 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const f
 }
 
 /* The instance, or NULL (and a message) unless `token` is this FMU's. */
-static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String token, fmi3InstanceEnvironment environment,
-                                fmi3LogMessageCallback logger) {
+static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String token, int model_exchange,
+                                fmi3InstanceEnvironment environment, fmi3LogMessageCallback logger) {
     if (!token || strcmp(token, MODEL_GUID) != 0) { /* the model description of another FMU, or of another build */
         if (logger) {
             char message[512];
@@ -41,7 +43,7 @@ static fmi3Instance instantiate(const char *call, fmi3String name, fmi3String to
         }
         return NULL;
     }
-    return instance_new(name, 0, log_error, (void (*)(void))logger, environment);
+    return instance_new(name, model_exchange, log_error, (void (*)(void))logger, environment);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
@@ -57,25 +59,14 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
                    "fmi3InstantiateCoSimulation is refused: this FMU has no event mode (eventModeUsed must be false)");
         return NULL;
     }
-    return instantiate("fmi3InstantiateCoSimulation", name, token, environment, logger);
-}
-
-/* The interface types this build does not implement: no instance, and the reason in the log. */
-static fmi3Instance not_this_interface(const char *call, fmi3InstanceEnvironment environment,
-                                       fmi3LogMessageCallback logger) {
-    if (logger) {
-        char message[256];
-        snprintf(message, sizeof message, "%s is refused: this FMU implements Co-Simulation only", call);
-        logger(environment, fmi3Error, "logStatusError", message);
-    }
-    return NULL;
+    return instantiate("fmi3InstantiateCoSimulation", name, token, 0, environment, logger);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String resources,
                                           fmi3Boolean visible, fmi3Boolean logging,
                                           fmi3InstanceEnvironment environment, fmi3LogMessageCallback logger) {
-    (void)name; (void)token; (void)resources; (void)visible; (void)logging;
-    return not_this_interface("fmi3InstantiateModelExchange", environment, logger);
+    (void)resources; (void)visible; (void)logging;
+    return instantiate("fmi3InstantiateModelExchange", name, token, 1, environment, logger);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token, fmi3String resources,
@@ -86,7 +77,10 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token
                                                fmi3UnlockPreemptionCallback unlockPreemption) {
     (void)name; (void)token; (void)resources; (void)visible; (void)logging; (void)clockUpdate;
     (void)lockPreemption; (void)unlockPreemption;
-    return not_this_interface("fmi3InstantiateScheduledExecution", environment, logger);
+    if (logger)
+        logger(environment, fmi3Error, "logStatusError", "fmi3InstantiateScheduledExecution is refused: this FMU "
+               "implements Co-Simulation and Model Exchange only");
+    return NULL;
 }
 
 void fmi3FreeInstance(fmi3Instance c) { instance_free(c); }
@@ -250,8 +244,8 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_
     return state_deserialize(i, "fmi3DeserializeFMUState", bytes, size, state);
 }
 
-/* The functions of what this FMU does not have (event mode, clocks, Model Exchange, Scheduled Execution,
-   derivatives, configuration): a refusal naming the call.  Their arguments go unread. */
+/* The functions of what this FMU does not have (co-simulation's event mode, clocks, Scheduled Execution,
+   directional and adjoint derivatives, configuration): a refusal naming the call.  Their arguments go unread. */
 #define NOT_SUPPORTED(call, ...) \
     fmi3Status call(fmi3Instance c, __VA_ARGS__) { \
         INSTANCE(c); \
@@ -262,12 +256,10 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_
         INSTANCE(c); \
         return refuse(i, #call " is not supported by this FMU"); \
     }
-NOT_SUPPORTED_0(fmi3EnterEventMode)
 NOT_SUPPORTED_0(fmi3EnterStepMode)
 NOT_SUPPORTED_0(fmi3EnterConfigurationMode)
 NOT_SUPPORTED_0(fmi3ExitConfigurationMode)
 NOT_SUPPORTED_0(fmi3EvaluateDiscreteStates)
-NOT_SUPPORTED_0(fmi3EnterContinuousTimeMode)
 NOT_SUPPORTED(fmi3GetClock, const fmi3ValueReference vr[], size_t n, fmi3Clock values[])
 NOT_SUPPORTED(fmi3SetClock, const fmi3ValueReference vr[], size_t n, const fmi3Clock values[])
 NOT_SUPPORTED(fmi3GetNumberOfVariableDependencies, fmi3ValueReference vr, size_t *n)
@@ -292,19 +284,97 @@ NOT_SUPPORTED(fmi3SetIntervalFraction, const fmi3ValueReference vr[], size_t n, 
 NOT_SUPPORTED(fmi3SetShiftDecimal, const fmi3ValueReference vr[], size_t n, const fmi3Float64 shifts[])
 NOT_SUPPORTED(fmi3SetShiftFraction, const fmi3ValueReference vr[], size_t n, const fmi3UInt64 counters[],
               const fmi3UInt64 resolutions[])
-NOT_SUPPORTED(fmi3UpdateDiscreteStates, fmi3Boolean *discreteStatesNeedUpdate, fmi3Boolean *terminateSimulation,
-              fmi3Boolean *nominalsChanged, fmi3Boolean *valuesChanged, fmi3Boolean *nextEventTimeDefined,
-              fmi3Float64 *nextEventTime)
-NOT_SUPPORTED(fmi3CompletedIntegratorStep, fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *enterEventMode,
-              fmi3Boolean *terminateSimulation)
-NOT_SUPPORTED(fmi3SetTime, fmi3Float64 time)
-NOT_SUPPORTED(fmi3SetContinuousStates, const fmi3Float64 x[], size_t nx)
-NOT_SUPPORTED(fmi3GetContinuousStateDerivatives, fmi3Float64 derivatives[], size_t nx)
-NOT_SUPPORTED(fmi3GetEventIndicators, fmi3Float64 indicators[], size_t n)
-NOT_SUPPORTED(fmi3GetContinuousStates, fmi3Float64 x[], size_t nx)
-NOT_SUPPORTED(fmi3GetNominalsOfContinuousStates, fmi3Float64 nominals[], size_t nx)
-NOT_SUPPORTED(fmi3GetNumberOfEventIndicators, size_t *n)
-NOT_SUPPORTED(fmi3GetNumberOfContinuousStates, size_t *n)
 NOT_SUPPORTED(fmi3GetOutputDerivatives, const fmi3ValueReference vr[], size_t n, const fmi3Int32 orders[],
               fmi3Float64 values[], size_t nValues)
 NOT_SUPPORTED(fmi3ActivateModelPartition, fmi3ValueReference clock, fmi3Float64 activationTime)
+
+/* -- Model Exchange ------------------------------------------------------------------------------------------ */
+
+fmi3Status fmi3EnterEventMode(fmi3Instance c) {
+    INSTANCE(c);
+    return instance_model_exchange(i, "fmi3EnterEventMode");
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsChanged,
+                                    fmi3Boolean *valuesChanged, fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime) {
+    double next;
+    INSTANCE(c);
+    NOT_NULL(discreteStatesNeedUpdate, "fmi3UpdateDiscreteStates");
+    NOT_NULL(terminateSimulation, "fmi3UpdateDiscreteStates");
+    NOT_NULL(nominalsChanged, "fmi3UpdateDiscreteStates");
+    NOT_NULL(valuesChanged, "fmi3UpdateDiscreteStates");
+    NOT_NULL(nextEventTimeDefined, "fmi3UpdateDiscreteStates");
+    NOT_NULL(nextEventTime, "fmi3UpdateDiscreteStates");
+    if (instance_event_update(i, "fmi3UpdateDiscreteStates", &next) != fmi3OK) return fmi3Error;
+    *discreteStatesNeedUpdate = *terminateSimulation = *nominalsChanged = *valuesChanged = false;
+    *nextEventTimeDefined = isfinite(next);
+    *nextEventTime = isfinite(next) ? next : 0.0;
+    return fmi3OK;
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
+    INSTANCE(c);
+    return instance_model_exchange(i, "fmi3EnterContinuousTimeMode");
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
+    INSTANCE(c);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    NOT_NULL(enterEventMode, "fmi3CompletedIntegratorStep");
+    NOT_NULL(terminateSimulation, "fmi3CompletedIntegratorStep");
+    *enterEventMode = *terminateSimulation = false;
+    return instance_model_exchange(i, "fmi3CompletedIntegratorStep");
+}
+
+fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) {
+    INSTANCE(c);
+    return instance_set_time(i, "fmi3SetTime", time);
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(x, "fmi3SetContinuousStates");
+    return instance_states(i, "fmi3SetContinuousStates", (double *)x, nx, 1);
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(x, "fmi3GetContinuousStates");
+    return instance_states(i, "fmi3GetContinuousStates", x, nx, 0);
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominals[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(nominals, "fmi3GetNominalsOfContinuousStates");
+    return instance_nominals(i, "fmi3GetNominalsOfContinuousStates", nominals, nx);
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 derivatives[], size_t nx) {
+    INSTANCE(c);
+    if (nx > 0) NOT_NULL(derivatives, "fmi3GetContinuousStateDerivatives");
+    return instance_derivatives(i, "fmi3GetContinuousStateDerivatives", derivatives, nx);
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 indicators[], size_t n) {
+    INSTANCE(c);
+    if (n > 0) NOT_NULL(indicators, "fmi3GetEventIndicators");
+    return instance_event_indicators(i, "fmi3GetEventIndicators", indicators, n);
+}
+
+/* The sizes the model description declares; the same in either interface. */
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n) {
+    INSTANCE(c);
+    NOT_NULL(n, "fmi3GetNumberOfContinuousStates");
+    *n = N_STATES;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) {
+    INSTANCE(c);
+    NOT_NULL(n, "fmi3GetNumberOfEventIndicators");
+    *n = N_EVENT_INDICATORS;
+    return fmi3OK;
+}

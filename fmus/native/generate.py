@@ -26,7 +26,7 @@ import numpy as np
 import sympy
 
 from .. import model
-from ..interface import Interface
+from ..interface import EventIndicator, Interface
 
 HERE = Path(__file__).resolve().parent
 _KINDS = {"Real": "REAL", "Integer": "INTEGER", "Boolean": "BOOLEAN"}
@@ -67,7 +67,7 @@ class NativeModel:
     ``source`` implements the ``model_`` functions of ``runtime.h``;
     ``n_states`` is the length of its state ``s->x``, whose first values its
     first outputs are (for Model Exchange, its continuous states);
-    ``event_indicators`` counts its Model Exchange event indicators, and
+    ``event_indicators`` are its Model Exchange event indicators, and
     ``time_events`` says whether it has time events; ``equations`` prints
     the C functions it calls (the model's matrices); ``data`` gives the integer
     arrays it reads (value references) beside its input vectors.
@@ -75,7 +75,7 @@ class NativeModel:
 
     source: Path
     n_states: int = 0
-    event_indicators: int = 0
+    event_indicators: tuple[EventIndicator, ...] = ()
     time_events: bool = False
     equations: Callable[[Names], str] = field(default=_no_equations)
     data: Callable[[Names], dict[str, list[int]]] = field(default=_no_data)
@@ -197,14 +197,21 @@ def _vehicle_data(V: Names) -> dict[str, list[int]]:
             "MEASURED_STATES": list(model.MEASURED_STATES)}
 
 
+#: Where the admittance's switch of each axis turns (admittance.c, model_event_indicators).
+ADMITTANCE_SWITCH = tuple(
+    EventIndicator(f"switch.{axis}", "N", f"Crosses 0 where the switch of axis {axis} turns: F^{axis} - threshold "
+                   f"(switch_mode 0), |F^{axis}| - threshold (1); |F^| - threshold on axis x (2); else 1")
+    for axis in "xyz")
+
+
 #: The native model of every FMU of `quadcosim.fmus.FMUS`.
 NATIVE_MODELS = {
-    "plant": NativeModel(HERE / "plant.c", model.N_STATES, 0, True, _plant_equations, _vehicle_data),
-    "plant_nonlinear": NativeModel(HERE / "plant_nonlinear.c", model.N_STATES, 0, True, _nonlinear_equations,
+    "plant": NativeModel(HERE / "plant.c", model.N_STATES, (), True, _plant_equations, _vehicle_data),
+    "plant_nonlinear": NativeModel(HERE / "plant_nonlinear.c", model.N_STATES, (), True, _nonlinear_equations,
                                    _vehicle_data),
     "estimator": NativeModel(HERE / "estimator.c", model.N_AUGMENTED, equations=_estimator_equations,
                              data=lambda V: {"COVARIANCES": [V.vr[n] for n in model.COVARIANCE_PARAMETERS]}),
-    "admittance": NativeModel(HERE / "admittance.c", 6, 3, True, _admittance_equations),
+    "admittance": NativeModel(HERE / "admittance.c", 6, ADMITTANCE_SWITCH, True, _admittance_equations),
     "controller": NativeModel(HERE / "controller.c", equations=_controller_equations),
     "trajectory": NativeModel(HERE / "trajectory.c", equations=_trajectory_equations),
     "human": NativeModel(HERE / "human.c", time_events=True),
@@ -247,7 +254,7 @@ def model_h(interface: Interface, native: NativeModel, digest: str, guid: str = 
     ``guid`` of its model description."""
     return _template("model.h.in").substitute(
         n_variables=len(interface.variables), n_outputs=len(interface.outputs), n_states=native.n_states,
-        n_event_indicators=native.event_indicators, has_time_events=int(native.time_events),
+        n_event_indicators=len(native.event_indicators), has_time_events=int(native.time_events),
         n_measured=len(model.MEASURED_STATES),
         constants="\n".join(f"#define {name} {getattr(model, name)!r}" for name in _CONSTANTS),
         input_sizes="\n".join(f"#define N_INPUTS_{attribute.upper()} {len(names)}"

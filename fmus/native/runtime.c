@@ -285,14 +285,15 @@ void instance_reset(Instance *i) { reset(i); }
 
 double instance_time(const Instance *i) { return i->s.time; }
 
-/* The value references of the continuous states and their derivatives, which follow the variables'. */
-#define IS_STATE_REFERENCE(vr) ((vr) >= N_VARIABLES && (vr) < N_REFERENCES)
+/* The value references of the continuous states, their derivatives and the event indicators, which follow the
+   variables'. */
+#define IS_LOCAL_REFERENCE(vr) ((vr) >= N_VARIABLES && (vr) < N_REFERENCES)
 
 /* STATUS_ERROR (and a refusal of `call`) unless every reference names a variable of `kind`. */
 static int check_references(Instance *c, const char *call, const unsigned int vr[], size_t n, int kind) {
     size_t k;
     for (k = 0; k < n; k++)
-        if (IS_STATE_REFERENCE(vr[k]) ? kind != REAL : vr[k] >= N_VARIABLES || VARIABLES[vr[k]].type != kind)
+        if (IS_LOCAL_REFERENCE(vr[k]) ? kind != REAL : vr[k] >= N_VARIABLES || VARIABLES[vr[k]].type != kind)
             return refuse(c, "%s is refused: value reference %u is not %s variable of this FMU", call, vr[k],
                           KIND_NAMES[kind]);
     return STATUS_OK;
@@ -303,6 +304,10 @@ int instance_get(Instance *c, const char *call, const unsigned int vr[], size_t 
 #if N_STATES > 0
     double dx[N_STATES];
     int derivatives = 0;
+#endif
+#if N_EVENT_INDICATORS > 0
+    double z[N_EVENT_INDICATORS];
+    int indicators = 0;
 #endif
     State trial;
     State *now = &c->s; /* what the outputs, states and derivatives are of */
@@ -332,10 +337,17 @@ int instance_get(Instance *c, const char *call, const unsigned int vr[], size_t 
 #if N_STATES > 0 /* else no reference names a state (check_references) */
         else if (r < N_VARIABLES + N_STATES) {
             values[k] = now->x[r - N_VARIABLES];
-        } else {
+        } else if (r < N_VARIABLES + 2 * N_STATES) {
             if (!derivatives) model_derivatives(now, c->derived, dx);
             derivatives = 1;
             values[k] = dx[r - N_VARIABLES - N_STATES];
+        }
+#endif
+#if N_EVENT_INDICATORS > 0
+        else {
+            if (!indicators) model_event_indicators(now, c->derived, z);
+            indicators = 1;
+            values[k] = z[r - N_VARIABLES - 2 * N_STATES];
         }
 #endif
     }
@@ -350,9 +362,10 @@ int instance_set(Instance *c, const char *call, const unsigned int vr[], size_t 
         return refuse(c, "a set is refused: the FMU was terminated (%sReset starts it again)", FMI);
     for (k = 0; k < n; k++) {
         const Variable *v = &VARIABLES[vr[k]];
-        if (IS_STATE_REFERENCE(vr[k]))
-            return refuse(c, "%s is refused: value reference %u is a continuous state or its derivative, which "
-                          "cannot be set (Model Exchange sets the states with %sSetContinuousStates)", call, vr[k], FMI);
+        if (IS_LOCAL_REFERENCE(vr[k]))
+            return refuse(c, "%s is refused: value reference %u is a continuous state, its derivative or an event "
+                          "indicator, which cannot be set (Model Exchange sets the states with "
+                          "%sSetContinuousStates)", call, vr[k], FMI);
         if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
         if (v->causality == PARAMETER) {
             if (c->s.initialized) { /* checked now: no later call would */

@@ -52,8 +52,9 @@ typedef struct {
 } State;
 
 extern const Variable VARIABLES[N_VARIABLES];
-/* The value references: the variables, then the N_STATES continuous states, then their derivatives. */
-#define N_REFERENCES (N_VARIABLES + 2 * N_STATES)
+/* The value references: the variables, then the N_STATES continuous states, their derivatives, and the
+   N_EVENT_INDICATORS event indicators. */
+#define N_REFERENCES (N_VARIABLES + 2 * N_STATES + N_EVENT_INDICATORS)
 /* Pairs of parameters (value references) that must be in order: the first <= the second. */
 extern const int N_ORDERED;
 extern const int ORDERED[][2];

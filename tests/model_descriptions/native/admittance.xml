@@ -209,6 +209,15 @@
     <ScalarVariable causality="local" description="Time derivative of state.vzr" name="der(state.vzr)" valueReference="52" variability="continuous">
       <Real derivative="47" unit="m/s2" />
     </ScalarVariable>
+    <ScalarVariable causality="local" description="Crosses 0 where the switch of axis x turns: F^x - threshold (switch_mode 0), |F^x| - threshold (1); |F^| - threshold on axis x (2); else 1" name="switch.x" valueReference="53" variability="continuous">
+      <Real unit="N" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Crosses 0 where the switch of axis y turns: F^y - threshold (switch_mode 0), |F^y| - threshold (1); |F^| - threshold on axis x (2); else 1" name="switch.y" valueReference="54" variability="continuous">
+      <Real unit="N" />
+    </ScalarVariable>
+    <ScalarVariable causality="local" description="Crosses 0 where the switch of axis z turns: F^z - threshold (switch_mode 0), |F^z| - threshold (1); |F^| - threshold on axis x (2); else 1" name="switch.z" valueReference="55" variability="continuous">
+      <Real unit="N" />
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
