@@ -20,9 +20,10 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from conftest import extract_member, linux_exports
+from conftest import QUIET, extract_member, linux_exports
+from test_native import run_steps
 
-from quadcosim.fmus import FMUS, native, shim
+from quadcosim.fmus import FMUS, model, native, shim
 from quadcosim.orchestrator.component import Component
 from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, build_container
 from quadcosim.orchestrator.master import simulate
@@ -30,6 +31,7 @@ from quadcosim.orchestrator.master import simulate
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 FMI3_HOST_SOURCE = HOST_SOURCE.with_name("fmi3_host.c")
 THREAD_HOST_SOURCE = HOST_SOURCE.with_name("thread_host.c")
+ME_HOST_SOURCE = HOST_SOURCE.with_name("fmi3_me_host.c")
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 # The native FMUs need no Python at all, the pythonfmu FMUs load the one that built them.
 
@@ -54,22 +56,36 @@ def fmi3_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return build_host(["cc"], FMI3_HOST_SOURCE, tmp_path_factory.mktemp("host") / "fmi3_host", "-ldl")
 
 
-def run_in_c(host: Path, fmu: Path, folder: Path, steps: int, h: float, inputs: dict[int, float],
+@pytest.fixture(scope="module")
+def me_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The FMI 3.0 Model Exchange host: its own RK4 loop, time and state events."""
+    return build_host(["cc"], ME_HOST_SOURCE, tmp_path_factory.mktemp("host") / "fmi3_me_host", "-ldl")
+
+
+def run_in_c(host: Path, fmu: Path, folder: Path, steps: int, h: float, inputs: dict[int, float | str],
              outputs: list[int], wrapper: tuple[str, ...] = (),
              env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
     """Run ``host`` on ``fmu`` (unpacked into ``folder``); by default with no environment at all,
-    so that a pythonfmu FMU must find its Python by itself."""
+    so that a pythonfmu FMU must find its Python by itself.  A value given as text is passed as it is (the Model
+    Exchange host's ramp, ``"VALUE:SLOPE"``)."""
     if not folder.exists():
         with zipfile.ZipFile(fmu) as zf:
             zf.extractall(folder)
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
     args = [*wrapper, str(host), str(folder), identifier, str(steps), repr(h),
-            *[f"{vr}={value!r}" for vr, value in inputs.items()], "--", *map(str, outputs)]
+            *[f"{vr}={value if isinstance(value, str) else repr(value)}" for vr, value in inputs.items()], "--",
+            *map(str, outputs)]
     return subprocess.run(args, capture_output=True, text=True, timeout=300, env=env or {})
 
 
 def outputs_of(process: subprocess.CompletedProcess) -> dict[int, float]:
-    return {int(vr): float(value) for vr, value in (line.split() for line in process.stdout.splitlines())}
+    return {int(vr): float(value) for vr, value in (line.split() for line in process.stdout.splitlines())
+            if vr != "event"}
+
+
+def events_of(process: subprocess.CompletedProcess) -> list[float]:
+    """The times of the Model Exchange host's events, in order."""
+    return [float(line.split()[1]) for line in process.stdout.splitlines() if line.startswith("event ")]
 
 
 def held_outputs(host: Path, fmu: Path, folder: Path, wrapper: tuple[str, ...] = (),
@@ -351,6 +367,63 @@ def test_fmi3_fmu_runs_in_a_c_host_with_the_fmi2_numbers(host, fmi3_host, fmi3_f
 def test_fmi3_fmu_in_the_c_host_is_clean_under_valgrind(fmi3_host, fmi3_fmus, tmp_path):
     valgrind = (shutil.which("valgrind"), "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite")
     held_outputs(fmi3_host, fmi3_fmus["estimator"], tmp_path / "fmu", wrapper=valgrind)
+
+
+# -- FMI 3.0 Model Exchange in C: the host's own RK4 loop, with time and state events -------------------------
+
+@pytest.mark.parametrize("component", ["plant", "estimator", "admittance"])
+def test_fmi3_model_exchange_in_a_c_hosts_rk4_loop_gives_the_pythonfmu_cosimulation(me_host, native_builds,
+                                                                                     fmu_paths, tmp_path, component):
+    """0.3 s of RK4 at 1 ms on the FMU's derivatives (fmi3GetContinuousStateDerivatives, inputs held) against the
+    pythonfmu FMU's exact zero-order hold of the same system: RK4's error, O(h^4)."""
+    fmu = native_builds(component, fmi_version=3)
+    md = fmpy.read_model_description(str(fmu))
+    names = {v.valueReference: v.name for v in md.modelVariables}
+    vr = {name: reference for reference, name in names.items()}
+    inputs = {v.valueReference: 0.1 * (i + 1) for i, v in enumerate(v for v in md.modelVariables
+                                                                    if v.causality == "input")}
+    quiet = {vr[name]: value for name, value in QUIET.items()} if component == "plant" else {}
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    process = run_in_c(me_host, fmu, tmp_path / "fmu", 300, 1e-3, {**inputs, **quiet}, outputs)
+    assert process.returncode == 0, process.stderr[-1000:]
+    in_c = outputs_of(process)
+    exact = run_steps(fmu_paths[component], component, {names[r]: value for r, value in inputs.items()}, 300, 1e-3,
+                      {names[r]: value for r, value in quiet.items()})[-1]
+    np.testing.assert_allclose([in_c[r] for r in outputs], exact, rtol=0, atol=1e-9)
+
+
+def test_fmi3_model_exchange_in_a_c_host_meets_the_push_edges_and_the_switch_crossing(me_host, native_builds,
+                                                                                      tmp_path):
+    """The push's edges come as time events at t_start and t_end (less the edge tolerance), exactly; a force ramp
+    F = 10 t N through the admittance's threshold 0.5 N is a state event that the host's bisection finds at
+    t = 0.05 s (to its 1e-12 s), after which the switch passes the force."""
+    human = native_builds("human", fmi_version=3)
+    vr = {v.name: v.valueReference for v in fmpy.read_model_description(str(human)).modelVariables}
+    process = run_in_c(me_host, human, tmp_path / "human", 500, 1e-3,
+                       {vr["t_start"]: 0.1234, vr["t_end"]: 0.3456, vr["amplitude_x"]: 2.0}, [vr["Fx"]])
+    assert process.returncode == 0, process.stderr[-1000:]
+    assert events_of(process) == [0.1234 - model.EDGE_TOLERANCE, 0.3456 - model.EDGE_TOLERANCE]
+    assert outputs_of(process) == {vr["Fx"]: 0.0}
+
+    admittance = native_builds("admittance", fmi_version=3)
+    vr = {v.name: v.valueReference for v in fmpy.read_model_description(str(admittance)).modelVariables}
+    process = run_in_c(me_host, admittance, tmp_path / "admittance", 100, 1e-3,
+                       {vr["threshold"]: 0.5, vr["Fx"]: "0:10"}, [vr["Fx_applied"]])
+    assert process.returncode == 0, process.stderr[-1000:]
+    [crossing] = events_of(process)
+    assert abs(crossing - 0.05) <= 1e-12
+    assert outputs_of(process)[vr["Fx_applied"]] == pytest.approx(1.0, abs=1e-12)  # F at t = 0.1 s
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_fmi3_model_exchange_in_the_c_host_is_clean_under_valgrind(me_host, native_builds, tmp_path):
+    admittance = native_builds("admittance", fmi_version=3)
+    vr = {v.name: v.valueReference for v in fmpy.read_model_description(str(admittance)).modelVariables}
+    valgrind = (shutil.which("valgrind"), "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=definite")
+    process = run_in_c(me_host, admittance, tmp_path / "fmu", 100, 1e-3, {vr["threshold"]: 0.5, vr["Fx"]: "0:10"},
+                       [vr["xr"], vr["Fx_applied"]], wrapper=valgrind)
+    assert process.returncode == 0, process.stderr[-2000:]
+    assert "ERROR SUMMARY: 0 errors" in process.stderr and len(events_of(process)) == 1
 
 
 # -- aarch64-linux: FMI 3.0's Linux arm64 binaries, cross-compiled with zig, run under qemu-aarch64 -----------
