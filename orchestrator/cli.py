@@ -74,7 +74,8 @@ def _parser() -> argparse.ArgumentParser:
                        "and its archives are quadcopter-native-fmi3.ssp, ...")
     build.add_argument("--container", nargs="*", metavar="EXPERIMENT",
                        help="also pack the loop as one FMU per experiment (default: every experiment), for tools "
-                       "that import FMUs but not SSP, into OUT/containers/ (needs pip install "
+                       "that import FMUs but not SSP, into OUT/containers/ (with --fmi 3, FMI 3.0 containers into "
+                       "OUT/fmi3/containers/; needs pip install "
                        "'quadcosim[container]')")
 
     commands.add_parser("list", parents=[after], help="list the experiments")
@@ -248,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
                     print(one)
             if containers:
                 for name in containers:
-                    print(build_container(archives["linear"], name, folder / "containers" / f"{name}.fmu"))
+                    print(build_container(archives["linear"], name,
+                                          builds.fmu_folder(folder, args.fmi) / "containers" / f"{name}.fmu"))
         elif args.command == "describe":
             from . import describe
             from .names import unknown_component

@@ -1,9 +1,10 @@
 """The whole loop of Fig. 2 as one FMU, for tools that import FMUs but not SSP (Simulink, Dymola, ``fmpy simulate``).
 
-`build_container` packs the six FMUs of an archive into one FMI 2.0
-co-simulation FMU with FMU Manipulation Toolbox (PyPI
-``fmu-manipulation-toolbox``, ``pip install 'quadcosim[container]'``), whose
-runtime ships in its wheel for linux64 and win64.  The container is written
+`build_container` packs the six FMUs of an archive into one co-simulation FMU
+with FMU Manipulation Toolbox (PyPI ``fmu-manipulation-toolbox``,
+``pip install 'quadcosim[container]'``), whose runtime ships in its wheel for
+Linux and Windows on x86_64.  The container is of FMI 3.0 where every FMU of
+the archive is (the FMI 3.0 native archive), else of FMI 2.0.  The container is written
 from the archive's SSD and one experiment's parameter set:
 
 * every connection of the SSD is a link between the embedded FMUs;
@@ -93,7 +94,8 @@ def build_container(archive: Path | str, experiment: str, out: Path | str) -> Pa
             shutil.copy(spec.source, folder / f"{name}.fmu")
         descriptions = {name: model_description_of(name, spec) for name, spec in structure.components.items()}
         identifier = variant_name(experiment)  # a C name, as FMI wants a model identifier
-        container = FMUContainer(identifier, folder)
+        fmi3 = all(md.fmiVersion.startswith("3") for md in descriptions.values())
+        container = FMUContainer(identifier, folder, fmi_version=3 if fmi3 else 2)
         for name in structure.components:
             container.get_fmu(f"{name}.fmu")
         for connection in structure.connections:
@@ -130,6 +132,7 @@ def _described(container: Path, descriptions: Mapping[str, object], text: str) -
     """
     with zipfile.ZipFile(container) as archive:
         root = etree.fromstring(archive.read("modelDescription.xml"))
+    fmi3 = root.get("fmiVersion").startswith("3")
     root.set("description", text)
     root.set("author", "quadcosim developers")
     root.set("license", "MIT; the container runtime is FMU Manipulation Toolbox's (BSD-2-Clause)")
@@ -141,7 +144,7 @@ def _described(container: Path, descriptions: Mapping[str, object], text: str) -
         if v.get("causality") == "local" and v.get("name") in exposed:
             variables.remove(v)
     position = {v.get("name"): str(i) for i, v in enumerate(variables, start=1)}
-    for unknown in root.iter("Unknown"):
+    for unknown in root.iter("Unknown"):  # FMI 2.0 refers to a variable by its position; 3.0 by value reference
         unknown.set("index", position[by_index[unknown.get("index")]])
 
     used = {}
@@ -149,8 +152,9 @@ def _described(container: Path, descriptions: Mapping[str, object], text: str) -
         component, _, name = v.get("name").partition(".")
         md = descriptions.get(component)
         declared = next((m for m in md.modelVariables if m.name == name), None) if md else None
-        if declared is not None and declared.unit and len(v) and v[0].tag == "Real":
-            v[0].set("unit", declared.unit)
+        typed = v if fmi3 else next(iter(v), None)  # FMI 2.0's type is the child of a ScalarVariable
+        if declared is not None and declared.unit and typed is not None and typed.tag in ("Real", "Float64"):
+            typed.set("unit", declared.unit)
             used[declared.unit] = next(u for u in md.unitDefinitions if u.name == declared.unit)
     if used:
         units = etree.Element("UnitDefinitions")

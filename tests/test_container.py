@@ -14,6 +14,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from quadcosim.orchestrator import catalogue
+from quadcosim.orchestrator.builds import archive_name
 from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, EXPOSED_PARAMETERS, build_container
 from quadcosim.orchestrator.master import simulate
 
@@ -36,6 +37,25 @@ def test_each_experiments_container_is_valid_and_runs_as_the_jacobi_master_bit_f
                                                                                      experiment):
     fmu = containers[experiment]
     assert validate_fmu(str(fmu)) == []
+    jacobi = simulate(native_archive, experiment, algorithm="jacobi", progress=False)
+    ran = run_container(fmu, float(jacobi.time[-1]))
+    np.testing.assert_array_equal(ran["time"], jacobi.time)
+    for name in EXPOSED_OUTPUTS:
+        np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("experiment", catalogue.names())
+def test_an_fmi3_container_of_the_fmi3_archive_is_valid_and_runs_as_the_fmi2_jacobi_master_bit_for_bit(
+        native3_build_dir, native_archive, tmp_path, experiment):
+    """The FMI 3.0 archive's FMUs in an FMI 3.0 container: the FMI 3.0 schema and fmpy's rules, units on what it
+    exposes, and fmpy's run of it equal to the Jacobi run of the FMI 2.0 archive."""
+    fmu = build_container(native3_build_dir / archive_name(native=True, fmi_version=3), experiment,
+                          tmp_path / f"{experiment}.fmu")
+    assert validate_fmu(str(fmu)) == []
+    md = fmpy.read_model_description(str(fmu))
+    assert md.fmiVersion == "3.0"
+    assert all(v.unit for v in md.modelVariables if v.name in EXPOSED_OUTPUTS)
     jacobi = simulate(native_archive, experiment, algorithm="jacobi", progress=False)
     ran = run_container(fmu, float(jacobi.time[-1]))
     np.testing.assert_array_equal(ran["time"], jacobi.time)
@@ -88,3 +108,7 @@ def test_the_command_line_builds_a_container_and_refuses_an_unknown_experiment_b
     fmu = tmp_path / "containers" / "fig6-force-k0.fmu"
     assert str(fmu) in capsys.readouterr().out.splitlines()
     assert validate_fmu(str(fmu)) == []
+    assert main(["build", "--native", "--fmi", "3", "--out", str(tmp_path), "--container", "fig6-force-k0"]) == 0
+    fmu = tmp_path / "fmi3" / "containers" / "fig6-force-k0.fmu"
+    assert str(fmu) in capsys.readouterr().out.splitlines()
+    assert validate_fmu(str(fmu)) == [] and fmpy.read_model_description(str(fmu)).fmiVersion == "3.0"
