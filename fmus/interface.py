@@ -278,7 +278,8 @@ _TYPE_ELEMENTS = {2: {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"
 def model_description(interface: Interface, *, guid: str, generation_tool: str, needs_execution_tool: bool,
                       source_files: Sequence[str] = (), starts: Mapping[str, object] | None = None,
                       version: str = "0.1.0", fmi_version: int = 2, states: Sequence[str] = (),
-                      model_exchange: bool = False, event_indicators: Sequence[EventIndicator] = ()) -> Element:
+                      model_exchange: bool = False, event_indicators: Sequence[EventIndicator] = (),
+                      directional_derivatives: bool = False) -> Element:
     """The FMI 2.0 (or, with ``fmi_version=3``, 3.0) co-simulation model description of ``interface``; with
     ``model_exchange``, of Model Exchange too.
 
@@ -301,6 +302,7 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
     (`state_names`), with the value references after the interface's, the
     states' first.  The ``event_indicators`` are local variables after them
     (FMI 3.0's ``EventIndicator`` elements name them; FMI 2.0 counts them).
+    ``directional_derivatives`` declares that the FMU provides them.
     """
     if fmi_version not in _TYPE_ELEMENTS:
         raise ValueError(f"FMI version {fmi_version!r} is not 2 or 3")
@@ -318,6 +320,8 @@ def model_description(interface: Interface, *, guid: str, generation_tool: str, 
               f"canSerialize{state}": "true"}
     if not fmi3:
         shared["canNotUseMemoryManagementFunctions"] = "true"
+    if directional_derivatives:
+        shared["providesDirectionalDerivatives" if fmi3 else "providesDirectionalDerivative"] = "true"
     cosimulation = {**shared, "canHandleVariableCommunicationStepSize": "true"}
     if fmi3:
         cosimulation.update(hasEventMode="false", providesIntermediateUpdate="false")

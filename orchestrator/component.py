@@ -15,7 +15,7 @@ import ctypes
 import itertools
 import math
 import shutil
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
 import fmpy
@@ -221,6 +221,20 @@ class Component:
         if self.fmi_version == 3:
             return self._call("fmi3GetFloat64", lambda: self.fmu.getFloat64(refs))
         return self._call("fmi2GetReal", lambda: self.fmu.getReal(refs))
+
+    def directional_derivative(self, unknowns: Sequence[str], knowns: Sequence[str],
+                               seed: Sequence[float]) -> np.ndarray:
+        """J seed, for J the partial derivatives of ``unknowns`` (outputs, state derivatives) by ``knowns``
+        (inputs, states), by name (``fmi2GetDirectionalDerivative``, ``fmi3GetDirectionalDerivative``)."""
+        rows = [self.variable(n).valueReference for n in unknowns]
+        columns = [self.variable(n).valueReference for n in knowns]
+        return np.array(self._call(f"{self._fmi}GetDirectionalDerivative",
+                                   lambda: self.fmu.getDirectionalDerivative(rows, columns, list(seed))))
+
+    def jacobian(self, unknowns: Sequence[str], knowns: Sequence[str]) -> np.ndarray:
+        """J itself: a column per known, the directional derivative along its unit seed."""
+        return np.array([self.directional_derivative(unknowns, [k], [1.0]) for k in knowns]).T.reshape(
+            len(unknowns), len(knowns))
 
     # -- calling sequence ---------------------------------------------------
     def setup(self, start_time: float, stop_time: float | None = None,

@@ -253,7 +253,8 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
         description = model_description(interface, guid=guid, generation_tool="quadcosim native build",
                                          needs_execution_tool=False, source_files=compiled, starts=starts,
                                          fmi_version=fmi_version, states=native.state_outputs(interface),
-                                         model_exchange=True, event_indicators=native.event_indicators)
+                                         model_exchange=True, event_indicators=native.event_indicators,
+                                         directional_derivatives=native.linear)
         (root / "modelDescription.xml").write_bytes(parseString(tostring(description, "UTF-8"))
                                                     .toprettyxml(encoding="UTF-8"))
         built = platforms(compiler, fmi_version)[0]

@@ -98,6 +98,13 @@ void model_start(State *s, const Derived *d) {
     for (i = 0; i < 3; i++) s->passing[i] = passes_at_events(s, i);
 }
 
+/* The switch held as it is, as Model Exchange holds it between events. */
+void model_seed(State *seed, const State *s) {
+    int i;
+    for (i = 0; i < 3; i++) seed->passing[i] = s->model_exchange ? s->passing[i] : passes(s, i);
+    seed->model_exchange = 1;
+}
+
 void model_outputs(State *s, const Derived *d, double *out) {
     double z[NX + NZ], a[3];
     int i;

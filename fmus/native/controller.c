@@ -14,3 +14,5 @@ void model_outputs(State *s, const Derived *d, double *out) {
     for (i = 0; i < N_INPUTS_XI_R; i++) z[i] = s->v[INPUTS_XI_R[i]];
     matvec(4, N_INPUTS_XI_R, K, z, out);
 }
+
+void model_seed(State *seed, const State *s) { (void)seed; (void)s; } /* no discrete state */

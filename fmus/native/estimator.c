@@ -102,3 +102,5 @@ void model_advance(State *s, const Derived *d, double h) {
 void model_derivatives(State *s, const Derived *d, double *dx) {
     linear_derivative_of(s, NA, d->A, d->B, INPUTS_UY, N_INPUTS_UY, dx);
 }
+
+void model_seed(State *seed, const State *s) { (void)seed; (void)s; } /* no discrete state */

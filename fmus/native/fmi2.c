@@ -156,12 +156,20 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
     return state_deserialize(i, "fmi2DeSerializeFMUstate", (const unsigned char *)bytes, size, state);
 }
 
+/* u: the unknowns, z: the knowns, dv: the seed, dz: the sensitivity (FMI 2.0's names) */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                         const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
                                         fmi2Real dz[]) {
     INSTANCE(c);
-    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
-    return refuse(i, "fmi2GetDirectionalDerivative is not supported");
+    if (nu > 0) {
+        NOT_NULL(u, "fmi2GetDirectionalDerivative");
+        NOT_NULL(dz, "fmi2GetDirectionalDerivative");
+    }
+    if (nz > 0) {
+        NOT_NULL(z, "fmi2GetDirectionalDerivative");
+        NOT_NULL(dv, "fmi2GetDirectionalDerivative");
+    }
+    return instance_directional_derivative(i, "fmi2GetDirectionalDerivative", u, nu, z, nz, dv, dz);
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,

@@ -245,7 +245,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_
 }
 
 /* The functions of what this FMU does not have (co-simulation's event mode, clocks, Scheduled Execution,
-   directional and adjoint derivatives, configuration): a refusal naming the call.  Their arguments go unread. */
+   adjoint derivatives, configuration): a refusal naming the call.  Their arguments go unread. */
 #define NOT_SUPPORTED(call, ...) \
     fmi3Status call(fmi3Instance c, __VA_ARGS__) { \
         INSTANCE(c); \
@@ -265,9 +265,6 @@ NOT_SUPPORTED(fmi3SetClock, const fmi3ValueReference vr[], size_t n, const fmi3C
 NOT_SUPPORTED(fmi3GetNumberOfVariableDependencies, fmi3ValueReference vr, size_t *n)
 NOT_SUPPORTED(fmi3GetVariableDependencies, fmi3ValueReference dependent, size_t elements[],
               fmi3ValueReference independents[], size_t independentElements[], fmi3DependencyKind kinds[], size_t n)
-NOT_SUPPORTED(fmi3GetDirectionalDerivative, const fmi3ValueReference unknowns[], size_t nUnknowns,
-              const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
-              fmi3Float64 sensitivity[], size_t nSensitivity)
 NOT_SUPPORTED(fmi3GetAdjointDerivative, const fmi3ValueReference unknowns[], size_t nUnknowns,
               const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
               fmi3Float64 sensitivity[], size_t nSensitivity)
@@ -287,6 +284,25 @@ NOT_SUPPORTED(fmi3SetShiftFraction, const fmi3ValueReference vr[], size_t n, con
 NOT_SUPPORTED(fmi3GetOutputDerivatives, const fmi3ValueReference vr[], size_t n, const fmi3Int32 orders[],
               fmi3Float64 values[], size_t nValues)
 NOT_SUPPORTED(fmi3ActivateModelPartition, fmi3ValueReference clock, fmi3Float64 activationTime)
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                        const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                        size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
+    INSTANCE(c);
+    if (nUnknowns > 0) {
+        NOT_NULL(unknowns, "fmi3GetDirectionalDerivative");
+        NOT_NULL(sensitivity, "fmi3GetDirectionalDerivative");
+    }
+    if (nKnowns > 0) {
+        NOT_NULL(knowns, "fmi3GetDirectionalDerivative");
+        NOT_NULL(seed, "fmi3GetDirectionalDerivative");
+    }
+    if (nSeed != nKnowns || nSensitivity != nUnknowns) /* every variable is a scalar */
+        return refuse(i, "fmi3GetDirectionalDerivative is refused: %zu seeds for %zu knowns and %zu sensitivities "
+                      "for %zu unknowns (every variable is a scalar)", nSeed, nKnowns, nSensitivity, nUnknowns);
+    return instance_directional_derivative(i, "fmi3GetDirectionalDerivative", unknowns, nUnknowns, knowns, nKnowns,
+                                           seed, sensitivity);
+}
 
 /* -- Model Exchange ------------------------------------------------------------------------------------------ */
 

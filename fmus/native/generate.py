@@ -68,7 +68,10 @@ class NativeModel:
     ``n_states`` is the length of its state ``s->x``, whose first values its
     first outputs are (for Model Exchange, its continuous states);
     ``event_indicators`` are its Model Exchange event indicators, and
-    ``time_events`` says whether it has time events; ``equations`` prints
+    ``time_events`` says whether it has time events; ``linear``, whether
+    its outputs and derivatives are linear in its inputs and states with its
+    discrete state held (it then gives directional derivatives, from
+    ``model_seed``); ``equations`` prints
     the C functions it calls (the model's matrices); ``data`` gives the integer
     arrays it reads (value references) beside its input vectors.
     """
@@ -77,6 +80,7 @@ class NativeModel:
     n_states: int = 0
     event_indicators: tuple[EventIndicator, ...] = ()
     time_events: bool = False
+    linear: bool = False
     equations: Callable[[Names], str] = field(default=_no_equations)
     data: Callable[[Names], dict[str, list[int]]] = field(default=_no_data)
 
@@ -206,13 +210,15 @@ ADMITTANCE_SWITCH = tuple(
 
 #: The native model of every FMU of `quadcosim.fmus.FMUS`.
 NATIVE_MODELS = {
-    "plant": NativeModel(HERE / "plant.c", model.N_STATES, (), True, _plant_equations, _vehicle_data),
-    "plant_nonlinear": NativeModel(HERE / "plant_nonlinear.c", model.N_STATES, (), True, _nonlinear_equations,
-                                   _vehicle_data),
-    "estimator": NativeModel(HERE / "estimator.c", model.N_AUGMENTED, equations=_estimator_equations,
+    "plant": NativeModel(HERE / "plant.c", model.N_STATES, time_events=True, linear=True, equations=_plant_equations,
+                         data=_vehicle_data),
+    "plant_nonlinear": NativeModel(HERE / "plant_nonlinear.c", model.N_STATES, time_events=True,
+                                   equations=_nonlinear_equations, data=_vehicle_data),
+    "estimator": NativeModel(HERE / "estimator.c", model.N_AUGMENTED, linear=True, equations=_estimator_equations,
                              data=lambda V: {"COVARIANCES": [V.vr[n] for n in model.COVARIANCE_PARAMETERS]}),
-    "admittance": NativeModel(HERE / "admittance.c", 6, ADMITTANCE_SWITCH, True, _admittance_equations),
-    "controller": NativeModel(HERE / "controller.c", equations=_controller_equations),
+    "admittance": NativeModel(HERE / "admittance.c", 6, ADMITTANCE_SWITCH, time_events=True, linear=True,
+                              equations=_admittance_equations),
+    "controller": NativeModel(HERE / "controller.c", linear=True, equations=_controller_equations),
     "trajectory": NativeModel(HERE / "trajectory.c", equations=_trajectory_equations),
     "human": NativeModel(HERE / "human.c", time_events=True),
 }
@@ -255,6 +261,7 @@ def model_h(interface: Interface, native: NativeModel, digest: str, guid: str = 
     return _template("model.h.in").substitute(
         n_variables=len(interface.variables), n_outputs=len(interface.outputs), n_states=native.n_states,
         n_event_indicators=len(native.event_indicators), has_time_events=int(native.time_events),
+        is_linear=int(native.linear),
         n_measured=len(model.MEASURED_STATES),
         constants="\n".join(f"#define {name} {getattr(model, name)!r}" for name in _CONSTANTS),
         input_sizes="\n".join(f"#define N_INPUTS_{attribute.upper()} {len(names)}"

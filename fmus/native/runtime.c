@@ -434,6 +434,60 @@ int instance_step(Instance *i, const char *call, double t, double h) {
     return STATUS_OK;
 }
 
+/* -- Directional derivatives ---------------------------------------------------------------------------- */
+
+#define IS_INPUT(vr) ((vr) < N_VARIABLES && VARIABLES[vr].causality == INPUT)
+#define IS_STATE(vr) ((vr) >= N_VARIABLES && (vr) < N_VARIABLES + N_STATES)
+#define IS_DERIVATIVE(vr) ((vr) >= N_VARIABLES + N_STATES && (vr) < N_VARIABLES + 2 * N_STATES)
+
+int instance_directional_derivative(Instance *i, const char *call, const unsigned int unknowns[], size_t nu,
+                                    const unsigned int knowns[], size_t nk, const double seed[],
+                                    double sensitivity[]) {
+#if IS_LINEAR
+    double out[N_OUTPUTS > 0 ? N_OUTPUTS : 1], dx[N_STATES > 0 ? N_STATES : 1] = {0.0};
+    char value[64];
+    State v;
+    size_t k;
+    unsigned int r;
+    NOT_TERMINATED(call);
+    if (!i->s.initialized) return refuse(i, "%s is refused: initialisation did not complete", call);
+    for (k = 0; k < nk; k++) {
+        if (!IS_INPUT(knowns[k]) && !IS_STATE(knowns[k]))
+            return refuse(i, "%s is refused: known %u is not an input or a continuous state of this FMU", call,
+                          knowns[k]);
+        if (!isfinite(seed[k])) {
+            format_real(seed[k], value, sizeof value);
+            return refuse(i, "%s is refused: seed %zu = %s must be finite", call, k, value);
+        }
+    }
+    for (k = 0; k < nu; k++)
+        if (!(unknowns[k] < N_VARIABLES && VARIABLES[unknowns[k]].causality == OUTPUT) && !IS_DERIVATIVE(unknowns[k]))
+            return refuse(i, "%s is refused: unknown %u is not an output or a state derivative of this FMU", call,
+                          unknowns[k]);
+    if (prepare(i) != STATUS_OK) return STATUS_ERROR;
+    v = i->s;
+    for (r = 0; r < N_VARIABLES; r++)
+        if (IS_INPUT(r)) v.v[r] = 0.0;
+    memset(v.x, 0, sizeof v.x);
+    for (k = 0; k < nk; k++) { /* a known named twice takes the sum of its seeds */
+        if (IS_INPUT(knowns[k])) v.v[knowns[k]] += seed[k];
+        else v.x[knowns[k] - N_VARIABLES] += seed[k];
+    }
+    model_seed(&v, &i->s);
+    model_outputs(&v, i->derived, out);
+#if N_STATES > 0
+    model_derivatives(&v, i->derived, dx);
+#endif
+    for (k = 0; k < nu; k++)
+        sensitivity[k] = unknowns[k] < N_VARIABLES ? out[VARIABLES[unknowns[k]].output]
+                                                    : dx[unknowns[k] - N_VARIABLES - N_STATES];
+    return STATUS_OK;
+#else
+    (void)unknowns; (void)nu; (void)knowns; (void)nk; (void)seed; (void)sensitivity;
+    return refuse(i, "%s is not supported by this FMU: its outputs and derivatives are not linear", call);
+#endif
+}
+
 /* -- Model Exchange ------------------------------------------------------------------------------------------ */
 
 int instance_model_exchange(Instance *i, const char *call) {

@@ -90,6 +90,15 @@ void model_event_indicators(State *s, const Derived *d, double *z);
 #if HAS_TIME_EVENTS
 double model_event(State *s, const Derived *d);
 #endif
+/*
+ * Directional derivatives, where IS_LINEAR: the outputs and derivatives are linear in the inputs and states
+ * while the discrete state is held.  `seed` is a copy of s whose inputs and states hold a seed (the other
+ * inputs 0); model_seed holds s's discrete state in it, and drops the terms that depend on neither (the noise),
+ * so that model_outputs and model_derivatives of the seed are the Jacobian's product with it.
+ */
+#if IS_LINEAR
+void model_seed(State *seed, const State *s);
+#endif
 
 /* Helpers for the models. */
 #define V(name) (s->v[VR_##name])
@@ -148,6 +157,11 @@ int instance_nominals(Instance *i, const char *call, double x[], size_t n);
 int instance_derivatives(Instance *i, const char *call, double dx[], size_t n);
 int instance_event_indicators(Instance *i, const char *call, double z[], size_t n);
 int instance_event_update(Instance *i, const char *call, double *next_time);
+/* The directional derivatives: sensitivity = J seed, for J the Jacobian of the nu unknowns (outputs, state
+   derivatives) with respect to the nk knowns (inputs, states); refused unless IS_LINEAR. */
+int instance_directional_derivative(Instance *i, const char *call, const unsigned int unknowns[], size_t nu,
+                                    const unsigned int knowns[], size_t nk, const double seed[],
+                                    double sensitivity[]);
 /* STATUS_ERROR, and the refusal of `call`, unless the instance was instantiated for Model Exchange. */
 int instance_model_exchange(Instance *i, const char *call);
 /* The FMU states of the instance: get, set, free, and their serialised form. */

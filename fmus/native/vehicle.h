@@ -8,6 +8,8 @@
 #ifndef QUADCOSIM_VEHICLE_H
 #define QUADCOSIM_VEHICLE_H
 
+#include <string.h>
+
 #include "runtime.h"
 
 /* The noise's variances as noise_start and noise_at take them: position [m2], attitude [rad2]. */
@@ -30,6 +32,15 @@ void model_outputs(State *s, const Derived *d, double *out) {
     for (i = 0; i < N_STATES; i++) out[i] = s->x[i];
     for (i = 0; i < N_MEASURED; i++) out[N_STATES + i] = s->x[MEASURED_STATES[i]] + noise[i];
 }
+
+#if IS_LINEAR
+/* The seed's outputs without the noise: y = C xi. */
+void model_seed(State *seed, const State *s) {
+    (void)s;
+    seed->model_exchange = 1; /* the outputs read the held noise sample, which is 0 */
+    memset(seed->noise, 0, sizeof seed->noise);
+}
+#endif
 
 double model_event(State *s, const Derived *d) {
     const double variance[2] = NOISE_VARIANCE;

@@ -1,5 +1,5 @@
 <fmiModelDescription author="quadcosim developers" description="Admittance controller, eqs. (15), (16) and (25)-(28) of the report" fmiVersion="2.0" license="MIT" modelName="Admittance" numberOfEventIndicators="3" variableNamingConvention="structured" version="0.1.0">
-  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Admittance" needsExecutionTool="false">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Admittance" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />
@@ -7,7 +7,7 @@
       <File name="admittance.c" />
     </SourceFiles>
   </ModelExchange>
-  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Admittance" needsExecutionTool="false">
+  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Admittance" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />

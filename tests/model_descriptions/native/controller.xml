@@ -1,5 +1,5 @@
 <fmiModelDescription author="quadcosim developers" description="Position and attitude controller, eqs. (9), (10), (13) and (14) of the report" fmiVersion="2.0" license="MIT" modelName="Controller" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
-  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Controller" needsExecutionTool="false">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Controller" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />
@@ -7,7 +7,7 @@
       <File name="controller.c" />
     </SourceFiles>
   </ModelExchange>
-  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Controller" needsExecutionTool="false">
+  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Controller" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />

@@ -1,5 +1,5 @@
 <fmiModelDescription author="quadcosim developers" description="Kalman filter with force-augmented state, eqs. (17) and (19)-(23) of the report" fmiVersion="2.0" license="MIT" modelName="Estimator" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
-  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Estimator" needsExecutionTool="false">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Estimator" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />
@@ -7,7 +7,7 @@
       <File name="estimator.c" />
     </SourceFiles>
   </ModelExchange>
-  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Estimator" needsExecutionTool="false">
+  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Estimator" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />

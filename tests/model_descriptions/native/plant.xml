@@ -1,5 +1,5 @@
 <fmiModelDescription author="quadcosim developers" description="Linear near-hover quadrotor, eqs. (1)-(6) and (18) of the report" fmiVersion="2.0" license="MIT" modelName="Plant" numberOfEventIndicators="0" variableNamingConvention="structured" version="0.1.0">
-  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Plant" needsExecutionTool="false">
+  <ModelExchange canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" completedIntegratorStepNotNeeded="true" modelIdentifier="Plant" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />
@@ -7,7 +7,7 @@
       <File name="plant.c" />
     </SourceFiles>
   </ModelExchange>
-  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Plant" needsExecutionTool="false">
+  <CoSimulation canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUstate="true" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" canNotUseMemoryManagementFunctions="true" canSerializeFMUstate="true" modelIdentifier="Plant" needsExecutionTool="false" providesDirectionalDerivative="true">
     <SourceFiles>
       <File name="runtime.c" />
       <File name="linalg.c" />
