@@ -3,7 +3,7 @@
     python benchmarks/bench_continuous.py [--stop-time 20] [--noise] [--repeat 1]
 
 For every experiment, the native archive runs once under the continuous-time
-master (``interface="me"``: Model Exchange, scipy's solve_ivp, LSODA, rtol
+master (``interface="me"``: Model Exchange, scipy's solve_ivp, Radau, rtol
 1e-8) and under the co-simulation at h = 1, 0.5 and 0.25 ms.  Printed: each
 run's median wall time, and the co-simulation's largest deviation from the
 continuous run on the 1 ms grid, over the positions, velocities and estimated

@@ -103,7 +103,7 @@ def _parser() -> argparse.ArgumentParser:
                      "and libcosim step, every input from the outputs read after the previous step")
     run.add_argument("--interface", choices=["cs", "me"], default="cs",
                      help="cs (default): co-simulation at the step; me: the native FMUs' Model Exchange, integrated "
-                     "as one ODE with its events (scipy's solve_ivp, LSODA, rtol 1e-8), recorded at every step")
+                     "as one ODE with its events (scipy's solve_ivp, Radau, rtol 1e-8), recorded at every step")
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")

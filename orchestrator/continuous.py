@@ -30,10 +30,14 @@ from .errors import ConfigurationError, SimulationError, UserError
 from .master import DIVERGENCE_BOUND, CoSimulation, Diverged, Interrupted, _check_memory, _Divergence, _Interrupts
 from .result import Result
 
-#: The integration methods of `solve_ivp` the continuous-time master takes: implicit ones and LSODA, which
-#: switches to one where the loop is stiff (the estimator's fast poles).
-METHODS = ("LSODA", "BDF", "Radau", "RK45", "DOP853")
-DEFAULT_METHOD = "LSODA"
+#: The integration methods of `solve_ivp` the continuous-time master takes: implicit ones (the loop is stiff:
+#: the estimator's fast poles), LSODA, which switches to one where it is, and two explicit ones.  Radau is the
+#: default: the only one that runs every experiment at its pace (LSODA and BDF crawl on fig. 4's spiral).
+METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853")
+DEFAULT_METHOD = "Radau"
+#: The methods that use the Jacobian of the loop: from the FMUs' directional derivatives where they all give
+#: them, else solve_ivp's finite differences.
+IMPLICIT = ("LSODA", "BDF", "Radau")
 #: Relative and absolute tolerances of the integration (solve_ivp's rtol, atol).
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-8, 1e-10
 #: How long after an indicator's root (s) its state event is handled: the root is found to rounding error,
@@ -71,6 +75,21 @@ class ContinuousSystem(CoSimulation):
             self._rest.append((c.real_writer(rest), np.array([sources[name][i] for i in rest], dtype=int)))
         self._indicators = [(c, j) for c, _ in self._members for j in range(c.n_event_indicators)]
         self._cached: tuple[float, bytes, np.ndarray] | None = None
+        # the Jacobian from the FMUs' directional derivatives: for each FMU that has states or connected inputs,
+        # its states and the derivatives' names, its outputs' and inputs' columns
+        self._linearised = []
+        for (c, states), name in zip(self._members, self.components):
+            inputs = sorted(sources[name])
+            if not (c.n_states or inputs):
+                continue  # its outputs depend on time alone
+            if not c.description.modelExchange.providesDirectionalDerivative:
+                self._linearised = None  # solve_ivp's finite differences, then
+                break
+            outputs = c.names("output", "Real")
+            self._linearised.append((c, states, [d.variable.derivative.name for d in c.description.derivatives],
+                                     [d.variable.name for d in c.description.derivatives], outputs, inputs,
+                                     self._columns(name, outputs), np.array([sources[name][i] for i in inputs],
+                                                                            dtype=int)))
 
     def _columns(self, name: str, outputs: list[str]) -> np.ndarray:
         return np.array([self.column[f"{name}.{o}"] for o in outputs], dtype=int)
@@ -92,6 +111,26 @@ class ContinuousSystem(CoSimulation):
     def _derivative(self, t: float, X: np.ndarray, values: np.ndarray) -> np.ndarray:
         self._evaluate(t, X, values)
         return np.concatenate([c.derivatives() for c, states in self._members if c.n_states] or [np.zeros(0)])
+
+    def _jacobian(self, t: float, X: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """dẊ/dX of the whole loop at (t, X), from each FMU's partial derivatives (its directional derivatives).
+
+        With y every output, x every state and u = S y the connected inputs, each FMU gives ∂y/∂x, ∂y/∂u, ∂ẋ/∂x
+        and ∂ẋ/∂u of its own; then dy/dX = (I − ∂y/∂u S)⁻¹ ∂y/∂x, and dẊ/dX = ∂ẋ/∂x + ∂ẋ/∂u S dy/dX.
+        """
+        self._evaluate(t, X, values)
+        n_y, n_x = len(self.columns), self._n_states
+        dy_dx, dx_dx = np.zeros((n_y, n_x)), np.zeros((n_x, n_x))
+        loop, dx_dy = np.eye(n_y), np.zeros((n_x, n_y))  # I − ∂y/∂u S, and ∂ẋ/∂u S
+        for c, states, state_names, derivative_names, outputs, inputs, columns, sources in self._linearised:
+            J = c.jacobian(outputs + derivative_names, state_names + inputs)
+            n_out, n_in = len(outputs), len(state_names)
+            dy_dx[columns, states] = J[:n_out, :n_in]
+            dx_dx[states, states] = J[n_out:, :n_in]
+            for j, source in enumerate(sources):  # an output may feed two inputs: each adds
+                loop[columns, source] -= J[:n_out, n_in + j]
+                dx_dy[states, source] += J[n_out:, n_in + j]
+        return dx_dx + dx_dy @ np.linalg.solve(loop, dy_dx)
 
     def _indicator(self, t: float, X: np.ndarray, values: np.ndarray, k: int) -> float:
         """Event indicator k of the system at (t, X); the indicators of one point are evaluated once.
@@ -132,7 +171,8 @@ class ContinuousSystem(CoSimulation):
         time = start_time + step_size * np.arange(n_steps + 1)
         record = np.empty((n_steps + 1, len(self.columns)))
         values = np.zeros(len(self.columns))
-        self.statistics = {"derivatives": 0, "time events": 0, "state events": 0, "integrations": 0}
+        self.statistics = {"derivatives": 0, "jacobians": 0, "time events": 0, "state events": 0,
+                           "integrations": 0}
         k = 0
         interrupts = _Interrupts()
 
@@ -145,6 +185,13 @@ class ContinuousSystem(CoSimulation):
             interrupted(t)  # a signal stops the integration where it is, a long one too
             self.statistics["derivatives"] += 1
             return self._derivative(t, X, values)
+
+        def jacobian(t: float, X: np.ndarray) -> np.ndarray:
+            interrupted(t)
+            self.statistics["jacobians"] += 1
+            return self._jacobian(t, X, values)
+        # the implicit methods take the loop's Jacobian where every FMU gives its partial derivatives
+        exact = {"jac": jacobian} if method in IMPLICIT and self._linearised is not None else {}
 
         def keep(t: float, X: np.ndarray) -> None:
             nonlocal k
@@ -180,7 +227,7 @@ class ContinuousSystem(CoSimulation):
                     if end > t:
                         self.statistics["integrations"] += 1
                         solution = solve_ivp(derivative, (t, end), X, method=method, t_eval=[*inside, end],
-                                             events=detect, rtol=rtol, atol=atol)
+                                             events=detect, rtol=rtol, atol=atol, **exact)
                         if solution.status == -1:
                             raise UserError(f"the integration from t = {t!r} s failed: {solution.message}")
                         # an event before the first point of t_eval leaves t and y empty lists

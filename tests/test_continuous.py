@@ -19,8 +19,10 @@ from conftest import QUIET_PLANT
 from test_system import continuous_loop
 
 from quadcosim.fmus import model
+from quadcosim.orchestrator.continuous import ContinuousSystem
 from quadcosim.orchestrator.errors import SimulationError, UserError
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.loading import load
+from quadcosim.orchestrator.master import group_parameters, simulate
 from quadcosim.orchestrator.reference import parameters_with
 
 #: The switch passes F^ as soon as it leaves 0 (absolute rule, threshold 0): the loop is linear, as
@@ -48,6 +50,36 @@ def test_continuous_master_gives_python_controls_continuous_loop(native_archive,
     """The whole loop of Model Exchange FMUs under solve_ivp (LSODA, rtol 1e-8) against the exact response."""
     r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
                  progress=False)
+    got = np.vstack([r["plant.x"][:-1], r["plant.y"][:-1]])
+    assert np.abs(got - truth).max() < 1e-6
+
+
+def test_the_loops_jacobian_from_the_fmus_directional_derivatives_is_python_controls_loop_matrix(native_archive):
+    """The Jacobian that the implicit methods are given, assembled from each FMU's directional derivatives at a
+    random state: the A of python-control's interconnection of the same loop, states reordered to its (plant,
+    estimator, admittance), to 1e-15 of its largest entry."""
+    loop = continuous_loop(parameters_with(LINEAR))
+    with load(native_archive, None) as loaded:
+        system = ContinuousSystem(loaded.structure, lambda *message: None)
+        try:
+            system.initialize(0.0, STOP, group_parameters(system, {**loaded.parameter_set.values, **LINEAR}))
+            system._prepare()
+            values = np.zeros(len(system.columns))
+            for c, _ in system._members:
+                c.event_update(at_initialisation=True)
+            X = np.random.default_rng(2).normal(size=system._n_states)
+            J = system._jacobian(1.0, X, values)
+            slices = {c.name: states for c, states in system._members}
+        finally:
+            system.close()
+    order = np.concatenate([np.arange(loop.nstates)[slices[name]] for name in ("plant", "estimator", "admittance")])
+    np.testing.assert_allclose(J[np.ix_(order, order)], loop.A, rtol=0, atol=1e-15 * np.abs(loop.A).max())
+
+
+@pytest.mark.parametrize("method", ["Radau", "BDF"])
+def test_the_implicit_methods_take_the_fmus_jacobian_and_give_python_controls_loop(native_archive, truth, method):
+    r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
+                 progress=False, integration={"method": method})
     got = np.vstack([r["plant.x"][:-1], r["plant.y"][:-1]])
     assert np.abs(got - truth).max() < 1e-6
 
