@@ -19,8 +19,10 @@ from .options import (
     ALGORITHMS,
     DEFAULT_ALGORITHM,
     DEFAULT_BUILD,
+    DEFAULT_INTEGRATION_METHOD,
     DEFAULT_NATIVE_BUILD,
     FORMATS,
+    INTEGRATION_METHODS,
     METRICS,
     PAPER_OUTPUT_INTERVAL,
     TABLE_FORMATS,
@@ -104,6 +106,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--interface", choices=["cs", "me"], default="cs",
                      help="cs (default): co-simulation at the step; me: the native FMUs' Model Exchange, integrated "
                      "as one ODE with its events (scipy's solve_ivp, Radau, rtol 1e-8), recorded at every step")
+    run.add_argument("--method", choices=INTEGRATION_METHODS, default=None,
+                     help=f"with --interface me: solve_ivp's method (default {DEFAULT_INTEGRATION_METHOD}; with the "
+                     "noise on, DOP853 is faster)")
     run.add_argument("--bound", type=float, default=1e6,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -269,6 +274,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{name:20s} {description}")
         elif args.command == "run":
             overrides = _overrides(args.set)
+            if args.method is not None and args.interface != "me":
+                raise ConfigurationError("--method chooses the continuous-time master's integrator: add "
+                                         "--interface me")
             if args.system and (args.native or args.plant != "linear"):
                 raise ConfigurationError("--native and --plant choose a built system: give them or --system, "
                                          "not both")
@@ -278,7 +286,8 @@ def main(argv: list[str] | None = None) -> int:
                                                     plant=args.plant, allow_external_fmus=args.allow_external_fmus,
                                                     output_interval=args.output_interval, outputs=args.outputs,
                                                     file_format=args.file_format, algorithm=args.algorithm,
-                                                    draw=args.draw, interface=args.interface)
+                                                    draw=args.draw, interface=args.interface,
+                                                    method=args.method)
             for path in written:
                 print(path)
         elif args.command == "sweep":

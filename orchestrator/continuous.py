@@ -28,13 +28,11 @@ from scipy.integrate import solve_ivp
 
 from .errors import ConfigurationError, SimulationError, UserError
 from .master import DIVERGENCE_BOUND, CoSimulation, Diverged, Interrupted, _check_memory, _Divergence, _Interrupts
+from .options import DEFAULT_INTEGRATION_METHOD, INTEGRATION_METHODS
 from .result import Result
 
-#: The integration methods of `solve_ivp` the continuous-time master takes: implicit ones (the loop is stiff:
-#: the estimator's fast poles), LSODA, which switches to one where it is, and two explicit ones.  Radau is the
-#: default: the only one that runs every experiment at its pace (LSODA and BDF crawl on fig. 4's spiral).
-METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853")
-DEFAULT_METHOD = "Radau"
+#: The integration methods (`options.INTEGRATION_METHODS`), and the default.
+METHODS, DEFAULT_METHOD = INTEGRATION_METHODS, DEFAULT_INTEGRATION_METHOD
 #: The methods that use the Jacobian of the loop: from the FMUs' directional derivatives where they all give
 #: them, else solve_ivp's finite differences.
 IMPLICIT = ("LSODA", "BDF", "Radau")

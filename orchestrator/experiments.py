@@ -31,7 +31,7 @@ from .result import Result
 def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,
                 step_size: float | None = None, plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM,
                 stop_time: float | None = None, native: bool = False, system: Path | str | None = None,
-                interface: str = "cs") -> str:
+                interface: str = "cs", method: str | None = None) -> str:
     """The name of a run's CSV and figure: the experiment's, plus what the run changed (`changes`).
 
     ``fig8-circle-force`` for the experiment as published;
@@ -39,15 +39,15 @@ def result_name(experiment: str | Path, overrides: Mapping[str, object] | None =
     so that a changed run never replaces the published one.
     """
     return Path(experiment).stem + changes(overrides, step_size, plant, algorithm, stop_time, native, system,
-                                           interface)
+                                           interface, method)
 
 
 def changes(overrides: Mapping[str, object] | None = None, step_size: float | None = None, plant: str = "linear",
             algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None, native: bool = False,
-            system: Path | str | None = None, interface: str = "cs") -> str:
+            system: Path | str | None = None, interface: str = "cs", method: str | None = None) -> str:
     """``""`` for the published run; else ``--`` and what differs from it (`differences`).
     A long summary becomes its digest."""
-    listed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface)
+    listed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface, method)
     if not listed:
         return ""
     summary = ",".join(listed).replace("/", "_")
@@ -58,9 +58,11 @@ def changes(overrides: Mapping[str, object] | None = None, step_size: float | No
 
 def differences(overrides: Mapping[str, object] | None = None, step_size: float | None = None,
                 plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None,
-                native: bool = False, system: Path | str | None = None, interface: str = "cs") -> list[str]:
+                native: bool = False, system: Path | str | None = None, interface: str = "cs",
+                method: str | None = None) -> list[str]:
     """What a run changes from the published one: the values set, the step, the stop time, the vehicle,
-    the native FMUs, the algorithm, the system run and the interface, each as ``name=value``."""
+    the native FMUs, the algorithm, the system run, the interface and its integration method, each as
+    ``name=value``."""
     if system is not None:  # an unpacked archive's SSD is known by its folder
         system = Path(system).parent.name if Path(system).stem == "SystemStructure" else Path(system).stem
     listed = [f"{key}={value}" for key, value in (overrides or {}).items()]
@@ -71,6 +73,7 @@ def differences(overrides: Mapping[str, object] | None = None, step_size: float 
     listed += [f"algorithm={algorithm}"] if algorithm != DEFAULT_ALGORITHM else []
     listed += [f"system={system}"] if system is not None else []
     listed += [f"interface={interface}"] if interface != "cs" else []
+    listed += [f"method={method}"] if method is not None else []
     return listed
 
 
@@ -81,14 +84,15 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
                    name: str | None = None, allow_external_fmus: bool = False,
                    output_interval: float | None = None, outputs: Sequence[str] | None = None,
                    file_format: str = "csv", algorithm: str = DEFAULT_ALGORITHM,
-                   draw: bool = True, interface: str = "cs") -> tuple[Result, list[Path]]:
+                   draw: bool = True, interface: str = "cs", method: str | None = None) -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.<file_format>`` and, with ``draw``, ``out/<name>.png``
     (``name``: `result_name`).
 
     ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
     (by default the archive of vehicle ``plant``, of the native FMUs with ``native``
     or ``interface="me"``, that `ensure_built` keeps, built if needed).  ``interface="me"``
-    runs it under the continuous-time master (`simulate`'s ``interface``).
+    runs it under the continuous-time master (`simulate`'s ``interface``), with its default
+    integration method or ``method``.
     The file holds every point, or every ``output_interval`` seconds (a
     multiple of the step), and every output or those matching the glob
     patterns ``outputs``; the figure and the returned result hold everything.
@@ -97,9 +101,9 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     """
     if file_format not in FORMATS:
         raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(FORMATS)}")
-    changed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface)
+    changed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface, method)
     name = name or result_name(experiment, overrides, step_size, plant, algorithm, stop_time, native, system,
-                               interface)
+                               interface, method)
     out = Path(out)
     data = out / f"{name}.{file_format}"
     if system is None:
@@ -118,7 +122,8 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
     try:
         result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
                           progress=progress, bound=bound, allow_external_fmus=allow_external_fmus, label=f"{name} ",
-                          algorithm=algorithm, interface=interface)
+                          algorithm=algorithm, interface=interface,
+                          integration=None if method is None else {"method": method})
     except SimulationError as error:
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file

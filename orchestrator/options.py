@@ -12,6 +12,11 @@ from pathlib import Path
 #: The master's algorithms (`quadcosim.orchestrator.master`): ordered, or Jacobi as ecos and libcosim step.
 ALGORITHMS = ("ordered", "jacobi")
 DEFAULT_ALGORITHM = "ordered"
+#: The integration methods of `solve_ivp` the continuous-time master takes: implicit ones (the loop is stiff:
+#: the estimator's fast poles), LSODA, which switches to one where it is, and two explicit ones.  Radau is the
+#: default: the only one that runs every experiment at its pace (LSODA and BDF crawl on fig. 4's spiral).
+INTEGRATION_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853")
+DEFAULT_INTEGRATION_METHOD = "Radau"
 #: The file formats a run can be written in, by their name's ending.
 FORMATS = ("csv", "csv.gz", "parquet")
 #: The formats of a sweep's table.

@@ -150,3 +150,24 @@ def test_run_interface_me_from_the_command_line(tmp_path, native_build_dir, cach
     assert process.returncode == 0, process.stderr[-800:]
     written = process.stdout.split()
     assert len(written) == 1 and len(Path(written[0]).read_text().splitlines()) == 1 + 501
+
+
+def test_the_command_line_takes_the_integration_method_and_names_the_run_after_it(tmp_path, native_build_dir, cache):
+    """``--method DOP853`` runs the explicit method: the same trajectory as the default Radau to the tolerance's
+    order, in a file of another name (the method is among what the name sums up); without ``--interface me`` the
+    option is refused, naming it."""
+    def run(*arguments: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "quadcosim", "--quiet", "run", "fig3-regulation",
+                               "--stop-time", "0.5", "--no-figure", "--out", str(tmp_path), *arguments,
+                               *(arg for name in QUIET_PLANT for arg in ("--set", f"{name}=0"))],
+                              capture_output=True, text=True, timeout=600)
+    explicit, default = run("--interface", "me", "--method", "DOP853"), run("--interface", "me")
+    assert explicit.returncode == default.returncode == 0, explicit.stderr[-800:] + default.stderr[-800:]
+    [written], [reference] = explicit.stdout.split(), default.stdout.split()
+    assert Path(written).name != Path(reference).name
+    a, b = (np.loadtxt(path, delimiter=",", skiprows=1) for path in (written, reference))
+    assert a.shape == b.shape  # each signal to 1e-6 of its largest value: rtol 1e-8's order, fig. 3's torques 3e4
+    assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-9)
+    refused = run("--method", "BDF")
+    assert refused.returncode == 1 and "--method chooses the continuous-time master's integrator" in refused.stderr
+    assert "Traceback" not in refused.stderr
