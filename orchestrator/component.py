@@ -226,15 +226,21 @@ class Component:
                                seed: Sequence[float]) -> np.ndarray:
         """J seed, for J the partial derivatives of ``unknowns`` (outputs, state derivatives) by ``knowns``
         (inputs, states), by name (``fmi2GetDirectionalDerivative``, ``fmi3GetDirectionalDerivative``)."""
-        rows = [self.variable(n).valueReference for n in unknowns]
-        columns = [self.variable(n).valueReference for n in knowns]
-        return np.array(self._call(f"{self._fmi}GetDirectionalDerivative",
-                                   lambda: self.fmu.getDirectionalDerivative(rows, columns, list(seed))))
+        return self._directional(self._references(unknowns), self._references(knowns), list(seed))
 
     def jacobian(self, unknowns: Sequence[str], knowns: Sequence[str]) -> np.ndarray:
         """J itself: a column per known, the directional derivative along its unit seed."""
-        return np.array([self.directional_derivative(unknowns, [k], [1.0]) for k in knowns]).T.reshape(
-            len(unknowns), len(knowns))
+        rows, J = self._references(unknowns), np.zeros((len(unknowns), len(knowns)))
+        for k, known in enumerate(self._references(knowns)):
+            J[:, k] = self._directional(rows, [known], [1.0])
+        return J
+
+    def _references(self, names: Sequence[str]) -> list[int]:
+        return [self.variable(n).valueReference for n in names]
+
+    def _directional(self, rows: list[int], columns: list[int], seed: list[float]) -> np.ndarray:
+        return np.array(self._call(f"{self._fmi}GetDirectionalDerivative",
+                                   lambda: self.fmu.getDirectionalDerivative(rows, columns, seed)))
 
     # -- calling sequence ---------------------------------------------------
     def setup(self, start_time: float, stop_time: float | None = None,

@@ -31,8 +31,6 @@ from .master import DIVERGENCE_BOUND, CoSimulation, Diverged, Interrupted, _chec
 from .options import DEFAULT_INTEGRATION_METHOD, INTEGRATION_METHODS
 from .result import Result
 
-#: The integration methods (`options.INTEGRATION_METHODS`), and the default.
-METHODS, DEFAULT_METHOD = INTEGRATION_METHODS, DEFAULT_INTEGRATION_METHOD
 #: The methods that use the Jacobian of the loop: from the FMUs' directional derivatives where they all give
 #: them, else solve_ivp's finite differences.
 IMPLICIT = ("LSODA", "BDF", "Radau")
@@ -155,13 +153,14 @@ class ContinuousSystem(CoSimulation):
         return self._states(), next_time
 
     def run(self, start_time: float, step_size: float, n_steps: int, bound: float = DIVERGENCE_BOUND,
-            progress: bool | None = None, label: str | None = None, method: str = DEFAULT_METHOD,
+            progress: bool | None = None, label: str | None = None, method: str = DEFAULT_INTEGRATION_METHOD,
             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL) -> Result:
         """Integrate the initialised system from ``start_time`` over ``n_steps`` output intervals ``step_size``,
         recording every output at each t_k = t0 + k·h.
 
-        ``method`` is one of `METHODS`; ``rtol`` and ``atol`` are solve_ivp's tolerances.  `statistics`
-        then holds the numbers of derivative evaluations, events and integrations.
+        ``method`` is one of ``INTEGRATION_METHODS`` (`quadcosim.orchestrator.options`); ``rtol`` and ``atol``
+        are solve_ivp's tolerances.  `statistics` then holds the numbers of derivative evaluations, events and
+        integrations.
         """
         check_integration(method, rtol, atol)
         _check_memory(n_steps + 1, len(self.columns))
@@ -261,14 +260,16 @@ class ContinuousSystem(CoSimulation):
         return Result(self.columns, time, record)
 
 
-def check_integration(method: str = DEFAULT_METHOD, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                      **unknown: object) -> None:
-    """Refuse a method that is not one of `METHODS`, tolerances that are not finite and > 0, and other names."""
+def check_integration(method: str = DEFAULT_INTEGRATION_METHOD, rtol: float = DEFAULT_RTOL,
+                      atol: float = DEFAULT_ATOL, **unknown: object) -> None:
+    """Refuse a method that is not one of ``INTEGRATION_METHODS``, tolerances that are not finite and > 0, and
+    other names."""
     if unknown:
         raise ConfigurationError(f"unknown integration setting {sorted(unknown)[0]!r}; the settings are method, "
                                  "rtol and atol")
-    if method not in METHODS:
-        raise ConfigurationError(f"unknown integration method {method!r}; the methods are {', '.join(METHODS)}")
+    if method not in INTEGRATION_METHODS:
+        raise ConfigurationError(f"unknown integration method {method!r}; the methods are "
+                                 f"{', '.join(INTEGRATION_METHODS)}")
     for name, value in (("rtol", rtol), ("atol", atol)):
         if not (math.isfinite(value) and value > 0):
             raise ConfigurationError(f"{name} {value!r} is refused: it must be > 0")

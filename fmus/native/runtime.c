@@ -437,6 +437,7 @@ int instance_step(Instance *i, const char *call, double t, double h) {
 /* -- Directional derivatives ---------------------------------------------------------------------------- */
 
 #define IS_INPUT(vr) ((vr) < N_VARIABLES && VARIABLES[vr].causality == INPUT)
+#define IS_OUTPUT(vr) ((vr) < N_VARIABLES && VARIABLES[vr].causality == OUTPUT)
 #define IS_STATE(vr) ((vr) >= N_VARIABLES && (vr) < N_VARIABLES + N_STATES)
 #define IS_DERIVATIVE(vr) ((vr) >= N_VARIABLES + N_STATES && (vr) < N_VARIABLES + 2 * N_STATES)
 
@@ -461,7 +462,7 @@ int instance_directional_derivative(Instance *i, const char *call, const unsigne
         }
     }
     for (k = 0; k < nu; k++)
-        if (!(unknowns[k] < N_VARIABLES && VARIABLES[unknowns[k]].causality == OUTPUT) && !IS_DERIVATIVE(unknowns[k]))
+        if (!IS_OUTPUT(unknowns[k]) && !IS_DERIVATIVE(unknowns[k]))
             return refuse(i, "%s is refused: unknown %u is not an output or a state derivative of this FMU", call,
                           unknowns[k]);
     if (prepare(i) != STATUS_OK) return STATUS_ERROR;
@@ -479,7 +480,7 @@ int instance_directional_derivative(Instance *i, const char *call, const unsigne
     model_derivatives(&v, i->derived, dx);
 #endif
     for (k = 0; k < nu; k++)
-        sensitivity[k] = unknowns[k] < N_VARIABLES ? out[VARIABLES[unknowns[k]].output]
+        sensitivity[k] = IS_OUTPUT(unknowns[k]) ? out[VARIABLES[unknowns[k]].output]
                                                     : dx[unknowns[k] - N_VARIABLES - N_STATES];
     return STATUS_OK;
 #else
