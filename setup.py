@@ -1,4 +1,4 @@
-"""The orchestrator's optional C extensions (see orchestrator/compiled.py); all else is in pyproject.toml.
+"""The orchestrator's optional C extensions (see orchestrator/engine/compiled.py); all else is in pyproject.toml.
 
 Without a C compiler (or Python's headers) they are skipped, with one line
 saying so, and quadcosim runs its plain-Python loop and CSV writer instead.
@@ -33,7 +33,8 @@ class OptionalBuildExt(build_ext):
 
 
 setup(ext_modules=[
-    Extension("quadcosim.orchestrator._stepping", ["orchestrator/_stepping.c"], extra_compile_args=["-O2"]),
-    Extension("quadcosim.orchestrator._csv_writer", ["orchestrator/_csv_writer.c"],
+    Extension("quadcosim.orchestrator.engine._stepping", ["orchestrator/engine/_stepping.c"],
+              extra_compile_args=["-O2"]),
+    Extension("quadcosim.orchestrator.engine._csv_writer", ["orchestrator/engine/_csv_writer.c"],
               extra_compile_args=["-O2", "-pthread"], extra_link_args=["-pthread"]),
 ], cmdclass={"build_ext": OptionalBuildExt})

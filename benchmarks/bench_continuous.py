@@ -32,9 +32,9 @@ from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.native.generate import NATIVE_MODELS
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.builds import ensure_built
-from quadcosim.orchestrator.master import simulate
-from quadcosim.orchestrator.options import DEFAULT_INTEGRATION_METHOD, INTEGRATION_METHODS
-from quadcosim.orchestrator.result import Result
+from quadcosim.orchestrator.engine.options import DEFAULT_INTEGRATION_METHOD, INTEGRATION_METHODS
+from quadcosim.orchestrator.engine.result import Result
+from quadcosim.orchestrator.experiments import simulate
 
 QUIET = {"plant.noise_variance_position": 0.0, "plant.noise_variance_attitude": 0.0}
 STEPS = (1e-3, 5e-4, 2.5e-4)

@@ -36,13 +36,17 @@ import numpy as np
 from quadcosim import ssp
 from quadcosim.orchestrator.builds import ensure_built
 from quadcosim.orchestrator.container import build_container
-from quadcosim.orchestrator.errors import ConfigurationError
-from quadcosim.orchestrator.loading import load
-from quadcosim.orchestrator.master import CoSimulation, group_parameters, simulate, steps_between
+from quadcosim.orchestrator.engine.cosimulation import CoSimulation
+from quadcosim.orchestrator.engine.errors import ConfigurationError
+from quadcosim.orchestrator.engine.loading import load
+from quadcosim.orchestrator.engine.options import RunOptions
+from quadcosim.orchestrator.engine.result import Result
+from quadcosim.orchestrator.engine.simulation import steps_between
+from quadcosim.orchestrator.engine.stepping import DEFAULT_LOOP, LOOPS
+from quadcosim.orchestrator.engine.structure import read_ssv
+from quadcosim.orchestrator.engine.system import group_parameters
+from quadcosim.orchestrator.experiments import simulate
 from quadcosim.orchestrator.reference import simulate_reference
-from quadcosim.orchestrator.result import Result
-from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
-from quadcosim.orchestrator.structure import read_ssv
 
 EXPERIMENT = "fig8-circle-force"
 QUIET = {"plant.noise_variance_position": 0.0, "plant.noise_variance_attitude": 0.0}
@@ -58,7 +62,7 @@ def cosimulation_loop(archive: Path, stop_time: float, step: float, timed: bool 
             n = steps_between(0.0, stop_time, step)
             cosim.initialize(0.0, n * step, group_parameters(cosim, values))
             start = time.perf_counter()
-            result = cosim.run(0.0, step, n, progress=False, timed=timed, loop=loop)
+            result = cosim.run(0.0, step, n, RunOptions(progress=False, loop=loop), timed=timed)
             return time.perf_counter() - start, result, cosim.call_seconds
         finally:
             cosim.close()

@@ -31,10 +31,11 @@ THREAD_HOST = HERE.parent / "tests" / "c_host" / "thread_host.c"
 
 CYCLES = """
 import gc, os, sys
-from quadcosim.orchestrator.component import Component
+from quadcosim.orchestrator.engine.component import Component
+from quadcosim.orchestrator.engine.loading import open_component
 
 def cycle():
-    with Component(sys.argv[1], "instance") as instance:
+    with open_component(sys.argv[1], "instance") as instance:
         instance.setup(0.0)
         instance.exit_initialization()
         instance.step(0.0, 1e-3)

@@ -19,8 +19,11 @@ import time
 from pathlib import Path
 
 from quadcosim.orchestrator.builds import build_native_system
-from quadcosim.orchestrator.loading import load
-from quadcosim.orchestrator.master import CoSimulation, group_parameters, run_grid
+from quadcosim.orchestrator.engine.cosimulation import CoSimulation
+from quadcosim.orchestrator.engine.loading import load
+from quadcosim.orchestrator.engine.options import RunOptions
+from quadcosim.orchestrator.engine.simulation import run_grid
+from quadcosim.orchestrator.engine.system import group_parameters
 from quadcosim.orchestrator.sweep import sweep
 
 EXPERIMENT = "fig7-force-k09"
@@ -31,10 +34,10 @@ def loop_time(archive: Path) -> float:
     with load(archive, EXPERIMENT) as loaded:
         cosim = CoSimulation(loaded.structure)
         try:
-            start, h, n = run_grid(loaded.structure, loaded.parameter_set, None, None, None)
+            start, h, n = run_grid(loaded.structure, loaded.parameter_set, RunOptions())
             cosim.initialize(start, start + n * h, group_parameters(cosim, loaded.parameter_set.values))
             began = time.perf_counter()
-            cosim.run(start, h, n, progress=False)
+            cosim.run(start, h, n, RunOptions(progress=False))
             return time.perf_counter() - began
         finally:
             cosim.close()

@@ -6,6 +6,8 @@ in order, what its slave's ``outputs()`` returns.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from . import model
@@ -180,3 +182,9 @@ HUMAN = Interface("Human", "The human's push: a constant force over a time windo
 #: Every FMU's interface, by the FMU's name (`quadcosim.fmus.FMUS`).
 INTERFACES = {"plant": PLANT, "estimator": ESTIMATOR, "admittance": ADMITTANCE, "controller": CONTROLLER,
               "trajectory": TRAJECTORY, "human": HUMAN, "plant_nonlinear": PLANT_NONLINEAR}
+
+
+def parameter_kinds(components: Iterable[str]) -> dict[str, dict[str, str]]:
+    """The parameters of ``components`` and their FMI types, as declared here: the kinds table that
+    `quadcosim.orchestrator.engine.names.resolve` checks names and values against."""
+    return {c: {v.name: v.kind for v in INTERFACES[c].parameters} for c in components}

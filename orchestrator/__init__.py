@@ -1,19 +1,24 @@
-"""quadcosim's master algorithm, SSP reading, experiments and command line.
+"""The study on top of the engine: the report's experiments, their builds, figures, sweeps and command line.
 
-`simulate` co-simulates an SSP system; see `quadcosim.orchestrator.master`.
+`quadcosim.orchestrator.engine` runs any SSP system of FMUs; the modules here
+name the experiments (`catalogue`, `experiments`), build their FMUs and archives
+(`builds`, `container`), measure and draw them (`metrics`, `figures`,
+`reference`), sweep them (`sweep`) and serve them on the command line (`cli`).
+`simulate` co-simulates an SSP system or a shipped experiment: see
+`quadcosim.orchestrator.experiments.simulate`.
 """
 
-__all__ = ["Result", "SimulationError", "simulate"]
+__all__ = ["Result", "RunOptions", "SimulationError", "simulate"]
 
 
 def __getattr__(name: str) -> object:
     """The API, imported when first used, so that a light submodule (the command line's) loads alone."""
-    if name == "Result":
-        from .result import Result
+    if name == "simulate":
+        from .experiments import simulate
 
-        return Result
+        return simulate
     if name in __all__:
-        from . import master
+        from . import engine
 
-        return getattr(master, name)
+        return getattr(engine, name)
     raise AttributeError(f"module 'quadcosim.orchestrator' has no attribute {name!r}")

@@ -21,11 +21,13 @@ from ..atomic import locked, replacing
 from ..fmus import COMPONENTS, FMUS, PLANTS, shim
 from ..fmus.build import HERE as FMU_SOURCES
 from ..fmus.build import build_fmus
-from . import catalogue, names
-from .errors import ConfigurationError
-from .loading import BUILT_HERE, cache_folder
-from .options import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD, on_a_terminal
-from .structure import write_archive, write_ssd, write_ssv
+from . import catalogue
+from .choices import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD
+from .engine import names
+from .engine.errors import ConfigurationError
+from .engine.loading import BUILT_HERE, cache_folder
+from .engine.progress import on_a_terminal
+from .engine.structure import write_archive, write_ssd, write_ssv
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
@@ -117,10 +119,11 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
     (`archive_name`), beside FMI 2.0's.
     """
     from ..fmus import native  # with the FMUs' declarations, which only native builds need
+    from ..fmus.declarations import parameter_kinds
     from ..fmus.interface import ParameterError
 
     out = Path(out)
-    by_component = names.resolve(overrides or {}, names.declared_kinds(COMPONENTS))
+    by_component = names.resolve(overrides or {}, parameter_kinds(COMPONENTS))
     if shutil.which(native.COMPILER) is None:  # after the values are checked: those errors come first
         raise ConfigurationError(f"native FMUs are compiled with a C compiler, and {native.COMPILER!r} is not on "
                                  "PATH: install one (Debian or Ubuntu: apt install gcc; Fedora: dnf install gcc)")

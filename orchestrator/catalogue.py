@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .. import ssp
-from .errors import ConfigurationError, suggest
-from .structure import ParameterSet, read_ssv
+from .engine.errors import ConfigurationError, suggest
+from .engine.structure import ParameterSet, read_ssv
 
 
 def _files() -> list[Path]:

@@ -13,19 +13,18 @@ from importlib import metadata
 from pathlib import Path
 
 from ..fmus import FMUS, PLANTS
-from .compiled import WITHOUT_THEM, library
-from .errors import ConfigurationError, SimulationError, SweepInterrupted, UserError
-from .options import (
+from .choices import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD, METRICS, PAPER_OUTPUT_INTERVAL, TABLE_FORMATS
+from .engine.compiled import WITHOUT_THEM, library
+from .engine.errors import ConfigurationError, SimulationError, UserError
+from .engine.options import (
     ALGORITHMS,
     DEFAULT_ALGORITHM,
-    DEFAULT_BUILD,
     DEFAULT_INTEGRATION_METHOD,
-    DEFAULT_NATIVE_BUILD,
+    DIVERGENCE_BOUND,
     FORMATS,
     INTEGRATION_METHODS,
-    METRICS,
-    PAPER_OUTPUT_INTERVAL,
-    TABLE_FORMATS,
+    INTERFACES,
+    RunOptions,
 )
 
 # The parser, --version and --help load only the modules above, none of which imports numpy; each command
@@ -103,13 +102,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--algorithm", choices=ALGORITHMS, default=DEFAULT_ALGORITHM,
                      help="ordered (default): each output of a point is of that point's inputs; jacobi: as ecos "
                      "and libcosim step, every input from the outputs read after the previous step")
-    run.add_argument("--interface", choices=["cs", "me"], default="cs",
+    run.add_argument("--interface", choices=INTERFACES, default="cs",
                      help="cs (default): co-simulation at the step; me: the native FMUs' Model Exchange, integrated "
                      "as one ODE with its events (scipy's solve_ivp, Radau, rtol 1e-8), recorded at every step")
     run.add_argument("--method", choices=INTEGRATION_METHODS, default=None,
                      help=f"with --interface me: solve_ivp's method (default {DEFAULT_INTEGRATION_METHOD}; with the "
                      "noise on, DOP853 is faster)")
-    run.add_argument("--bound", type=float, default=1e6,
+    run.add_argument("--bound", type=float, default=DIVERGENCE_BOUND,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     run.add_argument("--output-interval", type=float, metavar="DT",
@@ -258,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
                                           builds.fmu_folder(folder, args.fmi) / "containers" / f"{name}.fmu"))
         elif args.command == "describe":
             from . import describe
-            from .names import unknown_component
+            from .engine.names import unknown_component
 
             progress = False if args.quiet else None
             components = describe.describe(args.system or builds.ensure_built(plant=args.plant, progress=progress))
@@ -280,14 +279,13 @@ def main(argv: list[str] | None = None) -> int:
             if args.system and (args.native or args.plant != "linear"):
                 raise ConfigurationError("--native and --plant choose a built system: give them or --system, "
                                          "not both")
-            _, written = experiments.run_experiment(args.experiment, args.out, args.system, args.stop_time,
-                                                    args.step, overrides, progress=False if args.quiet else None,
-                                                    bound=args.bound, native=args.native,
-                                                    plant=args.plant, allow_external_fmus=args.allow_external_fmus,
-                                                    output_interval=args.output_interval, outputs=args.outputs,
-                                                    file_format=args.file_format, algorithm=args.algorithm,
-                                                    draw=args.draw, interface=args.interface,
-                                                    method=args.method)
+            options = RunOptions(stop_time=args.stop_time, step_size=args.step, output_interval=args.output_interval,
+                                 outputs=args.outputs, file_format=args.file_format, interface=args.interface,
+                                 algorithm=args.algorithm, method=args.method, bound=args.bound,
+                                 progress=False if args.quiet else None)
+            setting = experiments.Setting(options, overrides, args.plant, args.native, args.system)
+            _, written = experiments.run_experiment(args.experiment, setting, args.out,
+                                                    allow_external_fmus=args.allow_external_fmus, draw=args.draw)
             for path in written:
                 print(path)
         elif args.command == "sweep":
@@ -321,8 +319,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as interrupt:
         terminated = isinstance(interrupt, _Terminated) or isinstance(interrupt.__cause__, _Terminated)
         number = signal.SIGTERM if terminated else signal.SIGINT
+        # a sweep's interruption carries the rows it has written (`quadcosim.orchestrator.sweep.SweepInterrupted`)
         kept = (f" ({interrupt}; the rows done are written, marked incomplete)"
-                if isinstance(interrupt, SweepInterrupted) else "")
+                if getattr(interrupt, "frame", None) is not None else "")
         print(f"quadcosim: interrupted by {number.name}{kept}", file=sys.stderr)
         return 128 + number
     return 0

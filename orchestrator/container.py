@@ -37,9 +37,9 @@ from lxml import etree
 from ..atomic import replacing
 from . import catalogue
 from .builds import variant_name
-from .errors import ConfigurationError
-from .loading import load, model_description_of
-from .structure import si_exponents
+from .engine.errors import ConfigurationError
+from .engine.loading import load, model_description_of
+from .engine.structure import si_exponents
 
 #: The container's parameters: the admittance's apparent inertia, damping and stiffness, and the push.
 EXPOSED_PARAMETERS = (*(f"admittance.{k}{axis}" for k in "MDK" for axis in "xyz"),

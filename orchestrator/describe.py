@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .loading import load, model_description_of
+from .engine.loading import load, model_description_of
 
 #: The order in which a component's variables are listed.
 CAUSALITIES = ("parameter", "input", "output")

@@ -1,53 +1,175 @@
-"""The report's experiments: running them, naming their results, and what they show."""
+"""The report's experiments: running them by name, naming their results, and what they show.
+
+The engine (`quadcosim.orchestrator.engine`) runs any SSP system; here an
+experiment's name becomes the archive the study builds (`builds.ensure_built`)
+and one of its parameter sets, and a run's `Setting` becomes its file's name.
+"""
 
 from __future__ import annotations
 
 import hashlib
-import math
 import sys
 import warnings
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..atomic import replacing
 from ..fmus import PLANTS
 from . import catalogue, metrics
 from .builds import ensure_built
-from .errors import ConfigurationError, SimulationError
-from .loading import load
-from .master import (
-    DIVERGENCE_BOUND,
-    simulate,
-)
-from .options import (
-    DEFAULT_ALGORITHM,
-    FORMATS,
-    PAPER_OUTPUT_INTERVAL,
-)
-from .result import Result
+from .choices import PAPER_OUTPUT_INTERVAL
+from .engine import simulation
+from .engine.component import LogSink
+from .engine.errors import ConfigurationError, SimulationError
+from .engine.options import DEFAULT_ALGORITHM, DIVERGENCE_BOUND, RunOptions
+from .engine.result import Result
+from .engine.simulation import steps_per_output
 
 
-def result_name(experiment: str | Path, overrides: Mapping[str, object] | None = None,
-                step_size: float | None = None, plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM,
-                stop_time: float | None = None, native: bool = False, system: Path | str | None = None,
-                interface: str = "cs", method: str | None = None) -> str:
+@dataclass(frozen=True)
+class Setting:
+    """A study run: the engine's `RunOptions`, the values set, and the system it runs in.
+
+    ``system`` is an ``.ssp`` or SSD; without it, the archive of vehicle ``plant`` that
+    `ensure_built` keeps, of the native FMUs with ``native`` or with ``options.interface == "me"``.
+    """
+
+    options: RunOptions = RunOptions()
+    overrides: Mapping[str, object] = field(default_factory=dict)
+    plant: str = "linear"
+    native: bool = False
+    system: Path | str | None = None
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ConfigurationError(f"unknown vehicle {self.plant!r}; the vehicles are {', '.join(PLANTS)}")
+        object.__setattr__(self, "overrides", dict(self.overrides))
+
+    def built_system(self) -> Path | str:
+        """The system run: ``system``, or the cached build it names."""
+        if self.system is not None:
+            return self.system
+        return ensure_built(plant=self.plant, native=self.native or self.options.interface == "me",
+                            progress=self.options.progress)
+
+
+def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_time: float | None = None,
+             step_size: float | None = None, overrides: Mapping[str, object] | None = None,
+             start_time: float | None = None, bound: float = DIVERGENCE_BOUND,
+             progress: bool | None = None, log: LogSink | None = None,
+             fmu_dir: Path | str | None = None, loop: str | None = None,
+             allow_external_fmus: bool = False, label: str | None = None,
+             algorithm: str = DEFAULT_ALGORITHM, native: bool = False, plant: str = "linear",
+             interface: str = "cs", integration: Mapping[str, object] | None = None) -> Result:
+    """Co-simulate an SSP system, or one of the shipped experiments; or integrate it as one ODE of Model Exchange
+    FMUs.
+
+    The keywords are those of `RunOptions <quadcosim.orchestrator.engine.options.RunOptions>`, which
+    they make, and of the engine's `simulate <quadcosim.orchestrator.engine.simulation.simulate>`,
+    which runs it.
+
+    Parameters
+    ----------
+    system : path or str
+        An ``.ssp`` archive or an SSD file; or the name of a shipped experiment
+        (``"fig7-force-k09"``, see ``quadcosim list``), run in the archive that ``quadcosim run``
+        builds once in the user's cache (``quadcosim.orchestrator.builds.ensure_built(plant=...,
+        native=...)`` returns its path).
+    parameter_set : path or str, optional
+        An SSV, or the name of a parameter set the SSD binds or of an SSV in the archive
+        (e.g. ``"fig6-force-k0"``): the experiment run instead of what the SSD binds. By default,
+        what the SSD binds, every binding in document order (an archive's default experiment).
+    stop_time, step_size, start_time : float, optional
+        Override the SSV's and the SSD's values.
+    overrides : mapping, optional
+        ``{"component.parameter": value}``, applied after the parameter set.
+    bound : float
+        Every recorded signal must stay finite and within ±bound, or the run stops.
+    progress : bool, optional
+        Show a progress bar, in simulated seconds with the speed and the time left. By default, on
+        a terminal (stdout and stderr) for runs of 2000 steps or more; off a terminal, a line on
+        stderr every 10 s of such a run; False for neither.
+    log : callable, optional
+        Receives every FMU log message as (component, status, message); by default they are
+        printed to stderr, prefixed with the component.
+    fmu_dir : path, optional
+        For an SSD outside an archive, the folder holding the FMUs (by default the SSD's component
+        sources are read relative to it).
+    loop : {"compiled", "python"}, optional
+        The master's inner loop, by default the compiled one where quadcosim was installed with a
+        C compiler; both give the same results.
+    allow_external_fmus : bool
+        Load an archive's components whose FMUs lie outside it.
+    label : str, optional
+        What the progress bar is labelled with.
+    algorithm : {"ordered", "jacobi"}
+        ``"ordered"``: every output of a point is of that point's inputs. ``"jacobi"``: as ecos and
+        libcosim step, inputs from the outputs read after the previous step.
+    native : bool
+        With an experiment's name, the archive of the native FMUs.
+    plant : {"linear", "nonlinear"}
+        With an experiment's name, the vehicle.
+    interface : {"cs", "me"}
+        ``"cs"``: co-simulation at step ``step_size``. ``"me"``: the continuous-time master
+        (`quadcosim.orchestrator.engine.continuous`), which integrates the FMUs' Model Exchange
+        interface with scipy's ``solve_ivp`` and records at every ``step_size``; an experiment's
+        name then runs the native FMUs.
+    integration : mapping, optional
+        With ``interface="me"``: ``method``, ``rtol`` and ``atol`` of `RunOptions
+        <quadcosim.orchestrator.engine.options.RunOptions>`.
+
+    Returns
+    -------
+    Result
+        Every output of every FMU at every communication point.
+
+    Raises
+    ------
+    SimulationError
+        When the run stops early; its ``result`` holds the points computed.
+    """
+    integration = dict(integration or {})
+    unknown = sorted(set(integration) - {"method", "rtol", "atol"})
+    if unknown:
+        raise ConfigurationError(f"unknown integration setting {unknown[0]!r}; the settings are method, rtol "
+                                 "and atol")
+    options = RunOptions(start_time=start_time, stop_time=stop_time, step_size=step_size, interface=interface,
+                         algorithm=algorithm, loop=loop, bound=bound, progress=progress, label=label, **integration)
+    system, parameter_set = _system_of(system, parameter_set, Setting(options, plant=plant, native=native))
+    return simulation.simulate(system, parameter_set, options, overrides, log, fmu_dir, allow_external_fmus)
+
+
+def _system_of(system: Path | str, parameter_set: Path | str | None,
+               setting: Setting) -> tuple[Path | str, Path | str | None]:
+    """The archive and parameter set that `simulate` runs: an experiment's name runs in the cached build (the
+    native one for Model Exchange)."""
+    if isinstance(system, str) and system in catalogue.names() and not Path(system).exists():
+        if parameter_set is not None:
+            raise ConfigurationError(f"simulate({system!r}) runs that experiment: give a parameter_set with an "
+                                     "archive or an SSD instead")
+        return setting.built_system(), system
+    if setting.native or setting.plant != "linear":
+        raise ConfigurationError("native and plant choose the built archive of an experiment's name: with an "
+                                 f"archive or an SSD ({str(system)!r}) they have no meaning")
+    return system, parameter_set
+
+
+def result_name(experiment: str | Path, setting: Setting = Setting()) -> str:
     """The name of a run's CSV and figure: the experiment's, plus what the run changed (`changes`).
 
     ``fig8-circle-force`` for the experiment as published;
     ``fig8-circle-force--admittance.Kx=2,step=0.002`` with ``--set`` and ``--step``,
     so that a changed run never replaces the published one.
     """
-    return Path(experiment).stem + changes(overrides, step_size, plant, algorithm, stop_time, native, system,
-                                           interface, method)
+    return Path(experiment).stem + changes(setting)
 
 
-def changes(overrides: Mapping[str, object] | None = None, step_size: float | None = None, plant: str = "linear",
-            algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None, native: bool = False,
-            system: Path | str | None = None, interface: str = "cs", method: str | None = None) -> str:
+def changes(setting: Setting = Setting()) -> str:
     """``""`` for the published run; else ``--`` and what differs from it (`differences`).
     A long summary becomes its digest."""
-    listed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface, method)
+    listed = differences(setting)
     if not listed:
         return ""
     summary = ",".join(listed).replace("/", "_")
@@ -56,74 +178,53 @@ def changes(overrides: Mapping[str, object] | None = None, step_size: float | No
     return f"--{summary}"
 
 
-def differences(overrides: Mapping[str, object] | None = None, step_size: float | None = None,
-                plant: str = "linear", algorithm: str = DEFAULT_ALGORITHM, stop_time: float | None = None,
-                native: bool = False, system: Path | str | None = None, interface: str = "cs",
-                method: str | None = None) -> list[str]:
+def differences(setting: Setting = Setting()) -> list[str]:
     """What a run changes from the published one: the values set, the step, the stop time, the vehicle,
     the native FMUs, the algorithm, the system run, the interface and its integration method, each as
     ``name=value``."""
+    options, system = setting.options, setting.system
     if system is not None:  # an unpacked archive's SSD is known by its folder
         system = Path(system).parent.name if Path(system).stem == "SystemStructure" else Path(system).stem
-    listed = [f"{key}={value}" for key, value in (overrides or {}).items()]
-    listed += [f"step={step_size!r}"] if step_size is not None else []
-    listed += [f"stop={stop_time!r}"] if stop_time is not None else []
-    listed += [f"plant={plant}"] if plant != "linear" else []
-    listed += ["native"] if native else []
-    listed += [f"algorithm={algorithm}"] if algorithm != DEFAULT_ALGORITHM else []
+    listed = [f"{key}={value}" for key, value in setting.overrides.items()]
+    listed += [f"step={options.step_size!r}"] if options.step_size is not None else []
+    listed += [f"stop={options.stop_time!r}"] if options.stop_time is not None else []
+    listed += [f"plant={setting.plant}"] if setting.plant != "linear" else []
+    listed += ["native"] if setting.native else []
+    listed += [f"algorithm={options.algorithm}"] if options.algorithm != DEFAULT_ALGORITHM else []
     listed += [f"system={system}"] if system is not None else []
-    listed += [f"interface={interface}"] if interface != "cs" else []
-    listed += [f"method={method}"] if method is not None else []
+    listed += [f"interface={options.interface}"] if options.interface != "cs" else []
+    listed += [f"method={options.method}"] if options.method is not None else []
     return listed
 
 
-def run_experiment(experiment: str | Path, out: Path | str = Path("results"), system: Path | str | None = None,
-                   stop_time: float | None = None, step_size: float | None = None,
-                   overrides: Mapping[str, object] | None = None, progress: bool | None = None,
-                   bound: float = DIVERGENCE_BOUND, native: bool = False, plant: str = "linear",
+def run_experiment(experiment: str | Path, setting: Setting = Setting(), out: Path | str = Path("results"),
                    name: str | None = None, allow_external_fmus: bool = False,
-                   output_interval: float | None = None, outputs: Sequence[str] | None = None,
-                   file_format: str = "csv", algorithm: str = DEFAULT_ALGORITHM,
-                   draw: bool = True, interface: str = "cs", method: str | None = None) -> tuple[Result, list[Path]]:
+                   draw: bool = True) -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.<file_format>`` and, with ``draw``, ``out/<name>.png``
     (``name``: `result_name`).
 
-    ``experiment`` is an experiment name or an SSV file; ``system`` an ``.ssp`` or SSD
-    (by default the archive of vehicle ``plant``, of the native FMUs with ``native``
-    or ``interface="me"``, that `ensure_built` keeps, built if needed).  ``interface="me"``
-    runs it under the continuous-time master (`simulate`'s ``interface``), with its default
-    integration method or ``method``.
-    The file holds every point, or every ``output_interval`` seconds (a
-    multiple of the step), and every output or those matching the glob
-    patterns ``outputs``; the figure and the returned result hold everything.
+    ``experiment`` is an experiment name or an SSV file, run as ``setting`` says, in its system
+    (`Setting.built_system`).  The file holds every point, or every ``options.output_interval``
+    seconds (a multiple of the step), and every output or those matching the glob patterns
+    ``options.outputs``; the figure and the returned result hold everything.
     If the run stops early, the points computed are still written before the
     error is raised.
     """
-    if file_format not in FORMATS:
-        raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(FORMATS)}")
-    changed = differences(overrides, step_size, plant, algorithm, stop_time, native, system, interface, method)
-    name = name or result_name(experiment, overrides, step_size, plant, algorithm, stop_time, native, system,
-                               interface, method)
+    options = setting.options
+    changed = differences(setting)
+    name = name or result_name(experiment, setting)
     out = Path(out)
-    data = out / f"{name}.{file_format}"
-    if system is None:
-        system = ensure_built(plant=plant, native=native or interface == "me", progress=progress)
-    every = 1
-    if output_interval is not None:  # refused before the run; after it, no computed point is thrown away
-        step = step_size
-        if step is None:  # the system's own
-            with load(system, None, allow_external_fmus=allow_external_fmus, running=False) as loaded:
-                step = loaded.structure.step_size
-        every = _steps_per_output(output_interval, step)
+    data = out / f"{name}.{options.file_format}"
+    system = setting.built_system()
 
     def written(result: Result) -> Result:
-        return (result.select(outputs) if outputs else result).every(every)
+        every = 1 if options.output_interval is None else steps_per_output(options.output_interval,
+                                                                            result.step_size)
+        return (result.select(options.outputs) if options.outputs else result).every(every)
 
     try:
-        result = simulate(system, experiment, stop_time=stop_time, step_size=step_size, overrides=overrides,
-                          progress=progress, bound=bound, allow_external_fmus=allow_external_fmus, label=f"{name} ",
-                          algorithm=algorithm, interface=interface,
-                          integration=None if method is None else {"method": method})
+        result = simulation.simulate(system, experiment, _labelled(options, name), setting.overrides,
+                                     allow_external_fmus=allow_external_fmus)
     except SimulationError as error:
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file
@@ -141,13 +242,9 @@ def run_experiment(experiment: str | Path, out: Path | str = Path("results"), sy
         return result, [file.result(), *([png] if png else [])]
 
 
-def _steps_per_output(interval: float, step: float) -> int:
-    """The output interval in steps; refused unless it is a whole number of steps of the run."""
-    k = round(interval / step) if math.isfinite(interval) and interval > 0 else 0
-    if k < 1 or abs(k * step - interval) > 1e-9 * interval:
-        raise ConfigurationError(f"output interval {interval!r} is refused: it must be a whole number of steps "
-                                 f"of {step!r} s")
-    return k
+def _labelled(options: RunOptions, name: str) -> RunOptions:
+    """``options`` with its progress labelled by the run's name."""
+    return replace(options, label=f"{name} ")
 
 
 def push_start(result: Result) -> float | None:
@@ -217,10 +314,10 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
 
     out = Path(out)
     listed = catalogue.experiments()
-    system = {vehicle: ensure_built(plant=vehicle, native=native, progress=progress) for vehicle in PLANTS}
-
-    suffix = changes(plant=plant, native=native)  # the published runs' names are the linear pythonfmu loop's
+    shown = Setting(RunOptions(output_interval=output_interval, progress=progress), plant=plant, native=native)
     other = next(p for p in PLANTS if p != plant)
+    compared_system = ensure_built(plant=other, native=native, progress=progress)
+    suffix = changes(Setting(plant=plant, native=native))  # the published runs' names are the linear pythonfmu loop's
     total = 2 * len(listed) + 1  # each experiment with both vehicles, and Fig. 8's second form
     stages = iter(range(1, total + 1))
 
@@ -233,8 +330,7 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     for name in listed:
         stage(name)
         try:
-            runs[name], _ = run_experiment(name, out, system[plant], progress=progress, plant=plant, native=native,
-                                           name=name + suffix, output_interval=output_interval)
+            runs[name], _ = run_experiment(name, shown, out, name=name + suffix)
         except SimulationError as error:  # its CSV and figure are written, marked incomplete
             if error.signal is not None:  # interrupted: stop here
                 raise
@@ -245,9 +341,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
 
     tracking_set = {"admittance.track_desired_motion": True}
     stage(f"{CIRCLE} with track_desired_motion")
-    tracking, _ = run_experiment(CIRCLE, out, system[plant], overrides=tracking_set, progress=progress,
-                                 plant=plant, native=native, name=f"{CIRCLE}-tracking{suffix}",
-                                 output_interval=output_interval)
+    tracking, _ = run_experiment(CIRCLE, replace(shown, overrides=tracking_set), out,
+                                 name=f"{CIRCLE}-tracking{suffix}")
     forms = {"eq. (16), as published": runs[CIRCLE], "eq. (15), track_desired_motion": tracking}
     figures.forms_figure(forms, out / f"{CIRCLE}-forms{suffix}.png")
 
@@ -255,7 +350,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
     for name in listed:
         stage(f"{name}, {other} vehicle")
         try:
-            result = simulate(system[other], name, progress=progress, label=f"{name}, {other} vehicle ")
+            result = simulation.simulate(compared_system, name, RunOptions(progress=progress,
+                                                                           label=f"{name}, {other} vehicle "))
         except SimulationError as error:  # a vehicle outside the linear regime may diverge: that is a finding
             if error.signal is not None:
                 raise
@@ -263,7 +359,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
             ended.append(f"{name}, {other} vehicle: {error}")
         compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}))
         if name in OVERLAID:
-            figures.vehicles_figure({plant: runs[name], other: result}, title_of(name, differences(native=native)),
+            figures.vehicles_figure({plant: runs[name], other: result},
+                                    title_of(name, differences(Setting(native=native))),
                                     out / f"{name}-{plant}-{other}{suffix}.png")
 
     summary = "\n\n".join([

@@ -15,7 +15,7 @@ from matplotlib.ticker import MaxNLocator, ScalarFormatter  # noqa: E402
 from ..atomic import replacing  # noqa: E402
 from ..fmus import model  # noqa: E402
 from . import metrics  # noqa: E402
-from .result import Result  # noqa: E402
+from .engine.result import Result  # noqa: E402
 
 #: Marks the end of a curve, so that one that stays at a point (a fixed reference) still shows.
 _END = {"marker": "o", "markevery": [-1], "markersize": 4}

@@ -30,10 +30,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .options import METRICS as METRIC_NAMES
+from .choices import METRICS as METRIC_NAMES
 
 if TYPE_CHECKING:  # the command line lists the metrics without loading results
-    from .result import Result
+    from .engine.result import Result
 
 Metric = Callable[["Result"], float]
 

@@ -18,8 +18,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..fmus import COMPONENTS, model
-from ..fmus.declarations import ESTIMATOR, INTERFACES, TRAJECTORY
-from . import names
+from ..fmus.declarations import ESTIMATOR, INTERFACES, TRAJECTORY, parameter_kinds
+from .engine import names
 
 
 def default_parameters(component: str) -> dict[str, float | int | bool]:
@@ -34,7 +34,7 @@ def parameters_with(overrides: Mapping[str, object]) -> dict[str, dict[str, floa
     `quadcosim.fmus.interface.ParameterError` for an inadmissible value.
     """
     parameters = {name: default_parameters(name) for name in COMPONENTS}
-    for component, values in names.resolve(overrides, names.declared_kinds(COMPONENTS)).items():
+    for component, values in names.resolve(overrides, parameter_kinds(COMPONENTS)).items():
         parameters[component].update(values)
     for component, values in parameters.items():
         try:

@@ -33,19 +33,27 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import replacing, scratch_folder
-from . import builds, names
-from .errors import ConfigurationError, Diverged, SweepInterrupted
-from .loading import load, model_description_of
-from .master import (
-    DIVERGENCE_BOUND,
-    CoSimulation,
-    SimulationError,
-    group_parameters,
-    run_grid,
-)
+from . import builds
+from .choices import TABLE_FORMATS
+from .engine import names
+from .engine.cosimulation import CoSimulation
+from .engine.errors import ConfigurationError, Diverged, SimulationError
+from .engine.loading import load, model_description_of
+from .engine.options import RunOptions
+from .engine.progress import ProgressLines, on_a_terminal
+from .engine.result import Result
+from .engine.simulation import run_grid
+from .engine.system import group_parameters
 from .metrics import METRIC_UNITS, METRICS, Metric
-from .options import TABLE_FORMATS, ProgressLines, on_a_terminal
-from .result import Result
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by Ctrl-C (or SIGTERM): ``frame`` holds the rows done, which the sweep has written."""
+
+    def __init__(self, message: str, frame: object) -> None:
+        super().__init__(message)
+        self.frame = frame
+
 
 #: The column of a run's noise seed, and of the parameter it sets.
 SEED_COLUMN, SEED_PARAMETER = "seed", "plant.seed"
@@ -122,9 +130,7 @@ class Job:
     system: str
     experiment: str
     overrides: dict[str, object] = field(default_factory=dict)
-    stop_time: float | None = None
-    step_size: float | None = None
-    bound: float = DIVERGENCE_BOUND
+    options: RunOptions = RunOptions(progress=False)
     metrics: dict[str, Metric] = field(default_factory=dict)
     series: str | None = None  # a folder for each run's full time series
 
@@ -146,10 +152,10 @@ class _WorkerSystem:
         if self.used:
             self.cosim.reset()
         self.used = True
-        start, h, n_steps = run_grid(self.structure, self.parameter_set, None, job.stop_time, job.step_size)
+        start, h, n_steps = run_grid(self.structure, self.parameter_set, job.options)
         values = {**(self.parameter_set.values if self.parameter_set else {}), **job.overrides, **run.values}
         self.cosim.initialize(start, start + n_steps * h, group_parameters(self.cosim, values))
-        return self.cosim.run(start, h, n_steps, job.bound, progress=False)
+        return self.cosim.run(start, h, n_steps, job.options)
 
 
 
@@ -472,7 +478,8 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
             raise ConfigurationError("keep_series writes under out: give out too")
         series = out / "series"
         series.mkdir(parents=True, exist_ok=True)
-    job = Job(str(system), experiment, dict(overrides or {}), stop_time, step_size, DIVERGENCE_BOUND, chosen,
+    job = Job(str(system), experiment, dict(overrides or {}),
+              RunOptions(stop_time=stop_time, step_size=step_size, progress=False), chosen,
               str(series) if series else None)
     outcome = execute(job, runs, workers, scheduler, progress)
     columns = ["run", *vary, SEED_COLUMN, *chosen, "status", "message", "wall_time"]

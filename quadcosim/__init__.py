@@ -3,10 +3,11 @@
 The installed package holds three subpackages, kept in the repository's top-level folders:
 
 - `quadcosim.fmus`: the FMU sources, their mathematics (`quadcosim.fmus.model`) and their builds;
-- `quadcosim.orchestrator`: the master algorithm, the experiments and the command line;
+- `quadcosim.orchestrator`: the engine that runs any SSP system of FMUs (`quadcosim.orchestrator.engine`), and
+  the study on it: the experiments, their builds and figures, sweeps and the command line;
 - `quadcosim.ssp`: the system structure and the experiments' parameter sets.
 
-``quadcosim.simulate`` co-simulates an SSP system (`quadcosim.orchestrator.master.simulate`);
+``quadcosim.simulate`` co-simulates an SSP system (`quadcosim.orchestrator.experiments.simulate`);
 ``quadcosim.sweep`` runs one over a grid of parameters and noise seeds (`quadcosim.orchestrator.sweep.sweep`).
 """
 
@@ -14,10 +15,10 @@ from pathlib import Path
 
 # In the repository itself (not installed), the subpackages are the folders beside this one.
 _REPOSITORY = Path(__file__).resolve().parent.parent
-if not (Path(__file__).parent / "orchestrator").is_dir() and (_REPOSITORY / "orchestrator" / "master.py").is_file():
+if not (Path(__file__).parent / "orchestrator").is_dir() and (_REPOSITORY / "orchestrator" / "engine").is_dir():
     __path__.append(str(_REPOSITORY))  # noqa: F821 - a package's own __path__
 
-__all__ = ["Result", "SimulationError", "simulate", "sweep"]
+__all__ = ["Result", "RunOptions", "SimulationError", "simulate", "sweep"]
 
 
 def __getattr__(name: str) -> object:

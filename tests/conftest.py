@@ -28,8 +28,8 @@ from quadcosim.fmus.build import build_fmu
 from quadcosim.fmus.native import build_native, build_native_fmu
 from quadcosim.fmus.native.generate import NativeModel
 from quadcosim.orchestrator.builds import archive_name, ensure_built, fmu_folder
-from quadcosim.orchestrator.component import Component
-from quadcosim.orchestrator.loading import cache_folder
+from quadcosim.orchestrator.engine.component import Component
+from quadcosim.orchestrator.engine.loading import cache_folder, open_component
 
 BUILDS = ("pythonfmu", "native")
 FOR_TESTS = Path(__file__).parent / "fmus_for_tests"
@@ -230,7 +230,7 @@ class Opener:
                  start_time: float = 0.0, initialize: bool = True, logging: bool = True) -> Component:
         """Instantiate (with ``loggingOn`` = ``logging``), set up and (unless told not to) initialise."""
         fmu = self.native(component) if self.build == "native" else self.paths[component]
-        c = Component(fmu, name or component, logging=logging)
+        c = open_component(fmu, name or component, logging=logging)
         self.opened.append(c)
         c.setup(start_time, parameters=parameters)
         if inputs:

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadcosim.orchestrator.errors import ConfigurationError
-from quadcosim.orchestrator.master import simulate
-from quadcosim.orchestrator.result import COMPILED_CSV, Result, format_csv
+from quadcosim.orchestrator.engine.errors import ConfigurationError
+from quadcosim.orchestrator.engine.result import COMPILED_CSV, Result, format_csv
+from quadcosim.orchestrator.experiments import simulate
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +81,7 @@ def test_the_two_csv_writers_write_the_same_text_whatever_the_locale():
     script = textwrap.dedent("""
         import locale, sys
         import numpy as np
-        from quadcosim.orchestrator.result import COMPILED_CSV, format_csv
+        from quadcosim.orchestrator.engine.result import COMPILED_CSV, format_csv
         try:
             locale.setlocale(locale.LC_ALL, "de_DE.UTF-8")
         except locale.Error:
@@ -142,9 +142,9 @@ def test_progress_bar_only_when_asked_or_on_a_terminal(archive, capsys):
 
 
 def test_off_a_terminal_a_long_run_prints_a_line_now_and_then(archive, capsys, monkeypatch):
-    from quadcosim.orchestrator import options
+    from quadcosim.orchestrator.engine import progress
 
-    monkeypatch.setattr(options, "PROGRESS_LINE_SECONDS", 0.0)  # a line at every chunk of 1000 steps
+    monkeypatch.setattr(progress, "PROGRESS_LINE_SECONDS", 0.0)  # a line at every chunk of 1000 steps
     simulate(archive, "fig6-force-k0", stop_time=3.0, label="fig6 ")
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 4  # after 1000, 2000, 3000 and 3001 points
@@ -266,11 +266,12 @@ def test_progress_on_a_terminal_shows_simulated_time_speed_and_time_left_and_qui
 def test_output_interval_outputs_and_format_of_a_run(archive, tmp_path, file_format):
     if file_format == "parquet":
         pytest.importorskip("pyarrow")
-    from quadcosim.orchestrator.experiments import run_experiment
+    from quadcosim.orchestrator.engine.options import RunOptions
+    from quadcosim.orchestrator.experiments import Setting, run_experiment
 
-    result, (written, _) = run_experiment("fig7-force-k09", tmp_path, archive, stop_time=2.0, progress=False,
-                                          output_interval=0.01, outputs=["plant.*", "estimator.F?"],
-                                          file_format=file_format)
+    options = RunOptions(stop_time=2.0, progress=False, output_interval=0.01, outputs=["plant.*", "estimator.F?"],
+                         file_format=file_format)
+    result, (written, _) = run_experiment("fig7-force-k09", Setting(options, system=archive), tmp_path)
     assert written == tmp_path / f"fig7-force-k09--stop=2.0,system=quadcopter.{file_format}"
     if file_format == "parquet":
         import pandas as pd
@@ -287,12 +288,15 @@ def test_output_interval_outputs_and_format_of_a_run(archive, tmp_path, file_for
 
 
 def test_output_interval_off_the_step_and_unknown_outputs_are_refused(archive, tmp_path):
-    from quadcosim.orchestrator.experiments import run_experiment
+    from quadcosim.orchestrator.engine.options import RunOptions
+    from quadcosim.orchestrator.experiments import Setting, run_experiment
 
+    off_the_step = RunOptions(stop_time=0.1, step_size=1e-3, output_interval=0.0015)
     with pytest.raises(ConfigurationError, match="output interval 0.0015 is refused: it must be a whole number"):
-        run_experiment("fig7-force-k09", tmp_path, archive, stop_time=0.1, step_size=1e-3, output_interval=0.0015)
+        run_experiment("fig7-force-k09", Setting(off_the_step, system=archive), tmp_path)
     with pytest.raises(ConfigurationError, match="no output matches 'plant.xx'; did you mean"):
-        run_experiment("fig7-force-k09", tmp_path, archive, stop_time=0.1, outputs=["plant.xx"])
+        run_experiment("fig7-force-k09", Setting(RunOptions(stop_time=0.1, outputs=["plant.xx"]), system=archive),
+                       tmp_path)
 
 
 def test_everything_installs_under_the_one_name_quadcosim(tmp_path):
@@ -307,7 +311,7 @@ def test_everything_installs_under_the_one_name_quadcosim(tmp_path):
     assert process.returncode == 0, process.stderr
     tops, module = process.stdout.rsplit(maxsplit=1)
     assert tops in ("['quadcosim']", "[]")  # an editable install records no package files, only its finder
-    assert module == "quadcosim.orchestrator.master"
+    assert module == "quadcosim.orchestrator.experiments"
 
 
 def test_the_package_imports_from_the_repository_root_too(archive):

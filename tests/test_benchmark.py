@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from quadcosim.orchestrator.stepping import DEFAULT_LOOP
+from quadcosim.orchestrator.engine.stepping import DEFAULT_LOOP
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_cosim.py"
 

@@ -24,9 +24,9 @@ from conftest import QUIET, extract_member, linux_exports
 from test_native import run_steps
 
 from quadcosim.fmus import FMUS, model, native, shim
-from quadcosim.orchestrator.component import Component
 from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, build_container
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.engine.loading import open_component
+from quadcosim.orchestrator.experiments import simulate
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 FMI3_HOST_SOURCE = HOST_SOURCE.with_name("fmi3_host.c")
@@ -117,7 +117,7 @@ def test_fmu_runs_in_a_c_host_with_the_same_numbers_as_under_fmpy(host, fmu_path
     assert process.returncode == 0, process.stderr[-1000:]
     in_c = outputs_of(process)
 
-    with Component(fmu, component) as c:
+    with open_component(fmu, component) as c:
         names = {v.valueReference: v.name for v in md.modelVariables}
         c.setup(0.0)
         c.set({names[vr]: value for vr, value in inputs.items()})

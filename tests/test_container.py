@@ -16,7 +16,7 @@ from fmpy.validation import validate_fmu
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.builds import archive_name
 from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, EXPOSED_PARAMETERS, build_container
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.experiments import simulate
 
 pytest.importorskip("fmu_manipulation_toolbox", reason="pip install 'quadcosim[container]'")
 

@@ -19,10 +19,11 @@ from conftest import QUIET_PLANT
 from test_system import continuous_loop
 
 from quadcosim.fmus import model
-from quadcosim.orchestrator.continuous import ContinuousSystem
-from quadcosim.orchestrator.errors import SimulationError, UserError
-from quadcosim.orchestrator.loading import load
-from quadcosim.orchestrator.master import group_parameters, simulate
+from quadcosim.orchestrator.engine.continuous import ContinuousSystem
+from quadcosim.orchestrator.engine.errors import SimulationError, UserError
+from quadcosim.orchestrator.engine.loading import load
+from quadcosim.orchestrator.engine.system import group_parameters
+from quadcosim.orchestrator.experiments import simulate
 from quadcosim.orchestrator.reference import parameters_with
 
 #: The switch passes F^ as soon as it leaves 0 (absolute rule, threshold 0): the loop is linear, as

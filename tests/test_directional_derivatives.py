@@ -20,7 +20,8 @@ from conftest import QUIET
 from quadcosim.fmus import FMUS, model
 from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.interface import state_names
-from quadcosim.orchestrator.component import Component, ComponentError
+from quadcosim.orchestrator.engine.component import Component, ComponentError
+from quadcosim.orchestrator.engine.loading import open_component
 
 LINEAR = ("plant", "estimator", "admittance", "controller")
 #: The held inputs of each run: the admittance's estimated force above its threshold (0.3 N) on x and y, below on z.
@@ -31,7 +32,7 @@ HELD = {"plant": {"T": 9.0, "p_cmd": 0.1, "Fx": 1.0}, "estimator": {"meas_x": 0.
 def opened(fmu: Path, component: str, interface: str = "cs") -> Component:
     """``fmu`` instantiated through quadcosim's `Component` (fmpy's calls) and initialised with the `HELD`
     inputs; for Model Exchange, after its first event update."""
-    c = Component(fmu, component, interface=interface)
+    c = open_component(fmu, component, interface=interface)
     c.setup(0.0, parameters=QUIET if component == "plant" else {})
     c.set(HELD[component])
     c.exit_initialization()
@@ -143,7 +144,7 @@ REFUSED = {
 @pytest.mark.parametrize("case", list(REFUSED))
 def test_a_directional_derivative_out_of_its_domain_is_refused_naming_it(native_build_dir, case):
     component, unknowns, knowns, seed, message = REFUSED[case]
-    with Component(native_build_dir / f"{component}.fmu", component) as c:
+    with open_component(native_build_dir / f"{component}.fmu", component) as c:
         c.setup(0.0)
         c.exit_initialization()
         references = {n: c.variable(n).valueReference for n in (*unknowns, *knowns)}

@@ -34,8 +34,8 @@ from conftest import import_engine
 from quadcosim import ssp
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.builds import archive_name, experiment_archives, variant_name
-from quadcosim.orchestrator.master import simulate
-from quadcosim.orchestrator.structure import read_ssv
+from quadcosim.orchestrator.engine.structure import read_ssv
+from quadcosim.orchestrator.experiments import simulate
 
 ecospy = import_engine("ecospy")
 libcosimpy = import_engine("libcosimpy")
@@ -210,7 +210,7 @@ def test_the_engines_see_every_parameter_of_every_fmu(native_archive, tmp_path):
         zf.extractall(tmp_path)
     log_output_level(CosimLogLevel.ERROR)
     execution = CosimExecution.from_ssp_file(str(tmp_path), step_size=round(STEP * 1e9))
-    from quadcosim.orchestrator.structure import read_ssd
+    from quadcosim.orchestrator.engine.structure import read_ssd
 
     structure = read_ssd(tmp_path / "SystemStructure.ssd")
     for component, spec in structure.components.items():

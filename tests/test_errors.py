@@ -28,10 +28,12 @@ from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.interface import model_description
 from quadcosim.orchestrator import builds, catalogue
 from quadcosim.orchestrator.cli import main
-from quadcosim.orchestrator.errors import ConfigurationError
-from quadcosim.orchestrator.master import SimulationError, UnitWarning, simulate
-from quadcosim.orchestrator.stepping import DEFAULT_LOOP, LOOPS
-from quadcosim.orchestrator.structure import NS, StructureError, extract_archive, write_ssd
+from quadcosim.orchestrator.engine.errors import ConfigurationError, SimulationError
+from quadcosim.orchestrator.engine.options import LOOPS
+from quadcosim.orchestrator.engine.stepping import DEFAULT_LOOP
+from quadcosim.orchestrator.engine.structure import NS, StructureError, extract_archive, write_ssd
+from quadcosim.orchestrator.engine.system import UnitWarning
+from quadcosim.orchestrator.experiments import simulate
 
 HERE = Path(__file__).parent
 #: The master loops this installation has: both, or only the Python one where no compiler was found.
@@ -823,21 +825,21 @@ def test_a_swapped_fmu_with_an_integer_output_runs_and_says_it_is_not_recorded(a
 
 def test_the_memory_check_counts_the_record_twice_against_the_address_space_limit(monkeypatch):
     """The file and the figure take about as much again as the record; under ``ulimit -v`` that limit counts."""
-    from quadcosim.orchestrator import master
+    from quadcosim.orchestrator.engine import system as master
 
     points, signals = 1_000_000, 99  # a record of 0.8 GB
     record = points * (signals + 1) * 8
     monkeypatch.setattr(master.resource, "getrlimit", lambda _: (int(1.5 * record), master.resource.RLIM_INFINITY))
     with pytest.raises(ConfigurationError, match=r"need 1\.49 GiB, more than the 1\.12 GiB this process may use"):
-        master._check_memory(points, signals)
+        master.check_memory(points, signals)
     monkeypatch.setattr(master.resource, "getrlimit", lambda _: (3 * record, master.resource.RLIM_INFINITY))
-    master._check_memory(points, signals)  # twice the record fits
+    master.check_memory(points, signals)  # twice the record fits
 
 
 def test_an_archive_from_elsewhere_with_pythonfmu_fmus_is_run_with_a_line_that_says_so(archive, native_archive,
                                                                                        tmp_path):
     """Its FMUs run the Python they carry: a run says so in one line, unless quadcosim built the archive here."""
-    from quadcosim.orchestrator.loading import TrustWarning
+    from quadcosim.orchestrator.engine.loading import TrustWarning
 
     received = tmp_path / "received.ssp"
     shutil.copy(archive, received)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from quadcosim.orchestrator import experiments, figures
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.experiments import simulate
 
 
 @pytest.mark.parametrize("experiment", ["fig8-circle-force", "fig4-spiral"])
@@ -117,7 +117,10 @@ def test_a_sweeps_axes_carry_units_no_offset_whole_run_counts_and_a_key_for_cell
 
 
 def test_a_changed_runs_title_says_what_changed_below_the_published_description():
-    changed = experiments.differences({"admittance.Kx": 2}, step_size=0.002, plant="nonlinear", native=True)
+    from quadcosim.orchestrator.engine.options import RunOptions
+
+    changed = experiments.differences(experiments.Setting(RunOptions(step_size=0.002), {"admittance.Kx": 2},
+                                                          plant="nonlinear", native=True))
     title = experiments.title_of("fig7-force-k09", changed)
     published, changes = title.split("\n")
     assert published == experiments.title_of("fig7-force-k09") and "K = 0.9 N/m" in published
@@ -154,7 +157,7 @@ def test_fig5s_multiplicity_labels_do_not_overlap(drawn, tmp_path):
 def test_the_circle_summary_measures_a_known_amplitude_and_lag_on_part_of_a_turn_off_the_origin():
     """X_r a half-size copy of an off-centre circle X_d, 30° behind, over a window of 1.6 turns:
     |X_r| / R = 0.5 and a lag of 30°, whatever the window holds."""
-    from quadcosim.orchestrator.result import Result
+    from quadcosim.orchestrator.engine.result import Result
 
     t = np.arange(0.0, 25.0, 1e-3)
     centre, radius = 1.5 - 0.7j, 2.0

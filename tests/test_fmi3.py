@@ -23,8 +23,9 @@ from quadcosim.fmus import FMUS, native
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.builds import archive_name, fmu_folder
 from quadcosim.orchestrator.cli import main
-from quadcosim.orchestrator.component import Component, ComponentError
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.engine.component import ComponentError
+from quadcosim.orchestrator.engine.loading import open_component
+from quadcosim.orchestrator.experiments import simulate
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 # The tests of the whole FMI 3.0 build (a minute of compiling, five binaries an FMU) are among the slow ones
@@ -149,7 +150,7 @@ REFUSED = {
 def test_fmi3_fmu_refuses_what_the_fmi2_fmu_refuses_with_the_same_message(native_builds, case):
     """The same refusal, fmi3Error for fmi2Error, and the same message but for the calls' names."""
     def refusal(fmu: Path) -> tuple[str, str]:
-        with Component(fmu, "admittance") as c, pytest.raises(ComponentError) as error:
+        with open_component(fmu, "admittance") as c, pytest.raises(ComponentError) as error:
             REFUSED[case](c)
         return error.value.call, str(error.value)
     call3, text3 = refusal(native_builds("admittance", fmi_version=3))

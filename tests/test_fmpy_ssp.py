@@ -20,7 +20,7 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, read_ssv
 
 from quadcosim.orchestrator import catalogue
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.experiments import simulate
 
 EXPERIMENTS = catalogue.names()
 #: States of the loop, which the first step's zeros perturb by O(h) (an output fed through, such as the

@@ -22,7 +22,8 @@ from fmpy.validation import validate_fmu
 from quadcosim.fmus import FMUS, model, shim, slave_class
 from quadcosim.fmus.build import build_fmu, build_fmus
 from quadcosim.fmus.interface import state_names
-from quadcosim.orchestrator.component import Component, ComponentError
+from quadcosim.orchestrator.engine.component import Component, ComponentError
+from quadcosim.orchestrator.engine.loading import open_component
 
 STATES = list(model.STATE_NAMES)
 PLANT = model.VEHICLE
@@ -400,7 +401,7 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
     truth.setup_experiment(0.0)
     truth.enter_initialization_mode()
     truth.exit_initialization_mode()
-    fmu = Component(fmu_paths[component], "fast")
+    fmu = open_component(fmu_paths[component], "fast")
     fmu.setup(0.0)
     fmu.exit_initialization()
     forwarded = []
@@ -465,7 +466,7 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
 @pytest.mark.parametrize("component", UNDER_TEST)
 def test_setting_and_getting_no_variables_is_allowed(fmu_paths, component):
     """FMI 2.0 allows nvr = 0; pythonfmu's library passes it to Python, which must not fail."""
-    fmu = Component(fmu_paths[component], "empty")
+    fmu = open_component(fmu_paths[component], "empty")
     fmu.setup(0.0)
     for stage in ("initialisation", "stepping"):
         fmu.fmu.setReal([], [])
@@ -745,7 +746,7 @@ def test_two_builds_of_one_fmu_in_one_process_each_run_their_own_code(fmu_paths,
                         "'A parameter of this build alone')])\n")
     (tmp_path / "plant.py").write_text(changed)
     other = build_fmu(tmp_path / "plant.py", tmp_path / "built" / "plant.fmu")
-    with Component(fmu_paths["plant"], "first") as first, Component(other, "second") as second:
+    with open_component(fmu_paths["plant"], "first") as first, open_component(other, "second") as second:
         for component in (first, second):
             component.setup(0.0)
             component.exit_initialization()
@@ -766,7 +767,7 @@ def test_a_shim_compiled_from_the_source_returns_fmi2error_for_refusals(tmp_path
         pytest.skip("no C compiler")
     fresh = shim.compile_shim(tmp_path / "status_shim.so")
     paths = build_fmus(tmp_path / "fmus", shim_binary=fresh)
-    with Component(paths["plant"], "plant") as plant:
+    with open_component(paths["plant"], "plant") as plant:
         plant.setup(0.0, parameters={"m": -1.0})
         with pytest.raises(ComponentError) as error:
             plant.exit_initialization()
@@ -778,8 +779,8 @@ def test_a_python_host_exits_cleanly_after_using_the_fmus(fmu_paths, tmp_path):
     script = tmp_path / "host.py"
     script.write_text(
         "import sys\n"
-        "from quadcosim.orchestrator.component import Component\n"
-        "c = Component(sys.argv[1], 'plant')\n"
+        "from quadcosim.orchestrator.engine.loading import open_component\n"
+        "c = open_component(sys.argv[1], 'plant')\n"
         "c.setup(0.0)\n"
         "c.exit_initialization()\n"
         "c.step(0.0, 0.001)\n"
@@ -793,10 +794,11 @@ def test_a_python_host_exits_cleanly_after_using_the_fmus(fmu_paths, tmp_path):
 
 CYCLES_PROBE = """
 import gc, re, sys
-from quadcosim.orchestrator.component import Component
+from quadcosim.orchestrator.engine.component import Component
+from quadcosim.orchestrator.engine.loading import open_component
 
 def cycle():
-    with Component(sys.argv[1], "vehicle") as vehicle:
+    with open_component(sys.argv[1], "vehicle") as vehicle:
         vehicle.setup(0.0)
         vehicle.exit_initialization()
         vehicle.step(0.0, 1e-3)
@@ -836,8 +838,8 @@ def test_fmus_run_their_own_code_beside_another_fmus_package(fmu_paths, tmp_path
     script.write_text(
         "import sys, types\n"
         "sys.modules['fmus'] = types.ModuleType('fmus')  # an unrelated package of that name\n"
-        "from quadcosim.orchestrator.component import Component\n"
-        "c = Component(sys.argv[1], 'plant')\n"
+        "from quadcosim.orchestrator.engine.loading import open_component\n"
+        "c = open_component(sys.argv[1], 'plant')\n"
         "c.setup(0.0, parameters={'noise_variance_position': 0.0})\n"
         "c.exit_initialization()\n"
         "c.set({'Fx': 2.0})\n"

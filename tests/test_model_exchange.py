@@ -22,7 +22,7 @@ from quadcosim.fmus import FMUS, model
 from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.interface import state_names
 from quadcosim.orchestrator.builds import fmu_folder
-from quadcosim.orchestrator.component import Component
+from quadcosim.orchestrator.engine.loading import open_component
 
 #: The tolerance of CVode in these runs, and the bound of an ME run against the exact co-simulation.
 TOLERANCE, BOUND = 1e-10, 1e-6
@@ -112,7 +112,7 @@ def test_nonlinear_vehicle_under_cvode_follows_scipys_solution_of_the_model(nati
 def events_of(fmu: str, component: str, starts: dict, inputs: dict, stop: float) -> list[tuple[float, list]]:
     """The FMU's own time events through FMI 2.0's Model Exchange calls (Component, interface "me"), from its
     first event update to ``stop``: at each, the time and the outputs before and after it."""
-    with Component(fmu, component, interface="me") as c:
+    with open_component(fmu, component, interface="me") as c:
         outputs = c.names("output", "Real")
         c.setup(0.0, parameters=starts)
         c.set(inputs)
@@ -159,7 +159,7 @@ def test_event_indicators_are_where_the_admittances_switch_turns_and_read_as_var
     force, threshold = np.array([3.0, -1.0, 0.0]), 0.5
     expected = {model.SWITCH_POSITIVE: force - threshold, model.SWITCH_ABSOLUTE: np.abs(force) - threshold,
                 model.SWITCH_DWELL: [np.linalg.norm(force) - threshold, 1.0, 1.0]}[switch_mode]
-    with Component(native_fmu(native_build_dir, "admittance"), "admittance", interface="me") as c:
+    with open_component(native_fmu(native_build_dir, "admittance"), "admittance", interface="me") as c:
         c.setup(0.0, parameters={"threshold": threshold, "switch_mode": switch_mode})
         c.set(dict(zip(("Fx", "Fy", "Fz"), force)))
         c.exit_initialization()

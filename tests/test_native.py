@@ -19,7 +19,7 @@ from fmpy.validation import validate_fmu
 
 from quadcosim.fmus import FMUS, model, native
 from quadcosim.orchestrator.cli import main
-from quadcosim.orchestrator.component import Component
+from quadcosim.orchestrator.engine.loading import open_component
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 
@@ -62,7 +62,7 @@ def drive(fmu: Path, component: str, steps: Sequence[float], inputs: Sequence[di
           parameters: dict[str, object] | None = None) -> np.ndarray:
     """Every output at the start and after each step: ``inputs[0]`` set before initialisation ends,
     ``inputs[k]`` before step k (of length ``steps[k]``)."""
-    with Component(fmu, component) as c:
+    with open_component(fmu, component) as c:
         outputs = [v.name for v in c.variables.values() if v.causality == "output"]
         quiet = QUIET if component.startswith("plant") else {}
         c.setup(0.0, parameters={**quiet, **(parameters or {})})
@@ -120,7 +120,7 @@ def test_native_fmu_takes_a_step_that_changes_from_step_to_step(native_builds, f
     times = np.concatenate([[0.0], np.cumsum(steps)])
     rows = {}
     for build, fmu in (("native", native_builds("estimator")), ("pythonfmu", fmu_paths["estimator"])):
-        with Component(fmu, "estimator") as c:
+        with open_component(fmu, "estimator") as c:
             c.setup(0.0)
             c.exit_initialization()
             out = []
@@ -137,7 +137,7 @@ def test_native_build_with_set_changes_the_default_only(native_builds):
     [m] = [v for v in fmpy.read_model_description(str(fmu)).modelVariables if v.name == "m"]
     assert float(m.start) == 2.5
     for mass in (None, 3.0):
-        with Component(fmu, "plant") as c:
+        with open_component(fmu, "plant") as c:
             c.setup(0.0, parameters={**QUIET, **({"m": mass} if mass else {})})
             c.set({"Fx": 5.0})
             c.exit_initialization()
@@ -323,7 +323,7 @@ def test_noise_sample_times_are_the_same_in_both_builds(native_builds, fmu_paths
 def test_every_entry_point_checks_its_instance_and_its_pointers(native_builds):
     """As Reference-FMUs do: a NULL instance is fmi2Error, and a NULL array or out-pointer is a refusal that
     names the call and the argument, never a crash."""
-    with Component(native_builds("plant"), "plant") as c:
+    with open_component(native_builds("plant"), "plant") as c:
         c.setup(0.0)
         c.exit_initialization()
         dll, instance = c.fmu.dll, c.fmu.component

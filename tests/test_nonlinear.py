@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 
 from quadcosim.fmus import model
 from quadcosim.orchestrator import builds, catalogue
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.experiments import simulate
 from quadcosim.orchestrator.reference import default_parameters
 
 EXPERIMENTS = catalogue.names()

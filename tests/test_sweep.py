@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadcosim.orchestrator.errors import ConfigurationError
-from quadcosim.orchestrator.master import SimulationError, simulate
+from quadcosim.orchestrator.engine.errors import ConfigurationError, SimulationError
+from quadcosim.orchestrator.engine.result import Result
+from quadcosim.orchestrator.experiments import simulate
 from quadcosim.orchestrator.metrics import METRICS, SETTLING_BAND, push_window
-from quadcosim.orchestrator.result import Result
 from quadcosim.orchestrator.sweep import grid, parse_vary, seeds_from, sweep
 
 pd = pytest.importorskip("pandas")

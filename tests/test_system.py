@@ -16,10 +16,10 @@ from lxml import etree
 from quadcosim import ssp
 from quadcosim.fmus import model
 from quadcosim.orchestrator.builds import experiment_archives
-from quadcosim.orchestrator.master import simulate
+from quadcosim.orchestrator.engine.stepping import DEFAULT_LOOP
+from quadcosim.orchestrator.engine.structure import NS, SCHEMA_DIR, read_ssd, read_ssv
+from quadcosim.orchestrator.experiments import simulate
 from quadcosim.orchestrator.reference import parameters_with, simulate_reference
-from quadcosim.orchestrator.stepping import DEFAULT_LOOP
-from quadcosim.orchestrator.structure import NS, SCHEMA_DIR, read_ssd, read_ssv
 
 EXPERIMENTS = ["fig3-regulation", "fig4-spiral", "fig6-force-k0", "fig7-force-k09", "fig8-circle-force"]
 
@@ -536,7 +536,7 @@ def test_native_loop_equals_the_pythonfmu_loop_with_other_parameters_and_step(ar
 def test_an_archive_is_unpacked_and_checked_once_per_content(archive, tmp_path, monkeypatch):
     """The second load reuses the copy in the cache; a changed archive, or a copy cut short, is unpacked anew;
     the cache keeps the most recently used copies."""
-    from quadcosim.orchestrator import loading
+    from quadcosim.orchestrator.engine import loading
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     unpackings = []

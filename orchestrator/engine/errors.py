@@ -22,7 +22,7 @@ class ConfigurationError(UserError, ValueError):
 
 
 class SimulationError(UserError, RuntimeError):
-    """A run that stopped early.  ``result`` (a `quadcosim.orchestrator.result.Result`) holds what was
+    """A run that stopped early.  ``result`` (a `quadcosim.orchestrator.engine.result.Result`) holds what was
     computed up to then.
 
     ``signal`` is the number of the signal (SIGINT, SIGTERM) that interrupted it, if one did.
@@ -36,10 +36,3 @@ class SimulationError(UserError, RuntimeError):
 class Diverged(SimulationError):
     """A run stopped because a recorded signal was not finite or left its bound."""
 
-
-class SweepInterrupted(KeyboardInterrupt):
-    """A sweep stopped by Ctrl-C (or SIGTERM): ``frame`` holds the rows done, which the sweep has written."""
-
-    def __init__(self, message: str, frame: object) -> None:
-        super().__init__(message)
-        self.frame = frame

@@ -14,7 +14,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from ..atomic import replacing
+from ...atomic import replacing
 from .compiled import library
 from .errors import ConfigurationError, suggest
 
@@ -24,11 +24,13 @@ class Result:
 
     Columns are named ``component.variable``; ``time`` is separate.  A run
     that stopped early has ``complete`` false and its reason in ``error``.
+    ``step_size`` is the interval the points were recorded at, where the run says it.
     """
 
     def __init__(self, names: Sequence[str], time: np.ndarray, data: np.ndarray,
-                 error: str | None = None) -> None:
+                 error: str | None = None, step_size: float | None = None) -> None:
         self.names = list(names)
+        self.step_size = step_size
         self.time = np.asarray(time, dtype=float)
         self.data = np.asarray(data, dtype=float).reshape(len(self.time), len(self.names))
         self.error = error
@@ -66,7 +68,8 @@ class Result:
 
     def every(self, k: int) -> Result:
         """Every ``k``-th point (0, k, 2k, …), as an output interval of k steps records them."""
-        return Result(self.names, self.time[::k], self.data[::k], self.error)
+        return Result(self.names, self.time[::k], self.data[::k], self.error,
+                      None if self.step_size is None else self.step_size * k)
 
     def select(self, patterns: Sequence[str]) -> Result:
         """The columns matching any of the glob ``patterns`` (``plant.*``, ``estimator.F?``), in their order.
@@ -77,7 +80,7 @@ class Result:
             if not fnmatch.filter(self.names, pattern):
                 raise ConfigurationError(f"no output matches {pattern!r}{suggest(pattern, self.names)}")
         keep = [i for i, name in enumerate(self.names) if any(fnmatch.fnmatchcase(name, p) for p in patterns)]
-        return Result([self.names[i] for i in keep], self.time, self.data[:, keep], self.error)
+        return Result([self.names[i] for i in keep], self.time, self.data[:, keep], self.error, self.step_size)
 
     def write(self, path: Path | str) -> Path:
         """Write the result in the format its name ends with: ``.csv``, ``.csv.gz`` or ``.parquet``.

@@ -1,4 +1,4 @@
-"""Opening a system: an ``.ssp`` archive or an SSD, and the parameter set to apply."""
+"""Opening a system (an ``.ssp`` archive or an SSD, and the parameter set to apply) and its FMUs."""
 
 from __future__ import annotations
 
@@ -13,10 +13,15 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import fmpy
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription
 
-from .errors import ConfigurationError, suggest
+from ...atomic import scratch_folder
+from .component import Component, LogSink
+from .errors import ConfigurationError, UserError, suggest
+from .fmi2 import FMI2Component
+from .fmi3 import FMI3Component
 from .structure import (
     ComponentSpec,
     ParameterSet,
@@ -62,6 +67,28 @@ def check_fmu(name: str, spec: ComponentSpec) -> None:
     if not spec.source.is_file():
         raise StructureError(f"component {name}: FMU {spec.shown} is missing")
     check_zip(spec.source, f"component {name}: FMU")
+
+
+#: The class of each FMI version's instances.
+COMPONENT_CLASSES = {2: FMI2Component, 3: FMI3Component}
+
+
+def open_component(fmu: Path | str, name: str, log: LogSink | None = None, logging: bool = True,
+                   interface: str = "cs") -> Component:
+    """Instantiate the FMU ``fmu`` as ``name``, for ``interface`` (``"cs"``, or ``"me"`` for FMI 2.0's Model
+    Exchange), with the class of its FMI version; a clear error for an FMU that offers no such interface."""
+    unzip_dir = fmpy.extract(str(fmu), str(scratch_folder("quadcosim-fmu")))
+    try:
+        description = read_model_description(unzip_dir)
+        version = int(description.fmiVersion.split(".")[0])
+        kind = description.modelExchange if interface == "me" else description.coSimulation
+        if kind is None or version not in COMPONENT_CLASSES or interface not in COMPONENT_CLASSES[version].INTERFACES:
+            what = "an FMI 2.0 Model Exchange" if interface == "me" else "a co-simulation"
+            raise UserError(f"component {name}: FMU {fmu} is not {what} FMU")
+        return COMPONENT_CLASSES[version](unzip_dir, description, name, log, logging, interface)
+    except BaseException:
+        shutil.rmtree(unzip_dir, ignore_errors=True)
+        raise
 
 
 def model_description_of(name: str, spec: ComponentSpec) -> ModelDescription:

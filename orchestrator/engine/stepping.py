@@ -31,8 +31,7 @@ from .errors import ConfigurationError
 # Both loops keep the GIL: pythonfmu FMUs take it at every FMI call, which is then cheap,
 # and the log callbacks need it too.
 _LIBRARY = library("_stepping", keep_gil=True)
-#: The loops, by name; `DEFAULT_LOOP` is the compiled one where it was built.
-LOOPS = ("compiled", "python")
+#: The loop run where none is named (`LOOPS`): the compiled one where it was built.
 DEFAULT_LOOP = "compiled" if _LIBRARY is not None else "python"
 
 #: The FMI functions of a member, in the order of ``_stepping.c``'s CALL_* values (FMI 3.0's are
@@ -97,7 +96,7 @@ class CompiledLoop:
 
     def __init__(self, members: Sequence[Member], n_columns: int) -> None:
         if _LIBRARY is None:
-            raise ConfigurationError("the compiled loop (orchestrator._stepping) was not built: " + WITHOUT_THEM)
+            raise ConfigurationError("the compiled loop (_stepping.c) was not built: " + WITHOUT_THEM)
         self.n_columns = n_columns
         self._keep: list[np.ndarray] = []  # the arrays the C structures point into
         self._members = (_Member * len(members))(*[self._member(m) for m in members])
@@ -277,6 +276,4 @@ class PythonLoop:
 def make_loop(members: Sequence[Member], n_columns: int, loop: str | None = None) -> CompiledLoop | PythonLoop:
     """The loop named ``loop`` (one of `LOOPS`; by default `DEFAULT_LOOP`) over a plan."""
     loop = loop or DEFAULT_LOOP
-    if loop not in LOOPS:
-        raise ConfigurationError(f"unknown loop {loop!r}; the loops are {', '.join(LOOPS)}")
     return (CompiledLoop if loop == "compiled" else PythonLoop)(members, n_columns)

@@ -2,7 +2,7 @@
 
 The continuous states of every FMU form one vector X.  Its derivative at
 (t, X) is evaluated as the co-simulation evaluates a communication point
-(`CoSimulation._plan`): every FMU gets t and its states; the outputs that
+(`quadcosim.orchestrator.engine.cosimulation.CoSimulation._plan`): every FMU gets t and its states; the outputs that
 depend on no input are read; in the feed-through order, each FMU's inputs
 that feed its other outputs are set and those outputs read; every other input
 is set; then every FMU's derivatives are read.  scipy's `solve_ivp` integrates X from event to event:
@@ -26,16 +26,15 @@ import signal
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .errors import ConfigurationError, SimulationError, UserError
-from .master import DIVERGENCE_BOUND, CoSimulation, Diverged, Interrupted, _check_memory, _Divergence, _Interrupts
-from .options import DEFAULT_INTEGRATION_METHOD, INTEGRATION_METHODS
+from .errors import UserError
+from .options import DEFAULT_OPTIONS, RunOptions
+from .progress import run_progress
 from .result import Result
+from .system import Divergence, Interrupted, Interrupts, System, check_memory
 
 #: The methods that use the Jacobian of the loop: from the FMUs' directional derivatives where they all give
 #: them, else solve_ivp's finite differences.
 IMPLICIT = ("LSODA", "BDF", "Radau")
-#: Relative and absolute tolerances of the integration (solve_ivp's rtol, atol).
-DEFAULT_RTOL, DEFAULT_ATOL = 1e-8, 1e-10
 #: How long after an indicator's root (s) its state event is handled: the root is found to rounding error,
 #: where the indicator may still be on its old side, and the event is not to be found again.
 EVENT_HYSTERESIS = 1e-10
@@ -43,7 +42,7 @@ EVENT_HYSTERESIS = 1e-10
 MAX_EVENTS_PER_POINT = 1000
 
 
-class ContinuousSystem(CoSimulation):
+class ContinuousSystem(System):
     """A system of Model Exchange FMUs instantiated from a `SystemStructure`, ready to run once."""
 
     INTERFACE = "me"
@@ -152,18 +151,18 @@ class ContinuousSystem(CoSimulation):
         self._cached = None
         return self._states(), next_time
 
-    def run(self, start_time: float, step_size: float, n_steps: int, bound: float = DIVERGENCE_BOUND,
-            progress: bool | None = None, label: str | None = None, method: str = DEFAULT_INTEGRATION_METHOD,
-            rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL) -> Result:
+    def run(self, start_time: float, step_size: float, n_steps: int, options: RunOptions = DEFAULT_OPTIONS) -> Result:
         """Integrate the initialised system from ``start_time`` over ``n_steps`` output intervals ``step_size``,
         recording every output at each t_k = t0 + k·h.
 
-        ``method`` is one of ``INTEGRATION_METHODS`` (`quadcosim.orchestrator.options`); ``rtol`` and ``atol``
-        are solve_ivp's tolerances.  `statistics` then holds the numbers of derivative evaluations, events and
-        integrations.
+        Of ``options``, ``method`` is one of `INTEGRATION_METHODS
+        <quadcosim.orchestrator.engine.options.INTEGRATION_METHODS>`, ``rtol`` and ``atol`` are
+        solve_ivp's tolerances, and ``bound``, ``progress`` and ``label`` what they say.  `statistics`
+        then holds the numbers of derivative evaluations, events and integrations.
         """
-        check_integration(method, rtol, atol)
-        _check_memory(n_steps + 1, len(self.columns))
+        integration = options.integration
+        method, rtol, atol, bound = integration["method"], integration["rtol"], integration["atol"], options.bound
+        check_memory(n_steps + 1, len(self.columns))
         self._prepare()
         time = start_time + step_size * np.arange(n_steps + 1)
         record = np.empty((n_steps + 1, len(self.columns)))
@@ -171,7 +170,8 @@ class ContinuousSystem(CoSimulation):
         self.statistics = {"derivatives": 0, "jacobians": 0, "time events": 0, "state events": 0,
                            "integrations": 0}
         k = 0
-        interrupts = _Interrupts()
+        interrupts = Interrupts()
+        bar = run_progress(n_steps, step_size, options.progress, options.label)
 
         def interrupted(t: float) -> None:
             if interrupts.received is not None:
@@ -196,8 +196,10 @@ class ContinuousSystem(CoSimulation):
             record[k] = values
             bad = np.flatnonzero(~(np.abs(values) <= bound))
             k += 1
+            if bar is not None and k > 1:
+                bar.update(1)
             if bad.size:
-                raise _Divergence(f"divergence: {self.columns[bad[0]]} = {float(values[bad[0]])!r} at "
+                raise Divergence(f"divergence: {self.columns[bad[0]]} = {float(values[bad[0]])!r} at "
                                   f"t = {t:.6g} s is not finite or exceeds the bound {bound:g}")
 
         events = [lambda t, X, j=j: self._indicator(t, X, values, j) for j in range(len(self._indicators))]
@@ -254,22 +256,9 @@ class ContinuousSystem(CoSimulation):
                                     f"t = {t:.6g} s: the events pile up (a switch chatters, or an FMU's time events "
                                     "come too close)")
         except UserError as error:
-            partial = Result(self.columns, time[:k], record[:k], error=str(error))
-            stopped = Diverged if isinstance(error, _Divergence) else SimulationError
-            raise stopped(str(error), partial, getattr(error, "signal", None)) from None
-        return Result(self.columns, time, record)
+            raise self._stopped(error, time, record, k) from None
+        finally:
+            if bar is not None:
+                bar.close()
+        return Result(self.columns, time, record, step_size=step_size)
 
-
-def check_integration(method: str = DEFAULT_INTEGRATION_METHOD, rtol: float = DEFAULT_RTOL,
-                      atol: float = DEFAULT_ATOL, **unknown: object) -> None:
-    """Refuse a method that is not one of ``INTEGRATION_METHODS``, tolerances that are not finite and > 0, and
-    other names."""
-    if unknown:
-        raise ConfigurationError(f"unknown integration setting {sorted(unknown)[0]!r}; the settings are method, "
-                                 "rtol and atol")
-    if method not in INTEGRATION_METHODS:
-        raise ConfigurationError(f"unknown integration method {method!r}; the methods are "
-                                 f"{', '.join(INTEGRATION_METHODS)}")
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if not (math.isfinite(value) and value > 0):
-            raise ConfigurationError(f"{name} {value!r} is refused: it must be > 0")

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from lxml import etree
 
-from ..atomic import replacing
+from ...atomic import replacing
 from .errors import UserError
 
 if TYPE_CHECKING:

@@ -3,8 +3,9 @@
 Every entry point resolves names here, against what the components declare:
 a run and a sweep against the FMUs' model descriptions (`kinds_of`), the
 native build and the reference simulation against the declared interfaces
-(`declared_kinds`).  A kinds table maps each component to its parameters and
-their FMI types (``"Real"``, ``"Integer"``, ``"Boolean"``).
+(`quadcosim.fmus.declarations.parameter_kinds`).  A kinds table maps each
+component to its parameters and their FMI types (``"Real"``, ``"Integer"``,
+``"Boolean"``).
 """
 
 from __future__ import annotations
@@ -23,13 +24,6 @@ def kinds_of(variables: Mapping[str, Iterable[object]]) -> dict[str, dict[str, s
     """The kinds table of components' model variables (fmpy's, with ``name``, ``causality`` and ``type``)."""
     return {component: {v.name: v.type for v in vs if v.causality == "parameter"}
             for component, vs in variables.items()}
-
-
-def declared_kinds(components: Iterable[str]) -> dict[str, dict[str, str]]:
-    """The kinds table of ``components`` as `quadcosim.fmus.declarations` declares them."""
-    from ..fmus.declarations import INTERFACES
-
-    return {c: {v.name: v.kind for v in INTERFACES[c].parameters} for c in components}
 
 
 def split(key: str, components: Iterable[str]) -> tuple[str, str]:
