@@ -1,8 +1,11 @@
-"""quadcosim's FMU sources: one pythonfmu `Fmi2Slave` per block of Fig. 2.
+"""quadcosim's FMU sources: an FMU per block of Fig. 2 and per source of the experiments, in two builds.
 
-`declarations` declares every FMU's interface (the records of `interface`);
-`model` holds the mathematics they share; `slave` is the base class; `build`
-turns the sources into FMUs, and `native` into C FMUs that need no Python.
+`declarations` declares every FMU's interface (the records of `interface`), and
+`model_description` writes its FMI 2.0 and 3.0 model descriptions; `model` holds
+the mathematics every build shares.  The pythonfmu build is a slave class per FMU
+(`slave` is their base, `build` makes the FMUs, `shim` their binary); the native
+build (`native`) is C that needs no Python, for FMI 2.0 and 3.0, co-simulation and
+Model Exchange.
 """
 
 import importlib

@@ -18,8 +18,8 @@ from . import FMUS, shim
 
 HERE = Path(__file__).resolve().parent
 #: Modules every FMU carries in its resources, as a private copy of the package ``fmus``.
-SUPPORT_MODULES = ("__init__.py", "model.py", "interface.py", "declarations.py", "protocol.py", "state.py",
-                   "slave.py", "plant.py")
+SUPPORT_MODULES = ("__init__.py", "model.py", "interface.py", "model_description.py", "declarations.py",
+                   "protocol.py", "state.py", "slave.py", "plant.py")
 #: An import of the package, relative (``from . import``, ``from .slave import``) or absolute (``from
 #: quadcosim.fmus.slave import``), in a module that the FMU runs as a script, outside the package.
 _PACKAGE_IMPORT = re.compile(r"^(\s*from\s+)(?:\.|quadcosim\.fmus\b\.?)(\w*)", re.MULTILINE)

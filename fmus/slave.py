@@ -41,7 +41,8 @@ from pythonfmu.enums import Fmi2Status, Fmi2Variability
 
 from . import protocol
 from . import state as fmu_state
-from .interface import Interface, ParameterError, Variable, model_description
+from .interface import Interface, ParameterError, Variable
+from .model_description import model_description
 
 _KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 #: How pythonfmu's setters' values become a parameter's, by kind (as its get_real, get_integer and get_boolean do).

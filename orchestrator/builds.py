@@ -118,9 +118,9 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
     are FMI 3.0's, in `fmu_folder`, and the archives are named so
     (`archive_name`), beside FMI 2.0's.
     """
-    from ..fmus import native  # with the FMUs' declarations, which only native builds need
     from ..fmus.declarations import parameter_kinds
     from ..fmus.interface import ParameterError
+    from ..fmus.native import build as native  # with the FMUs' declarations, which only native builds need
 
     out = Path(out)
     by_component = names.resolve(overrides or {}, parameter_kinds(COMPONENTS))
@@ -173,7 +173,7 @@ def ensure_built(out: Path | str | None = None, plant: str = "linear", native: b
     out = Path(out) if out is not None else cache_folder() / folder
     if native:
         sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), *ssp.DIR.glob("*.ss[dv]")]
-        from ..fmus import native
+        from ..fmus.native import build as native
 
         # the platforms too: a machine that gained a cross-compiler builds again, with their binaries
         wanted = _digest(sources, *(p.name for p in native.platforms(fmi_version=fmi_version)[0]))

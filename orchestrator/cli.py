@@ -235,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
                 archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
                                                       _overrides(args.set), progress=False if args.quiet else None,
                                                       fmi_version=args.fmi)
-                from ..fmus.native import platform_line  # the build imported it
+                from ..fmus.native.build import platform_line  # the build imported it
 
                 print(platform_line(args.fmi), file=sys.stderr)
             elif args.set or args.fmi != 2:

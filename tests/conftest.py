@@ -25,7 +25,7 @@ import pytest
 
 from quadcosim.fmus import FMUS
 from quadcosim.fmus.build import build_fmu
-from quadcosim.fmus.native import build_native, build_native_fmu
+from quadcosim.fmus.native.build import build_native, build_native_fmu
 from quadcosim.fmus.native.generate import NativeModel
 from quadcosim.orchestrator.builds import archive_name, ensure_built, fmu_folder
 from quadcosim.orchestrator.engine.component import Component

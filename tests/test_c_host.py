@@ -23,7 +23,8 @@ import pytest
 from conftest import QUIET, extract_member, linux_exports
 from test_native import run_steps
 
-from quadcosim.fmus import FMUS, model, native, shim
+from quadcosim.fmus import FMUS, model, shim
+from quadcosim.fmus.native import build as native
 from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, build_container
 from quadcosim.orchestrator.engine.loading import open_component
 from quadcosim.orchestrator.experiments import simulate

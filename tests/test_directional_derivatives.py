@@ -19,7 +19,7 @@ from conftest import QUIET
 
 from quadcosim.fmus import FMUS, model
 from quadcosim.fmus.declarations import INTERFACES
-from quadcosim.fmus.interface import state_names
+from quadcosim.fmus.model_description import state_names
 from quadcosim.orchestrator.engine.component import Component, ComponentError
 from quadcosim.orchestrator.engine.loading import open_component
 

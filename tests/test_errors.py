@@ -25,7 +25,7 @@ from quadcosim import ssp
 from quadcosim.fmus import COMPONENTS
 from quadcosim.fmus.build import build_fmu
 from quadcosim.fmus.declarations import INTERFACES
-from quadcosim.fmus.interface import model_description
+from quadcosim.fmus.model_description import model_description
 from quadcosim.orchestrator import builds, catalogue
 from quadcosim.orchestrator.cli import main
 from quadcosim.orchestrator.engine.errors import ConfigurationError, SimulationError
@@ -230,7 +230,7 @@ def test_the_command_line_prints_warnings_to_the_user_in_one_line_and_no_library
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler for the native build")
 def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, capsys):
-    from quadcosim.fmus import native
+    from quadcosim.fmus.native import build as native
 
     assert main(["build", "--native", "--out", str(tmp_path / "all")]) == 0
     line = capsys.readouterr().err.strip()

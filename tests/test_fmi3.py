@@ -19,7 +19,8 @@ from test_model_exchange import BOUND, CASES, EVENT_INDICATORS, ME_REFUSED, at, 
 from test_model_exchange import simulate as simulate_held
 from test_native import run_steps
 
-from quadcosim.fmus import FMUS, native
+from quadcosim.fmus import FMUS
+from quadcosim.fmus.native import build as native
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.builds import archive_name, fmu_folder
 from quadcosim.orchestrator.cli import main

@@ -21,7 +21,7 @@ from fmpy.validation import validate_fmu
 
 from quadcosim.fmus import FMUS, model, shim, slave_class
 from quadcosim.fmus.build import build_fmu, build_fmus
-from quadcosim.fmus.interface import state_names
+from quadcosim.fmus.model_description import state_names
 from quadcosim.orchestrator.engine.component import Component, ComponentError
 from quadcosim.orchestrator.engine.loading import open_component
 

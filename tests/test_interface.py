@@ -10,7 +10,8 @@ from fmpy import read_model_description
 
 from quadcosim.fmus import FMUS
 from quadcosim.fmus.declarations import INTERFACES
-from quadcosim.fmus.interface import Interface, ParameterError, Variable, integer, model_description, output, real
+from quadcosim.fmus.interface import Interface, ParameterError, Variable, integer, output, real
+from quadcosim.fmus.model_description import model_description
 
 
 @pytest.mark.parametrize("fmu", sorted(FMUS))

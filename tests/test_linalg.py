@@ -18,7 +18,7 @@ import pytest
 import scipy.linalg
 
 from quadcosim.fmus import model
-from quadcosim.fmus.native import HERE
+from quadcosim.fmus.native.build import HERE
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 MATRIX = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")

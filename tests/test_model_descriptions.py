@@ -58,7 +58,7 @@ if __name__ == "__main__":  # writes the copies from FMUs built by the current s
     import tempfile
 
     from quadcosim.fmus.build import build_fmus
-    from quadcosim.fmus.native import build_native_fmus
+    from quadcosim.fmus.native.build import build_native_fmus
 
     with tempfile.TemporaryDirectory() as folder:
         for build, built in (("pythonfmu", build_fmus(Path(folder) / "pythonfmu")),

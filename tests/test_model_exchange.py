@@ -20,7 +20,7 @@ from scipy.integrate import solve_ivp
 
 from quadcosim.fmus import FMUS, model
 from quadcosim.fmus.declarations import INTERFACES
-from quadcosim.fmus.interface import state_names
+from quadcosim.fmus.model_description import state_names
 from quadcosim.orchestrator.builds import fmu_folder
 from quadcosim.orchestrator.engine.loading import open_component
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import shutil
 import subprocess
 import zipfile
@@ -12,12 +13,14 @@ from xml.etree import ElementTree
 import fmpy
 import numpy as np
 import pytest
-from conftest import QUIET, QUIET_SET, UNDER_TEST, extract_member, linux_exports
+from conftest import DECLARED_FOR_TESTS, QUIET, QUIET_SET, UNDER_TEST, declared_interface, extract_member, linux_exports
 from fmpy.build import build_platform_binary
 from fmpy.fmi2 import fmi2Error, fmi2OK, fmi2ValueReference
 from fmpy.validation import validate_fmu
 
-from quadcosim.fmus import FMUS, model, native
+from quadcosim.fmus import FMUS, model
+from quadcosim.fmus.declarations import INTERFACES
+from quadcosim.fmus.native import build as native
 from quadcosim.orchestrator.cli import main
 from quadcosim.orchestrator.engine.loading import open_component
 
@@ -348,3 +351,39 @@ def test_every_entry_point_checks_its_instance_and_its_pointers(native_builds):
         assert dll.fmi2GetReal(instance, None, 0, None) == fmi2OK  # no values: nothing to point at
         c.step(0.0, 0.01)  # and the instance still runs
 
+
+
+#: Each native FMU's discrete state beyond its continuous states (its ``ModelData``, fmus/native/*_data.h), as
+#: ctypes lays C structs out.
+_VEHICLE_DATA = [("rng", ctypes.c_uint64), ("index", ctypes.c_int64), ("sample_time", ctypes.c_double),
+                 ("sample", ctypes.c_double * 6)]
+MODEL_DATA = {"plant": _VEHICLE_DATA, "plant_nonlinear": _VEHICLE_DATA,
+              "admittance": [("switch_on", ctypes.c_int), ("elapsed", ctypes.c_double),
+                             ("dwell_since", ctypes.c_double), ("passing", ctypes.c_int * 3)],
+              "human": [("push_on", ctypes.c_int)]}
+
+
+@pytest.mark.parametrize("component", UNDER_TEST)
+def test_a_native_fmus_serialised_state_is_the_runtimes_part_and_its_models_own(native_builds, component):
+    """The size of a serialised state: a header of three 64-bit words, then the runtime's State, whose model part
+    is the component's own ModelData alone (an empty one holds a char), laid out as C lays it out."""
+    from quadcosim.fmus.native.generate import NATIVE_MODELS
+
+    native = DECLARED_FOR_TESTS.get(component) or NATIVE_MODELS[component]
+    interface = declared_interface(component) if component in DECLARED_FOR_TESTS else INTERFACES[component]
+
+    class ModelData(ctypes.Structure):
+        _fields_ = MODEL_DATA.get(component, [("unused", ctypes.c_char)])
+
+    class State(ctypes.Structure):
+        _fields_ = [("v", ctypes.c_double * len(interface.variables)),
+                    ("x", ctypes.c_double * max(native.n_states, 1)), ("time", ctypes.c_double),
+                    ("start_time", ctypes.c_double), ("initialized", ctypes.c_int), ("model_exchange", ctypes.c_int),
+                    ("m", ModelData)]
+
+    fmu = native_builds(component)
+    with open_component(fmu, component) as c:
+        c.setup(0.0)
+        c.exit_initialization()
+        serialised = bytes(c.fmu.serializeFMUstate(c.get_state()))
+    assert len(serialised) == 3 * 8 + ctypes.sizeof(State)

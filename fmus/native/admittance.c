@@ -56,7 +56,7 @@ static double force_norm(const State *s) {
 static int passes(const State *s, int i) {
     const double F = estimated(s, i), threshold = V(threshold);
     const int mode = (int)V(switch_mode);
-    return mode == SWITCH_POSITIVE ? F > threshold : mode == SWITCH_ABSOLUTE ? fabs(F) > threshold : s->switch_on;
+    return mode == SWITCH_POSITIVE ? F > threshold : mode == SWITCH_ABSOLUTE ? fabs(F) > threshold : s->m.switch_on;
 }
 
 /* Model Exchange holds the switch between events (where co-simulation tests it at each step): it is tested
@@ -68,7 +68,7 @@ static int passes_at_events(const State *s, int i) {
 
 static void applied_force(const State *s, double a[3]) {
     int i;
-    for (i = 0; i < 3; i++) a[i] = (s->model_exchange ? s->passing[i] : passes(s, i)) ? estimated(s, i) : 0.0;
+    for (i = 0; i < 3; i++) a[i] = (s->model_exchange ? s->m.passing[i] : passes(s, i)) ? estimated(s, i) : 0.0;
 }
 
 /* (X_r, v_r, X_d, Xd', Xd'', F~): what the maps act on */
@@ -92,16 +92,16 @@ void model_start(State *s, const Derived *d) {
         s->x[2] = V(zr0);
         s->x[3] = s->x[4] = s->x[5] = 0.0;
     }
-    s->switch_on = 0;
-    s->elapsed = 0.0;
-    s->dwell_since = NAN;
-    for (i = 0; i < 3; i++) s->passing[i] = passes_at_events(s, i);
+    s->m.switch_on = 0;
+    s->m.elapsed = 0.0;
+    s->m.dwell_since = NAN;
+    for (i = 0; i < 3; i++) s->m.passing[i] = passes_at_events(s, i);
 }
 
 /* The switch held as it is, as Model Exchange holds it between events. */
 void model_seed(State *seed, const State *s) {
     int i;
-    for (i = 0; i < 3; i++) seed->passing[i] = s->model_exchange ? s->passing[i] : passes(s, i);
+    for (i = 0; i < 3; i++) seed->m.passing[i] = s->model_exchange ? s->m.passing[i] : passes(s, i);
     seed->model_exchange = 1;
 }
 
@@ -126,13 +126,13 @@ void model_advance(State *s, const Derived *d, double h) {
     memcpy(s->x, next, sizeof next);
     if ((int)V(switch_mode) == SWITCH_DWELL) { /* model.DwellSwitch.advance */
         const int above = force_norm(s) > V(threshold);
-        if (above == s->switch_on) {
-            s->elapsed = 0.0;
+        if (above == s->m.switch_on) {
+            s->m.elapsed = 0.0;
         } else {
-            s->elapsed += h;
-            if (s->elapsed > V(dwell)) {
-                s->switch_on = above;
-                s->elapsed = 0.0;
+            s->m.elapsed += h;
+            if (s->m.elapsed > V(dwell)) {
+                s->m.switch_on = above;
+                s->m.elapsed = 0.0;
             }
         }
     }
@@ -173,13 +173,13 @@ double model_event(State *s, const Derived *d) {
     (void)d;
     if ((int)V(switch_mode) == SWITCH_DWELL) {
         above = force_norm(s) > V(threshold);
-        if (above == s->switch_on) s->dwell_since = NAN;
-        else if (isnan(s->dwell_since)) s->dwell_since = s->time;
-        if (!isnan(s->dwell_since) && s->time >= s->dwell_since + V(dwell)) {
-            s->switch_on = above;
-            s->dwell_since = NAN;
+        if (above == s->m.switch_on) s->m.dwell_since = NAN;
+        else if (isnan(s->m.dwell_since)) s->m.dwell_since = s->time;
+        if (!isnan(s->m.dwell_since) && s->time >= s->m.dwell_since + V(dwell)) {
+            s->m.switch_on = above;
+            s->m.dwell_since = NAN;
         }
     }
-    for (i = 0; i < 3; i++) s->passing[i] = passes_at_events(s, i);
-    return isnan(s->dwell_since) ? INFINITY : s->dwell_since + V(dwell);
+    for (i = 0; i < 3; i++) s->m.passing[i] = passes_at_events(s, i);
+    return isnan(s->m.dwell_since) ? INFINITY : s->m.dwell_since + V(dwell);
 }

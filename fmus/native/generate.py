@@ -26,7 +26,8 @@ import numpy as np
 import sympy
 
 from .. import model
-from ..interface import EventIndicator, Interface
+from ..interface import Interface
+from ..model_description import EventIndicator
 
 HERE = Path(__file__).resolve().parent
 _KINDS = {"Real": "REAL", "Integer": "INTEGER", "Boolean": "BOOLEAN"}
@@ -73,7 +74,9 @@ class NativeModel:
     discrete state held (it then gives directional derivatives, from
     ``model_seed``); ``equations`` prints
     the C functions it calls (the model's matrices); ``data`` gives the integer
-    arrays it reads (value references) beside its input vectors.
+    arrays it reads (value references) beside its input vectors; ``model_data``
+    is the header of this folder that declares its discrete state, ``ModelData``
+    (``runtime.h``'s ``State.m``).
     """
 
     source: Path
@@ -83,6 +86,7 @@ class NativeModel:
     linear: bool = False
     equations: Callable[[Names], str] = field(default=_no_equations)
     data: Callable[[Names], dict[str, list[int]]] = field(default=_no_data)
+    model_data: str = "no_model_data.h"
 
     def state_outputs(self, interface: Interface) -> tuple[str, ...]:
         """The outputs whose values the states hold: the first `n_states`."""
@@ -211,16 +215,16 @@ ADMITTANCE_SWITCH = tuple(
 #: The native model of every FMU of `quadcosim.fmus.FMUS`.
 NATIVE_MODELS = {
     "plant": NativeModel(HERE / "plant.c", model.N_STATES, time_events=True, linear=True, equations=_plant_equations,
-                         data=_vehicle_data),
+                         data=_vehicle_data, model_data="vehicle_data.h"),
     "plant_nonlinear": NativeModel(HERE / "plant_nonlinear.c", model.N_STATES, time_events=True,
-                                   equations=_nonlinear_equations, data=_vehicle_data),
+                                   equations=_nonlinear_equations, data=_vehicle_data, model_data="vehicle_data.h"),
     "estimator": NativeModel(HERE / "estimator.c", model.N_AUGMENTED, linear=True, equations=_estimator_equations,
                              data=lambda V: {"COVARIANCES": [V.vr[n] for n in model.COVARIANCE_PARAMETERS]}),
     "admittance": NativeModel(HERE / "admittance.c", 6, ADMITTANCE_SWITCH, time_events=True, linear=True,
-                              equations=_admittance_equations),
+                              equations=_admittance_equations, model_data="admittance_data.h"),
     "controller": NativeModel(HERE / "controller.c", linear=True, equations=_controller_equations),
     "trajectory": NativeModel(HERE / "trajectory.c", equations=_trajectory_equations),
-    "human": NativeModel(HERE / "human.c", time_events=True),
+    "human": NativeModel(HERE / "human.c", time_events=True, model_data="human_data.h"),
 }
 
 
@@ -267,4 +271,4 @@ def model_h(interface: Interface, native: NativeModel, digest: str, guid: str = 
         input_sizes="\n".join(f"#define N_INPUTS_{attribute.upper()} {len(names)}"
                               for attribute, names in interface.input_arrays.items()),
         value_references="\n".join(f"    VR_{name} = {vr}," for name, vr in interface.index.items()),
-        digest=digest, guid=guid)
+        digest=digest, guid=guid, model_data=native.model_data)

@@ -15,13 +15,13 @@ static int pushing(const State *s) {
 
 void model_start(State *s, const Derived *d) {
     (void)d;
-    s->push_on = pushing(s);
+    s->m.push_on = pushing(s);
 }
 
 void model_advance(State *s, const Derived *d, double h) { (void)s; (void)d; (void)h; }
 
 void model_outputs(State *s, const Derived *d, double *out) {
-    const int on = s->model_exchange ? s->push_on : pushing(s);
+    const int on = s->model_exchange ? s->m.push_on : pushing(s);
     (void)d;
     out[0] = on ? V(amplitude_x) : 0.0;
     out[1] = on ? V(amplitude_y) : 0.0;
@@ -33,7 +33,7 @@ double model_event(State *s, const Derived *d) {
     double next = INFINITY;
     int k;
     (void)d;
-    s->push_on = pushing(s);
+    s->m.push_on = pushing(s);
     for (k = 0; k < 2; k++)
         if (edges[k] > s->time) next = fmin(next, edges[k]);
     return next;

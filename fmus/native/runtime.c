@@ -113,61 +113,6 @@ void linear_derivative_of(const State *s, int n, const double *A, const double *
     linear_derivative(s, n, A, B, z, m, dx);
 }
 
-/* splitmix64 and the Box-Muller transform: reproducible for a seed, not numpy's stream. */
-#define SPLITMIX_GAMMA 0x9e3779b97f4a7c15ULL
-#define DRAWS_PER_SAMPLE 6 /* uniforms: three Box-Muller pairs */
-
-static double uniform(State *s) {
-    uint64_t z = (s->rng += SPLITMIX_GAMMA);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return ((double)(z >> 11) + 0.5) / 9007199254740992.0;
-}
-
-/* A sample: variance[0] on the three position channels, variance[1] on the three attitude ones. */
-static void draw(State *s, const double variance[2]) {
-    int i;
-    for (i = 0; i < 6; i += 2) {
-        double r = sqrt(-2.0 * log(uniform(s))), a = 6.283185307179586 * uniform(s);
-        s->noise[i] = sqrt(variance[i / 3]) * r * cos(a);
-        s->noise[i + 1] = sqrt(variance[(i + 1) / 3]) * r * sin(a);
-    }
-    for (i = 0; i < 6; i++) {
-        if (variance[i / 3] == 0.0) s->noise[i] = 0.0; /* +0, never -0 */
-    }
-}
-
-void noise_start(State *s, const double variance[2], double sample_time, double seed) {
-    s->rng = (uint64_t)(int64_t)seed;
-    s->noise_index = 0;
-    s->noise_sample_time = sample_time;
-    draw(s, variance);
-}
-
-/* The index of the noise sample that covers time t (model.MeasurementNoise._index). */
-static double noise_index_at(const State *s, double t) {
-    const double tolerance = fmin(EDGE_TOLERANCE, 1e-6 * s->noise_sample_time);
-    return floor((t - s->start_time + tolerance) / s->noise_sample_time);
-}
-
-const double *noise_at(State *s, double t, const double variance[2], double sample_time) {
-    int64_t k = (int64_t)noise_index_at(s, t); /* doStep refuses steps that draw too many samples */
-    (void)sample_time;
-    if (k > s->noise_index) {
-        /* splitmix64 advances by a constant per draw: skip the samples between, then draw */
-        s->rng += (uint64_t)(k - s->noise_index - 1) * DRAWS_PER_SAMPLE * SPLITMIX_GAMMA;
-        s->noise_index = k;
-        draw(s, variance);
-    }
-    return s->noise;
-}
-
-double noise_next_time(const State *s, const double variance[2]) {
-    if (!(s->noise_sample_time > 0) || (variance[0] == 0.0 && variance[1] == 0.0)) return INFINITY;
-    return s->start_time + (double)(s->noise_index + 1) * s->noise_sample_time;
-}
-
 /* Parameter v = x, refused unless admissible. */
 static int check(Instance *c, const Variable *v, double x) {
     const char *rule = NULL;
@@ -414,16 +359,12 @@ int instance_step(Instance *i, const char *call, double t, double h) {
         return refuse(i, "communication step size %s is refused: it must be > 0", value);
     }
     if (check_inputs(i, t) != STATUS_OK) return STATUS_ERROR;
-    if (i->s.noise_sample_time > 0) {
-        double samples = noise_index_at(&i->s, t + h) - (double)i->s.noise_index;
-        if (samples > MAX_NOISE_SAMPLES_PER_STEP) {
-            format_real(t + h, at, sizeof at);
-            format_real(i->s.noise_sample_time, value, sizeof value);
-            return refuse(i, "a step to t = %s would draw %.0f noise samples, more than %d in one step: "
-                          "noise_sample_time = %s s is too short for this step, or the communication point jumped",
-                          at, samples, MAX_NOISE_SAMPLES_PER_STEP, value);
-        }
+#ifdef HAS_STEP_CHECK
+    {
+        char message[1024];
+        if (!model_check_step(&i->s, t, h, message, sizeof message)) return refuse(i, "%s", message);
     }
+#endif
     if (prepare(i) != STATUS_OK) return STATUS_ERROR; /* after a state was set, again */
     if (h != i->h) {
         if (!model_discretize(&i->s, i->derived, h)) return refuse(i, "out of memory");

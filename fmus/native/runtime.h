@@ -1,12 +1,16 @@
 /*
- * quadcosim native FMUs: the co-simulation plumbing shared by every component
- * and by both FMI versions.  Each component's model is a C file of this folder
- * (plant.c, estimator.c, ...) that implements the model_ functions below;
- * model.h and model_equations.h are generated per component by
- * fmus/native/generate.py from fmus/model.py.  runtime.c implements an
- * instance's life (the instance_ functions below) whatever the FMI version;
- * fmi2.c and fmi3.c are the FMI 2.0 and 3.0 entry points over it.  None of
- * them knows the mathematics.
+ * quadcosim native FMUs: the contract between a component's model and the
+ * instance's life that every component and both FMI versions share.
+ *
+ * A component's model is a C file of this folder (plant.c, estimator.c, ...)
+ * that implements the model_ functions below; its discrete state, beyond the
+ * continuous states s->x, is its own ModelData (s->m), declared in the header
+ * that model.h includes (admittance_data.h, vehicle_data.h, ...).  model.h and
+ * model_equations.h are generated per component by fmus/native/generate.py
+ * from the component's declaration and fmus/model.py.  runtime.c implements an
+ * instance's life (the instance_ functions below) whatever the FMI version, and
+ * fmi2.c and fmi3.c are the FMI 2.0 and 3.0 entry points over it: none of them
+ * knows a model, nor what its ModelData holds.
  */
 #ifndef QUADCOSIM_RUNTIME_H
 #define QUADCOSIM_RUNTIME_H
@@ -32,23 +36,14 @@ typedef struct {
     int output;            /* for outputs: the index in model_outputs */
 } Variable;
 
-/* Everything an instance computes with: plain data, so a state copy is a memcpy. */
+/* Everything an instance computes with: plain data, so a state copy is a memcpy, and its size the model's own. */
 typedef struct {
     double v[N_VARIABLES];  /* every variable by value reference; outputs unused */
     double x[N_STATES > 0 ? N_STATES : 1];
     double time, start_time;
     int initialized;
-    /* measurement noise, held over each sample period */
-    uint64_t rng;
-    int64_t noise_index;
-    double noise_sample_time; /* 0: this FMU draws no noise */
-    double noise[6];
-    /* the dwell switch of the admittance: co-simulation counts the time elapsed, Model Exchange the time since */
-    int switch_on;
-    double elapsed, dwell_since;
-    int push_on;        /* Model Exchange: the human's push, held between its time events */
-    int passing[3];     /* Model Exchange: the admittance's switch per axis, held between events */
     int model_exchange; /* the instance was instantiated for Model Exchange */
+    ModelData m;        /* the model's discrete state: its own, which only its C file reads */
 } State;
 
 extern const Variable VARIABLES[N_VARIABLES];
@@ -99,6 +94,11 @@ double model_event(State *s, const Derived *d);
 #if IS_LINEAR
 void model_seed(State *seed, const State *s);
 #endif
+/* Where the model's data says HAS_STEP_CHECK: whether a step from t over h may be taken, before anything of it is
+   done; 0 with the refusal in message if not. */
+#ifdef HAS_STEP_CHECK
+int model_check_step(const State *s, double t, double h, char *message, size_t size);
+#endif
 
 /* Helpers for the models. */
 #define V(name) (s->v[VR_##name])
@@ -113,11 +113,6 @@ void gather(const State *s, const int *inputs, int m, double *z);
 void linear_derivative_of(const State *s, int n, const double *A, const double *B, const int *inputs, int m,
                           double *dx);
 void format_real(double x, char *buf, size_t size); /* as Python's repr */
-/* variance: {position [m2], attitude [rad2]} */
-void noise_start(State *s, const double variance[2], double sample_time, double seed);
-const double *noise_at(State *s, double t, const double variance[2], double sample_time);
-/* The time of the noise sample after the current one; INFINITY if the noise is off. */
-double noise_next_time(const State *s, const double variance[2]);
 
 /* -- an instance, whatever the FMI version (runtime.c) ------------------------------------------------- */
 
