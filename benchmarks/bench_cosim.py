@@ -12,6 +12,11 @@ from the compiled loop's own clock around each FMI call; and how the cost
 grows with the number of steps, with each step size's deviation from the
 finest; and the same archives' speed in ecos, libcosim and fmpy's SSP master beside quadcosim's,
 with the floor of the pythonfmu archive in ecos with its CSV.
+
+``--fast-path-only`` measures the pythonfmu FMUs' fast path alone: the pythonfmu
+loop and ecos's run of the pythonfmu archive, each with the fast path and with
+the status shim alone (every call forwarded to pythonfmu, as for an instance
+that offers no buffers), in the same run.
 """
 
 from __future__ import annotations
@@ -34,15 +39,16 @@ import fmpy
 import numpy as np
 
 from quadcosim import ssp
+from quadcosim.fmus import protocol
 from quadcosim.orchestrator.builds import ensure_built
 from quadcosim.orchestrator.container import build_container
 from quadcosim.orchestrator.engine.cosimulation import CoSimulation
 from quadcosim.orchestrator.engine.errors import ConfigurationError
 from quadcosim.orchestrator.engine.loading import load
-from quadcosim.orchestrator.engine.options import RunOptions
+from quadcosim.orchestrator.engine.options import LOOPS, RunOptions
 from quadcosim.orchestrator.engine.result import Result
 from quadcosim.orchestrator.engine.simulation import steps_between
-from quadcosim.orchestrator.engine.stepping import DEFAULT_LOOP, LOOPS
+from quadcosim.orchestrator.engine.stepping import DEFAULT_LOOP
 from quadcosim.orchestrator.engine.structure import read_ssv
 from quadcosim.orchestrator.engine.system import group_parameters
 from quadcosim.orchestrator.experiments import simulate
@@ -100,6 +106,72 @@ def whole_process(archive: Path, stop_time: float, out: Path) -> float:
     return time.perf_counter() - start
 
 
+#: What makes the shim forward every call (the status shim alone): no instance is ever filed for it to take, as
+#: `QuadcosimSlave.__init__` files them under `protocol.NEW_SLAVES`.
+FORWARDED = ("type('Forwarded', (dict,), {'__setitem__': lambda self, key, value: None})()")
+
+
+def forwarding_archive(archive: Path, folder: Path) -> Path:
+    """A copy of the pythonfmu ``archive`` whose FMUs, in a host that is not a Python process, start a Python that
+    files no instance for the shim: each FMU's runtime resource names one more site folder, whose ``.pth`` file
+    (run by site.addsitedir) sets `protocol.NEW_SLAVES` to `FORWARDED`."""
+    site = folder / "forwarding-site"
+    site.mkdir(parents=True, exist_ok=True)
+    (site / "quadcosim_forwarded.pth").write_text(f"import sys; sys.{protocol.NEW_SLAVES} = {FORWARDED}\n")
+    copy = folder / f"{archive.stem}-forwarded.ssp"
+    with zipfile.ZipFile(archive) as ssp_in, zipfile.ZipFile(copy, "w", zipfile.ZIP_DEFLATED) as ssp_out:
+        for member in ssp_in.namelist():
+            data = ssp_in.read(member)
+            if member.endswith(".fmu"):
+                data = _with_site(data, site)
+            ssp_out.writestr(member, data)
+    return copy
+
+
+def _with_site(fmu: bytes, site: Path) -> bytes:
+    import io
+
+    out = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(fmu)) as fmu_in, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as fmu_out:
+        for member in fmu_in.namelist():
+            data = fmu_in.read(member)
+            if member == f"resources/{protocol.PYTHON_RUNTIME}":
+                data += f"site {site}\n".encode()
+            fmu_out.writestr(member, data)
+    return out.getvalue()
+
+
+def fast_path(archive: Path, stop: float, repeat: int, folder: Path) -> None:
+    """The pythonfmu loop and ecos's run of the pythonfmu archive, with the fast path and with the status shim
+    alone, and the ratio of each pair (medians, in the same run)."""
+    def loop(forwarded: bool) -> float:
+        if forwarded:
+            setattr(sys, protocol.NEW_SLAVES, eval(FORWARDED))  # noqa: S307 - the constant above
+        else:
+            sys.__dict__.pop(protocol.NEW_SLAVES, None)
+        try:
+            return cosimulation_loop(archive, stop, 1e-3)[0]
+        finally:
+            sys.__dict__.pop(protocol.NEW_SLAVES, None)
+
+    print()
+    print(f"the pythonfmu FMUs' fast path: {EXPERIMENT} (noise off) for the loop, {ENGINE_EXPERIMENT} for ecos; "
+          f"{stop:g} s simulated, medians of {repeat}")
+    print(f"  {'run':48s} {'fast path [s]':>14s} {'shim alone [s]':>15s} {'ratio':>7s}")
+    rows = [("pythonfmu loop (CoSimulation.run)", lambda: loop(False), lambda: loop(True))]
+    binary = ecos_command(folder)
+    if binary is not None:
+        forwarded = forwarding_archive(archive, folder)
+        rows.append(("ecos command line, --noCsv, whole process",
+                     lambda: ecos_run(binary, archive, stop, folder / "ecos", "--noCsv"),
+                     lambda: ecos_run(binary, forwarded, stop, folder / "ecos", "--noCsv")))
+    for label, fast, alone in rows:
+        walls = [median_of(repeat, run) for run in (fast, alone)]
+        print(f"  {label:48s} {walls[0]:14.3f} {walls[1]:15.3f} {walls[1] / walls[0]:6.2f}x")
+    if binary is None:
+        print("  ecos: not measured (pip install ecospy tbb)")
+
+
 def median_of(repeat: int, run: Callable[[], float]) -> float:
     return statistics.median(run() for _ in range(repeat))
 
@@ -112,6 +184,8 @@ def main() -> None:
     engine_runs.add_argument("--no-engines", action="store_true", help="skip the runs in the other engines")
     engine_runs.add_argument("--engines-only", action="store_true", help="only the runs in quadcosim and the "
                              "other engines (the last section)")
+    engine_runs.add_argument("--fast-path-only", action="store_true", help="only the pythonfmu FMUs' fast path "
+                             "against the status shim alone")
     args = parser.parse_args()
     stop, h = args.stop_time, 1e-3
 
@@ -125,6 +199,9 @@ def main() -> None:
                             "native nonlinear": ensure_built(plant="nonlinear", native=True)})
         if args.engines_only:
             engines(systems, min(args.stop_time, 20.0), args.repeat, folder)
+            return
+        if args.fast_path_only:
+            fast_path(archive, min(args.stop_time, 20.0), args.repeat, folder)
             return
         n = steps_between(0.0, stop, h)
         print(f"{EXPERIMENT}: {stop:g} s simulated, h = {h * 1e3:g} ms, {n} communication steps, six FMUs, "

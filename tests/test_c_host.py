@@ -332,7 +332,7 @@ def test_after_a_python_that_did_not_start_the_other_fmus_say_so(ecos_cli, archi
                     reason="this Python's headers are not installed")
 def test_the_shims_room_for_a_pyconfig_holds_this_pythons(tmp_path):
     """The shim hands CPython a PyConfig of its own size, without CPython's headers: it must be large enough."""
-    room = int(re.search(r"#define PYCONFIG_ROOM (\d+)", shim.SOURCE.read_text()).group(1))
+    room = int(re.search(r"#define PYCONFIG_ROOM (\d+)", (shim.HERE / "python.c").read_text()).group(1))
     source = tmp_path / "size.c"
     source.write_text('#include <Python.h>\n#include <stdio.h>\nint main(void) { printf("%zu", sizeof(PyConfig)); }\n')
     subprocess.run(["cc", f"-I{sysconfig.get_paths()['include']}", str(source), "-o", str(tmp_path / "size")],

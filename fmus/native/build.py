@@ -47,7 +47,10 @@ if TYPE_CHECKING:
 HERE = Path(__file__).resolve().parent
 #: The C every native FMU is compiled from, beside its component's ``<component>.c`` and its FMI version's entry
 #: points (`ENTRY_POINTS`).
-SHARED = ("runtime.c", "runtime.h", "saved_states.h", "linalg.c", "linalg.h", "vehicle.h", "no_derived.h")
+SHARED = ("runtime.c", "runtime.h", "linalg.c", "linalg.h", "vehicle.h", "no_derived.h")
+#: The C that both builds share (``fmus/include/``), which every native FMU's sources hold too.
+COMMON = HERE.parent / "include"
+COMMON_HEADERS = ("saved_states.h",)
 #: Beside them, each FMU's sources hold the header of its model's discrete state (`NativeModel.model_data`).
 #: By FMI version: the C file of its entry points, and the standard's headers it includes.
 ENTRY_POINTS = {2: "fmi2.c", 3: "fmi3.c"}
@@ -234,16 +237,17 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
     equations_h = model_equations_h(interface, native, starts)
     shared = (*SHARED, native.model_data, ENTRY_POINTS[fmi_version])
     compiled = [*(name for name in shared if name.endswith(".c")), native.source.name]
+    copied = (*(HERE / name for name in shared), *(COMMON / name for name in COMMON_HEADERS), native.source)
     # a serialised state restores only into an FMU built from the same sources
     digest = hashlib.sha1((model_h(interface, native, "0") + equations_h).encode()
-                          + b"".join((HERE / name).read_bytes() for name in shared) + native.source.read_bytes())
+                          + b"".join(path.read_bytes() for path in copied))
     identifier = interface.model_name
     fmu.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="quadcosim_native_") as staging:
         root = Path(staging)
         sources = root / "sources"
         sources.mkdir()
-        for path in (*(HERE / name for name in shared), native.source):
+        for path in copied:
             shutil.copy2(path, sources / path.name)
         for name in FMI_HEADERS[fmi_version]:
             shutil.copy2(Path(fmpy.__file__).parent / "c-code" / name, sources / name)

@@ -26,12 +26,14 @@ from ..protocol import INNER_NAME, PYTHON_RUNTIME, definitions
 
 __all__ = ["BINARY", "INNER_NAME", "PYTHON_RUNTIME", "compile_shim", "python_runtime", "source_digest"]
 
-SOURCE = Path(__file__).resolve().parent / "status_shim.c"
-BINARY = SOURCE.parent / "linux64" / "status_shim.so"
+HERE = Path(__file__).resolve().parent
+BINARY = HERE / "linux64" / "status_shim.so"
+#: The shim's pieces, one job each (``shim.h`` says which), compiled into one library.
+PIECES = tuple(HERE / name for name in ("status_shim.c", "python.c", "pythonfmu.c", "fast_path.c", "states.c"))
 #: Where the C the shim shares with the native FMUs is (``saved_states.h``).
-NATIVE_SOURCES = SOURCE.parent.parent / "native"
-#: What the shim's source is compiled from, beside fmpy's FMI headers.
-SOURCES = (SOURCE, NATIVE_SOURCES / "saved_states.h", SOURCE.parent.parent / "protocol.py")
+COMMON = HERE.parent / "include"
+#: What the shim is compiled from, beside fmpy's FMI headers.
+SOURCES = (*PIECES, HERE / "shim.h", COMMON / "saved_states.h", HERE.parent / "protocol.py")
 
 
 def shared_libpython() -> str | None:
@@ -69,8 +71,9 @@ def compile_shim(out: Path = BINARY, compiler: str | None = None) -> Path:
     `quadcosim.fmus.protocol` and the digest of its sources."""
     headers = Path(fmpy.__file__).parent / "c-code"
     out.parent.mkdir(parents=True, exist_ok=True)
-    subprocess.run([compiler or os.environ.get("CC", "cc"), "-std=c99", "-O2", "-Wall", "-shared",
-                    "-fPIC", f"-I{headers}", f"-I{NATIVE_SOURCES}", *definitions(),
-                    f'-DSHIM_SOURCE_DIGEST="{source_digest()}"', str(SOURCE), "-o", str(out), "-ldl"],
+    # every symbol but the FMI functions (FMI2_Export) stays inside the library
+    subprocess.run([compiler or os.environ.get("CC", "cc"), "-std=c99", "-O2", "-Wall", "-shared", "-fPIC",
+                    "-fvisibility=hidden", f"-I{headers}", f"-I{HERE}", f"-I{COMMON}", *definitions(),
+                    f'-DSHIM_SOURCE_DIGEST="{source_digest()}"', *map(str, PIECES), "-o", str(out), "-ldl"],
                    check=True)
     return out

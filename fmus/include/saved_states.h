@@ -17,7 +17,7 @@ typedef struct {
 } SavedStates;
 
 /* Remember state; 0 if memory ran out. */
-static int saved_add(SavedStates *saved, void *state) {
+static inline int saved_add(SavedStates *saved, void *state) {
     if (saved->n == saved->capacity) {
         size_t capacity = saved->capacity ? 2 * saved->capacity : 8;
         void **items = realloc(saved->items, capacity * sizeof *items);
@@ -29,14 +29,14 @@ static int saved_add(SavedStates *saved, void *state) {
     return 1;
 }
 
-static int saved_has(const SavedStates *saved, const void *state) {
+static inline int saved_has(const SavedStates *saved, const void *state) {
     size_t i;
     for (i = 0; i < saved->n; i++)
         if (saved->items[i] == state) return 1;
     return 0;
 }
 
-static void saved_remove(SavedStates *saved, const void *state) {
+static inline void saved_remove(SavedStates *saved, const void *state) {
     size_t i;
     for (i = 0; i < saved->n; i++) {
         if (saved->items[i] == state) {
