@@ -24,6 +24,7 @@ from quadcosim.orchestrator.engine.loading import load
 from quadcosim.orchestrator.engine.options import RunOptions
 from quadcosim.orchestrator.engine.simulation import run_grid
 from quadcosim.orchestrator.engine.system import group_parameters
+from quadcosim.orchestrator.experiments import Setting
 from quadcosim.orchestrator.sweep import sweep
 
 EXPERIMENT = "fig7-force-k09"
@@ -46,7 +47,7 @@ def loop_time(archive: Path) -> float:
 def timed_sweep(archive: Path, runs: int, **where: object) -> tuple[float, object]:
     began = time.perf_counter()
     table = sweep(EXPERIMENT, {"admittance.Dx": [0.5 + 2.5 * i / max(1, runs - 1) for i in range(runs)]},
-                  system=archive, progress=False, **where)
+                  setting=Setting(RunOptions(progress=False), system=archive), **where)
     return time.perf_counter() - began, table
 
 
@@ -72,7 +73,7 @@ def main() -> None:
 
                         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                           dashboard_address=None) as cluster:
-                            wall, table = timed_sweep(archive, args.runs, scheduler=cluster.scheduler_address)
+                            wall, table = timed_sweep(archive, args.runs, workers=cluster.scheduler_address)
                     tables.append(table)
                     return wall
                 wall = statistics.median(once() for _ in range(args.repeat))

@@ -169,20 +169,104 @@ def _overrides(assignments: list[tuple[str, str]]) -> dict[str, str]:
     return overrides
 
 
+def _build(args: argparse.Namespace) -> None:
+    """``quadcosim build``: the FMUs, an archive per vehicle and experiment, and the containers asked for."""
+    from . import builds, catalogue
+
+    containers = [catalogue.check(name) for name in args.container or catalogue.names()] \
+        if args.container is not None else []  # checked before a build that takes a minute
+    if containers:
+        from .container import build_container, toolbox
+
+        toolbox()
+    if args.native:
+        archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD, _overrides(args.set),
+                                              progress=False if args.quiet else None, fmi_version=args.fmi)
+        from ..fmus.native.build import platform_line  # the build imported it
+
+        print(platform_line(args.fmi), file=sys.stderr)
+    elif args.set or args.fmi != 2:
+        raise ConfigurationError(f"{'--set' if args.set else '--fmi 3'} applies to native builds only: "
+                                 "add --native (the pythonfmu FMUs are FMI 2.0's)")
+    else:
+        archives = builds.build_system(args.out or DEFAULT_BUILD, progress=False if args.quiet else None)
+    folder = next(iter(archives.values())).parent
+    for name in FMUS:
+        print(builds.fmu_folder(folder, args.fmi) / f"{name}.fmu")
+    for archive in archives.values():
+        print(archive)
+        for one in builds.experiment_archives(archive).values():
+            print(one)
+    for name in containers:
+        print(build_container(archives["linear"], name,
+                              builds.fmu_folder(folder, args.fmi) / "containers" / f"{name}.fmu"))
+
+
+def _describe(args: argparse.Namespace) -> None:
+    """``quadcosim describe``: the components' variables, as text or JSON."""
+    from . import builds, describe
+    from .engine.names import unknown_component
+
+    progress = False if args.quiet else None
+    components = describe.describe(args.system or builds.ensure_built(plant=args.plant, progress=progress))
+    if args.component is not None:
+        if args.component not in components:
+            raise unknown_component(args.component, components)
+        components = {args.component: components[args.component]}
+    print(json.dumps(components, indent=2) if args.format == "json" else describe.as_text(components))
+
+
+def _list(args: argparse.Namespace) -> None:
+    """``quadcosim list``: the experiments and what each shows."""
+    from . import catalogue
+
+    for name, description in catalogue.experiments().items():
+        print(f"{name:20s} {description}")
+
+
+def _run(args: argparse.Namespace) -> None:
+    """``quadcosim run``: one experiment's data file and figure."""
+    from . import experiments
+
+    overrides = _overrides(args.set)
+    if args.method is not None and args.interface != "me":
+        raise ConfigurationError("--method chooses the continuous-time master's integrator: add --interface me")
+    if args.system and (args.native or args.plant != "linear"):
+        raise ConfigurationError("--native and --plant choose a built system: give them or --system, not both")
+    options = RunOptions(stop_time=args.stop_time, step_size=args.step, output_interval=args.output_interval,
+                         outputs=args.outputs, file_format=args.file_format, interface=args.interface,
+                         algorithm=args.algorithm, method=args.method, bound=args.bound,
+                         progress=False if args.quiet else None)
+    setting = experiments.Setting(options, overrides, args.plant, args.native, args.system)
+    _, written = experiments.run_experiment(args.experiment, setting, args.out,
+                                            allow_external_fmus=args.allow_external_fmus, draw=args.draw)
+    for path in written:
+        print(path)
+
+
+def _paper(args: argparse.Namespace) -> None:
+    """``quadcosim paper``: every experiment, Figs. 3-8 and the summary."""
+    from . import experiments
+
+    print(experiments.paper(args.out, progress=False if args.quiet else None, native=args.native,
+                            plant=args.plant, output_interval=args.output_interval))
+    print(f"figures, CSVs and summary.txt in {args.out}")
+
+
 def _sweep(args: argparse.Namespace) -> None:
     """``quadcosim sweep``: the table and the figure, and how the runs ended."""
-    from .sweep import parse_vary
+    from .experiments import Setting
+    from .sweep import parse_vary, seeds_from
     from .sweep import sweep as sweep_runs
 
     vary = dict(parse_vary(v) for v in args.vary)
     if len(vary) != len(args.vary):
         raise ConfigurationError("a parameter is varied twice with --vary")
-    frame = sweep_runs(args.experiment, vary, args.seeds, args.seed,
-                       system=args.system, native=not args.pythonfmu, workers=args.workers,
-                       scheduler=args.scheduler, metrics=args.metrics, overrides=_overrides(args.set),
-                       stop_time=args.stop_time, step_size=args.step, out=args.out,
-                       keep_series=args.keep_series, file_format=args.file_format,
-                       progress=False if args.quiet else None)
+    options = RunOptions(stop_time=args.stop_time, step_size=args.step, file_format=args.file_format,
+                         progress=False if args.quiet else None)
+    setting = Setting(options, _overrides(args.set), native=not args.pythonfmu, system=args.system)
+    frame = sweep_runs(args.experiment, vary, seeds_from(args.seed, args.seeds), setting,
+                       args.scheduler or args.workers, args.metrics, args.out, args.keep_series)
     counts = frame["status"].value_counts()
     print(f"{len(frame)} runs: " + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("ok", "diverged", "error")))
     for name in (f"sweep.{args.file_format}", "sweep.png"):
@@ -190,6 +274,10 @@ def _sweep(args: argparse.Namespace) -> None:
             print(args.out / name)
     if frame.attrs.get("incomplete"):
         raise UserError(f"the sweep is incomplete: {frame.attrs['incomplete']} (the rows are written, marked so)")
+
+
+#: The function of each subcommand.
+COMMANDS = {"build": _build, "describe": _describe, "list": _list, "run": _run, "paper": _paper, "sweep": _sweep}
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *where: object) -> None:
@@ -218,82 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     try:
-        if args.command in ("build", "describe"):
-            from . import builds
-        if args.command in ("run", "paper"):
-            from . import experiments
-        if args.command == "build":
-            from . import catalogue
-
-            containers = [catalogue.check(name) for name in args.container or catalogue.names()] \
-                if args.container is not None else []  # checked before a build that takes a minute
-            if containers:
-                from .container import build_container, toolbox
-
-                toolbox()
-            if args.native:
-                archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD,
-                                                      _overrides(args.set), progress=False if args.quiet else None,
-                                                      fmi_version=args.fmi)
-                from ..fmus.native.build import platform_line  # the build imported it
-
-                print(platform_line(args.fmi), file=sys.stderr)
-            elif args.set or args.fmi != 2:
-                raise ConfigurationError(f"{'--set' if args.set else '--fmi 3'} applies to native builds only: "
-                                         "add --native (the pythonfmu FMUs are FMI 2.0's)")
-            else:
-                archives = builds.build_system(args.out or DEFAULT_BUILD,
-                                               progress=False if args.quiet else None)
-            folder = next(iter(archives.values())).parent
-            for name in FMUS:
-                print(builds.fmu_folder(folder, args.fmi) / f"{name}.fmu")
-            for archive in archives.values():
-                print(archive)
-                for one in builds.experiment_archives(archive).values():
-                    print(one)
-            if containers:
-                for name in containers:
-                    print(build_container(archives["linear"], name,
-                                          builds.fmu_folder(folder, args.fmi) / "containers" / f"{name}.fmu"))
-        elif args.command == "describe":
-            from . import describe
-            from .engine.names import unknown_component
-
-            progress = False if args.quiet else None
-            components = describe.describe(args.system or builds.ensure_built(plant=args.plant, progress=progress))
-            if args.component is not None:
-                if args.component not in components:
-                    raise unknown_component(args.component, components)
-                components = {args.component: components[args.component]}
-            print(json.dumps(components, indent=2) if args.format == "json" else describe.as_text(components))
-        elif args.command == "list":
-            from . import catalogue
-
-            for name, description in catalogue.experiments().items():
-                print(f"{name:20s} {description}")
-        elif args.command == "run":
-            overrides = _overrides(args.set)
-            if args.method is not None and args.interface != "me":
-                raise ConfigurationError("--method chooses the continuous-time master's integrator: add "
-                                         "--interface me")
-            if args.system and (args.native or args.plant != "linear"):
-                raise ConfigurationError("--native and --plant choose a built system: give them or --system, "
-                                         "not both")
-            options = RunOptions(stop_time=args.stop_time, step_size=args.step, output_interval=args.output_interval,
-                                 outputs=args.outputs, file_format=args.file_format, interface=args.interface,
-                                 algorithm=args.algorithm, method=args.method, bound=args.bound,
-                                 progress=False if args.quiet else None)
-            setting = experiments.Setting(options, overrides, args.plant, args.native, args.system)
-            _, written = experiments.run_experiment(args.experiment, setting, args.out,
-                                                    allow_external_fmus=args.allow_external_fmus, draw=args.draw)
-            for path in written:
-                print(path)
-        elif args.command == "sweep":
-            _sweep(args)
-        elif args.command == "paper":
-            print(experiments.paper(args.out, progress=False if args.quiet else None, native=args.native,
-                                    plant=args.plant, output_interval=args.output_interval))
-            print(f"figures, CSVs and summary.txt in {args.out}")
+        COMMANDS[args.command](args)
     except SimulationError as error:
         kept = "(the points computed so far are written, marked incomplete)"
         if error.signal is not None:

@@ -55,6 +55,10 @@ class Setting:
                             progress=self.options.progress)
 
 
+#: The setting of a run that changes nothing: the published experiment.
+PUBLISHED = Setting()
+
+
 def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_time: float | None = None,
              step_size: float | None = None, overrides: Mapping[str, object] | None = None,
              start_time: float | None = None, bound: float = DIVERGENCE_BOUND,
@@ -156,7 +160,7 @@ def _system_of(system: Path | str, parameter_set: Path | str | None,
     return system, parameter_set
 
 
-def result_name(experiment: str | Path, setting: Setting = Setting()) -> str:
+def result_name(experiment: str | Path, setting: Setting = PUBLISHED) -> str:
     """The name of a run's CSV and figure: the experiment's, plus what the run changed (`changes`).
 
     ``fig8-circle-force`` for the experiment as published;
@@ -166,7 +170,7 @@ def result_name(experiment: str | Path, setting: Setting = Setting()) -> str:
     return Path(experiment).stem + changes(setting)
 
 
-def changes(setting: Setting = Setting()) -> str:
+def changes(setting: Setting = PUBLISHED) -> str:
     """``""`` for the published run; else ``--`` and what differs from it (`differences`).
     A long summary becomes its digest."""
     listed = differences(setting)
@@ -178,7 +182,7 @@ def changes(setting: Setting = Setting()) -> str:
     return f"--{summary}"
 
 
-def differences(setting: Setting = Setting()) -> list[str]:
+def differences(setting: Setting = PUBLISHED) -> list[str]:
     """What a run changes from the published one: the values set, the step, the stop time, the vehicle,
     the native FMUs, the algorithm, the system run, the interface and its integration method, each as
     ``name=value``."""
@@ -197,7 +201,7 @@ def differences(setting: Setting = Setting()) -> list[str]:
     return listed
 
 
-def run_experiment(experiment: str | Path, setting: Setting = Setting(), out: Path | str = Path("results"),
+def run_experiment(experiment: str | Path, setting: Setting = PUBLISHED, out: Path | str = Path("results"),
                    name: str | None = None, allow_external_fmus: bool = False,
                    draw: bool = True) -> tuple[Result, list[Path]]:
     """Run one experiment and write ``out/<name>.<file_format>`` and, with ``draw``, ``out/<name>.png``

@@ -27,13 +27,12 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import AbstractContextManager, contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..atomic import replacing, scratch_folder
-from . import builds
 from .choices import TABLE_FORMATS
 from .engine import names
 from .engine.cosimulation import CoSimulation
@@ -44,6 +43,7 @@ from .engine.progress import ProgressLines, on_a_terminal
 from .engine.result import Result
 from .engine.simulation import run_grid
 from .engine.system import group_parameters
+from .experiments import PUBLISHED, Setting
 from .metrics import METRIC_UNITS, METRICS, Metric
 
 
@@ -101,16 +101,21 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
 
 
 def seeds_from(master: int, n: int) -> list[int]:
-    """``n`` noise seeds derived from ``master``, the same for the same master seed (numpy's SeedSequence)."""
+    """``n`` noise seeds derived from ``master``, the same for the same master seed (numpy's SeedSequence).
+    Both are refused unless >= 0."""
+    for name, value in (("seeds", n), ("seed", master)):
+        if value < 0:
+            raise ConfigurationError(f"{name} = {value} is refused: it must be >= 0")
+    _check_runs(n)  # before the seeds are made
     states = np.random.SeedSequence(master).generate_state(n, dtype=np.uint64)
     return [int(s % _SEED_LIMIT) for s in states]
 
 
-def grid(vary: Mapping[str, Sequence[object]], seeds: int = 0, seed: int = 0) -> list[Run]:
-    """Every combination of ``vary``'s values (a full grid, the first name varying slowest), each with
-    ``seeds`` derived noise seeds, or once with the experiment's own noise if ``seeds`` is 0."""
+def grid(vary: Mapping[str, Sequence[object]], seeds: Sequence[int] = ()) -> list[Run]:
+    """Every combination of ``vary``'s values (a full grid, the first name varying slowest), each with every
+    noise seed of ``seeds``, or once with the experiment's own noise if there are none."""
     names = list(vary)
-    noise = seeds_from(seed, seeds) if seeds else [None]
+    noise = list(seeds) or [None]
     runs = []
     for values in itertools.product(*(vary[n] for n in names)):
         for s in noise:
@@ -399,12 +404,10 @@ def chosen_metrics(metrics: Iterable[str | Metric] | None) -> dict[str, Metric]:
     return chosen
 
 
-def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, seeds: int = 0, seed: int = 0,
-          system: Path | str | None = None, native: bool = True, workers: int | None = None,
-          scheduler: str | None = None, metrics: Iterable[str | Metric] | None = None,
-          overrides: Mapping[str, object] | None = None, stop_time: float | None = None,
-          step_size: float | None = None, out: Path | str | None = None, keep_series: bool = False,
-          file_format: str = "csv", progress: bool | None = None):  # noqa: ANN201 - a pandas DataFrame
+def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, seeds: int | Sequence[int] = 0,
+          setting: Setting = PUBLISHED, workers: int | str | None = None,
+          metrics: Iterable[str | Metric] | None = None, out: Path | str | None = None,
+          keep_series: bool = False):  # noqa: ANN201 - a pandas DataFrame
     """Run ``experiment`` over a grid of parameter values and noise seeds; one row per run.
 
     Parameters
@@ -414,31 +417,27 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     vary : mapping, optional
         ``{"component.parameter": values}``, combined as a full grid; a key
         ``"a.p+b.q"`` sets both parameters to each value.
-    seeds, seed : int
-        Repeat every grid point with ``seeds`` noise seeds (``plant.seed``) derived from the master
-        ``seed``; with ``seeds`` = 0, each point runs once with the experiment's own noise.
-    system : path or str, optional
-        An ``.ssp`` or SSD; by default the built archive, native unless ``native`` is False.
-    native : bool
-        Without ``system``, run the native FMUs' archive.
-    workers : int, optional
-        Processes of the local pool (default: the cores); ignored with ``scheduler``.
-    scheduler : str, optional
-        The address of a dask.distributed scheduler (``tcp://host:8786``) to run on instead.
+    seeds : int or sequence of int
+        Repeat every grid point with these noise seeds (``plant.seed``), or with that many derived
+        from the master seed 0 (`seeds_from` derives them from another); with 0 (or none), each point
+        runs once with the experiment's own noise.
+    setting : Setting
+        What every run shares (`quadcosim.orchestrator.experiments.Setting`): its `RunOptions
+        <quadcosim.orchestrator.engine.options.RunOptions>` (the time grid, the co-simulation's
+        algorithm and loop, the bound; ``file_format`` is the table's, csv or parquet; ``progress``
+        is the sweep's, of runs), the values set in every run, and the system: ``setting.system``,
+        or the built archive of its vehicle, native with ``setting.native``.
+    workers : int or str, optional
+        Processes of the local pool (default: the cores); or the address of a dask.distributed
+        scheduler (``tcp://host:8786``) to run on instead.
     metrics : iterable, optional
         Names of `quadcosim.orchestrator.metrics.METRICS` and functions ``f(result) -> float``
         (default: every built-in metric); a function of your own must be importable by the workers
         (defined in a module, not a lambda) for the local pool, which pickles it.
-    overrides, stop_time, step_size : optional
-        As for `quadcosim.simulate`, the same for every run.
     out : path, optional
         A folder for ``sweep.csv`` (or ``.parquet``) and ``sweep.png``; nothing is written without it.
     keep_series : bool
         Also write every run's full time series, ``out/series/run-NNNNN.csv.gz``.
-    file_format : {"csv", "parquet"}
-        The format of the table.
-    progress : bool, optional
-        A progress bar of runs on a terminal; off one, a line every 10 s; False for neither.
 
     Returns
     -------
@@ -454,23 +453,25 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     """
     import pandas as pd  # optional: pip install 'quadcosim[sweep]'
 
-    vary = dict(vary or {})
-    if workers is not None and workers < 1:
-        raise ConfigurationError(f"workers = {workers} is refused: it must be >= 1")
-    if file_format not in TABLE_FORMATS:
-        raise ConfigurationError(f"unknown format {file_format!r}; the formats are {', '.join(TABLE_FORMATS)}")
-    varied = _check_grid(vary, seeds, seed, overrides or {})
-    if scheduler is not None:
-        scheduler = scheduler_address(scheduler)
-        if system is not None and Path(system).suffix != ".ssp":
-            raise ConfigurationError(f"--system {system}: a sweep on a Dask cluster ships an .ssp archive to its "
-                                     "workers, whole; give an archive, not an SSD")
+    vary, options, overrides = dict(vary or {}), setting.options, setting.overrides
+    noise = seeds_from(0, seeds) if isinstance(seeds, int) else [int(s) for s in seeds]
+    local, scheduler = _where(workers)
+    if options.file_format not in TABLE_FORMATS:
+        raise ConfigurationError(f"unknown format {options.file_format!r}; the formats are "
+                                 f"{', '.join(TABLE_FORMATS)}")
+    if options.interface != "cs":
+        raise ConfigurationError("a sweep co-simulates: the continuous-time master (interface 'me') runs one "
+                                 "experiment at a time")
+    varied = _check_grid(vary, noise, overrides)
+    if scheduler is not None and setting.system is not None and Path(setting.system).suffix != ".ssp":
+        raise ConfigurationError(f"--system {setting.system}: a sweep on a Dask cluster ships an .ssp archive to "
+                                 "its workers, whole; give an archive, not an SSD")
     if out is not None:
         _check_out(Path(out))
-    system = Path(system) if system is not None else builds.ensure_built(native=native, progress=progress)
-    runs = grid(vary, seeds, seed)
+    system = Path(setting.built_system())
+    runs = grid(vary, noise)
     chosen = chosen_metrics(metrics)
-    units = _check_names(system, experiment, [*varied, *(overrides or {}), *([SEED_PARAMETER] if seeds else [])])
+    units = _check_names(system, experiment, [*varied, *overrides, *([SEED_PARAMETER] if noise else [])])
     out = Path(out) if out is not None else None
     series = None
     if keep_series:
@@ -478,10 +479,9 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
             raise ConfigurationError("keep_series writes under out: give out too")
         series = out / "series"
         series.mkdir(parents=True, exist_ok=True)
-    job = Job(str(system), experiment, dict(overrides or {}),
-              RunOptions(stop_time=stop_time, step_size=step_size, progress=False), chosen,
+    job = Job(str(system), experiment, dict(overrides), replace(options, progress=False), chosen,
               str(series) if series else None)
-    outcome = execute(job, runs, workers, scheduler, progress)
+    outcome = execute(job, runs, local, scheduler, options.progress)
     columns = ["run", *vary, SEED_COLUMN, *chosen, "status", "message", "wall_time"]
     frame = pd.DataFrame(outcome.rows, columns=columns)
     lost = sum(str(row.get("message", "")).startswith(LOST) for row in outcome.rows)
@@ -490,12 +490,12 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
     elif lost:  # rows of errors that are no run's: the sweep says it is incomplete, and the command fails
         frame.attrs["incomplete"] = f"{lost} of {outcome.total} runs were lost with their worker or the scheduler"
     if out is not None:
-        write_table(frame, out / f"sweep.{file_format}")
+        write_table(frame, out / f"sweep.{options.file_format}")
         from . import figures  # matplotlib, loaded only to draw
 
         units.update({name: unit for name, unit in METRIC_UNITS.items() if name in chosen})
         units.update({name: units[name.split("+")[0]] for name in vary})  # joined names share a unit
-        figures.sweep_figure(frame, list(vary), list(chosen), seeds > 0, out / "sweep.png", units)
+        figures.sweep_figure(frame, list(vary), list(chosen), bool(noise), out / "sweep.png", units)
     if outcome.interrupted is not None:
         raise SweepInterrupted(frame.attrs["incomplete"], frame) from outcome.interrupted
     return frame
@@ -505,13 +505,13 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
 MAX_RUNS = 1_000_000
 
 
-def _check_grid(vary: Mapping[str, Sequence[object]], seeds: int, seed: int,
+def _check_grid(vary: Mapping[str, Sequence[object]], seeds: Sequence[int],
                 overrides: Mapping[str, object]) -> list[str]:
     """Refuse, before anything is made, a grid that no run could honour or that is too large; return the
     parameters varied (a joined name's each)."""
-    for name, value in (("seeds", seeds), ("seed", seed)):
-        if value < 0:
-            raise ConfigurationError(f"{name} = {value} is refused: it must be >= 0")
+    bad = [s for s in seeds if not 0 <= s <= _SEED_LIMIT]
+    if bad:
+        raise ConfigurationError(f"noise seed {bad[0]} is refused: it must be from 0 to {_SEED_LIMIT}")
     varied, by = [], {}
     for name in vary:
         for parameter in name.split("+"):
@@ -521,13 +521,26 @@ def _check_grid(vary: Mapping[str, Sequence[object]], seeds: int, seed: int,
             by[parameter] = name
             varied.append(parameter)
     if seeds and (SEED_PARAMETER in by or SEED_PARAMETER in overrides):
-        raise ConfigurationError(f"{SEED_PARAMETER} is given (by --vary or --set) and derived by --seeds {seeds}: "
-                                 "give one of them")
-    runs = math.prod(len(values) for values in vary.values()) * max(seeds, 1)
+        raise ConfigurationError(f"{SEED_PARAMETER} is given (by --vary or --set) and derived by --seeds "
+                                 f"{len(seeds)}: give one of them")
+    _check_runs(math.prod(len(values) for values in vary.values()) * max(len(seeds), 1))
+    return varied
+
+
+def _check_runs(runs: int) -> None:
+    """Refuse a sweep of more than `MAX_RUNS` runs."""
     if runs > MAX_RUNS:
         raise ConfigurationError(f"a sweep of {runs:,} runs is refused: at most {MAX_RUNS:,}; use fewer values or "
                                  "seeds, or split it into sweeps with --set")
-    return varied
+
+
+def _where(workers: int | str | None) -> tuple[int | None, str | None]:
+    """``workers`` as (local processes, scheduler address): one of them, or neither (the cores)."""
+    if isinstance(workers, str):
+        return None, scheduler_address(workers)
+    if workers is not None and workers < 1:
+        raise ConfigurationError(f"workers = {workers} is refused: it must be >= 1")
+    return workers, None
 
 
 def scheduler_address(address: str) -> str:

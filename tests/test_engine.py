@@ -148,3 +148,22 @@ def test_the_engines_continuous_time_master_integrates_the_loop_to_its_analytic_
                       options=RunOptions(step_size=1e-2, interface="me", progress=False), overrides=_parameters())
     Y = np.column_stack([result["a.y"], result["b.y"]])
     np.testing.assert_allclose(Y, _continuous(result.time), rtol=0, atol=1e-7)
+
+
+def _parameters_of(function: ast.FunctionDef) -> int:
+    a = function.args
+    names = [*a.posonlyargs, *a.args, *a.kwonlyargs]
+    return len(names) - (1 if names and names[0].arg in ("self", "cls") else 0)
+
+
+#: The one public function allowed more: quadcosim.simulate's keywords, a layer over RunOptions and Setting.
+KEYWORD_LAYER = {("experiments.py", "simulate")}
+
+
+def test_no_public_function_of_the_engine_or_the_study_takes_more_than_eight_parameters():
+    too_many = [(path.name, node.name, _parameters_of(node))
+                for path in sorted(ENGINE.parent.rglob("*.py"))
+                for node in ast.walk(ast.parse(path.read_text()))
+                if isinstance(node, ast.FunctionDef) and not node.name.startswith("_")
+                and _parameters_of(node) > 8 and (path.name, node.name) not in KEYWORD_LAYER]
+    assert too_many == []

@@ -18,8 +18,9 @@ import numpy as np
 import pytest
 
 from quadcosim.orchestrator.engine.errors import ConfigurationError, SimulationError
+from quadcosim.orchestrator.engine.options import RunOptions
 from quadcosim.orchestrator.engine.result import Result
-from quadcosim.orchestrator.experiments import simulate
+from quadcosim.orchestrator.experiments import Setting, simulate
 from quadcosim.orchestrator.metrics import METRICS, SETTLING_BAND, push_window
 from quadcosim.orchestrator.sweep import grid, parse_vary, seeds_from, sweep
 
@@ -34,6 +35,11 @@ METRIC_COLUMNS = list(METRICS)
 
 # -- the grid ---------------------------------------------------------------------------
 
+
+def _setting(archive: Path, stop_time: float) -> Setting:
+    """Every run of a sweep of ``archive`` to ``stop_time``, without a progress bar."""
+    return Setting(RunOptions(stop_time=stop_time, progress=False), system=archive)
+
 def test_vary_takes_lists_and_ranges_and_refuses_the_rest():
     assert parse_vary("admittance.Dx=0.5,1,3") == ("admittance.Dx", [0.5, 1.0, 3.0])
     assert parse_vary("admittance.Dx=0.5:3:6") == ("admittance.Dx", [0.5, 1.0, 1.5, 2.0, 2.5, 3.0])
@@ -43,7 +49,7 @@ def test_vary_takes_lists_and_ranges_and_refuses_the_rest():
 
 
 def test_grid_is_full_and_its_seeds_reproducible():
-    runs = grid({"a.p": [1, 2, 3], "b.q": [10, 20]}, seeds=4, seed=7)
+    runs = grid({"a.p": [1, 2, 3], "b.q": [10, 20]}, seeds_from(7, 4))
     assert len(runs) == 24 and [r.index for r in runs] == list(range(24))
     assert {(r.values["a.p"], r.values["b.q"]) for r in runs} == {(a, b) for a in (1, 2, 3) for b in (10, 20)}
     assert [r.seed for r in runs[:4]] == seeds_from(7, 4) == [r.seed for r in runs[4:8]]
@@ -104,8 +110,7 @@ def identical_tables(a: pd.DataFrame, b: pd.DataFrame) -> None:
 @pytest.fixture(scope="module")
 def local_table(native_archive, tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
-    return sweep(EXPERIMENT, VARY, seeds=2, seed=3, system=native_archive, workers=2, stop_time=STOP,
-                 out=out, progress=False), out
+    return sweep(EXPERIMENT, VARY, seeds_from(3, 2), _setting(native_archive, STOP), workers=2, out=out), out
 
 
 def test_local_sweep_has_a_row_per_run_and_a_diverged_status(local_table):
@@ -180,8 +185,7 @@ def dask_cluster(tmp_path):
 
 def test_dask_sweep_through_a_scheduler_and_two_worker_processes_equals_the_local_one(local_table, native_archive,
                                                                                       dask_processes):
-    table = sweep(EXPERIMENT, VARY, seeds=2, seed=3, system=native_archive, scheduler=dask_processes,
-                  stop_time=STOP, progress=False)
+    table = sweep(EXPERIMENT, VARY, seeds_from(3, 2), _setting(native_archive, STOP), workers=dask_processes)
     identical_tables(table, local_table[0])
 
 
@@ -189,8 +193,8 @@ def test_dask_sweep_on_a_local_cluster_equals_the_local_one(local_table, native_
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        table = sweep(EXPERIMENT, VARY, seeds=2, seed=3, system=native_archive, scheduler=cluster.scheduler_address,
-                      stop_time=STOP, progress=False)
+        table = sweep(EXPERIMENT, VARY, seeds_from(3, 2), _setting(native_archive, STOP),
+                      workers=cluster.scheduler_address)
     identical_tables(table, local_table[0])
 
 
@@ -200,8 +204,8 @@ def highest_altitude(result: Result) -> float:
 
 
 def test_a_metric_of_ones_own_is_a_column(native_archive):
-    table = sweep(EXPERIMENT, {"admittance.Dx": [1.0]}, system=native_archive, workers=1, stop_time=2.0,
-                  metrics=["peak_displacement", highest_altitude], progress=False)
+    table = sweep(EXPERIMENT, {"admittance.Dx": [1.0]}, setting=_setting(native_archive, 2.0), workers=1,
+                  metrics=["peak_displacement", highest_altitude])
     result = simulate(native_archive, EXPERIMENT, stop_time=2.0, overrides={"admittance.Dx": 1.0}, progress=False)
     assert list(table.columns) == ["run", "admittance.Dx", "seed", "peak_displacement", "highest_altitude", "status",
                                    "message", "wall_time"]
@@ -214,8 +218,7 @@ def test_a_sweep_leaves_nothing_in_the_temporary_folder(native_archive, tmp_path
     temporary.mkdir()
     monkeypatch.setenv("TMPDIR", str(temporary))
     monkeypatch.setattr(tempfile, "tempdir", str(temporary))  # forked workers inherit it
-    table = sweep(EXPERIMENT, {"admittance.Dx": [0.5, 1.0, 1.5]}, system=native_archive, workers=2, stop_time=0.5,
-                  progress=False)
+    table = sweep(EXPERIMENT, {"admittance.Dx": [0.5, 1.0, 1.5]}, setting=_setting(native_archive, 0.5), workers=2)
     assert (table["status"] == "ok").all()
     assert sorted(p.name for p in temporary.iterdir()) == []
 
@@ -233,8 +236,8 @@ def dies_once(result: Result) -> float:
 
 def test_a_worker_that_dies_costs_its_runs_not_the_sweep(native_archive, tmp_path, monkeypatch):
     monkeypatch.setenv("QUADCOSIM_TEST_MARKER", str(tmp_path / "marker"))
-    table = sweep(EXPERIMENT, {"admittance.Dx": [0.5, 1.0, 1.5, 2.0, 2.5]}, system=native_archive, workers=1,
-                  stop_time=1.0, metrics=[dies_once], progress=False)
+    table = sweep(EXPERIMENT, {"admittance.Dx": [0.5, 1.0, 1.5, 2.0, 2.5]}, setting=_setting(native_archive, 1.0),
+                  workers=1, metrics=[dies_once])
     assert list(table["run"]) == list(range(5))
     lost = table["status"] == "error"
     assert lost.iloc[0] and 1 <= lost.sum() <= 2  # the run that died, and the one queued beside it

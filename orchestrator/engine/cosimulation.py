@@ -41,7 +41,7 @@ class CoSimulation(System):
 
     INTERFACE = "cs"
 
-    def _plan(self, loop: str | None, algorithm: str) -> tuple[list[str], CompiledLoop | PythonLoop]:
+    def _plan(self, loop: str | None, algorithm: str, timed: bool) -> tuple[list[str], CompiledLoop | PythonLoop]:
         """The loop (see `make_loop`) over the members, and their names.
 
         ``"ordered"``: at each point, the outputs that depend on no input are
@@ -73,7 +73,7 @@ class CoSimulation(System):
             phase = [([c.variable(v).valueReference for v in names], [column[v] for v in names])
                      for names in (state, feed_inputs, feed, inputs)]
             members.append(Member(c.instance, c.addresses(c.loop_calls), *phase, c.fmi_version))
-        return order, make_loop(members, len(self.columns), loop)
+        return order, make_loop(members, len(self.columns), loop, timed)
 
     # -- the run ------------------------------------------------------------------
     def run(self, start_time: float, step_size: float, n_steps: int, options: RunOptions = DEFAULT_OPTIONS,
@@ -87,7 +87,7 @@ class CoSimulation(System):
         """
         check_memory(n_steps + 1, len(self.columns))
         bound = options.bound
-        order, plan = self._plan(options.loop, options.algorithm)
+        order, plan = self._plan(options.loop, options.algorithm, timed)
         record = np.empty((n_steps + 1, len(self.columns)))  # rows are exposed only once written
         time = start_time + step_size * np.arange(n_steps + 1)
         values = np.zeros(len(self.columns))
@@ -98,7 +98,7 @@ class CoSimulation(System):
                 while k <= n_steps:
                     end = min(k + _CHUNK - 1, n_steps)
                     first = {name: len(c.messages) for name, c in self.components.items()}
-                    outcome, stop = plan.run(values, record, k, end, n_steps, start_time, step_size, bound, timed)
+                    outcome, stop = plan.run(values, record, k, end, n_steps, start_time, step_size, bound)
                     points = stop.points
                     if outcome == FMI_FAILED:
                         name = order[stop.member]

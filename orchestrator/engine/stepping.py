@@ -94,7 +94,7 @@ class Member:
 class CompiledLoop:
     """A plan of `Member` s, in feed-through order, over a signal vector of ``n_columns``, run in C."""
 
-    def __init__(self, members: Sequence[Member], n_columns: int) -> None:
+    def __init__(self, members: Sequence[Member], n_columns: int, timed: bool = False) -> None:
         if _LIBRARY is None:
             raise ConfigurationError("the compiled loop (_stepping.c) was not built: " + WITHOUT_THEM)
         self.n_columns = n_columns
@@ -104,6 +104,7 @@ class CompiledLoop:
         self._scratch = np.zeros(widest)
         #: Seconds spent in each call, as ``seconds[member, CALLS.index(call)]``, if timed.
         self.seconds = np.zeros((len(members), len(CALLS)))
+        self.timed = timed
 
     def _transfer(self, phase: Phase) -> _Transfer:
         refs = np.ascontiguousarray(phase[0], dtype=np.uintc)
@@ -117,14 +118,14 @@ class CompiledLoop:
                        self._transfer(m.feed), self._transfer(m.inputs), m.fmi_version)
 
     def run(self, values: np.ndarray, record: np.ndarray, k_begin: int, k_end: int, n_steps: int,
-            t0: float, h: float, bound: float, timed: bool = False) -> tuple[int, Stop]:
+            t0: float, h: float, bound: float) -> tuple[int, Stop]:
         """Points ``k_begin`` to ``k_end`` of the loop; returns `DONE`, `FMI_FAILED` or `DIVERGED`.
 
         ``values`` (the signal vector) and ``record`` (one row per point) are
         float64 C-contiguous arrays, updated in place.
         """
         stop = Stop()
-        seconds = self.seconds.ctypes.data_as(_double_pointer) if timed else None
+        seconds = self.seconds.ctypes.data_as(_double_pointer) if self.timed else None
         outcome = _run(self._members, len(self._members), values.ctypes.data_as(_double_pointer), self.n_columns,
                        record.ctypes.data_as(_double_pointer), k_begin, k_end, n_steps, t0, h, bound,
                        self._scratch.ctypes.data_as(_double_pointer), seconds, ctypes.byref(stop))
@@ -202,15 +203,15 @@ def _timed(function: Callable[..., int], seconds: np.ndarray, member: int, call:
 class PythonLoop:
     """The loop of `CompiledLoop`, in plain Python: the same FMI calls, in the same order, through ctypes."""
 
-    def __init__(self, members: Sequence[Member], n_columns: int) -> None:
-        self.n_columns = n_columns
+    def __init__(self, members: Sequence[Member], n_columns: int, timed: bool = False) -> None:
+        self.n_columns, self.timed = n_columns, timed
         self._members = [_PythonMember(m.instance, _python_functions(m),
                                        *[_PythonTransfer(p) for p in (m.state, m.feed_inputs, m.feed, m.inputs)])
                          for m in members]
         self.seconds = np.zeros((len(members), len(CALLS)))
 
     def run(self, values: np.ndarray, record: np.ndarray, k_begin: int, k_end: int, n_steps: int,
-            t0: float, h: float, bound: float, timed: bool = False) -> tuple[int, Stop]:
+            t0: float, h: float, bound: float) -> tuple[int, Stop]:
         """As `CompiledLoop.run`."""
         stop = Stop(point=k_begin, points=k_begin)
         base = values.ctypes.data
@@ -220,7 +221,7 @@ class PythonLoop:
 
         def function(j: int, call: int) -> Callable[..., int]:
             plain = self._members[j].functions[call]
-            return _timed(plain, self.seconds, j, call) if timed else plain
+            return _timed(plain, self.seconds, j, call) if self.timed else plain
 
         members = list(enumerate(self._members))
         state = [(j, m.instance, function(j, _GET), m.state, target(m.state)) for j, m in members if m.state.n]
@@ -273,7 +274,9 @@ class PythonLoop:
         return DONE, stop
 
 
-def make_loop(members: Sequence[Member], n_columns: int, loop: str | None = None) -> CompiledLoop | PythonLoop:
-    """The loop named ``loop`` (one of `LOOPS`; by default `DEFAULT_LOOP`) over a plan."""
+def make_loop(members: Sequence[Member], n_columns: int, loop: str | None = None,
+              timed: bool = False) -> CompiledLoop | PythonLoop:
+    """The loop named ``loop`` (one of `LOOPS`; by default `DEFAULT_LOOP`) over a plan; ``timed``: it keeps the
+    seconds spent in each FMI call (``seconds``)."""
     loop = loop or DEFAULT_LOOP
-    return (CompiledLoop if loop == "compiled" else PythonLoop)(members, n_columns)
+    return (CompiledLoop if loop == "compiled" else PythonLoop)(members, n_columns, timed)
