@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 HERE = Path(__file__).resolve().parent
 #: The C every native FMU is compiled from, beside its component's ``<component>.c`` and its FMI version's entry
 #: points (`ENTRY_POINTS`).
-SHARED = ("runtime.c", "runtime.h", "linalg.c", "linalg.h", "vehicle.h", "no_derived.h")
+SHARED = ("runtime.c", "runtime.h", "model.h", "linalg.c", "linalg.h", "vehicle.h", "no_derived.h")
 #: The C that both builds share (``fmus/include/``), which every native FMU's sources hold too.
 COMMON = HERE.parent / "include"
 COMMON_HEADERS = ("saved_states.h",)
@@ -225,7 +225,7 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
     for an inadmissible value.  The FMU carries a binary for each of the
     `platforms` this machine can build.
     """
-    from .generate import model_equations_h, model_h  # sympy: imported by builds alone
+    from .generate import config_h, model_equations_h  # sympy: imported by builds alone
 
     if fmi_version not in FMI_VERSIONS:
         raise ValueError(f"FMI version {fmi_version!r} is not one of {FMI_VERSIONS}")
@@ -239,7 +239,7 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
     compiled = [*(name for name in shared if name.endswith(".c")), native.source.name]
     copied = (*(HERE / name for name in shared), *(COMMON / name for name in COMMON_HEADERS), native.source)
     # a serialised state restores only into an FMU built from the same sources
-    digest = hashlib.sha1((model_h(interface, native, "0") + equations_h).encode()
+    digest = hashlib.sha1((config_h(interface, native, "0") + equations_h).encode()
                           + b"".join(path.read_bytes() for path in copied))
     identifier = interface.model_name
     fmu.parent.mkdir(parents=True, exist_ok=True)
@@ -253,7 +253,7 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
             shutil.copy2(Path(fmpy.__file__).parent / "c-code" / name, sources / name)
         # the same sources give the same GUID (instantiation token), which instantiation checks
         guid = str(uuid.UUID(digest.hexdigest()[:32]))
-        (sources / "model.h").write_text(model_h(interface, native, f"0x{digest.hexdigest()[:16]}ULL", guid))
+        (sources / "config.h").write_text(config_h(interface, native, f"0x{digest.hexdigest()[:16]}ULL", guid))
         (sources / "model_equations.h").write_text(equations_h)
         if fmi_version == 3:
             (sources / "buildDescription.xml").write_bytes(build_description(identifier, compiled))

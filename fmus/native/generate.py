@@ -1,11 +1,11 @@
-"""The C that a native FMU is generated with: its ``model.h`` and ``model_equations.h``.
+"""The C that a native FMU is generated with: its ``config.h`` and ``model_equations.h``.
 
 Both come from the component's declared `Interface` (``fmus/declarations.py``)
 and the mathematics of `quadcosim.fmus.model`, through the templates
-``model.h.in`` and ``model_equations.h.in`` of this folder:
+``config.h.in`` and ``model_equations.h.in`` of this folder:
 
-* ``model.h``: the sizes, the value references (``VR_<name>``) and the model's
-  constants;
+* ``config.h``: the sizes, the value references (``VR_<name>``), the header of the
+  model's ModelData and its constants;
 * ``model_equations.h``: the variables with their rules and start values, the
   matrices of the model as expressions of the parameters (printed by sympy from
   `model.plant_matrices`, `model.augmented_model`, `model.covariances`,
@@ -39,7 +39,7 @@ _CONSTANTS = ("EDGE_TOLERANCE", "MAX_NOISE_SAMPLES_PER_STEP", "MAX_SUBSTEPS", "S
 
 
 class Names:
-    """An interface's variables as sympy symbols, and C for expressions of them (``V(name)``, see runtime.h)."""
+    """An interface's variables as sympy symbols, and C for expressions of them (``V(name)``, see model.h)."""
 
     def __init__(self, interface: Interface) -> None:
         self.vr = dict(interface.index)
@@ -65,7 +65,7 @@ def _no_data(V: Names) -> dict[str, list[int]]:
 class NativeModel:
     """What the native build needs of a component beside its interface.
 
-    ``source`` implements the ``model_`` functions of ``runtime.h``;
+    ``source`` implements the ``model_`` functions of ``model.h``;
     ``n_states`` is the length of its state ``s->x``, whose first values its
     first outputs are (for Model Exchange, its continuous states);
     ``event_indicators`` are its Model Exchange event indicators, and
@@ -76,7 +76,7 @@ class NativeModel:
     the C functions it calls (the model's matrices); ``data`` gives the integer
     arrays it reads (value references) beside its input vectors; ``model_data``
     is the header of this folder that declares its discrete state, ``ModelData``
-    (``runtime.h``'s ``State.m``).
+    (``model.h``'s ``State.m``).
     """
 
     source: Path
@@ -259,10 +259,10 @@ def model_equations_h(interface: Interface, native: NativeModel, starts: Mapping
         arrays=arrays, equations=native.equations(V))
 
 
-def model_h(interface: Interface, native: NativeModel, digest: str, guid: str = "") -> str:
-    """``model.h``: the sizes, constants and value references, the ``digest`` of the FMU's sources and the
+def config_h(interface: Interface, native: NativeModel, digest: str, guid: str = "") -> str:
+    """``config.h``: the sizes, constants and value references, the ``digest`` of the FMU's sources and the
     ``guid`` of its model description."""
-    return _template("model.h.in").substitute(
+    return _template("config.h.in").substitute(
         n_variables=len(interface.variables), n_outputs=len(interface.outputs), n_states=native.n_states,
         n_event_indicators=len(native.event_indicators), has_time_events=int(native.time_events),
         is_linear=int(native.linear),

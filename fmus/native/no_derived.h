@@ -7,7 +7,7 @@
 #ifndef QUADCOSIM_NO_DERIVED_H
 #define QUADCOSIM_NO_DERIVED_H
 
-#include "runtime.h"
+#include "model.h"
 
 struct Derived {
     int unused;

@@ -1,118 +1,16 @@
 /*
- * quadcosim native FMUs: the contract between a component's model and the
- * instance's life that every component and both FMI versions share.
- *
- * A component's model is a C file of this folder (plant.c, estimator.c, ...)
- * that implements the model_ functions below; its discrete state, beyond the
- * continuous states s->x, is its own ModelData (s->m), declared in the header
- * that model.h includes (admittance_data.h, vehicle_data.h, ...).  model.h and
- * model_equations.h are generated per component by fmus/native/generate.py
- * from the component's declaration and fmus/model.py.  runtime.c implements an
- * instance's life (the instance_ functions below) whatever the FMI version, and
- * fmi2.c and fmi3.c are the FMI 2.0 and 3.0 entry points over it: none of them
- * knows a model, nor what its ModelData holds.
+ * quadcosim native FMUs: an instance's life over a component's model, whatever
+ * the FMI version.  runtime.c implements the instance_ functions below; fmi2.c
+ * and fmi3.c are the FMI 2.0 and 3.0 entry points over them.  None of them
+ * knows a model, nor what its ModelData holds: they call the model through the
+ * contract of model.h.
  */
 #ifndef QUADCOSIM_RUNTIME_H
 #define QUADCOSIM_RUNTIME_H
 
 #include <stddef.h>
-#include <stdint.h>
 
 #include "model.h"
-
-enum { REAL, INTEGER, BOOLEAN };
-enum { PARAMETER, INPUT, OUTPUT };
-enum { FINITE, POSITIVE, NON_NEGATIVE };
-
-typedef struct {
-    const char *name;
-    int type;
-    int causality;
-    int rule;              /* for parameters: FINITE, POSITIVE or NON_NEGATIVE */
-    int tunable;           /* a parameter that may change after initialisation */
-    double start;
-    int choices;           /* > 0: an Integer that must be in 0 .. choices - 1 */
-    const char *choices_text;
-    int output;            /* for outputs: the index in model_outputs */
-} Variable;
-
-/* Everything an instance computes with: plain data, so a state copy is a memcpy, and its size the model's own. */
-typedef struct {
-    double v[N_VARIABLES];  /* every variable by value reference; outputs unused */
-    double x[N_STATES > 0 ? N_STATES : 1];
-    double time, start_time;
-    int initialized;
-    int model_exchange; /* the instance was instantiated for Model Exchange */
-    ModelData m;        /* the model's discrete state: its own, which only its C file reads */
-} State;
-
-extern const Variable VARIABLES[N_VARIABLES];
-/* The value references: the variables, then the N_STATES continuous states, their derivatives, and the
-   N_EVENT_INDICATORS event indicators. */
-#define N_REFERENCES (N_VARIABLES + 2 * N_STATES + N_EVENT_INDICATORS)
-/* Pairs of parameters (value references) that must be in order: the first <= the second. */
-extern const int N_ORDERED;
-extern const int ORDERED[][2];
-
-/*
- * What a component's model computes from its fixed parameters (matrices, a
- * gain), once they are all set; each component's C file defines it and sets
- * DERIVED_SIZE = sizeof(Derived).  Tunable parameters are read from the State.
- */
-typedef struct Derived Derived;
-extern const size_t DERIVED_SIZE;
-
-/* The Derived of the parameters in s->v, each admissible on its own: 1, or 0 with the refusal in message. */
-int model_prepare(const State *s, Derived *d, char *message, size_t size);
-/* Discretise for a communication step h; called before the first step of each new h. 0 if memory ran out. */
-int model_discretize(const State *s, Derived *d, double h);
-/* The initial state; the outputs in declaration order; one step of length h. */
-void model_start(State *s, const Derived *d);
-void model_outputs(State *s, const Derived *d, double *out);
-void model_advance(State *s, const Derived *d, double h);
-/*
- * Model Exchange.  The derivative dx of the states s->x at s->time with the inputs as they are (N_STATES > 0);
- * the N_EVENT_INDICATORS event indicators z, whose sign changes are the state events; and, where
- * HAS_TIME_EVENTS, the event at s->time: it updates the discrete state and returns the next time event (INFINITY
- * if none).
- */
-#if N_STATES > 0
-void model_derivatives(State *s, const Derived *d, double *dx);
-#endif
-#if N_EVENT_INDICATORS > 0
-void model_event_indicators(State *s, const Derived *d, double *z);
-#endif
-#if HAS_TIME_EVENTS
-double model_event(State *s, const Derived *d);
-#endif
-/*
- * Directional derivatives, where IS_LINEAR: the outputs and derivatives are linear in the inputs and states
- * while the discrete state is held.  `seed` is a copy of s whose inputs and states hold a seed (the other
- * inputs 0); model_seed holds s's discrete state in it, and drops the terms that depend on neither (the noise),
- * so that model_outputs and model_derivatives of the seed are the Jacobian's product with it.
- */
-#if IS_LINEAR
-void model_seed(State *seed, const State *s);
-#endif
-/* Where the model's data says HAS_STEP_CHECK: whether a step from t over h may be taken, before anything of it is
-   done; 0 with the refusal in message if not. */
-#ifdef HAS_STEP_CHECK
-int model_check_step(const State *s, double t, double h, char *message, size_t size);
-#endif
-
-/* Helpers for the models. */
-#define V(name) (s->v[VR_##name])
-void matvec(int rows, int cols, const double *M, const double *z, double *out);
-/* x <- [Phi Gamma] (x, u) for the n states s->x and the inputs u = the variables `inputs` (m of them) */
-void advance_linear(State *s, int n, const double *step, const int *inputs, int m);
-/* dx = A x + B z for the n states s->x and the m values z */
-void linear_derivative(const State *s, int n, const double *A, const double *B, const double *z, int m, double *dx);
-/* z: the m variables `inputs`, as doubles */
-void gather(const State *s, const int *inputs, int m, double *z);
-/* linear_derivative with z the m variables `inputs` */
-void linear_derivative_of(const State *s, int n, const double *A, const double *B, const int *inputs, int m,
-                          double *dx);
-void format_real(double x, char *buf, size_t size); /* as Python's repr */
 
 /* -- an instance, whatever the FMI version (runtime.c) ------------------------------------------------- */
 

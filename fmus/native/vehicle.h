@@ -12,7 +12,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "runtime.h"
+#include "model.h"
 
 /* The noise's variances as noise_start and noise_at take them: position [m2], attitude [rad2]. */
 #define NOISE_VARIANCE {V(noise_variance_position), V(noise_variance_attitude)}
