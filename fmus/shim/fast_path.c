@@ -135,8 +135,7 @@ int fast_exchange(Shim *s, int what, double t, double h) {
     bits = py.as_long(answer);
     py.decref(answer);
     python_leave(call);
-    /* pythonfmu passes the messages Python logged on to the host at the end of each of its calls */
-    if (bits & ANSWER_LOGGED) inner.fmi2GetReal(s->component, NULL, 0, NULL);
+    if (bits & ANSWER_LOGGED) pass_on_messages(s->component);
     return (int)bits;
 }
 
@@ -200,7 +199,7 @@ int fast_read(Shim *s, const fmi2ValueReference vr[], size_t n, unsigned int gro
     }
     for (i = 0; i < n; i++)
         memcpy((char *)values + i * size, (const char *)buffer + f->slot[vr[i]].index * size, size);
-    *status = settle(s, fmi2OK);
+    *status = fmi2OK;
     return 1;
 }
 

@@ -53,3 +53,8 @@ int load_inner(void) {
     return 1;
 }
 
+/* pythonfmu passes the messages Python logged on to the host at the end of each of its calls: a call that
+   does nothing else makes it pass them on now. */
+void pass_on_messages(fmi2Component component) {
+    inner.fmi2GetReal(component, NULL, 0, NULL);
+}

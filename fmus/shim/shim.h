@@ -134,6 +134,8 @@ void python_take_turns(void);
 
 /* -- pythonfmu.c ------------------------------------------------------------------------------------------- */
 int load_inner(void);
+/* Have pythonfmu pass on to the host what Python logged (for a call the shim served without it). */
+void pass_on_messages(fmi2Component component);
 
 /* -- fast_path.c ------------------------------------------------------------------------------------------- */
 void fast_expect(void);
@@ -143,6 +145,7 @@ int fast_exchange(Shim *s, int what, double t, double h);
 void fast_leave(Shim *s);
 void fast_follow_state(Shim *s);
 int fast_needs(const Fast *f, const fmi2ValueReference vr[], size_t n, unsigned int groups);
+/* Serve a read from `buffer`: 1 and *status (before `settle`), or 0 if the call must be forwarded. */
 int fast_read(Shim *s, const fmi2ValueReference vr[], size_t n, unsigned int groups, const void *buffer,
               size_t size, void *values, fmi2Status *status);
 

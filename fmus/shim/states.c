@@ -81,7 +81,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
         }
         if (view) py.decref(view);
         python_leave(call);
-        inner.fmi2GetReal(s->component, NULL, 0, NULL); /* pass on what Python logged */
+        pass_on_messages(s->component);
         if (refused) return fmi2Error;
     }
     status = forward_fmi2DeSerializeFMUstate(c, bytes, size, state);

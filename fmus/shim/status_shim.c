@@ -306,7 +306,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     fmi2Status status;
     if (c && refused_references((Shim *)c, "fmi2GetReal", vr, n, v, READS_REAL, "Real")) return fmi2Error;
-    if (c && fast_read((Shim *)c, vr, n, READS_REAL, ((Shim *)c)->fast.reals, sizeof *v, v, &status)) return status;
+    if (c && fast_read((Shim *)c, vr, n, READS_REAL, ((Shim *)c)->fast.reals, sizeof *v, v, &status))
+        return settle((Shim *)c, status);
     return forward_fmi2GetReal(c, vr, n, v);
 }
 
@@ -315,7 +316,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     if (c && refused_references((Shim *)c, "fmi2GetInteger", vr, n, v, 1u << SERVED_INTEGER, "Integer"))
         return fmi2Error;
     if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_INTEGER, ((Shim *)c)->fast.integers, sizeof *v, v, &status))
-        return status;
+        return settle((Shim *)c, status);
     return forward_fmi2GetInteger(c, vr, n, v);
 }
 
@@ -324,7 +325,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     if (c && refused_references((Shim *)c, "fmi2GetBoolean", vr, n, v, 1u << SERVED_BOOLEAN, "Boolean"))
         return fmi2Error;
     if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_BOOLEAN, ((Shim *)c)->fast.booleans, sizeof *v, v, &status))
-        return status;
+        return settle((Shim *)c, status);
     return forward_fmi2GetBoolean(c, vr, n, v);
 }
 
