@@ -172,3 +172,54 @@ def test_the_command_line_takes_the_integration_method_and_names_the_run_after_i
     refused = run("--method", "BDF")
     assert refused.returncode == 1 and "--method chooses the continuous-time master's integrator" in refused.stderr
     assert "Traceback" not in refused.stderr
+
+
+#: A push far beyond any double's square: the loop's states overflow to inf within a second of it.
+OVERFLOWING = ["--set", "human.amplitude_x=1.7e308", *(a for name in QUIET_PLANT for a in ("--set", f"{name}=0"))]
+
+
+def _failed_run(tmp_path: Path, capsys: pytest.CaptureFixture, *arguments: str) -> tuple[str, list[str]]:
+    """``quadcosim run fig7-force-k09 --interface me`` (2 s) that fails: its one error line, and its CSV's lines."""
+    from quadcosim.orchestrator.cli import main
+
+    capsys.readouterr()
+    assert main(["--quiet", "run", "fig7-force-k09", "--interface", "me", "--stop-time", "2", "--no-figure",
+                 "--out", str(tmp_path), *arguments]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("quadcosim: error: "), err
+    [written] = tmp_path.glob("*.csv")
+    return err[0], written.read_text().splitlines()
+
+
+@pytest.mark.parametrize("method, fragment", [
+    ("Radau", "the integration from t = 0.999999999 s failed (Radau): array must not contain infs or NaNs"),
+    ("BDF", "= nan must be finite"), ("RK45", "= nan must be finite"), ("DOP853", "= nan must be finite")])
+def test_an_integration_that_overflows_ends_in_one_line_and_keeps_its_points(tmp_path, cache, capsys, method,
+                                                                               fragment):
+    """Radau's own linear algebra meets the infs (scipy's lu_solve refuses them); the other methods hand the FMUs
+    a NaN state, which they refuse.  Either way: one line, no numpy warning, and the CSV of the second before the
+    push, marked incomplete."""
+    line, csv = _failed_run(tmp_path, capsys, "--method", method, *OVERFLOWING)
+    assert fragment in line
+    assert csv[0].startswith("# incomplete run: ") and fragment in csv[0]
+    assert len(csv) - 2 == 1000  # t = 0 … 0.999 s, every millisecond before the push at 1 s
+
+
+def test_an_integration_that_is_stuck_is_stopped_within_its_budget_of_evaluations(tmp_path, cache, capsys,
+                                                                                    monkeypatch):
+    """LSODA on the overflowing loop shrinks its step without end: the budget of derivative evaluations per
+    recorded point stops it (lowered here, so that the test is quick), in one line, with the points before."""
+    from quadcosim.orchestrator.engine import continuous
+
+    monkeypatch.setattr(continuous, "MAX_EVALUATIONS_PER_POINT", 2_000)
+    line, csv = _failed_run(tmp_path, capsys, "--method", "LSODA", *OVERFLOWING)
+    assert "the integration is stuck at t = 1 s: more than 2000 evaluations of the derivative" in line
+    assert len(csv) - 2 == 1000
+
+
+def test_the_event_budget_is_per_recorded_point(tmp_path, cache, capsys):
+    """With a noise sample every 1e-12 s, the 1001st event comes before the first millisecond's point: the run
+    stops there, at 1e-9 s, not after the whole run's budget of events."""
+    line, csv = _failed_run(tmp_path, capsys, "--set", "plant.noise_sample_time=1e-12")
+    assert "more than 1000 events at t = 1e-09 s without reaching the next recorded point, t = 0.001 s" in line
+    assert len(csv) - 2 == 1  # the initial point alone

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import signal
+from collections.abc import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -38,8 +39,11 @@ IMPLICIT = ("LSODA", "BDF", "Radau")
 #: How long after an indicator's root (s) its state event is handled: the root is found to rounding error,
 #: where the indicator may still be on its old side, and the event is not to be found again.
 EVENT_HYSTERESIS = 1e-10
-#: The most events per recorded point (an FMU whose events pile up, or a chattering switch, is stopped).
+#: The most events between two recorded points (an FMU whose events pile up, or a chattering switch, is stopped).
 MAX_EVENTS_PER_POINT = 1000
+#: The most derivative evaluations between two recorded points: an integration that makes more is stuck (at a step
+#: too small for its tolerances, say) and is stopped, whatever the method.
+MAX_EVALUATIONS_PER_POINT = 100_000
 
 
 class ContinuousSystem(System):
@@ -151,6 +155,21 @@ class ContinuousSystem(System):
         self._cached = None
         return self._states(), next_time
 
+    @staticmethod
+    def _integrate(derivative: Callable, span: tuple[float, float], X: np.ndarray, method: str, t_eval: list[float],
+                   events: list | None, rtol: float, atol: float, exact: dict) -> object:
+        """solve_ivp over ``span``; a failure of the method's own arithmetic (an overflow, a singular or non-finite
+        matrix) is a `UserError` naming where, and numpy's warnings of it are left unsaid: the values it leads to
+        are refused, in one line, where they are recorded or set."""
+        try:
+            with np.errstate(all="ignore"):
+                return solve_ivp(derivative, span, X, method=method, t_eval=t_eval, events=events, rtol=rtol,
+                                 atol=atol, **exact)
+        except UserError:
+            raise
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as failure:
+            raise UserError(f"the integration from t = {span[0]!r} s failed ({method}): {failure}") from None
+
     def run(self, start_time: float, step_size: float, n_steps: int, options: RunOptions = DEFAULT_OPTIONS) -> Result:
         """Integrate the initialised system from ``start_time`` over ``n_steps`` output intervals ``step_size``,
         recording every output at each t_k = t0 + k·h.
@@ -170,6 +189,7 @@ class ContinuousSystem(System):
         self.statistics = {"derivatives": 0, "jacobians": 0, "time events": 0, "state events": 0,
                            "integrations": 0}
         k = 0
+        evaluations = 0  # since the last recorded point
         interrupts = Interrupts()
         bar = run_progress(n_steps, step_size, options.progress, options.label)
 
@@ -179,8 +199,14 @@ class ContinuousSystem(System):
                                   interrupts.received)
 
         def derivative(t: float, X: np.ndarray) -> np.ndarray:
+            nonlocal evaluations
             interrupted(t)  # a signal stops the integration where it is, a long one too
             self.statistics["derivatives"] += 1
+            evaluations += 1
+            if evaluations > MAX_EVALUATIONS_PER_POINT:
+                raise UserError(f"the integration is stuck at t = {t:.6g} s: more than {MAX_EVALUATIONS_PER_POINT} "
+                                f"evaluations of the derivative without reaching the next recorded point, "
+                                f"t = {time[min(k, n_steps)]:.6g} s")
             return self._derivative(t, X, values)
 
         def jacobian(t: float, X: np.ndarray) -> np.ndarray:
@@ -191,7 +217,8 @@ class ContinuousSystem(System):
         exact = {"jac": jacobian} if method in IMPLICIT and self._linearised is not None else {}
 
         def keep(t: float, X: np.ndarray) -> None:
-            nonlocal k
+            nonlocal k, evaluations
+            evaluations = 0
             self._evaluate(t, X, values)
             record[k] = values
             bad = np.flatnonzero(~(np.abs(values) <= bound))
@@ -217,16 +244,23 @@ class ContinuousSystem(System):
                 # a state event is handled EVENT_HYSTERESIS after the root, where its indicator has
                 # clearly changed sign (at the root itself it may be on either side)
                 beyond_root: float | None = None
-                for _ in range(MAX_EVENTS_PER_POINT * (n_steps + 1)):
+                events_since, last_k = 0, k  # events since the last recorded point
+                for _ in range((MAX_EVENTS_PER_POINT + 1) * (n_steps + 1)):  # each point within its budget
                     if k > n_steps:
                         break
+                    events_since = 0 if k != last_k else events_since + 1
+                    last_k = k
+                    if events_since > MAX_EVENTS_PER_POINT:
+                        raise UserError(f"more than {MAX_EVENTS_PER_POINT} events at t = {t:.6g} s without reaching "
+                                        f"the next recorded point, t = {time[k]:.6g} s: the events pile up (a "
+                                        "switch chatters, or an FMU's time events come too close)")
                     end = min(next_event, stop, beyond_root if beyond_root is not None else math.inf)
                     inside = time[k:][time[k:] < end - on_grid]
                     detect = events if beyond_root is None and self._indicators else None
                     if end > t:
                         self.statistics["integrations"] += 1
-                        solution = solve_ivp(derivative, (t, end), X, method=method, t_eval=[*inside, end],
-                                             events=detect, rtol=rtol, atol=atol, **exact)
+                        solution = self._integrate(derivative, (t, end), X, method, [*inside, end], detect, rtol,
+                                                   atol, exact)
                         if solution.status == -1:
                             raise UserError(f"the integration from t = {t!r} s failed: {solution.message}")
                         # an event before the first point of t_eval leaves t and y empty lists
@@ -251,10 +285,6 @@ class ContinuousSystem(System):
                         keep(float(time[k]), X)
                     if k <= n_steps:
                         interrupted(t)
-                else:
-                    raise UserError(f"more than {MAX_EVENTS_PER_POINT} events per recorded point before "
-                                    f"t = {t:.6g} s: the events pile up (a switch chatters, or an FMU's time events "
-                                    "come too close)")
         except UserError as error:
             raise self._stopped(error, time, record, k) from None
         finally:
