@@ -194,8 +194,8 @@ def _failed_run(tmp_path: Path, capsys: pytest.CaptureFixture, *arguments: str) 
 @pytest.mark.parametrize("method, fragment", [
     ("Radau", "the integration from t = 0.999999999 s failed (Radau): array must not contain infs or NaNs"),
     ("BDF", "= nan must be finite"), ("RK45", "= nan must be finite"), ("DOP853", "= nan must be finite")])
-def test_an_integration_that_overflows_ends_in_one_line_and_keeps_its_points(tmp_path, cache, capsys, method,
-                                                                               fragment):
+def test_an_integration_that_overflows_ends_in_one_line_and_keeps_its_points(tmp_path, native_build_dir, cache, capsys,
+                                                                               method, fragment):
     """Radau's own linear algebra meets the infs (scipy's lu_solve refuses them); the other methods hand the FMUs
     a NaN state, which they refuse.  Either way: one line, no numpy warning, and the CSV of the second before the
     push, marked incomplete."""
@@ -205,8 +205,8 @@ def test_an_integration_that_overflows_ends_in_one_line_and_keeps_its_points(tmp
     assert len(csv) - 2 == 1000  # t = 0 … 0.999 s, every millisecond before the push at 1 s
 
 
-def test_an_integration_that_is_stuck_is_stopped_within_its_budget_of_evaluations(tmp_path, cache, capsys,
-                                                                                    monkeypatch):
+def test_an_integration_that_is_stuck_is_stopped_within_its_budget_of_evaluations(tmp_path, native_build_dir, cache,
+                                                                                    capsys, monkeypatch):
     """LSODA on the overflowing loop shrinks its step without end: the budget of derivative evaluations per
     recorded point stops it (lowered here, so that the test is quick), in one line, with the points before."""
     from quadcosim.orchestrator.engine import continuous
@@ -217,7 +217,7 @@ def test_an_integration_that_is_stuck_is_stopped_within_its_budget_of_evaluation
     assert len(csv) - 2 == 1000
 
 
-def test_the_event_budget_is_per_recorded_point(tmp_path, cache, capsys):
+def test_the_event_budget_is_per_recorded_point(tmp_path, native_build_dir, cache, capsys):
     """With a noise sample every 1e-12 s, the 1001st event comes before the first millisecond's point: the run
     stops there, at 1e-9 s, not after the whole run's budget of events."""
     line, csv = _failed_run(tmp_path, capsys, "--set", "plant.noise_sample_time=1e-12")
