@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 from fmpy import read_model_description
+from lxml import etree
 
 from .. import ssp
 from ..atomic import locked, replacing
@@ -26,8 +27,9 @@ from .choices import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD
 from .engine import names
 from .engine.errors import ConfigurationError
 from .engine.loading import BUILT_HERE, cache_folder
+from .engine.options import DEFAULT_RTOL
 from .engine.progress import on_a_terminal
-from .engine.structure import write_archive, write_ssd, write_ssv
+from .engine.structure import NS, write_archive, write_ssd, write_ssv
 
 #: The SSD of Fig. 2 and the experiments' parameter sets.
 SSD = ssp.DIR / "SystemStructure.ssd"
@@ -51,14 +53,33 @@ def variant_name(experiment: str) -> str:
     return experiment.replace("-", "_")
 
 
-def experiment_archives(archive: Path) -> dict[str, Path]:
-    """The archives of one experiment each beside ``archive``: ``quadcopter-native/fig3-regulation.ssp``."""
-    return {name: archive.parent / archive.stem / f"{name}.ssp" for name in catalogue.names()}
+def experiment_archives(archive: Path, interface: str = "cs") -> dict[str, Path]:
+    """The archives of one experiment each beside ``archive``: ``quadcopter-native/fig3-regulation.ssp``; with
+    ``interface="me"`` their Model Exchange variants, ``quadcopter-native-me/fig3-regulation.ssp`` (native
+    archives only)."""
+    folder = archive.parent / (archive.stem + ("-me" if interface == "me" else ""))
+    return {name: folder / f"{name}.ssp" for name in catalogue.names()}
+
+
+def _continuous_time_ssd(ssd: Path, out: Path) -> Path:
+    """A copy of ``ssd`` that tells OMSimulator to run its system as one of Model Exchange FMUs integrated by
+    CVODE (a strongly coupled system): its ``oms:FixedStepMaster`` becomes an ``oms:VariableStepSolver`` of
+    quadcosim's tolerance, its step the maximum step."""
+    tree = etree.parse(str(ssd))
+    master = tree.find("ssd:System/ssd:Annotations/ssc:Annotation/oms:Annotations/oms:SimulationInformation/"
+                       "oms:FixedStepMaster", NS)
+    solver = etree.Element(f"{{{NS['oms']}}}VariableStepSolver", description="cvode",
+                           relativeTolerance=repr(DEFAULT_RTOL), minimumStepSize="1e-12",
+                           maximumStepSize=master.get("stepSize"), initialStepSize="1e-06")
+    master.getparent().replace(master, solver)
+    tree.write(str(out), xml_declaration=True, encoding="UTF-8")
+    return out
 
 
 def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool, fmi_version: int = 2) -> dict[str, Path]:
     """One archive per vehicle of `PLANTS` in ``out``, the vehicle's FMU as the instance ``plant``, and
-    beside it the archives of one experiment each (`experiment_archives`).
+    beside it the archives of one experiment each (`experiment_archives`) and, of the native FMUs, their
+    Model Exchange variants.
 
     An archive's ``SystemStructure.ssd`` binds one experiment, `ssp.DEFAULT_EXPERIMENT`, so that
     every tool reads it alike; ``EXPERIMENT.ssd`` binds that experiment instead (named
@@ -88,6 +109,10 @@ def _write_archives(out: Path, fmus: Mapping[str, Path], native: bool, fmi_versi
                 path.parent.mkdir(exist_ok=True)
                 write_archive({"SystemStructure.ssd": ssds[f"{name}.ssd"]},
                               {**members, f"{name}.ssv": ssvs[f"{name}.ssv"]}, path)
+            for name, path in experiment_archives(archives[plant], "me").items() if native else ():
+                path.parent.mkdir(exist_ok=True)
+                ssd = _continuous_time_ssd(ssds[f"{name}.ssd"], folder / f"{name}-me.ssd")
+                write_archive({"SystemStructure.ssd": ssd}, {**members, f"{name}.ssv": ssvs[f"{name}.ssv"]}, path)
     with replacing(out / BUILT_HERE) as temporary:  # archives built here run without `TrustWarning`
         temporary.write_text("archives built by quadcosim on this machine\n")
     return archives
@@ -191,5 +216,7 @@ def ensure_built(out: Path | str | None = None, plant: str = "linear", native: b
         build_into(out, progress=progress)
 
     archives = [out / archive_name(vehicle, native, fmi_version) for vehicle in PLANTS]
-    _build_once(out, wanted, [*archives, *(p for a in archives for p in experiment_archives(a).values())], build)
+    interfaces = ("cs", "me") if native else ("cs",)
+    _build_once(out, wanted, [*archives, *(p for a in archives for i in interfaces
+                                           for p in experiment_archives(a, i).values())], build)
     return out / archive_name(plant, native, fmi_version)

@@ -104,10 +104,10 @@ def _parser() -> argparse.ArgumentParser:
                      "and libcosim step, every input from the outputs read after the previous step")
     run.add_argument("--interface", choices=INTERFACES, default="cs",
                      help="cs (default): co-simulation at the step; me: the native FMUs' Model Exchange, integrated "
-                     "as one ODE with its events (scipy's solve_ivp, Radau, rtol 1e-8), recorded at every step")
+                     "as one ODE with its events (CVODE, rtol 1e-8), recorded at every step")
     run.add_argument("--method", choices=INTEGRATION_METHODS, default=None,
-                     help=f"with --interface me: solve_ivp's method (default {DEFAULT_INTEGRATION_METHOD}; with the "
-                     "noise on, DOP853 is faster)")
+                     help=f"with --interface me: the integrator, {DEFAULT_INTEGRATION_METHOD} (SUNDIALS, compiled; the "
+                     "default) or one of scipy's solve_ivp methods")
     run.add_argument("--bound", type=float, default=DIVERGENCE_BOUND,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -195,8 +195,9 @@ def _build(args: argparse.Namespace) -> None:
         print(builds.fmu_folder(folder, args.fmi) / f"{name}.fmu")
     for archive in archives.values():
         print(archive)
-        for one in builds.experiment_archives(archive).values():
-            print(one)
+        for interface in ("cs", "me") if args.native else ("cs",):
+            for one in builds.experiment_archives(archive, interface).values():
+                print(one)
     for name in containers:
         print(build_container(archives["linear"], name,
                               builds.fmu_folder(folder, args.fmi) / "containers" / f"{name}.fmu"))

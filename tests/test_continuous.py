@@ -8,8 +8,12 @@ co-simulation, the test is named differential.
 
 from __future__ import annotations
 
+import os
+import re
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import control
@@ -22,6 +26,7 @@ from quadcosim.fmus import model
 from quadcosim.orchestrator.engine.continuous import ContinuousSystem
 from quadcosim.orchestrator.engine.errors import SimulationError, UserError
 from quadcosim.orchestrator.engine.loading import load
+from quadcosim.orchestrator.engine.options import RunOptions
 from quadcosim.orchestrator.engine.system import group_parameters
 from quadcosim.orchestrator.experiments import simulate
 from quadcosim.orchestrator.reference import parameters_with
@@ -48,7 +53,8 @@ def truth() -> np.ndarray:
 
 
 def test_continuous_master_gives_python_controls_continuous_loop(native_archive, truth):
-    """The whole loop of Model Exchange FMUs under solve_ivp (LSODA, rtol 1e-8) against the exact response."""
+    """The whole loop of Model Exchange FMUs under the default integrator (CVODE, rtol 1e-8) against the exact
+    response."""
     r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
                  progress=False)
     got = np.vstack([r["plant.x"][:-1], r["plant.y"][:-1]])
@@ -77,7 +83,39 @@ def test_the_loops_jacobian_from_the_fmus_directional_derivatives_is_python_cont
     np.testing.assert_allclose(J[np.ix_(order, order)], loop.A, rtol=0, atol=1e-15 * np.abs(loop.A).max())
 
 
-@pytest.mark.parametrize("method", ["Radau", "BDF"])
+def test_the_compiled_loops_jacobian_from_the_fmus_directional_derivatives_is_python_controls_loop_matrix(
+        native_archive):
+    """The Jacobian CVODE is given, assembled in C in feed-through order, at a random state: python-control's A
+    of the same loop, to 1e-15 of its largest entry."""
+    needs_cvode()
+    loop = continuous_loop(parameters_with(LINEAR))
+    with load(native_archive, None) as loaded:
+        system = ContinuousSystem(loaded.structure, lambda *message: None)
+        try:
+            system.initialize(0.0, STOP, group_parameters(system, {**loaded.parameter_set.values, **LINEAR}))
+            system._prepare()
+            order, compiled = system._cvode_loop(np.arange(3) * GRID, {"rtol": 1e-8, "atol": 1e-10}, 1e6)
+            X = np.random.default_rng(2).normal(size=system._n_states)
+            J = compiled.jacobian(1.0, X)
+            compiled.close()
+            sizes = [system.components[name].n_states for name in order]
+        finally:
+            system.close()
+    offsets = dict(zip(order, np.cumsum([0, *sizes])))
+    sizes = dict(zip(order, sizes))
+    # python-control's states: the plant's, the estimator's, the admittance's
+    index = np.concatenate([offsets[name] + np.arange(sizes[name]) for name in ("plant", "estimator", "admittance")])
+    np.testing.assert_allclose(J[np.ix_(index, index)], loop.A, rtol=0, atol=1e-15 * np.abs(loop.A).max())
+
+
+def needs_cvode() -> None:
+    from quadcosim.orchestrator.engine import cvode
+
+    if cvode.UNAVAILABLE is not None:
+        pytest.skip(cvode.UNAVAILABLE)
+
+
+@pytest.mark.parametrize("method", ["CVODE", "Radau", "BDF"])
 def test_the_implicit_methods_take_the_fmus_jacobian_and_give_python_controls_loop(native_archive, truth, method):
     r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
                  progress=False, integration={"method": method})
@@ -192,13 +230,14 @@ def _failed_run(tmp_path: Path, capsys: pytest.CaptureFixture, *arguments: str) 
 
 
 @pytest.mark.parametrize("method, fragment", [
+    ("CVODE", "= nan must be finite"),
     ("Radau", "the integration from t = 0.999999999 s failed (Radau): array must not contain infs or NaNs"),
     ("BDF", "= nan must be finite"), ("RK45", "= nan must be finite"), ("DOP853", "= nan must be finite")])
 def test_an_integration_that_overflows_ends_in_one_line_and_keeps_its_points(tmp_path, native_build_dir, cache, capsys,
                                                                                method, fragment):
-    """Radau's own linear algebra meets the infs (scipy's lu_solve refuses them); the other methods hand the FMUs
-    a NaN state, which they refuse.  Either way: one line, no numpy warning, and the CSV of the second before the
-    push, marked incomplete."""
+    """Radau's own linear algebra meets the infs (scipy's lu_solve refuses them); the other methods (CVODE among
+    them) hand the FMUs a NaN state, which they refuse.  Either way: one line, no numpy warning, and the CSV of the
+    second before the push, marked incomplete."""
     line, csv = _failed_run(tmp_path, capsys, "--method", method, *OVERFLOWING)
     assert fragment in line
     assert csv[0].startswith("# incomplete run: ") and fragment in csv[0]
@@ -217,9 +256,102 @@ def test_an_integration_that_is_stuck_is_stopped_within_its_budget_of_evaluation
     assert len(csv) - 2 == 1000
 
 
-def test_the_event_budget_is_per_recorded_point(tmp_path, native_build_dir, cache, capsys):
+@pytest.mark.parametrize("method", ["CVODE", "Radau"])
+def test_the_event_budget_is_per_recorded_point(tmp_path, native_build_dir, cache, capsys, method):
     """With a noise sample every 1e-12 s, the 1001st event comes before the first millisecond's point: the run
-    stops there, at 1e-9 s, not after the whole run's budget of events."""
-    line, csv = _failed_run(tmp_path, capsys, "--set", "plant.noise_sample_time=1e-12")
-    assert "more than 1000 events at t = 1e-09 s without reaching the next recorded point, t = 0.001 s" in line
+    stops there, about 1e-9 s in, not after the whole run's budget of events."""
+    line, csv = _failed_run(tmp_path, capsys, "--method", method, "--set", "plant.noise_sample_time=1e-12")
+    stopped = re.search(r"more than 1000 events at t = (\S+) s without reaching the next recorded point, "
+                        r"t = 0.001 s", line)
+    assert stopped and 0.99e-9 <= float(stopped.group(1)) <= 1.01e-9, line
     assert len(csv) - 2 == 1  # the initial point alone
+
+
+# -- CVODE, the compiled loop ----------------------------------------------------------------------------------
+
+def test_differential_cvode_gives_radaus_trajectory_with_the_noise_on(native_archive):
+    """Differential: CVODE and solve_ivp's Radau (both rtol 1e-8) on fig. 7 with its noise, a time event every
+    millisecond: every signal agrees to 1e-6 of its largest value, the tolerance's order."""
+    needs_cvode()
+    runs = [simulate(native_archive, "fig7-force-k09", stop_time=0.3, interface="me", progress=False,
+                     integration={"method": method}) for method in ("CVODE", "Radau")]
+    a, b = (r.data for r in runs)
+    assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-12)
+
+
+def test_cvode_refusing_its_tolerances_ends_in_one_line_naming_its_flag_and_keeps_the_points(native_archive):
+    needs_cvode()
+    with pytest.raises(SimulationError) as error:
+        simulate(native_archive, "fig7-force-k09", stop_time=0.1, interface="me", progress=False,
+                 integration={"rtol": 1e-30, "atol": 1e-30})
+    message = str(error.value)
+    assert "failed (CVODE, CV_TOO_MUCH_ACC): At t = " in message and "too much accuracy requested" in message
+    assert "\n" not in message and len(error.value.result) == 1  # the initial point
+
+
+def test_cvode_stuck_is_stopped_within_its_budget_of_evaluations(native_archive, monkeypatch):
+    """With the noise on each millisecond takes CVODE some 70 evaluations of the derivative: a budget of 20 per
+    recorded point stops it before the first, in one line."""
+    needs_cvode()
+    from quadcosim.orchestrator.engine import continuous
+
+    monkeypatch.setattr(continuous, "MAX_EVALUATIONS_PER_POINT", 20)
+    with pytest.raises(SimulationError) as error:
+        simulate(native_archive, "fig7-force-k09", stop_time=0.1, interface="me", progress=False)
+    assert "the integration is stuck at t = " in str(error.value)
+    assert "more than 20 evaluations of the derivative without reaching the next recorded point, t = 0.001 s" in \
+        str(error.value)
+    assert len(error.value.result) == 1
+
+
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_cvode_between_two_calls_of_the_loop_and_keeps_the_points(native_archive, monkeypatch,
+                                                                                 number):
+    """The signal comes while the compiled loop runs (0.1 s after its first call): the run stops at the end of
+    that call, well before its 20 s, with every point computed."""
+    needs_cvode()
+    from quadcosim.orchestrator.engine import cvode
+
+    run = cvode.CvodeLoop.run
+    timer: list[threading.Timer] = []
+
+    def signalled(self: cvode.CvodeLoop, *arguments: object) -> int:
+        if not timer:
+            timer.append(threading.Timer(0.1, os.kill, (os.getpid(), number)))
+            timer[0].start()
+        return run(self, *arguments)
+    monkeypatch.setattr(cvode.CvodeLoop, "run", signalled)
+    with pytest.raises(SimulationError) as error:
+        simulate(native_archive, "fig7-force-k09", stop_time=20.0, interface="me", progress=False)
+    timer[0].join()
+    assert str(error.value).startswith(f"interrupted by {number.name} at t = ")
+    partial = error.value.result
+    assert 1 < len(partial) < 20001
+    np.testing.assert_allclose(partial.time, 1e-3 * np.arange(len(partial)), rtol=0, atol=1e-12)
+
+
+def test_without_cvode_the_default_is_radau_and_asking_for_cvode_says_why(native_archive, monkeypatch):
+    from quadcosim.orchestrator.engine import cvode
+
+    monkeypatch.setattr(cvode, "UNAVAILABLE", "no SUNDIALS here (a test)")
+    with load(native_archive, None) as loaded:
+        system = ContinuousSystem(loaded.structure, lambda *message: None)
+        try:
+            system.initialize(0.0, 0.05, group_parameters(system, {**loaded.parameter_set.values, **LINEAR}))
+            system.run(0.0, 0.01, 5, RunOptions(interface="me", progress=False))
+        finally:
+            system.close()
+    assert "integrations" in system.statistics  # solve_ivp's
+    with pytest.raises(UserError, match=r"the integration method CVODE cannot run here: no SUNDIALS here \(a test\)"):
+        simulate(native_archive, None, stop_time=0.05, interface="me", progress=False,
+                 integration={"method": "CVODE"})
+
+
+def test_off_a_terminal_a_long_continuous_run_prints_a_line_now_and_then(native_archive, capsys, monkeypatch):
+    from quadcosim.orchestrator.engine import progress
+
+    monkeypatch.setattr(progress, "PROGRESS_LINE_SECONDS", 0.0)  # a line at every call of the loop
+    simulate(native_archive, "fig3-regulation", stop_time=3.0, interface="me", overrides=QUIET_PLANT, label="fig3 ")
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith("quadcosim: fig3: 1 of 3 s simulated, 33 % after ")
+    assert lines[-1].startswith("quadcosim: fig3: 3 of 3 s simulated, 100 %")

@@ -233,15 +233,17 @@ def omsimulator() -> Path:
     return Path(prefix)
 
 
-def omsimulator_result(csv_file: Path) -> np.ndarray:
+def omsimulator_result(csv_file: Path, on_grid: bool = False) -> np.ndarray:
     """`SIGNALS` at every communication point of an OMSimulator result file (the last row of each time: after
-    its events)."""
+    its events); ``on_grid``: at the points of the `STEP` grid alone (a Model Exchange run writes its state
+    events too)."""
     with open(csv_file) as file:
         rows = list(csv.reader(file))
     header = [name.strip().strip('"') for name in rows[0]]
     columns = [next(i for i, name in enumerate(header) if name.endswith(f".{c}.{v}")) for c, v in SIGNALS]
     by_time = {float(row[0]): row for row in rows[1:]}
-    return np.array([[float(by_time[t][i]) for i in columns] for t in sorted(by_time)])
+    times = [t for t in sorted(by_time) if not on_grid or abs(t - STEP * round(t / STEP)) < 1e-12]
+    return np.array([[float(by_time[t][i]) for i in columns] for t in times])
 
 
 def ordered(archive: Path, experiment: str | None) -> np.ndarray:
@@ -286,6 +288,31 @@ def test_omsimulator_python_api_lists_each_experiment_as_a_variant_and_runs_it(o
         instance.delete()
         np.testing.assert_allclose(omsimulator_result(tmp_path / "result.csv"), ordered(native_archive, experiment),
                                    rtol=0, atol=1e-9, err_msg=str(experiment))
+
+
+#: The stop time of the Model Exchange runs: 2 s of each experiment, every millisecond a time event (the noise).
+CONTINUOUS_STOP = 2.0
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_omsimulator_runs_each_model_exchange_archive_with_cvode_as_the_loop_held_every_millisecond(
+        omsimulator, native_archive, tmp_path, experiment):
+    """The Model Exchange archive of an experiment runs in OMSimulator as a strongly coupled system under CVODE.
+    Differential, against quadcosim's two masters: OMSimulator passes the outputs between the FMUs once per
+    step of at most 1 ms, so its run is quadcosim's co-simulation at h = 1 ms (the loop held for a millisecond)
+    to within a tenth of that co-simulation's O(h) deviation from the continuous-time loop."""
+    archive = experiment_archives(native_archive, "me")[experiment]
+    process = subprocess.run([str(omsimulator / "bin" / "OMSimulator"), str(archive.resolve()),
+                              f"--stopTime={CONTINUOUS_STOP}", "--mode=me", "--resultFile=result.csv"],
+                             cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert process.returncode == 0 and "error:" not in process.stdout, process.stdout[-2000:]
+    assert "Final Statistics" in process.stdout  # CVODE's, which OMSimulator prints for a strongly coupled system
+    theirs = omsimulator_result(tmp_path / "result.csv", on_grid=True)
+    cs, me = (simulate(native_archive, experiment, stop_time=CONTINUOUS_STOP, progress=False, **interface)
+              for interface in ({}, {"interface": "me"}))
+    cs, me = (np.column_stack([r[".".join(signal)] for signal in SIGNALS]) for r in (cs, me))
+    assert theirs.shape == cs.shape
+    assert np.abs(theirs - cs).max() < 0.1 * np.abs(cs - me).max()
 
 
 def documented_block(language: str, after: str) -> str:

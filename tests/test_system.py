@@ -119,6 +119,25 @@ def test_archive_holds_the_ssd_fmus_and_ssvs(archive, request, tmp_path, build):
         assert spec.source.is_file()
 
 
+def test_each_native_experiment_has_a_model_exchange_archive_that_asks_omsimulator_for_cvode(native_archive,
+                                                                                             tmp_path):
+    """``quadcopter-native-me/EXPERIMENT.ssp``: the experiment's own archive, its SSD (valid SSP) telling
+    OMSimulator to integrate the system with CVODE at quadcosim's tolerance and the communication step as the
+    largest step, in place of the fixed-step master."""
+    for name, path in experiment_archives(native_archive, "me").items():
+        assert path.parent.name == "quadcopter-native-me"
+        with zipfile.ZipFile(path) as zf:
+            zf.extract("SystemStructure.ssd", tmp_path / name)
+        ssd = tmp_path / name / "SystemStructure.ssd"
+        assert validates(ssd, "SystemStructureDescription.xsd"), name
+        information = etree.parse(str(ssd)).find("ssd:System/ssd:Annotations/ssc:Annotation/oms:Annotations/"
+                                                 "oms:SimulationInformation", NS)
+        [solver] = list(information)
+        assert solver.tag == f"{{{NS['oms']}}}VariableStepSolver" and solver.get("description") == "cvode"
+        assert float(solver.get("relativeTolerance")) == 1e-8 and float(solver.get("maximumStepSize")) == 1e-3
+        assert len(read_ssd(ssd).components) == 6
+
+
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
 def test_archive_ssd_declares_every_variable_of_every_fmu_with_its_kind_type_and_unit(archive, request, tmp_path,
                                                                                    build):

@@ -1,5 +1,5 @@
 /*
- * The inner loop of the fixed-step master (orchestrator/master.py), in C.
+ * The inner loop of the fixed-step master (orchestrator/engine/stepping.py), in C.
  *
  * Python prepares the plan: for each FMU in feed-through order, its FMI
  * functions and the value references and signal columns of each of the four
@@ -180,7 +180,7 @@ __attribute__((visibility("default"))) int quadcosim_run(
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_stepping",
-    "The master's inner loop in C; loaded with ctypes by orchestrator.master (see _stepping.c).", -1, NULL,
+    "The master's inner loop in C; loaded with ctypes by orchestrator.engine.stepping (see _stepping.c).", -1, NULL,
 };
 
 PyMODINIT_FUNC PyInit__stepping(void) { return PyModule_Create(&module); }

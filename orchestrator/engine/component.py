@@ -128,9 +128,10 @@ class Component:
         """The names of the functions the master's loop calls, in the order of `stepping.CALLS`."""
         return self.LOOP_CALLS
 
-    def addresses(self, functions: Iterable[str]) -> tuple[int, ...]:
-        """The addresses of the FMI ``functions`` in the FMU's binary."""
-        return tuple(ctypes.cast(getattr(self.fmu.dll, f), ctypes.c_void_p).value for f in functions)
+    def addresses(self, functions: Iterable[str], missing_ok: bool = False) -> tuple[int, ...]:
+        """The addresses of the FMI ``functions`` in the FMU's binary; with ``missing_ok``, 0 for one it lacks."""
+        return tuple(ctypes.cast(getattr(self.fmu.dll, f), ctypes.c_void_p).value if not missing_ok or
+                     hasattr(self.fmu.dll, f) else 0 for f in functions)
 
     def failure(self, call: str, status: int, time: float, first_message: int) -> ComponentError:
         """The error for ``call`` at ``time``, with the first error logged since message ``first_message``."""

@@ -25,9 +25,10 @@ import signal
 from collections.abc import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from .errors import UserError
+from . import cvode
+from .errors import ConfigurationError, UserError
+from .fmi2 import MAX_EVENT_ITERATIONS
 from .options import DEFAULT_OPTIONS, RunOptions
 from .progress import run_progress
 from .result import Result
@@ -44,6 +45,11 @@ MAX_EVENTS_PER_POINT = 1000
 #: The most derivative evaluations between two recorded points: an integration that makes more is stuck (at a step
 #: too small for its tolerances, say) and is stopped, whatever the method.
 MAX_EVALUATIONS_PER_POINT = 100_000
+#: The method run where CVODE was named by default but cannot run (`cvode.UNAVAILABLE`).
+FALLBACK_METHOD = "Radau"
+#: Recorded points per call of the compiled loop, and its most steps per call: between calls, signals are seen and
+#: the progress shown.
+_CHUNK, STEPS_PER_CALL = 1000, 20_000
 
 
 class ContinuousSystem(System):
@@ -63,11 +69,7 @@ class ContinuousSystem(System):
         self._free, self._fed, self._rest = [], [], []
         for name in order:
             c = self.components[name]
-            outputs = c.names("output", "Real")
-            free = [o for o in outputs if not depends[name][o]]
-            fed = [o for o in outputs if depends[name][o]]
-            feeding = sorted(set().union(*depends[name].values()) & set(sources[name]))
-            rest = sorted(set(sources[name]) - set(feeding))
+            free, fed, feeding, rest = self._phases(name, depends, sources)
             self._free.append((c.real_reader(free), self._columns(name, free)))
             self._fed.append((c.real_writer(feeding), np.array([sources[name][i] for i in feeding], dtype=int),
                               c.real_reader(fed), self._columns(name, fed)))
@@ -161,6 +163,8 @@ class ContinuousSystem(System):
         """solve_ivp over ``span``; a failure of the method's own arithmetic (an overflow, a singular or non-finite
         matrix) is a `UserError` naming where, and numpy's warnings of it are left unsaid: the values it leads to
         are refused, in one line, where they are recorded or set."""
+        from scipy.integrate import solve_ivp  # 0.6 s of imports, which the CVODE loop does without
+
         try:
             with np.errstate(all="ignore"):
                 return solve_ivp(derivative, span, X, method=method, t_eval=t_eval, events=events, rtol=rtol,
@@ -175,28 +179,165 @@ class ContinuousSystem(System):
         recording every output at each t_k = t0 + k·h.
 
         Of ``options``, ``method`` is one of `INTEGRATION_METHODS
-        <quadcosim.orchestrator.engine.options.INTEGRATION_METHODS>`, ``rtol`` and ``atol`` are
-        solve_ivp's tolerances, and ``bound``, ``progress`` and ``label`` what they say.  `statistics`
-        then holds the numbers of derivative evaluations, events and integrations.
+        <quadcosim.orchestrator.engine.options.INTEGRATION_METHODS>`: CVODE (the compiled loop,
+        `quadcosim.orchestrator.engine.cvode`) or one of solve_ivp's; ``rtol`` and ``atol`` are its
+        tolerances, and ``bound``, ``progress`` and ``label`` what they say.  `statistics` then holds
+        the numbers of derivative and Jacobian evaluations, events and steps or integrations.
         """
-        integration = options.integration
-        method, rtol, atol, bound = integration["method"], integration["rtol"], integration["atol"], options.bound
+        integration = dict(options.integration)
+        if integration["method"] == "CVODE" and cvode.UNAVAILABLE is not None:
+            if options.method is not None:
+                raise ConfigurationError(f"the integration method CVODE cannot run here: {cvode.UNAVAILABLE}")
+            integration["method"] = FALLBACK_METHOD
         check_memory(n_steps + 1, len(self.columns))
         self._prepare()
         time = start_time + step_size * np.arange(n_steps + 1)
         record = np.empty((n_steps + 1, len(self.columns)))
+        self._recorded = 0  # rows of record written
+        bar = run_progress(n_steps, step_size, options.progress, options.label)
+        integrate = self._integrate_with_cvode if integration["method"] == "CVODE" else self._integrate_with_solve_ivp
+        try:
+            with Interrupts() as interrupts:
+                integrate(time, record, integration, options.bound, interrupts, bar)
+        except UserError as error:
+            raise self._stopped(error, time, record, self._recorded) from None
+        finally:
+            if bar is not None:
+                bar.close()
+        return Result(self.columns, time, record, step_size=step_size)
+
+    @staticmethod
+    def _interrupted(interrupts: Interrupts, t: float) -> None:
+        if interrupts.received is not None:
+            raise Interrupted(f"interrupted by {signal.Signals(interrupts.received).name} at t = {t:.6g} s",
+                              interrupts.received)
+
+    def _initial_event(self, t: float, values: np.ndarray) -> float:
+        """The event of initialisation, every FMU leaving it for continuous-time mode; returns the first time
+        event."""
+        self._evaluate(t, self._states(), values)
+        return min(c.event_update(at_initialisation=True) for c, _ in self._members)
+
+    # -- CVODE ----------------------------------------------------------------------
+    def _cvode_members(self) -> tuple[list[str], list[cvode.Member]]:
+        """The compiled loop's members, in feed-through order, and their names."""
+        order, depends = self._order(initial=False)
+        sources = self._sources()
+        for_indicators = self._feeding_indicators(depends)
+        members = []
+        for name in order:
+            c = self.components[name]
+            free, fed, feeding, rest = self._phases(name, depends, sources)
+            column = {**{o: self.column[f"{name}.{o}"] for o in free + fed}, **sources[name]}
+
+            def phase(names: list[str], c=c, column=column) -> tuple[list[int], list[int]]:
+                return [c.variable(v).valueReference for v in names], [column[v] for v in names]
+            derivatives = [d.variable for d in c.description.derivatives]
+            inputs = sorted(sources[name])
+            exchange = c.description.modelExchange
+            unknowns = knowns = None
+            if exchange.providesDirectionalDerivative:
+                unknowns = phase(free + fed)[0] + [d.valueReference for d in derivatives]
+                knowns = ([d.derivative.valueReference for d in derivatives] + phase(inputs)[0],
+                          [0] * len(derivatives) + phase(inputs)[1])
+            members.append(cvode.Member(c.instance, c.addresses(cvode.CALLS, missing_ok=True), c.n_states,
+                                        c.n_event_indicators, not exchange.completedIntegratorStepNotNeeded,
+                                        name in for_indicators,
+                                        phase(free), phase(feeding), phase(fed), phase(rest),
+                                        unknowns, knowns))
+        return order, members
+
+    def _feeding_indicators(self, depends: dict[str, dict[str, set[str]]]) -> set[str]:
+        """The components the event indicators need evaluated: those with indicators, the sources of their inputs,
+        and, where such a source output depends on inputs, the sources of those, and so on."""
+        needed = {name for name, c in self.components.items() if c.n_event_indicators}
+        inputs = [(name, i) for name in needed for i in self.components[name].names("input")]
+        feeding = {c.end: c.start for c in self.structure.connections}
+        for _ in range(len(self.structure.connections)):  # each connection is followed once at most
+            if not inputs:
+                break
+            source = feeding.get(inputs.pop())
+            if source is None:
+                continue
+            if source[0] not in needed:
+                needed.add(source[0])
+            inputs += [(source[0], i) for i in depends[source[0]].get(source[1], ())]
+        return needed
+
+    def _cvode_loop(self, time: np.ndarray, integration: dict, bound: float) -> tuple[list[str], cvode.CvodeLoop]:
+        """The compiled loop over the grid ``time``, after the event of initialisation, and its members' names."""
+        order, members = self._cvode_members()
+        next_event = self._initial_event(float(time[0]), np.zeros(len(self.columns)))
+        X0 = np.concatenate([self.components[name].states() for name in order] + [np.zeros(0)])
+        h = float(time[1] - time[0]) if len(time) > 1 else 1.0
+        return order, cvode.CvodeLoop(members, len(self.columns), X0, next_event, float(time[0]), h, len(time) - 1,
+                                      integration["rtol"], integration["atol"], bound, MAX_EVENTS_PER_POINT,
+                                      MAX_EVALUATIONS_PER_POINT)
+
+    def _integrate_with_cvode(self, time: np.ndarray, record: np.ndarray, integration: dict, bound: float,
+                              interrupts: Interrupts, bar: object) -> None:
+        order, loop = self._cvode_loop(time, integration, bound)
+        n_steps = len(time) - 1
+        try:
+            while self._recorded <= n_steps:
+                first = {name: len(c.messages) for name, c in self.components.items()}
+                end = min(self._recorded + _CHUNK - 1, n_steps)
+                outcome = loop.run(record, end, STEPS_PER_CALL, MAX_EVENT_ITERATIONS)
+                if bar is not None:
+                    bar.update(loop.stop.points - self._recorded)  # points, as the co-simulation counts them
+                self._recorded = loop.stop.points
+                if outcome not in (cvode.DONE, cvode.PAUSED):
+                    raise self._cvode_failure(outcome, loop, order, time, record, first, bound)
+                if self._recorded <= n_steps:
+                    self._interrupted(interrupts, loop.stop.time)
+        finally:
+            s = loop.statistics
+            self.statistics = {name.replace("_", " "): getattr(s, name) for name, _ in s._fields_}
+            loop.close()
+
+    def _cvode_failure(self, outcome: int, loop: cvode.CvodeLoop, order: list[str], time: np.ndarray,
+                       record: np.ndarray, first: dict[str, int], bound: float) -> UserError:
+        """The error of a failed `cvode.CvodeLoop.run`, in one line."""
+        stop, t = loop.stop, loop.stop.time
+        next_point = f"t = {time[min(stop.points, len(time) - 1)]:.6g} s"
+        if outcome == cvode.FMI_FAILED:
+            name = order[stop.member]
+            return self.components[name].failure(cvode.CALLS[stop.call], stop.status, t, first[name])
+        if outcome == cvode.DIVERGED:
+            i = stop.column
+            return Divergence(f"divergence: {self.columns[i]} = {float(record[stop.points - 1, i])!r} at "
+                              f"t = {time[stop.points - 1]:.6g} s is not finite or exceeds the bound "
+                              f"{bound:g}")
+        if outcome == cvode.NOT_FINITE:
+            states = [f"{name}.{d.variable.name}" for name in order
+                      for d in self.components[name].description.derivatives]
+            return Divergence(f"divergence: {states[stop.member]} is not finite at t = {t:.6g} s")
+        if outcome == cvode.EVENTS_PILE_UP:
+            return UserError(f"more than {MAX_EVENTS_PER_POINT} events at t = {t:.6g} s without reaching the next "
+                             f"recorded point, {next_point}: the events pile up (a switch chatters, or an FMU's "
+                             "time events come too close)")
+        if outcome == cvode.STUCK:
+            return UserError(f"the integration is stuck at t = {t:.6g} s: more than {MAX_EVALUATIONS_PER_POINT} "
+                             f"evaluations of the derivative without reaching the next recorded point, {next_point}")
+        if outcome in (cvode.NOT_SETTLED, cvode.TERMINATED):
+            return self.components[order[stop.member]].event_failure(outcome == cvode.TERMINATED, t)
+        message = stop.message.decode("utf-8", "replace").strip()
+        return UserError(f"the integration from t = {t!r} s failed (CVODE, {cvode.flag_name(stop.status)})"
+                         + (f": {message}" if message else ""))
+
+    # -- solve_ivp ------------------------------------------------------------------
+    def _integrate_with_solve_ivp(self, time: np.ndarray, record: np.ndarray, integration: dict, bound: float,
+                                  interrupts: Interrupts, bar: object) -> None:
+        method, rtol, atol = integration["method"], integration["rtol"], integration["atol"]
+        n_steps, step_size = len(time) - 1, (float(time[1] - time[0]) if len(time) > 1 else 1.0)
         values = np.zeros(len(self.columns))
         self.statistics = {"derivatives": 0, "jacobians": 0, "time events": 0, "state events": 0,
                            "integrations": 0}
         k = 0
         evaluations = 0  # since the last recorded point
-        interrupts = Interrupts()
-        bar = run_progress(n_steps, step_size, options.progress, options.label)
 
         def interrupted(t: float) -> None:
-            if interrupts.received is not None:
-                raise Interrupted(f"interrupted by {signal.Signals(interrupts.received).name} at t = {t:.6g} s",
-                                  interrupts.received)
+            self._interrupted(interrupts, t)
 
         def derivative(t: float, X: np.ndarray) -> np.ndarray:
             nonlocal evaluations
@@ -223,6 +364,7 @@ class ContinuousSystem(System):
             record[k] = values
             bad = np.flatnonzero(~(np.abs(values) <= bound))
             k += 1
+            self._recorded = k
             if bar is not None and k > 1:
                 bar.update(1)
             if bad.size:
@@ -233,62 +375,51 @@ class ContinuousSystem(System):
         for event in events:
             event.terminal = True
         on_grid = 1e-9 * step_size  # an event this close to a grid point is at it
-        t, stop = start_time, float(time[-1])
-        try:
-            with interrupts:
-                X = self._states()
-                self._evaluate(t, X, values)
-                next_event = min(c.event_update(at_initialisation=True) for c, _ in self._members)
-                X = self._states()
-                keep(t, X)
-                # a state event is handled EVENT_HYSTERESIS after the root, where its indicator has
-                # clearly changed sign (at the root itself it may be on either side)
-                beyond_root: float | None = None
-                events_since, last_k = 0, k  # events since the last recorded point
-                for _ in range((MAX_EVENTS_PER_POINT + 1) * (n_steps + 1)):  # each point within its budget
-                    if k > n_steps:
-                        break
-                    events_since = 0 if k != last_k else events_since + 1
-                    last_k = k
-                    if events_since > MAX_EVENTS_PER_POINT:
-                        raise UserError(f"more than {MAX_EVENTS_PER_POINT} events at t = {t:.6g} s without reaching "
-                                        f"the next recorded point, t = {time[k]:.6g} s: the events pile up (a "
-                                        "switch chatters, or an FMU's time events come too close)")
-                    end = min(next_event, stop, beyond_root if beyond_root is not None else math.inf)
-                    inside = time[k:][time[k:] < end - on_grid]
-                    detect = events if beyond_root is None and self._indicators else None
-                    if end > t:
-                        self.statistics["integrations"] += 1
-                        solution = self._integrate(derivative, (t, end), X, method, [*inside, end], detect, rtol,
-                                                   atol, exact)
-                        if solution.status == -1:
-                            raise UserError(f"the integration from t = {t!r} s failed: {solution.message}")
-                        # an event before the first point of t_eval leaves t and y empty lists
-                        times = np.asarray(solution.t, dtype=float)
-                        points = np.reshape(np.asarray(solution.y, dtype=float), (X.size, times.size))
-                        for t_k, X_k in zip(times, points.T):
-                            if t_k < end - on_grid:
-                                keep(float(t_k), X_k)
-                        if solution.status == 1:  # a root of an indicator, before end
-                            t = float(min(e[0] for e in solution.t_events if e.size))
-                            X = next(y[0] for e, y in zip(solution.t_events, solution.y_events)
-                                     if e.size and e[0] == t)
-                            self.statistics["state events"] += 1
-                            beyond_root = t + EVENT_HYSTERESIS
-                            continue
-                        t, X = end, solution.y[:, -1]
-                    if t >= next_event or (beyond_root is not None and t >= beyond_root):
-                        self.statistics["time events"] += t >= next_event
-                        X, next_event = self._event(t, X, values)
-                        beyond_root = None
-                    if k <= n_steps and abs(t - time[k]) <= on_grid:
-                        keep(float(time[k]), X)
-                    if k <= n_steps:
-                        interrupted(t)
-        except UserError as error:
-            raise self._stopped(error, time, record, k) from None
-        finally:
-            if bar is not None:
-                bar.close()
-        return Result(self.columns, time, record, step_size=step_size)
-
+        t, stop = float(time[0]), float(time[-1])
+        next_event = self._initial_event(t, values)
+        X = self._states()
+        keep(t, X)
+        # a state event is handled EVENT_HYSTERESIS after the root, where its indicator has
+        # clearly changed sign (at the root itself it may be on either side)
+        beyond_root: float | None = None
+        events_since, last_k = 0, k  # events since the last recorded point
+        for _ in range((MAX_EVENTS_PER_POINT + 1) * (n_steps + 1)):  # each point within its budget
+            if k > n_steps:
+                break
+            events_since = 0 if k != last_k else events_since + 1
+            last_k = k
+            if events_since > MAX_EVENTS_PER_POINT:
+                raise UserError(f"more than {MAX_EVENTS_PER_POINT} events at t = {t:.6g} s without reaching "
+                                f"the next recorded point, t = {time[k]:.6g} s: the events pile up (a "
+                                "switch chatters, or an FMU's time events come too close)")
+            end = min(next_event, stop, beyond_root if beyond_root is not None else math.inf)
+            inside = time[k:][time[k:] < end - on_grid]
+            detect = events if beyond_root is None and self._indicators else None
+            if end > t:
+                self.statistics["integrations"] += 1
+                solution = self._integrate(derivative, (t, end), X, method, [*inside, end], detect, rtol,
+                                           atol, exact)
+                if solution.status == -1:
+                    raise UserError(f"the integration from t = {t!r} s failed: {solution.message}")
+                # an event before the first point of t_eval leaves t and y empty lists
+                times = np.asarray(solution.t, dtype=float)
+                points = np.reshape(np.asarray(solution.y, dtype=float), (X.size, times.size))
+                for t_k, X_k in zip(times, points.T):
+                    if t_k < end - on_grid:
+                        keep(float(t_k), X_k)
+                if solution.status == 1:  # a root of an indicator, before end
+                    t = float(min(e[0] for e in solution.t_events if e.size))
+                    X = next(y[0] for e, y in zip(solution.t_events, solution.y_events)
+                             if e.size and e[0] == t)
+                    self.statistics["state events"] += 1
+                    beyond_root = t + EVENT_HYSTERESIS
+                    continue
+                t, X = end, solution.y[:, -1]
+            if t >= next_event or (beyond_root is not None and t >= beyond_root):
+                self.statistics["time events"] += t >= next_event
+                X, next_event = self._event(t, X, values)
+                beyond_root = None
+            if k <= n_steps and abs(t - time[k]) <= on_grid:
+                keep(float(time[k]), X)
+            if k <= n_steps:
+                interrupted(t)

@@ -60,14 +60,9 @@ class CoSimulation(System):
         for name in order:
             c = self.components[name]
             outputs = c.names("output", "Real")
-            if jacobi:
-                state, feed, feed_inputs = outputs, [], []
-            else:
-                state = [o for o in outputs if not depends[name][o]]
-                feed = [o for o in outputs if depends[name][o]]
-                feed_inputs = sorted(set().union(*depends[name].values()) & set(sources[name]))
-            # inputs that feed an output were set in step 2 already
-            inputs = sorted(set(sources[name]) - set(feed_inputs))
+            # inputs that feed an output are set in step 2, before the outputs they feed are read
+            state, feed, feed_inputs, inputs = ((outputs, [], [], sorted(sources[name])) if jacobi
+                                                else self._phases(name, depends, sources))
             # where each output goes, and where each input comes from
             column = {**{o: self.column[f"{name}.{o}"] for o in outputs}, **sources[name]}
             phase = [([c.variable(v).valueReference for v in names], [column[v] for v in names])

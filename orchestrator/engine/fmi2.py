@@ -86,6 +86,15 @@ class FMI2Component(Component):
         self.initializing = True
 
     # -- Model Exchange --------------------------------------------------------
+    def event_failure(self, terminated: bool, time: float | None = None) -> UserError:
+        """The error of an event at ``time`` (by default the FMU's) that did not end: the FMU asked to terminate,
+        or its discrete states did not settle."""
+        t = self.time if time is None else time
+        if terminated:
+            return UserError(f"component {self.name}: the FMU asked to terminate the simulation at t = {t!r} s")
+        return UserError(f"component {self.name}: at t = {t!r} s its discrete states did not settle in "
+                         f"{MAX_EVENT_ITERATIONS} iterations of fmi2NewDiscreteStates")
+
     @property
     def n_states(self) -> int:
         """The number of continuous states (Model Exchange)."""
@@ -159,9 +168,8 @@ class FMI2Component(Component):
             if not needed:
                 break
         else:
-            raise UserError(f"component {self.name}: at t = {self.time!r} s its discrete states did not settle in "
-                            f"{MAX_EVENT_ITERATIONS} iterations of fmi2NewDiscreteStates")
+            raise self.event_failure(terminated=False)
         if terminate:
-            raise UserError(f"component {self.name}: the FMU asked to terminate the simulation at t = {self.time!r} s")
+            raise self.event_failure(terminated=True)
         self._fmpy(("fmi2EnterContinuousTimeMode", "enterContinuousTimeMode"))
         return next_time if defined else math.inf

@@ -23,12 +23,14 @@ ALGORITHMS = ("ordered", "jacobi")
 DEFAULT_ALGORITHM = "ordered"
 #: The fixed-step master's inner loops: compiled where pip built it, and plain Python.
 LOOPS = ("compiled", "python")
-#: The integration methods of `solve_ivp` the continuous-time master takes: implicit ones (the loop is stiff:
-#: the estimator's fast poles), LSODA, which switches to one where it is, and two explicit ones.  Radau is the
-#: default: the only one that runs every experiment at its pace (LSODA and BDF crawl on fig. 4's spiral).
-INTEGRATION_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853")
-DEFAULT_INTEGRATION_METHOD = "Radau"
-#: Relative and absolute tolerances of the continuous-time master's integration (solve_ivp's rtol, atol).
+#: The continuous-time master's integration methods: SUNDIALS CVODE (BDF, with the loop's exact Jacobian) in the
+#: compiled loop, the default; and scipy's solve_ivp methods in Python: implicit ones (the loop is stiff: the
+#: estimator's fast poles), LSODA, which switches to one where it is, and two explicit ones.  Where CVODE cannot
+#: run (no C compiler at install), Radau is the default: the only solve_ivp method that runs every experiment at
+#: its pace (LSODA and BDF crawl on fig. 4's spiral).
+INTEGRATION_METHODS = ("CVODE", "Radau", "BDF", "LSODA", "RK45", "DOP853")
+DEFAULT_INTEGRATION_METHOD = "CVODE"
+#: Relative and absolute tolerances of the continuous-time master's integration (CVODE's, solve_ivp's).
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-8, 1e-10
 #: The file formats a run can be written in, by their name's ending.
 FORMATS = ("csv", "csv.gz", "parquet")

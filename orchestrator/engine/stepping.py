@@ -44,14 +44,16 @@ _index_pointer = ctypes.POINTER(ctypes.c_int64)
 _double_pointer = ctypes.POINTER(ctypes.c_double)
 
 
-class _Transfer(ctypes.Structure):
+class Transfer(ctypes.Structure):
+    """One phase of one FMU, as the C loops read it: value references and their signal columns."""
+
     _fields_ = [("n", ctypes.c_int64), ("refs", ctypes.POINTER(ctypes.c_uint)), ("columns", _index_pointer)]
 
 
 class _Member(ctypes.Structure):
     _fields_ = [("instance", ctypes.c_void_p), ("get_real", ctypes.c_void_p), ("set_real", ctypes.c_void_p),
-                ("do_step", ctypes.c_void_p), ("state", _Transfer), ("feed_inputs", _Transfer),
-                ("feed", _Transfer), ("inputs", _Transfer), ("fmi_version", ctypes.c_int64)]
+                ("do_step", ctypes.c_void_p), ("state", Transfer), ("feed_inputs", Transfer),
+                ("feed", Transfer), ("inputs", Transfer), ("fmi_version", ctypes.c_int64)]
 
 
 class Stop(ctypes.Structure):
@@ -70,6 +72,15 @@ if _LIBRARY is not None:
 
 Phase = tuple[Sequence[int], Sequence[int]]
 """Value references, and the signal column each value comes from or goes to."""
+
+
+def transfer(phase: Phase, keep: list[np.ndarray]) -> Transfer:
+    """``phase`` as a `Transfer`; the arrays it points into are appended to ``keep``, which must outlive it."""
+    refs = np.ascontiguousarray(phase[0], dtype=np.uintc)
+    columns = np.ascontiguousarray(phase[1], dtype=np.int64)
+    keep += [refs, columns]
+    return Transfer(len(refs), refs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint)),
+                    columns.ctypes.data_as(_index_pointer))
 
 
 @dataclass
@@ -106,16 +117,10 @@ class CompiledLoop:
         self.seconds = np.zeros((len(members), len(CALLS)))
         self.timed = timed
 
-    def _transfer(self, phase: Phase) -> _Transfer:
-        refs = np.ascontiguousarray(phase[0], dtype=np.uintc)
-        columns = np.ascontiguousarray(phase[1], dtype=np.int64)
-        self._keep += [refs, columns]
-        return _Transfer(len(refs), refs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint)),
-                         columns.ctypes.data_as(_index_pointer))
-
     def _member(self, m: Member) -> _Member:
-        return _Member(m.instance, *m.functions, self._transfer(m.state), self._transfer(m.feed_inputs),
-                       self._transfer(m.feed), self._transfer(m.inputs), m.fmi_version)
+        return _Member(m.instance, *m.functions, *[transfer(p, self._keep) for p in (m.state, m.feed_inputs,
+                                                                                      m.feed, m.inputs)],
+                       m.fmi_version)
 
     def run(self, values: np.ndarray, record: np.ndarray, k_begin: int, k_end: int, n_steps: int,
             t0: float, h: float, bound: float) -> tuple[int, Stop]:

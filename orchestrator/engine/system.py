@@ -175,6 +175,17 @@ class System:
             sources[c.end[0]][c.end[1]] = self.column[".".join(c.start)]
         return sources
 
+    def _phases(self, name: str, depends: dict[str, dict[str, set[str]]],
+                sources: dict[str, dict[str, int]]) -> tuple[list[str], list[str], list[str], list[str]]:
+        """Component ``name``'s parts of an evaluation in feed-through order (`_order`): its Real outputs that
+        depend on no input, those that do, the connected inputs these depend on, and every other connected
+        input."""
+        outputs = self.components[name].names("output", "Real")
+        free = [o for o in outputs if not depends[name][o]]
+        fed = [o for o in outputs if depends[name][o]]
+        feeding = sorted(set().union(*depends[name].values()) & set(sources[name]))
+        return free, fed, feeding, sorted(set(sources[name]) - set(feeding))
+
     @staticmethod
     def _dependencies(component: Component, initial: bool) -> dict[str, set[str]]:
         md = component.description
