@@ -1,26 +1,26 @@
 """The continuous-time master's cost beside the co-simulation's (and OMSimulator's), and its accuracy.
 
     python benchmarks/bench_continuous.py [--stop-time 20] [--repeat 3] [--experiments NAME ...]
-                                          [--method CVODE] [--omsimulator PATH] [--convergence]
+                                          [--methods CVODE CVODE-Adams] [--omsimulator PATH] [--convergence]
 
 **Cost.** Every experiment runs in the native archive, with the measurement
 noise off and on, under the continuous-time master (``interface="me"``,
-CVODE by default, rtol 1e-8, atol 1e-10, outputs every 1 ms) and under the
-native co-simulation loop at h = 1 ms, one after the other; printed: the
-median wall time of ``--repeat`` runs of each (``simulate`` in this process:
-opening the archive, instantiating and initialising the FMUs, the run) and
-their ratio.  With the noise on, every millisecond is a time event (a new
-noise sample).
+rtol 1e-8, atol 1e-10, outputs every 1 ms) with each of ``--methods`` (by
+default CVODE's BDF and Adams) and under the native co-simulation loop at
+h = 1 ms, one after the other; printed: the median wall time of ``--repeat``
+runs of each (``simulate`` in this process: opening the archive,
+instantiating and initialising the FMUs, the run) and their ratio.  With the
+noise on, every millisecond is a time event (a new noise sample).
 
 **OMSimulator.** ``--omsimulator PATH`` (its installation folder or its
 executable) also times, as whole processes, ``OMSimulator`` on each
 experiment's Model Exchange archive (``quadcopter-native-me/EXPERIMENT.ssp``:
 CVODE, rtol 1e-8, at most 1 ms a step, outputs every 1 ms, noise on as the
 archive binds it) beside ``quadcosim run EXPERIMENT --interface me
---no-figure`` (noise on, its CSV every 1 ms), with the largest difference of
-plant.x and plant.y between the two on the 1 ms grid.
+--no-figure`` with each method (noise on, its CSV every 1 ms), with the
+largest difference of plant.x and plant.y between the two on the 1 ms grid.
 
-**Convergence** (``--convergence``, noise off): the co-simulation at h = 1,
+**Convergence** (``--convergence``, noise off, the first of ``--methods``): the co-simulation at h = 1,
 0.5 and 0.25 ms against the continuous-time master, its largest deviation on
 the 1 ms grid over the positions, velocities and estimated forces (the
 figures' signals) and over every continuous-time signal (every state), with
@@ -48,7 +48,7 @@ from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.native.generate import NATIVE_MODELS
 from quadcosim.orchestrator import catalogue
 from quadcosim.orchestrator.builds import ensure_built, experiment_archives
-from quadcosim.orchestrator.engine.options import DEFAULT_INTEGRATION_METHOD, INTEGRATION_METHODS
+from quadcosim.orchestrator.engine.options import CVODE_METHODS, INTEGRATION_METHODS
 from quadcosim.orchestrator.experiments import simulate
 
 QUIET = {"plant.noise_variance_position": 0.0, "plant.noise_variance_attitude": 0.0}
@@ -67,16 +67,18 @@ def timed(run: Callable[[], object], repeat: int) -> tuple[object, float]:
     return result, statistics.median(seconds)
 
 
-def cost(archive: Path, names: list[str], stop_time: float, method: str, repeat: int) -> None:
-    print(f"stop time {stop_time} s, outputs every 1 ms; medians of {repeat}; continuous-time master: {method}")
-    print("| experiment | noise | continuous-time master | co-simulation, h = 1 ms | ratio |\n|---|---|---|---|---|")
+def cost(archive: Path, names: list[str], stop_time: float, methods: list[str], repeat: int) -> None:
+    print(f"stop time {stop_time} s, outputs every 1 ms; medians of {repeat}; each continuous-time run beside the "
+          "native co-simulation at h = 1 ms, and their ratio")
+    print(f"| experiment | noise | {' | '.join(methods)} | co-simulation |\n|---|---|{'---|' * len(methods)}---|")
     for name in names:
         for noise, overrides in (("off", QUIET), ("on", {})):
             run = partial(simulate, archive, name, stop_time=stop_time, step_size=1e-3, overrides=overrides,
                           progress=False)
-            _, me = timed(partial(run, interface="me", integration={"method": method}), repeat)
+            seconds = [timed(partial(run, interface="me", integration={"method": m}), repeat)[1] for m in methods]
             _, cs = timed(run, repeat)
-            print(f"| {name} | {noise} | {me:.3f} s | {cs:.3f} s | {me / cs:.1f}× |", flush=True)
+            cells = " | ".join(f"{me:.3f} s ({me / cs:.1f}×)" for me in seconds)
+            print(f"| {name} | {noise} | {cells} | {cs:.3f} s |", flush=True)
 
 
 def _read_csv(path: Path, names: list[str], prefix_parts: int = 0) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -97,25 +99,32 @@ def _at_grid(time: np.ndarray, columns: dict[str, np.ndarray], grid: np.ndarray)
     return {n: values[index] for n, values in columns.items()}
 
 
-def omsimulator(executable: Path, archive: Path, names: list[str], stop_time: float, repeat: int) -> None:
-    print(f"\nwhole processes, stop time {stop_time} s, noise on, outputs every 1 ms; medians of {repeat}")
-    print("| experiment | quadcosim run --interface me | OMSimulator, Model Exchange (CVODE) | ratio | "
-          "largest difference in x, y |\n|---|---|---|---|---|")
+def omsimulator(executable: Path, archive: Path, names: list[str], stop_time: float, methods: list[str],
+                repeat: int) -> None:
+    print(f"\nwhole processes, stop time {stop_time} s, noise on, outputs every 1 ms; medians of {repeat}; the "
+          "largest difference in plant.x, plant.y from OMSimulator on the 1 ms grid")
+    print(f"| experiment | {' | '.join(f'quadcosim run --method {m}' for m in methods)} | OMSimulator, Model "
+          f"Exchange (CVODE) |\n|---|{'---|' * len(methods)}---|")
     variants = experiment_archives(archive, "me")
+    signals = ["plant.x", "plant.y"]
     with tempfile.TemporaryDirectory(prefix="bench_continuous_") as folder:
         work = Path(folder)
         for name in names:
-            ours = [sys.executable, "-m", "quadcosim", "--quiet", "run", name, "--interface", "me", "--no-figure",
-                    "--stop-time", repr(stop_time), "--out", str(work / "quadcosim")]
             theirs = [str(executable), str(variants[name]), f"--stopTime={stop_time!r}", "--mode=me",
                       f"--resultFile={work / 'omsimulator.csv'}"]
-            written, q = timed(partial(subprocess.run, ours, check=True, capture_output=True, text=True), repeat)
             _, o = timed(partial(subprocess.run, theirs, cwd=work, check=True, capture_output=True), repeat)
-            signals = ["plant.x", "plant.y"]
-            grid, result = _read_csv(Path(written.stdout.split()[-1]), signals)
-            other = _at_grid(*_read_csv(work / "omsimulator.csv", signals, prefix_parts=2), grid)
-            difference = max(float(np.abs(result[n] - other[n]).max()) for n in signals)
-            print(f"| {name} | {q:.2f} s | {o:.2f} s | {o / q:.1f}× faster | {difference:.1e} m |", flush=True)
+            other = _read_csv(work / "omsimulator.csv", signals, prefix_parts=2)
+            cells = []
+            for method in methods:
+                ours = [sys.executable, "-m", "quadcosim", "--quiet", "run", name, "--interface", "me",
+                        "--method", method, "--no-figure", "--stop-time", repr(stop_time), "--out",
+                        str(work / "quadcosim")]
+                written, q = timed(partial(subprocess.run, ours, check=True, capture_output=True, text=True), repeat)
+                grid, result = _read_csv(Path(written.stdout.split()[-1]), signals)
+                at_grid = _at_grid(*other, grid)
+                difference = max(float(np.abs(result[n] - at_grid[n]).max()) for n in signals)
+                cells.append(f"{q:.2f} s ({o / q:.1f}× faster; {difference:.1e} m)")
+            print(f"| {name} | {' | '.join(cells)} | {o:.2f} s |", flush=True)
 
 
 def convergence(archive: Path, names: list[str], stop_time: float, method: str) -> None:
@@ -143,7 +152,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stop-time", type=float, default=20.0)
     parser.add_argument("--repeat", type=int, default=3, help="runs of each (default 3); the median is shown")
-    parser.add_argument("--method", choices=INTEGRATION_METHODS, default=DEFAULT_INTEGRATION_METHOD)
+    parser.add_argument("--methods", nargs="+", choices=INTEGRATION_METHODS, default=list(CVODE_METHODS),
+                        help="the continuous-time master's methods to time (default: both of CVODE's)")
     parser.add_argument("--experiments", nargs="+", choices=catalogue.names(), default=catalogue.names())
     parser.add_argument("--omsimulator", type=Path, metavar="PATH",
                         help="OMSimulator's installation folder or executable: time it too")
@@ -152,7 +162,7 @@ def main() -> None:
     args = parser.parse_args()
     archive = ensure_built(native=True, progress=False)
     if args.convergence:
-        convergence(archive, args.experiments, args.stop_time, args.method)
+        convergence(archive, args.experiments, args.stop_time, args.methods[0])
         return
     executable = None
     if args.omsimulator is not None:
@@ -160,9 +170,9 @@ def main() -> None:
         executable = found if found.is_file() else shutil.which(str(args.omsimulator))
         if executable is None:
             parser.error(f"--omsimulator {args.omsimulator}: no OMSimulator executable there")
-    cost(archive, args.experiments, args.stop_time, args.method, args.repeat)
+    cost(archive, args.experiments, args.stop_time, args.methods, args.repeat)
     if executable is not None:
-        omsimulator(Path(executable), archive, args.experiments, args.stop_time, args.repeat)
+        omsimulator(Path(executable), archive, args.experiments, args.stop_time, args.methods, args.repeat)
 
 
 if __name__ == "__main__":

@@ -94,7 +94,8 @@ def test_the_compiled_loops_jacobian_from_the_fmus_directional_derivatives_is_py
         try:
             system.initialize(0.0, STOP, group_parameters(system, {**loaded.parameter_set.values, **LINEAR}))
             system._prepare()
-            order, compiled = system._cvode_loop(np.arange(3) * GRID, {"rtol": 1e-8, "atol": 1e-10}, 1e6)
+            order, compiled = system._cvode_loop(np.arange(3) * GRID, {"method": "CVODE", "rtol": 1e-8, "atol": 1e-10},
+                                                 1e6)
             X = np.random.default_rng(2).normal(size=system._n_states)
             J = compiled.jacobian(1.0, X)
             compiled.close()
@@ -115,7 +116,7 @@ def needs_cvode() -> None:
         pytest.skip(cvode.UNAVAILABLE)
 
 
-@pytest.mark.parametrize("method", ["CVODE", "Radau", "BDF"])
+@pytest.mark.parametrize("method", ["CVODE", "CVODE-Adams", "Radau", "BDF"])
 def test_the_implicit_methods_take_the_fmus_jacobian_and_give_python_controls_loop(native_archive, truth, method):
     r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
                  progress=False, integration={"method": method})
@@ -230,14 +231,14 @@ def _failed_run(tmp_path: Path, capsys: pytest.CaptureFixture, *arguments: str) 
 
 
 @pytest.mark.parametrize("method, fragment", [
-    ("CVODE", "= nan must be finite"),
+    ("CVODE", "the integration from t = 0.999999999 s failed (CVODE, CV_CONV_FAILURE): At t = 0.999999999"),
     ("Radau", "the integration from t = 0.999999999 s failed (Radau): array must not contain infs or NaNs"),
     ("BDF", "= nan must be finite"), ("RK45", "= nan must be finite"), ("DOP853", "= nan must be finite")])
 def test_an_integration_that_overflows_ends_in_one_line_and_keeps_its_points(tmp_path, native_build_dir, cache, capsys,
                                                                                method, fragment):
-    """Radau's own linear algebra meets the infs (scipy's lu_solve refuses them); the other methods (CVODE among
-    them) hand the FMUs a NaN state, which they refuse.  Either way: one line, no numpy warning, and the CSV of the
-    second before the push, marked incomplete."""
+    """Radau's own linear algebra meets the infs (scipy's lu_solve refuses them); CVODE's Newton iteration fails to
+    converge on them; solve_ivp's other methods hand the FMUs a NaN state, which they refuse.  Either way: one
+    line, no numpy warning, and the CSV of the second before the push, marked incomplete."""
     line, csv = _failed_run(tmp_path, capsys, "--method", method, *OVERFLOWING)
     assert fragment in line
     assert csv[0].startswith("# incomplete run: ") and fragment in csv[0]
@@ -269,12 +270,13 @@ def test_the_event_budget_is_per_recorded_point(tmp_path, native_build_dir, cach
 
 # -- CVODE, the compiled loop ----------------------------------------------------------------------------------
 
-def test_differential_cvode_gives_radaus_trajectory_with_the_noise_on(native_archive):
-    """Differential: CVODE and solve_ivp's Radau (both rtol 1e-8) on fig. 7 with its noise, a time event every
-    millisecond: every signal agrees to 1e-6 of its largest value, the tolerance's order."""
+@pytest.mark.parametrize("method", ["CVODE", "CVODE-Adams"])
+def test_differential_cvode_gives_radaus_trajectory_with_the_noise_on(native_archive, method):
+    """Differential: CVODE (BDF, or Adams) and solve_ivp's Radau (all rtol 1e-8) on fig. 7 with its noise, a time
+    event every millisecond: every signal agrees to 1e-6 of its largest value, the tolerance's order."""
     needs_cvode()
     runs = [simulate(native_archive, "fig7-force-k09", stop_time=0.3, interface="me", progress=False,
-                     integration={"method": method}) for method in ("CVODE", "Radau")]
+                     integration={"method": m}) for m in (method, "Radau")]
     a, b = (r.data for r in runs)
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-12)
 

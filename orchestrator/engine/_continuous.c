@@ -19,7 +19,7 @@
  * At an event every member enters event mode and updates its discrete
  * states, the outputs propagating between updates, until none needs another;
  * then CVODE restarts from the states after it (CVodeReInit keeps its memory,
- * linear solver and options).  The outputs are recorded at each
+ * linear solver and options), with the first step of the last restart.  The outputs are recorded at each
  * t_k = t0 + k h from CVODE's interpolant; a point at an event is recorded
  * after it.
  *
@@ -104,7 +104,7 @@ typedef struct {
 } Member;
 
 /* -- SUNDIALS 7 --------------------------------------------------------------------------------------- */
-typedef void *Context, *Vector, *Matrix, *LinearSolver;
+typedef void *Context, *Vector, *Matrix, *LinearSolver, *NonlinearSolver;
 typedef int RhsFunction(double, Vector, Vector, void *);
 typedef int RootFunction(double, Vector, double *, void *);
 typedef int JacobianFunction(double, Vector, Vector, Matrix, void *, Vector, Vector, Vector);
@@ -141,9 +141,14 @@ typedef struct {
     int (*setups)(void *, long *);
     int (*error_test_failures)(void *, long *);
     int (*set_max_hnil_warnings)(void *, int);
+    NonlinearSolver (*fixed_point)(Vector, int, Context);
+    int (*set_nonlinear_solver)(void *, NonlinearSolver);
+    int (*free_nonlinear_solver)(NonlinearSolver);
+    int (*set_init_step)(void *, double);
+    int (*last_step)(void *, double *);
 } Sundials;
 
-enum { CV_BDF = 2, CV_ONE_STEP = 2, CV_SUCCESS = 0, CV_TSTOP_RETURN = 1, CV_ROOT_RETURN = 2 };
+enum { CV_ADAMS = 1, CV_BDF = 2, CV_ONE_STEP = 2, CV_SUCCESS = 0, CV_TSTOP_RETURN = 1, CV_ROOT_RETURN = 2 };
 
 /* -- the loop ----------------------------------------------------------------------------------------- */
 enum {
@@ -183,10 +188,13 @@ typedef struct {
     void *cvode;
     Vector X, Xk; /* the state, and its interpolant at a point */
     Matrix A;
-    LinearSolver solver;
+    LinearSolver solver;             /* BDF's Newton iteration solves with A */
+    NonlinearSolver fixed_point;     /* Adams' functional iteration */
     double t;          /* the time of X */
     bool restarted;    /* X is the state at t after an event or the start: CVODE has not stepped since */
     int pending_event; /* EVENT_*: the event the last step ended in, not yet handled */
+    double first_step; /* the first step CVODE took after its last restart (0: none yet) */
+    bool first_of_segment; /* no step yet since the last restart */
     double next_event; /* the earliest time event announced (INFINITY: none) */
     int64_t k;         /* the next point to record */
     int64_t events, evaluations; /* since the last recorded point */
@@ -460,6 +468,10 @@ static int restart(Loop *L, bool first) {
     int flag = first ? cv->init(L->cvode, derivative, L->t, L->X) : cv->reinit(L->cvode, L->t, L->X);
     const double stop_time = fmin(L->next_event, L->stop_time);
     if (flag == CV_SUCCESS && stop_time > L->t) flag = cv->set_stop_time(L->cvode, stop_time);
+    /* the step the last segment began with, sparing CVODE its estimate (a few evaluations of the derivative); its
+       error test shortens one too long */
+    if (flag == CV_SUCCESS && L->first_step > 0) flag = cv->set_init_step(L->cvode, L->first_step);
+    L->first_of_segment = true;
     L->restarted = true;
     L->reuse_jacobian = L->have_jacobian;
     if (flag != CV_SUCCESS) {
@@ -473,6 +485,7 @@ static void release(Loop *L) {
     const Sundials *cv = L->cv;
     if (L->cvode) cv->free(&L->cvode);
     if (L->solver) cv->free_solver(L->solver);
+    if (L->fixed_point) cv->free_nonlinear_solver(L->fixed_point);
     if (L->A) cv->destroy_matrix(L->A);
     if (L->X) cv->destroy_vector(L->X);
     if (L->Xk) cv->destroy_vector(L->Xk);
@@ -492,13 +505,15 @@ __attribute__((visibility("default"))) void quadcosim_continuous_free(Loop *L) {
 
 /*
  * A loop over `members` (in feed-through order), its CVODE set up at t0 from the states X0 (in member order),
- * after the event of initialisation; `next_event` is the first time event.  NULL if memory or CVODE fails
+ * after the event of initialisation; `next_event` is the first time event.  CVODE runs BDF with Newton's
+ * iteration (the loop's exact Jacobian where `exact_jacobian`, else CVODE's differences), or with `adams`
+ * Adams-Moulton with functional iteration, for a loop that is not stiff.  NULL if memory or CVODE fails
  * (stop->status: CVODE's flag, 0 for memory).
  */
 __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
     const Sundials *cv, const Member *members, int64_t n_members, int64_t n_columns, const double *X0,
     double next_event, double t0, double h, int64_t n_steps, double rtol, double atol, double bound,
-    int64_t max_events, int64_t max_evaluations, bool exact_jacobian, Stop *stop) {
+    int64_t max_events, int64_t max_evaluations, bool exact_jacobian, bool adams, Stop *stop) {
     Loop *L = calloc(1, sizeof *L);
     if (!L) return NULL;
     int64_t n_states = 0, n_indicators = 0, widest = 1, n_partials = 1;
@@ -530,18 +545,24 @@ __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
     /* CVODE needs at least one state: a system without any integrates a dummy one that stays 0 */
     L->X = cv->new_vector(n_states ? n_states : 1, L->context);
     L->Xk = cv->new_vector(n_states ? n_states : 1, L->context);
-    L->A = cv->dense_matrix(n_states ? n_states : 1, n_states ? n_states : 1, L->context);
-    L->cvode = cv->create(CV_BDF, L->context);
-    if (!L->X || !L->Xk || !L->A || !L->cvode) goto failed;
-    L->solver = cv->dense_solver(L->X, L->A, L->context);
-    if (!L->solver) goto failed;
+    L->cvode = cv->create(adams ? CV_ADAMS : CV_BDF, L->context);
+    if (!L->X || !L->Xk || !L->cvode) goto failed;
+    if (adams) {
+        L->fixed_point = cv->fixed_point(L->X, 0, L->context);
+        if (!L->fixed_point) goto failed;
+    } else {
+        L->A = cv->dense_matrix(n_states ? n_states : 1, n_states ? n_states : 1, L->context);
+        L->solver = L->A ? cv->dense_solver(L->X, L->A, L->context) : NULL;
+        if (!L->solver) goto failed;
+    }
     memcpy(cv->vector_data(L->X), X0, (size_t)n_states * sizeof(double));
     if (!n_states) cv->vector_data(L->X)[0] = 0.0;
     int flag = restart(L, true);
     if (!flag) flag = cv->tolerances(L->cvode, rtol, atol);
     if (!flag) flag = cv->set_user_data(L->cvode, L);
-    if (!flag) flag = cv->set_linear_solver(L->cvode, L->solver, L->A);
-    if (!flag && exact_jacobian) flag = cv->set_jacobian(L->cvode, jacobian);
+    if (!flag && adams) flag = cv->set_nonlinear_solver(L->cvode, L->fixed_point);
+    if (!flag && !adams) flag = cv->set_linear_solver(L->cvode, L->solver, L->A);
+    if (!flag && !adams && exact_jacobian) flag = cv->set_jacobian(L->cvode, jacobian);
     if (!flag && n_indicators) flag = cv->root_init(L->cvode, (int)n_indicators, indicators);
     if (!flag && n_indicators) flag = cv->no_inactive_root_warning(L->cvode);
     if (!flag) flag = cv->set_max_hnil_warnings(L->cvode, -1); /* its warnings would go to stderr */
@@ -675,6 +696,10 @@ __attribute__((visibility("default"))) int quadcosim_continuous_run(Loop *L, dou
             goto out;
         }
         L->restarted = false;
+        if (L->first_of_segment) {
+            cv->last_step(L->cvode, &L->first_step);
+            L->first_of_segment = false;
+        }
         L->t = reached;
         bool step_event = false;
         if (flag == CV_ROOT_RETURN) {

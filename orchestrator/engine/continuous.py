@@ -5,17 +5,22 @@ The continuous states of every FMU form one vector X.  Its derivative at
 (`quadcosim.orchestrator.engine.cosimulation.CoSimulation._plan`): every FMU gets t and its states; the outputs that
 depend on no input are read; in the feed-through order, each FMU's inputs
 that feed its other outputs are set and those outputs read; every other input
-is set; then every FMU's derivatives are read.  scipy's `solve_ivp` integrates X from event to event:
+is set; then every FMU's derivatives are read.  X is integrated from event to event:
 
 * a time event is the earliest next event time an FMU announced;
-* a state event is a sign change of an FMU's event indicator, which
-  ``solve_ivp`` locates;
+* a state event is a sign change of an FMU's event indicator, which the
+  integrator locates;
 
 at each, every FMU updates its discrete states (``fmi2NewDiscreteStates``).
 The outputs are recorded on the co-simulation's grid t_k = t0 + k·h; at a
 point that is an event, after it, as a co-simulation step ending there sees
 it.  The co-simulation at step h is this loop's zero-order-hold discretisation:
 its deviation from this run shrinks like h.
+
+Two integrations run it: SUNDIALS CVODE in the compiled loop
+(`quadcosim.orchestrator.engine.cvode`, ``_continuous.c``), the default, and
+scipy's `solve_ivp` in Python here, the one an installation without a C
+compiler runs.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ import numpy as np
 from . import cvode
 from .errors import ConfigurationError, UserError
 from .fmi2 import MAX_EVENT_ITERATIONS
-from .options import DEFAULT_OPTIONS, RunOptions
+from .options import CVODE_METHODS, DEFAULT_OPTIONS, RunOptions
 from .progress import run_progress
 from .result import Result
 from .system import Divergence, Interrupted, Interrupts, System, check_memory
@@ -179,15 +184,16 @@ class ContinuousSystem(System):
         recording every output at each t_k = t0 + k·h.
 
         Of ``options``, ``method`` is one of `INTEGRATION_METHODS
-        <quadcosim.orchestrator.engine.options.INTEGRATION_METHODS>`: CVODE (the compiled loop,
-        `quadcosim.orchestrator.engine.cvode`) or one of solve_ivp's; ``rtol`` and ``atol`` are its
+        <quadcosim.orchestrator.engine.options.INTEGRATION_METHODS>`: CVODE or CVODE-Adams (the compiled
+        loop, `quadcosim.orchestrator.engine.cvode`) or one of solve_ivp's; ``rtol`` and ``atol`` are its
         tolerances, and ``bound``, ``progress`` and ``label`` what they say.  `statistics` then holds
         the numbers of derivative and Jacobian evaluations, events and steps or integrations.
         """
         integration = dict(options.integration)
-        if integration["method"] == "CVODE" and cvode.UNAVAILABLE is not None:
+        if integration["method"] in CVODE_METHODS and cvode.UNAVAILABLE is not None:
             if options.method is not None:
-                raise ConfigurationError(f"the integration method CVODE cannot run here: {cvode.UNAVAILABLE}")
+                raise ConfigurationError(f"the integration method {options.method} cannot run here: "
+                                         f"{cvode.UNAVAILABLE}")
             integration["method"] = FALLBACK_METHOD
         check_memory(n_steps + 1, len(self.columns))
         self._prepare()
@@ -195,7 +201,8 @@ class ContinuousSystem(System):
         record = np.empty((n_steps + 1, len(self.columns)))
         self._recorded = 0  # rows of record written
         bar = run_progress(n_steps, step_size, options.progress, options.label)
-        integrate = self._integrate_with_cvode if integration["method"] == "CVODE" else self._integrate_with_solve_ivp
+        integrate = (self._integrate_with_cvode if integration["method"] in CVODE_METHODS
+                     else self._integrate_with_solve_ivp)
         try:
             with Interrupts() as interrupts:
                 integrate(time, record, integration, options.bound, interrupts, bar)
@@ -272,7 +279,7 @@ class ContinuousSystem(System):
         h = float(time[1] - time[0]) if len(time) > 1 else 1.0
         return order, cvode.CvodeLoop(members, len(self.columns), X0, next_event, float(time[0]), h, len(time) - 1,
                                       integration["rtol"], integration["atol"], bound, MAX_EVENTS_PER_POINT,
-                                      MAX_EVALUATIONS_PER_POINT)
+                                      MAX_EVALUATIONS_PER_POINT, adams=integration["method"] == "CVODE-Adams")
 
     def _integrate_with_cvode(self, time: np.ndarray, record: np.ndarray, integration: dict, bound: float,
                               interrupts: Interrupts, bar: object) -> None:

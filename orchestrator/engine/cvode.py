@@ -48,7 +48,10 @@ SUNDIALS_FUNCTIONS = (
     ("sundials_cvode", "CVodeRootInit"), ("sundials_cvode", "CVodeSetNoInactiveRootWarn"),
     ("sundials_cvode", "CVodeSetStopTime"), ("sundials_cvode", "CVodeSetMaxNumSteps"), ("sundials_cvode", "CVode"),
     ("sundials_cvode", "CVodeGetDky"), ("sundials_cvode", "CVodeFree"), ("sundials_cvode", "CVodeGetNumLinSolvSetups"),
-    ("sundials_cvode", "CVodeGetNumErrTestFails"), ("sundials_cvode", "CVodeSetMaxHnilWarns"))
+    ("sundials_cvode", "CVodeGetNumErrTestFails"), ("sundials_cvode", "CVodeSetMaxHnilWarns"),
+    ("sundials_cvode", "SUNNonlinSol_FixedPoint"), ("sundials_cvode", "CVodeSetNonlinearSolver"),
+    ("sundials_core", "SUNNonlinSolFree"), ("sundials_cvode", "CVodeSetInitStep"),
+    ("sundials_cvode", "CVodeGetLastStep"))
 #: Results of `CvodeLoop.run`, as ``_continuous.c``'s RUN_* values.
 (DONE, PAUSED, FMI_FAILED, DIVERGED, NOT_FINITE, INTEGRATOR_FAILED, EVENTS_PILE_UP, STUCK, NOT_SETTLED,
  TERMINATED) = range(10)
@@ -104,7 +107,7 @@ if _LIBRARY is not None:
     _new.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Member), ctypes.c_int64, ctypes.c_int64,
                      ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double, ctypes.c_double,
                      ctypes.c_int64, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_int64,
-                     ctypes.c_int64, ctypes.c_bool, ctypes.POINTER(Stop)]
+                     ctypes.c_int64, ctypes.c_bool, ctypes.c_bool, ctypes.POINTER(Stop)]
     _run = _LIBRARY.quadcosim_continuous_run
     _run.restype = ctypes.c_int
     _run.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.c_int64, ctypes.c_int64,
@@ -164,7 +167,7 @@ class CvodeLoop:
 
     def __init__(self, members: Sequence[Member], n_columns: int, X0: np.ndarray, next_event: float, t0: float,
                  h: float, n_steps: int, rtol: float, atol: float, bound: float, max_events: int,
-                 max_evaluations: int) -> None:
+                 max_evaluations: int, adams: bool = False) -> None:
         if UNAVAILABLE is not None:
             raise ConfigurationError(f"CVODE cannot run: {UNAVAILABLE}")
         self._keep: list[np.ndarray] = []  # the arrays the C structures point into
@@ -176,7 +179,7 @@ class CvodeLoop:
         self._X0 = np.ascontiguousarray(X0, dtype=float)
         self._loop = _new(_FUNCTIONS, self._members, len(members), n_columns,
                           self._X0.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), next_event, t0, h, n_steps,
-                          rtol, atol, bound, max_events, max_evaluations, exact, ctypes.byref(self.stop))
+                          rtol, atol, bound, max_events, max_evaluations, exact, adams, ctypes.byref(self.stop))
         if not self._loop:
             raise ConfigurationError(f"CVODE could not be set up: {self.stop.message.decode() or 'out of memory'} "
                                      f"(flag {self.stop.status})")

@@ -23,12 +23,15 @@ ALGORITHMS = ("ordered", "jacobi")
 DEFAULT_ALGORITHM = "ordered"
 #: The fixed-step master's inner loops: compiled where pip built it, and plain Python.
 LOOPS = ("compiled", "python")
-#: The continuous-time master's integration methods: SUNDIALS CVODE (BDF, with the loop's exact Jacobian) in the
-#: compiled loop, the default; and scipy's solve_ivp methods in Python: implicit ones (the loop is stiff: the
-#: estimator's fast poles), LSODA, which switches to one where it is, and two explicit ones.  Where CVODE cannot
-#: run (no C compiler at install), Radau is the default: the only solve_ivp method that runs every experiment at
-#: its pace (LSODA and BDF crawl on fig. 4's spiral).
-INTEGRATION_METHODS = ("CVODE", "Radau", "BDF", "LSODA", "RK45", "DOP853")
+#: The continuous-time master's integration methods.  In the compiled loop, SUNDIALS CVODE: BDF with the loop's
+#: exact Jacobian, the default, for stiff loops too; and CVODE's Adams–Moulton with functional iteration, for loops
+#: that are not stiff (faster where events restart the integration often: the noise's samples).  In Python,
+#: scipy's solve_ivp methods: implicit ones, LSODA, which switches to one where the loop is stiff, and two explicit
+#: ones.  Where the compiled loop cannot run (no C compiler at install), Radau is the default: the only solve_ivp
+#: method that runs every experiment at its pace (LSODA and BDF crawl on fig. 4's spiral).
+INTEGRATION_METHODS = ("CVODE", "CVODE-Adams", "Radau", "BDF", "LSODA", "RK45", "DOP853")
+#: The methods that run in the compiled loop (`quadcosim.orchestrator.engine.cvode`).
+CVODE_METHODS = ("CVODE", "CVODE-Adams")
 DEFAULT_INTEGRATION_METHOD = "CVODE"
 #: Relative and absolute tolerances of the continuous-time master's integration (CVODE's, solve_ivp's).
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-8, 1e-10
