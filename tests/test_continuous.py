@@ -23,6 +23,7 @@ from conftest import QUIET_PLANT
 from test_system import continuous_loop
 
 from quadcosim.fmus import model
+from quadcosim.orchestrator.builds import archive_name
 from quadcosim.orchestrator.engine.continuous import ContinuousSystem
 from quadcosim.orchestrator.engine.errors import SimulationError, UserError
 from quadcosim.orchestrator.engine.loading import load
@@ -109,6 +110,22 @@ def test_the_compiled_loops_jacobian_from_the_fmus_directional_derivatives_is_py
     np.testing.assert_allclose(J[np.ix_(index, index)], loop.A, rtol=0, atol=1e-15 * np.abs(loop.A).max())
 
 
+@pytest.mark.parametrize("method", ["CVODE", "Radau"])
+def test_the_fmi3_archive_as_model_exchange_gives_python_controls_loop_and_the_fmi2_run(native_archive,
+                                                                                       native3_build_dir, truth,
+                                                                                       method):
+    """FMI 3.0's Model Exchange FMUs (fmi3UpdateDiscreteStates, fmi3GetContinuousStateDerivatives, ...) in the same
+    loop: python-control's exact response to 1e-6, and (differential) the FMI 2.0 archive's run to the bit."""
+    if method == "CVODE":
+        needs_cvode()
+    archive = native3_build_dir / archive_name(native=True, fmi_version=3)
+    r3, r2 = (simulate(a, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me", progress=False,
+                       integration={"method": method}) for a in (archive, native_archive))
+    got = np.vstack([r3["plant.x"][:-1], r3["plant.y"][:-1]])
+    assert np.abs(got - truth).max() < 1e-6
+    np.testing.assert_array_equal(r3.data, r2.data)
+
+
 def needs_cvode() -> None:
     from quadcosim.orchestrator.engine import cvode
 
@@ -161,7 +178,7 @@ def test_continuous_master_refuses_what_it_cannot_run(archive, native_archive, c
         "setting": lambda: simulate(native_archive, None, stop_time=0.1, interface="me", integration={"tol": 1}),
         "loop": lambda: simulate(native_archive, None, stop_time=0.1, interface="me", loop="python"),
     }
-    expected = {"pythonfmu": "is not an FMI 2.0 Model Exchange FMU", "method": "unknown integration method 'Euler'",
+    expected = {"pythonfmu": "is not a Model Exchange FMU", "method": "unknown integration method 'Euler'",
                 "rtol": "rtol 0.0 is refused: it must be > 0", "setting": "unknown integration setting 'tol'",
                 "loop": "loop and algorithm choose how a co-simulation steps"}
     with pytest.raises(UserError) as error:

@@ -1,6 +1,6 @@
 """One FMU instance: what the FMI 2.0 and 3.0 classes share (`fmi2.FMI2Component`, `fmi3.FMI3Component`).
 
-A thin wrapper around fmpy's `FMU2Slave`, `FMU2Model` and `FMU3Slave`:
+A thin wrapper around fmpy's `FMU2Slave`, `FMU2Model`, `FMU3Slave` and `FMU3Model`:
 variables by name, typed set and get, log messages collected and passed on
 with the instance name, and FMI failures turned into `ComponentError`, which
 names the component, the call, the time and the FMI status.  The rest of
@@ -12,6 +12,7 @@ FMU with the class of its version.
 from __future__ import annotations
 
 import ctypes
+import math
 import shutil
 from collections.abc import Callable, Iterable, Mapping, Sequence
 
@@ -28,8 +29,19 @@ STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 #: FMI 2.0's names of FMI 3.0's types; the types of both are named so here.
 FMI2_TYPES = {"Float64": "Real", "Int32": "Integer"}
 
+#: The places of the Model Exchange functions in `Component.MODEL_EXCHANGE_CALLS`.
+(SET_TIME, SET_STATES, GET_STATES, GET_DERIVATIVES, GET_EVENT_INDICATORS, GET_REAL, SET_REAL, ENTER_EVENT_MODE,
+ UPDATE_DISCRETE_STATES, ENTER_CONTINUOUS_TIME_MODE, COMPLETED_INTEGRATOR_STEP, GET_DIRECTIONAL_DERIVATIVE) = range(12)
+#: The most updates of the discrete states at one event (an FMU that never settles is refused).
+MAX_EVENT_ITERATIONS = 100
+
 #: Called with (instance name, FMI status, message) for every log message.
 LogSink = Callable[[str, int, str], None]
+
+
+def _doubles(values: np.ndarray) -> ctypes._Pointer:
+    """A C pointer to the (contiguous, float64) array ``values``, which must outlive the call."""
+    return values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
 
 class ComponentError(UserError, RuntimeError):
@@ -59,7 +71,7 @@ class Component:
     log : where log messages go, besides `messages`
     logging : the ``loggingOn`` the FMU is instantiated with; the FMUs of
         quadcosim log their errors either way
-    interface : ``"cs"`` (co-simulation) or ``"me"`` (Model Exchange, FMI 2.0)
+    interface : ``"cs"`` (co-simulation) or ``"me"`` (Model Exchange)
     """
 
     #: The version's prefix of its calls' names, ``"fmi2"`` or ``"fmi3"``.
@@ -76,6 +88,11 @@ class Component:
     STATE_CALLS: tuple[tuple[str, str], tuple[str, str]] = (("", ""), ("", ""))
     #: The interfaces this version's class runs: co-simulation, and Model Exchange where it says so.
     INTERFACES = ("cs",)
+    #: Model Exchange: the version's functions of the continuous-time loop, in the order of ``_continuous.c``'s
+    #: CALL_* values (`SET_TIME`, ...).
+    MODEL_EXCHANGE_CALLS: tuple[str, ...] = ()
+    #: The FMI function that updates the discrete states at an event, and fmpy's method that calls it.
+    DISCRETE_STATES: tuple[str, str] = ("", "")
 
     def __init__(self, unzip_dir: str, description: ModelDescription, name: str, log: LogSink | None = None,
                  logging: bool = True, interface: str = "cs") -> None:
@@ -190,6 +207,109 @@ class Component:
     def _directional(self, rows: list[int], columns: list[int], seed: list[float]) -> np.ndarray:
         return np.array(self._fmpy((f"{self.PREFIX}GetDirectionalDerivative", "getDirectionalDerivative"),
                                    rows, columns, seed))
+
+    # -- Model Exchange --------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        """The number of continuous states (Model Exchange)."""
+        return len(self.description.derivatives)
+
+    @property
+    def n_event_indicators(self) -> int:
+        return self.description.numberOfEventIndicators
+
+    @property
+    def provides_directional_derivatives(self) -> bool:
+        """Whether its Model Exchange interface gives directional derivatives."""
+        return self.description.modelExchange.providesDirectionalDerivative
+
+    def _direct(self, call: int, *arguments: object) -> None:
+        """Call the FMU's function ``MODEL_EXCHANGE_CALLS[call]`` on the instance straight through ctypes (fmpy set
+        its argument types), without fmpy's per-call wrapping: the continuous-time master makes dozens per
+        derivative."""
+        first = len(self.messages)
+        name = self.MODEL_EXCHANGE_CALLS[call]
+        status = getattr(self.fmu.dll, name)(self.fmu.component, *arguments)
+        if status >= fmi2Error:
+            raise self._failure(name, status, first)
+
+    def _reals(self, call: int, names: list[str]) -> tuple[np.ndarray, Callable[[], None]]:
+        """A buffer for the Real variables ``names``, and a function that gets (`GET_REAL`) or sets (`SET_REAL`)
+        them from it in one call of the version's function."""
+        refs = (ctypes.c_uint * len(names))(*(self.variable(n).valueReference for n in names))
+        values = np.zeros(len(names))
+        pointer = _doubles(values)
+        extra = (len(names),) if self.fmi_version == 3 else ()  # FMI 3.0's: the number of values, again
+
+        def transfer() -> None:
+            if names:
+                self._direct(call, refs, len(names), pointer, *extra)
+        return values, transfer
+
+    def real_reader(self, names: list[str]) -> Callable[[], np.ndarray]:
+        """A function reading the Real variables ``names`` into an array that it reuses."""
+        values, get = self._reals(GET_REAL, names)
+
+        def read() -> np.ndarray:
+            get()
+            return values
+        return read
+
+    def real_writer(self, names: list[str]) -> Callable[[np.ndarray], None]:
+        """A function setting the Real variables ``names`` to the values it is given."""
+        buffer, set_ = self._reals(SET_REAL, names)
+
+        def write(values: np.ndarray) -> None:
+            buffer[:] = values
+            set_()
+        return write
+
+    def set_time(self, t: float) -> None:
+        self.time = t
+        self._direct(SET_TIME, t)
+
+    def set_states(self, x: np.ndarray) -> None:
+        states = np.ascontiguousarray(x, dtype=float)
+        self._direct(SET_STATES, _doubles(states), states.size)
+
+    def _read(self, call: int, n: int) -> np.ndarray:
+        values = np.empty(n)
+        self._direct(call, _doubles(values), n)
+        return values
+
+    def states(self) -> np.ndarray:
+        return self._read(GET_STATES, self.n_states)
+
+    def derivatives(self) -> np.ndarray:
+        return self._read(GET_DERIVATIVES, self.n_states)
+
+    def event_indicators(self) -> np.ndarray:
+        return self._read(GET_EVENT_INDICATORS, self.n_event_indicators)
+
+    def event_update(self, at_initialisation: bool = False) -> float:
+        """Handle an event at the current time (after initialisation, the first): event mode, discrete states
+        updated until the FMU needs no more, continuous-time mode.  Returns the next time event (inf: none)."""
+        if not at_initialisation:
+            self._fmpy((self.MODEL_EXCHANGE_CALLS[ENTER_EVENT_MODE], "enterEventMode"))
+        for _ in range(MAX_EVENT_ITERATIONS):
+            needed, terminate, _, _, defined, next_time = self._fmpy(self.DISCRETE_STATES)
+            if not needed:
+                break
+        else:
+            raise self.event_failure(terminated=False)
+        if terminate:
+            raise self.event_failure(terminated=True)
+        self._fmpy((self.MODEL_EXCHANGE_CALLS[ENTER_CONTINUOUS_TIME_MODE], "enterContinuousTimeMode"))
+        return next_time if defined else math.inf
+
+    def event_failure(self, terminated: bool, time: float | None = None) -> UserError:
+        """The error of an event at ``time`` (by default the FMU's) that did not end: the FMU asked to terminate,
+        or its discrete states did not settle."""
+        t = self.time if time is None else time
+        if terminated:
+            return UserError(f"component {self.name}: the FMU asked to terminate the simulation at t = {t!r} s")
+        return UserError(f"component {self.name}: at t = {t!r} s its discrete states did not settle in "
+                         f"{MAX_EVENT_ITERATIONS} iterations of {self.DISCRETE_STATES[0]}")
 
     # -- calling sequence ---------------------------------------------------
     def setup(self, start_time: float, stop_time: float | None = None,

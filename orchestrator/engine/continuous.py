@@ -1,4 +1,4 @@
-"""The continuous-time master: a system of FMI 2.0 Model Exchange FMUs integrated as one ODE, with its events.
+"""The continuous-time master: a system of Model Exchange FMUs (FMI 2.0, 3.0) integrated as one ODE, with its events.
 
 The continuous states of every FMU form one vector X.  Its derivative at
 (t, X) is evaluated as the co-simulation evaluates a communication point
@@ -32,8 +32,8 @@ from collections.abc import Callable
 import numpy as np
 
 from . import cvode
+from .component import MAX_EVENT_ITERATIONS
 from .errors import ConfigurationError, UserError
-from .fmi2 import MAX_EVENT_ITERATIONS
 from .options import CVODE_METHODS, DEFAULT_OPTIONS, RunOptions
 from .progress import run_progress
 from .result import Result
@@ -88,7 +88,7 @@ class ContinuousSystem(System):
             inputs = sorted(sources[name])
             if not (c.n_states or inputs):
                 continue  # its outputs depend on time alone
-            if not c.description.modelExchange.providesDirectionalDerivative:
+            if not c.provides_directional_derivatives:
                 self._linearised = None  # solve_ivp's finite differences, then
                 break
             outputs = c.names("output", "Real")
@@ -243,15 +243,15 @@ class ContinuousSystem(System):
             inputs = sorted(sources[name])
             exchange = c.description.modelExchange
             unknowns = knowns = None
-            if exchange.providesDirectionalDerivative:
+            if c.provides_directional_derivatives:
                 unknowns = phase(free + fed)[0] + [d.valueReference for d in derivatives]
                 knowns = ([d.derivative.valueReference for d in derivatives] + phase(inputs)[0],
                           [0] * len(derivatives) + phase(inputs)[1])
-            members.append(cvode.Member(c.instance, c.addresses(cvode.CALLS, missing_ok=True), c.n_states,
-                                        c.n_event_indicators, not exchange.completedIntegratorStepNotNeeded,
+            members.append(cvode.Member(c.instance, c.addresses(c.MODEL_EXCHANGE_CALLS, missing_ok=True),
+                                        c.n_states, c.n_event_indicators, exchange.needsCompletedIntegratorStep,
                                         name in for_indicators,
                                         phase(free), phase(feeding), phase(fed), phase(rest),
-                                        unknowns, knowns))
+                                        unknowns, knowns, c.fmi_version))
         return order, members
 
     def _feeding_indicators(self, depends: dict[str, dict[str, set[str]]]) -> set[str]:
@@ -309,7 +309,8 @@ class ContinuousSystem(System):
         next_point = f"t = {time[min(stop.points, len(time) - 1)]:.6g} s"
         if outcome == cvode.FMI_FAILED:
             name = order[stop.member]
-            return self.components[name].failure(cvode.CALLS[stop.call], stop.status, t, first[name])
+            component = self.components[name]
+            return component.failure(component.MODEL_EXCHANGE_CALLS[stop.call], stop.status, t, first[name])
         if outcome == cvode.DIVERGED:
             i = stop.column
             return Divergence(f"divergence: {self.columns[i]} = {float(record[stop.points - 1, i])!r} at "

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .compiled import WITHOUT_THEM, library
+from .component import GET_DIRECTIONAL_DERIVATIVE
 from .errors import ConfigurationError
 from .stepping import Phase, Transfer, transfer
 
@@ -30,10 +31,6 @@ _LIBRARY = library("_continuous", keep_gil=True)
 #: The major version of SUNDIALS whose types ``_continuous.c`` declares.
 SUNDIALS_MAJOR = 7
 
-#: The FMI 2.0 functions of a member, in the order of ``_continuous.c``'s CALL_* values.
-CALLS = ("fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetContinuousStates", "fmi2GetDerivatives",
-         "fmi2GetEventIndicators", "fmi2GetReal", "fmi2SetReal", "fmi2EnterEventMode", "fmi2NewDiscreteStates",
-         "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep", "fmi2GetDirectionalDerivative")
 #: The SUNDIALS functions the loop calls, in the order of ``_continuous.c``'s `Sundials`, with their libraries.
 SUNDIALS_FUNCTIONS = (
     ("sundials_core", "SUNContext_Create"), ("sundials_core", "SUNContext_Free"),
@@ -77,11 +74,15 @@ def _sundials() -> tuple[ctypes.Array | None, ctypes.CDLL | None, str | None]:
 
 
 _FUNCTIONS, _CVODE, UNAVAILABLE = _sundials()
+#: The number of a member's functions: its version's `Component.MODEL_EXCHANGE_CALLS
+#: <quadcosim.orchestrator.engine.component.Component.MODEL_EXCHANGE_CALLS>`, the last being the directional
+#: derivative's.
+_CALLS = GET_DIRECTIONAL_DERIVATIVE + 1
 """Why the CVODE loop cannot run here, or None."""
 
 
 class _Member(ctypes.Structure):
-    _fields_ = [("instance", ctypes.c_void_p), ("functions", ctypes.c_void_p * len(CALLS)),
+    _fields_ = [("instance", ctypes.c_void_p), ("functions", ctypes.c_void_p * _CALLS),
                 ("fmi_version", ctypes.c_int64), ("n_states", ctypes.c_int64), ("n_indicators", ctypes.c_int64),
                 ("completed_step", ctypes.c_int64), ("for_indicators", ctypes.c_int64), ("free", Transfer),
                 ("feed_inputs", Transfer), ("fed", Transfer), ("rest", Transfer),
@@ -130,7 +131,8 @@ def flag_name(flag: int) -> str:
 
 @dataclass
 class Member:
-    """One FMU in the loop: its instance, the addresses of its `CALLS`, and what it moves.
+    """One FMU in the loop: its instance, the addresses of its FMI version's Model Exchange functions (in the
+    order of ``Component.MODEL_EXCHANGE_CALLS``), and what it moves.
 
     ``completed_step``: it needs fmi2CompletedIntegratorStep after every step; ``for_indicators``: the event
     indicators need it evaluated (it has some, or its outputs reach the inputs of one that does).
@@ -187,7 +189,7 @@ class CvodeLoop:
     def _member(self, m: Member) -> _Member:
         unknowns = np.ascontiguousarray(m.unknowns if m.unknowns is not None else [], dtype=np.uintc)
         self._keep.append(unknowns)
-        return _Member(m.instance, (ctypes.c_void_p * len(CALLS))(*m.functions), m.fmi_version, m.n_states,
+        return _Member(m.instance, (ctypes.c_void_p * _CALLS)(*m.functions), m.fmi_version, m.n_states,
                        m.n_indicators, m.completed_step, m.for_indicators,
                        *[transfer(p, self._keep) for p in (m.free, m.feed_inputs, m.fed, m.rest)],
                        m.unknowns is not None, unknowns.ctypes.data_as(ctypes.POINTER(ctypes.c_uint)),

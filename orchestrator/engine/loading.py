@@ -75,15 +75,15 @@ COMPONENT_CLASSES = {2: FMI2Component, 3: FMI3Component}
 
 def open_component(fmu: Path | str, name: str, log: LogSink | None = None, logging: bool = True,
                    interface: str = "cs") -> Component:
-    """Instantiate the FMU ``fmu`` as ``name``, for ``interface`` (``"cs"``, or ``"me"`` for FMI 2.0's Model
-    Exchange), with the class of its FMI version; a clear error for an FMU that offers no such interface."""
+    """Instantiate the FMU ``fmu`` as ``name``, for ``interface`` (``"cs"``, or ``"me"`` for Model Exchange), with
+    the class of its FMI version; a clear error for an FMU that offers no such interface."""
     unzip_dir = fmpy.extract(str(fmu), str(scratch_folder("quadcosim-fmu")))
     try:
         description = read_model_description(unzip_dir)
         version = int(description.fmiVersion.split(".")[0])
         kind = description.modelExchange if interface == "me" else description.coSimulation
         if kind is None or version not in COMPONENT_CLASSES or interface not in COMPONENT_CLASSES[version].INTERFACES:
-            what = "an FMI 2.0 Model Exchange" if interface == "me" else "a co-simulation"
+            what = "a Model Exchange" if interface == "me" else "a co-simulation"
             raise UserError(f"component {name}: FMU {fmu} is not {what} FMU")
         return COMPONENT_CLASSES[version](unzip_dir, description, name, log, logging, interface)
     except BaseException:
