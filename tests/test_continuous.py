@@ -133,7 +133,7 @@ def needs_cvode() -> None:
         pytest.skip(cvode.UNAVAILABLE)
 
 
-@pytest.mark.parametrize("method", ["CVODE", "CVODE-Adams", "Radau", "BDF"])
+@pytest.mark.parametrize("method", ["CVODE", "CVODE-BDF", "CVODE-Adams", "Radau", "BDF"])
 def test_the_implicit_methods_take_the_fmus_jacobian_and_give_python_controls_loop(native_archive, truth, method):
     r = simulate(native_archive, None, stop_time=STOP, step_size=GRID, overrides=LINEAR, interface="me",
                  progress=False, integration={"method": method})
@@ -287,13 +287,51 @@ def test_the_event_budget_is_per_recorded_point(tmp_path, native_build_dir, cach
 
 # -- CVODE, the compiled loop ----------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("method", ["CVODE", "CVODE-Adams"])
+@pytest.mark.parametrize("method", ["CVODE", "CVODE-BDF", "CVODE-Adams"])
 def test_differential_cvode_gives_radaus_trajectory_with_the_noise_on(native_archive, method):
-    """Differential: CVODE (BDF, or Adams) and solve_ivp's Radau (all rtol 1e-8) on fig. 7 with its noise, a time
-    event every millisecond: every signal agrees to 1e-6 of its largest value, the tolerance's order."""
+    """Differential: CVODE (either integrator as it chooses, BDF, Adams) and solve_ivp's Radau (all rtol 1e-8) on
+    fig. 7 with its noise, a time event every millisecond: every signal agrees to 1e-6 of its largest value, the
+    tolerance's order."""
     needs_cvode()
     runs = [simulate(native_archive, "fig7-force-k09", stop_time=0.3, interface="me", progress=False,
                      integration={"method": m}) for m in (method, "Radau")]
+    a, b = (r.data for r in runs)
+    assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-12)
+
+
+def _statistics(archive: Path, experiment: str | None, overrides: dict, stop: float, method: str) -> dict:
+    """The continuous-time master's counts of a run."""
+    with load(archive, experiment) as loaded:
+        system = ContinuousSystem(loaded.structure, lambda *message: None)
+        try:
+            system.initialize(0.0, stop, group_parameters(system, {**loaded.parameter_set.values, **overrides}))
+            system.run(0.0, 1e-3, int(round(stop / 1e-3)), RunOptions(interface="me", progress=False, method=method))
+        finally:
+            system.close()
+    return system.statistics
+
+
+def test_cvode_runs_adams_between_events_close_together_and_bdf_between_those_far_apart(native_archive):
+    """The noise's samples, 1 ms apart, restart the integration each time: Adams runs every step.  Without the noise
+    the pushes are seconds apart: BDF runs every step, with the loop's Jacobian."""
+    needs_cvode()
+    noisy = _statistics(native_archive, "fig7-force-k09", {}, 0.2, "CVODE")
+    assert noisy["time events"] >= 199 and noisy["adams steps"] == noisy["steps"] > 0
+    quiet = _statistics(native_archive, None, LINEAR, STOP, "CVODE")
+    assert quiet["adams steps"] == 0 and quiet["steps"] > 0 and quiet["jacobians"] > 0
+
+
+def test_cvode_finding_the_loop_stiff_under_adams_runs_bdf_from_then_on(native_archive, monkeypatch):
+    """An Adams stretch of more steps than its budget (lowered here to 5; the first millisecond takes some 30)
+    takes the loop for stiff: BDF runs the rest of the run, which is (differential) Radau's trajectory still."""
+    needs_cvode()
+    from quadcosim.orchestrator.engine import cvode
+
+    monkeypatch.setattr(cvode, "ADAMS_STEPS_PER_SEGMENT", 5)
+    counts = _statistics(native_archive, "fig7-force-k09", {}, 0.1, "CVODE")
+    assert 5 < counts["adams steps"] <= 6 and counts["steps"] > 100
+    runs = [simulate(native_archive, "fig7-force-k09", stop_time=0.1, interface="me", progress=False,
+                     integration={"method": m}) for m in ("CVODE", "Radau")]
     a, b = (r.data for r in runs)
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-12)
 

@@ -158,6 +158,15 @@ enum {
 
 enum { EVENT_NONE, EVENT_TIME, EVENT_STATE, EVENT_STEP };
 
+/* CVODE's two integrators, and the choice between them (cvode.py's METHODS). */
+enum { BDF, ADAMS, INTEGRATORS };
+enum { METHOD_BDF = BDF, METHOD_ADAMS = ADAMS, METHOD_AUTO };
+
+typedef struct {
+    void *memory;      /* CVODE's */
+    double first_step; /* the first step it took after its last restart (0: none yet) */
+} Integrator;
+
 /* Where `quadcosim_continuous_run` stopped and, on failure, why. */
 typedef struct {
     int64_t points;  /* rows recorded, counted from row 0 */
@@ -171,7 +180,8 @@ typedef struct {
 
 /* What the integration counted, as continuous.py's STATISTICS. */
 typedef struct {
-    int64_t derivatives, jacobians, time_events, state_events, step_events, steps, setups, error_test_failures;
+    int64_t derivatives, jacobians, time_events, state_events, step_events, steps, adams_steps, setups,
+        error_test_failures;
 } Statistics;
 
 typedef struct {
@@ -185,7 +195,16 @@ typedef struct {
     double *last_jacobian;             /* the last one evaluated */
     bool have_jacobian, reuse_jacobian; /* one was evaluated; the next call of `jacobian` takes it */
     Context context;
-    void *cvode;
+    Integrator integrators[INTEGRATORS]; /* a memory NULL where the method does not use it */
+    int method;      /* METHOD_* */
+    int active;      /* the integrator of this segment */
+    /* METHOD_AUTO: a segment that ends at a time event closer than `short_segment` (s) runs under Adams, which
+       restarts cheaper, others under BDF, whose steps grow where the loop is stiff; an Adams segment of more than
+       `adams_steps` steps finds the loop `stiff`, and BDF runs from then on */
+    double short_segment;
+    int64_t adams_steps;
+    bool stiff;
+    int64_t segment_steps; /* since the last restart */
     Vector X, Xk; /* the state, and its interpolant at a point */
     Matrix A;
     LinearSolver solver;             /* BDF's Newton iteration solves with A */
@@ -193,7 +212,6 @@ typedef struct {
     double t;          /* the time of X */
     bool restarted;    /* X is the state at t after an event or the start: CVODE has not stepped since */
     int pending_event; /* EVENT_*: the event the last step ended in, not yet handled */
-    double first_step; /* the first step CVODE took after its last restart (0: none yet) */
     bool first_of_segment; /* no step yet since the last restart */
     double next_event; /* the earliest time event announced (INFINITY: none) */
     int64_t k;         /* the next point to record */
@@ -204,6 +222,7 @@ typedef struct {
 } Loop;
 
 #define F(m, call, type) ((type *)(m)->functions[call])
+#define CVODE(L) ((L)->integrators[(L)->active].memory)
 
 static int fail(Loop *L, int64_t member, int call, int status) {
     L->stop->member = member;
@@ -457,21 +476,28 @@ static int event(Loop *L, int64_t max_iterations) {
 /* Add CVODE's counts since its last restart to `statistics`. */
 static void add_counts(const Loop *L, Statistics *statistics) {
     long count = 0;
-    if (L->cv->setups(L->cvode, &count) == CV_SUCCESS) statistics->setups += count;
-    if (L->cv->error_test_failures(L->cvode, &count) == CV_SUCCESS) statistics->error_test_failures += count;
+    if (L->cv->setups(CVODE(L), &count) == CV_SUCCESS) statistics->setups += count;
+    if (L->cv->error_test_failures(CVODE(L), &count) == CV_SUCCESS) statistics->error_test_failures += count;
 }
 
-/* CVODE restarted at L->t from L->X, its stop time the next time event or the end. */
-static int restart(Loop *L, bool first) {
+/* CVODE restarted at L->t from L->X (with METHOD_AUTO, the integrator the segment's length asks for), its stop
+   time the next time event or the end. */
+static int restart(Loop *L) {
     const Sundials *cv = L->cv;
-    if (!first) add_counts(L, &L->statistics); /* a restart sets them to 0 */
-    int flag = first ? cv->init(L->cvode, derivative, L->t, L->X) : cv->reinit(L->cvode, L->t, L->X);
+    add_counts(L, &L->statistics); /* of the integrator so far: a restart sets them to 0 */
     const double stop_time = fmin(L->next_event, L->stop_time);
-    if (flag == CV_SUCCESS && stop_time > L->t) flag = cv->set_stop_time(L->cvode, stop_time);
+    if (L->method == METHOD_AUTO) L->active = !L->stiff && stop_time - L->t < L->short_segment ? ADAMS : BDF;
+    Integrator *integrator = &L->integrators[L->active];
+    int flag = cv->reinit(integrator->memory, L->t, L->X);
+    if (flag == CV_SUCCESS && stop_time > L->t) flag = cv->set_stop_time(integrator->memory, stop_time);
     /* the step the last segment began with, sparing CVODE its estimate (a few evaluations of the derivative); its
-       error test shortens one too long */
-    if (flag == CV_SUCCESS && L->first_step > 0) flag = cv->set_init_step(L->cvode, L->first_step);
+       error test shortens one too long, and one too short costs a step or two, as CVODE lengthens its first steps
+       up to tenfold each (measured: 13 % fewer evaluations between noise samples than with its estimate, and far
+       more with half that step) */
+    if (flag == CV_SUCCESS && integrator->first_step > 0)
+        flag = cv->set_init_step(integrator->memory, integrator->first_step);
     L->first_of_segment = true;
+    L->segment_steps = 0;
     L->restarted = true;
     L->reuse_jacobian = L->have_jacobian;
     if (flag != CV_SUCCESS) {
@@ -481,9 +507,28 @@ static int restart(Loop *L, bool first) {
     return RUN_DONE;
 }
 
+/* CVODE's integrator `which` created and set up at t0 from L->X; CVODE's flag. */
+static int set_up(Loop *L, int which, double rtol, double atol, bool exact_jacobian) {
+    const Sundials *cv = L->cv;
+    void *memory = L->integrators[which].memory = cv->create(which == ADAMS ? CV_ADAMS : CV_BDF, L->context);
+    if (!memory) return -1;
+    int flag = cv->init(memory, derivative, L->t0, L->X);
+    if (!flag) flag = cv->tolerances(memory, rtol, atol);
+    if (!flag) flag = cv->set_user_data(memory, L);
+    if (!flag && which == ADAMS) flag = cv->set_nonlinear_solver(memory, L->fixed_point);
+    if (!flag && which == BDF) flag = cv->set_linear_solver(memory, L->solver, L->A);
+    if (!flag && which == BDF && exact_jacobian) flag = cv->set_jacobian(memory, jacobian);
+    if (!flag && L->n_indicators) flag = cv->root_init(memory, (int)L->n_indicators, indicators);
+    if (!flag && L->n_indicators) flag = cv->no_inactive_root_warning(memory);
+    if (!flag) flag = cv->set_max_hnil_warnings(memory, -1); /* its warnings would go to stderr */
+    if (!flag) flag = cv->set_max_steps(memory, -1);         /* no limit per call: this loop bounds the steps */
+    return flag;
+}
+
 static void release(Loop *L) {
     const Sundials *cv = L->cv;
-    if (L->cvode) cv->free(&L->cvode);
+    for (int i = 0; i < INTEGRATORS; i++)
+        if (L->integrators[i].memory) cv->free(&L->integrators[i].memory);
     if (L->solver) cv->free_solver(L->solver);
     if (L->fixed_point) cv->free_nonlinear_solver(L->fixed_point);
     if (L->A) cv->destroy_matrix(L->A);
@@ -506,14 +551,16 @@ __attribute__((visibility("default"))) void quadcosim_continuous_free(Loop *L) {
 /*
  * A loop over `members` (in feed-through order), its CVODE set up at t0 from the states X0 (in member order),
  * after the event of initialisation; `next_event` is the first time event.  CVODE runs BDF with Newton's
- * iteration (the loop's exact Jacobian where `exact_jacobian`, else CVODE's differences), or with `adams`
- * Adams-Moulton with functional iteration, for a loop that is not stiff.  NULL if memory or CVODE fails
- * (stop->status: CVODE's flag, 0 for memory).
+ * iteration (the loop's exact Jacobian where `exact_jacobian`, else CVODE's differences), Adams-Moulton with
+ * functional iteration, for a loop that is not stiff, or either segment by segment (`method`, METHOD_*; see
+ * Loop's short_segment).
+ * NULL if memory or CVODE fails (stop->status: CVODE's flag, 0 for memory).
  */
 __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
     const Sundials *cv, const Member *members, int64_t n_members, int64_t n_columns, const double *X0,
     double next_event, double t0, double h, int64_t n_steps, double rtol, double atol, double bound,
-    int64_t max_events, int64_t max_evaluations, bool exact_jacobian, bool adams, Stop *stop) {
+    int64_t max_events, int64_t max_evaluations, bool exact_jacobian, int method, double short_segment,
+    int64_t adams_steps, Stop *stop) {
     Loop *L = calloc(1, sizeof *L);
     if (!L) return NULL;
     int64_t n_states = 0, n_indicators = 0, widest = 1, n_partials = 1;
@@ -529,7 +576,7 @@ __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
                 .n_states = n_states, .n_indicators = n_indicators, .n_steps = n_steps, .t0 = t0, .h = h,
                 .bound = bound, .on_grid = 1e-9 * h, .stop_time = t0 + h * (double)n_steps,
                 .max_events = max_events, .max_evaluations = max_evaluations, .t = t0, .next_event = next_event,
-                .stop = stop};
+                .stop = stop, .method = method, .short_segment = short_segment, .adams_steps = adams_steps};
     for (int64_t j = 0; j < n_members; j++) L->completed_steps |= members[j].completed_step != 0;
     L->values = calloc((size_t)n_columns + 1, sizeof(double));
     L->scratch = calloc((size_t)widest, sizeof(double));
@@ -545,28 +592,23 @@ __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
     /* CVODE needs at least one state: a system without any integrates a dummy one that stays 0 */
     L->X = cv->new_vector(n_states ? n_states : 1, L->context);
     L->Xk = cv->new_vector(n_states ? n_states : 1, L->context);
-    L->cvode = cv->create(adams ? CV_ADAMS : CV_BDF, L->context);
-    if (!L->X || !L->Xk || !L->cvode) goto failed;
-    if (adams) {
+    if (!L->X || !L->Xk) goto failed;
+    if (method != METHOD_BDF) {
         L->fixed_point = cv->fixed_point(L->X, 0, L->context);
         if (!L->fixed_point) goto failed;
-    } else {
+    }
+    if (method != METHOD_ADAMS) {
         L->A = cv->dense_matrix(n_states ? n_states : 1, n_states ? n_states : 1, L->context);
         L->solver = L->A ? cv->dense_solver(L->X, L->A, L->context) : NULL;
         if (!L->solver) goto failed;
     }
     memcpy(cv->vector_data(L->X), X0, (size_t)n_states * sizeof(double));
     if (!n_states) cv->vector_data(L->X)[0] = 0.0;
-    int flag = restart(L, true);
-    if (!flag) flag = cv->tolerances(L->cvode, rtol, atol);
-    if (!flag) flag = cv->set_user_data(L->cvode, L);
-    if (!flag && adams) flag = cv->set_nonlinear_solver(L->cvode, L->fixed_point);
-    if (!flag && !adams) flag = cv->set_linear_solver(L->cvode, L->solver, L->A);
-    if (!flag && !adams && exact_jacobian) flag = cv->set_jacobian(L->cvode, jacobian);
-    if (!flag && n_indicators) flag = cv->root_init(L->cvode, (int)n_indicators, indicators);
-    if (!flag && n_indicators) flag = cv->no_inactive_root_warning(L->cvode);
-    if (!flag) flag = cv->set_max_hnil_warnings(L->cvode, -1); /* its warnings would go to stderr */
-    if (!flag) flag = cv->set_max_steps(L->cvode, -1); /* no limit per call: this loop bounds the steps */
+    int flag = 0;
+    for (int which = 0; which < INTEGRATORS && !flag; which++)
+        if (method == METHOD_AUTO || method == which) flag = set_up(L, which, rtol, atol, exact_jacobian);
+    L->active = method == METHOD_ADAMS ? ADAMS : BDF;
+    if (!flag) flag = restart(L);
     if (flag) {
         stop->status = flag;
         goto failed;
@@ -660,7 +702,7 @@ __attribute__((visibility("default"))) int quadcosim_continuous_run(Loop *L, dou
                 if (L->pending_event) break;
                 if (record_point(L, record, t_k, X)) goto out;
             } else if (!L->restarted && t_k < L->t) {
-                const int interpolated = cv->interpolate(L->cvode, t_k, 0, L->Xk);
+                const int interpolated = cv->interpolate(CVODE(L), t_k, 0, L->Xk);
                 if (interpolated != CV_SUCCESS) {
                     L->stop->status = interpolated;
                     L->failure = RUN_INTEGRATOR_FAILED;
@@ -681,13 +723,20 @@ __attribute__((visibility("default"))) int quadcosim_continuous_run(Loop *L, dou
             L->statistics.state_events += L->pending_event == EVENT_STATE;
             L->statistics.step_events += L->pending_event == EVENT_STEP;
             L->pending_event = EVENT_NONE;
-            if (event(L, max_iterations) || restart(L, false)) goto out;
+            if (event(L, max_iterations) || restart(L)) goto out;
+            continue;
+        }
+        if (L->method == METHOD_AUTO && L->active == ADAMS && L->segment_steps > L->adams_steps) {
+            L->stiff = true; /* BDF from here on */
+            if (restart(L)) goto out;
             continue;
         }
         if (steps++ == max_steps) break;
         double reached;
-        const int flag = cv->step(L->cvode, fmin(L->next_event, L->stop_time), L->X, &reached, CV_ONE_STEP);
+        const int flag = cv->step(CVODE(L), fmin(L->next_event, L->stop_time), L->X, &reached, CV_ONE_STEP);
         L->statistics.steps++;
+        L->statistics.adams_steps += L->active == ADAMS;
+        L->segment_steps++;
         if (flag < 0) {
             if (!L->failure) {
                 L->stop->status = flag;
@@ -697,7 +746,7 @@ __attribute__((visibility("default"))) int quadcosim_continuous_run(Loop *L, dou
         }
         L->restarted = false;
         if (L->first_of_segment) {
-            cv->last_step(L->cvode, &L->first_step);
+            cv->last_step(CVODE(L), &L->integrators[L->active].first_step);
             L->first_of_segment = false;
         }
         L->t = reached;

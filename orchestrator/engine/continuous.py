@@ -279,7 +279,7 @@ class ContinuousSystem(System):
         h = float(time[1] - time[0]) if len(time) > 1 else 1.0
         return order, cvode.CvodeLoop(members, len(self.columns), X0, next_event, float(time[0]), h, len(time) - 1,
                                       integration["rtol"], integration["atol"], bound, MAX_EVENTS_PER_POINT,
-                                      MAX_EVALUATIONS_PER_POINT, adams=integration["method"] == "CVODE-Adams")
+                                      MAX_EVALUATIONS_PER_POINT, integration["method"])
 
     def _integrate_with_cvode(self, time: np.ndarray, record: np.ndarray, integration: dict, bound: float,
                               interrupts: Interrupts, bar: object) -> None:

@@ -49,6 +49,20 @@ SUNDIALS_FUNCTIONS = (
     ("sundials_cvode", "SUNNonlinSol_FixedPoint"), ("sundials_cvode", "CVodeSetNonlinearSolver"),
     ("sundials_core", "SUNNonlinSolFree"), ("sundials_cvode", "CVodeSetInitStep"),
     ("sundials_cvode", "CVodeGetLastStep"))
+#: The methods of the loop, as ``_continuous.c``'s METHOD_* values:
+#:
+#: - ``CVODE-BDF``: BDF with Newton's iteration on the loop's exact Jacobian (where a member with states or inputs
+#:   gives no directional derivatives, CVODE differences the loop instead), for stiff loops too;
+#: - ``CVODE-Adams``: Adams–Moulton with functional iteration, which needs no Jacobian, for loops that are not
+#:   stiff; it restarts cheaper;
+#: - ``CVODE``: either, segment by segment: Adams up to a time event less than `SHORT_SEGMENT` away, BDF up to one
+#:   further away, and BDF from then on once an Adams segment has taken more than `ADAMS_STEPS_PER_SEGMENT` steps
+#:   (the loop is stiff).
+METHODS = ("CVODE-BDF", "CVODE-Adams", "CVODE")
+#: ``CVODE``'s choice: measured on the shipped loop, Adams is 3 times faster than BDF between noise samples 1 ms
+#: apart and 1.5 times at 30 ms, and BDF 4 to 6 times faster over the seconds between pushes with the noise off.
+SHORT_SEGMENT = 0.1
+ADAMS_STEPS_PER_SEGMENT = 5000
 #: Results of `CvodeLoop.run`, as ``_continuous.c``'s RUN_* values.
 (DONE, PAUSED, FMI_FAILED, DIVERGED, NOT_FINITE, INTEGRATOR_FAILED, EVENTS_PILE_UP, STUCK, NOT_SETTLED,
  TERMINATED) = range(10)
@@ -99,7 +113,8 @@ class Stop(ctypes.Structure):
 
 class _Statistics(ctypes.Structure):
     _fields_ = [(name, ctypes.c_int64) for name in ("derivatives", "jacobians", "time_events", "state_events",
-                                                     "step_events", "steps", "setups", "error_test_failures")]
+                                                     "step_events", "steps", "adams_steps", "setups",
+                                                     "error_test_failures")]
 
 
 if _LIBRARY is not None:
@@ -108,7 +123,8 @@ if _LIBRARY is not None:
     _new.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Member), ctypes.c_int64, ctypes.c_int64,
                      ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double, ctypes.c_double,
                      ctypes.c_int64, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_int64,
-                     ctypes.c_int64, ctypes.c_bool, ctypes.c_bool, ctypes.POINTER(Stop)]
+                     ctypes.c_int64, ctypes.c_bool, ctypes.c_int, ctypes.c_double, ctypes.c_int64,
+                     ctypes.POINTER(Stop)]
     _run = _LIBRARY.quadcosim_continuous_run
     _run.restype = ctypes.c_int
     _run.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.c_int64, ctypes.c_int64,
@@ -169,7 +185,7 @@ class CvodeLoop:
 
     def __init__(self, members: Sequence[Member], n_columns: int, X0: np.ndarray, next_event: float, t0: float,
                  h: float, n_steps: int, rtol: float, atol: float, bound: float, max_events: int,
-                 max_evaluations: int, adams: bool = False) -> None:
+                 max_evaluations: int, method: str = "CVODE") -> None:
         if UNAVAILABLE is not None:
             raise ConfigurationError(f"CVODE cannot run: {UNAVAILABLE}")
         self._keep: list[np.ndarray] = []  # the arrays the C structures point into
@@ -181,7 +197,8 @@ class CvodeLoop:
         self._X0 = np.ascontiguousarray(X0, dtype=float)
         self._loop = _new(_FUNCTIONS, self._members, len(members), n_columns,
                           self._X0.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), next_event, t0, h, n_steps,
-                          rtol, atol, bound, max_events, max_evaluations, exact, adams, ctypes.byref(self.stop))
+                          rtol, atol, bound, max_events, max_evaluations, exact, METHODS.index(method),
+                          SHORT_SEGMENT, ADAMS_STEPS_PER_SEGMENT, ctypes.byref(self.stop))
         if not self._loop:
             raise ConfigurationError(f"CVODE could not be set up: {self.stop.message.decode() or 'out of memory'} "
                                      f"(flag {self.stop.status})")

@@ -23,15 +23,16 @@ ALGORITHMS = ("ordered", "jacobi")
 DEFAULT_ALGORITHM = "ordered"
 #: The fixed-step master's inner loops: compiled where pip built it, and plain Python.
 LOOPS = ("compiled", "python")
-#: The continuous-time master's integration methods.  In the compiled loop, SUNDIALS CVODE: BDF with the loop's
-#: exact Jacobian, the default, for stiff loops too; and CVODE's Adams–Moulton with functional iteration, for loops
-#: that are not stiff (faster where events restart the integration often: the noise's samples).  In Python,
+#: The continuous-time master's integration methods.  In the compiled loop, SUNDIALS CVODE
+#: (`quadcosim.orchestrator.engine.cvode.METHODS`): ``CVODE``, the default, runs each stretch between two events
+#: with the one of CVODE's integrators that suits it (Adams–Moulton for short ones, BDF with the loop's exact
+#: Jacobian for long or stiff ones); ``CVODE-BDF`` and ``CVODE-Adams`` run one of them throughout.  In Python,
 #: scipy's solve_ivp methods: implicit ones, LSODA, which switches to one where the loop is stiff, and two explicit
 #: ones.  Where the compiled loop cannot run (no C compiler at install), Radau is the default: the only solve_ivp
 #: method that runs every experiment at its pace (LSODA and BDF crawl on fig. 4's spiral).
-INTEGRATION_METHODS = ("CVODE", "CVODE-Adams", "Radau", "BDF", "LSODA", "RK45", "DOP853")
+INTEGRATION_METHODS = ("CVODE", "CVODE-BDF", "CVODE-Adams", "Radau", "BDF", "LSODA", "RK45", "DOP853")
 #: The methods that run in the compiled loop (`quadcosim.orchestrator.engine.cvode`).
-CVODE_METHODS = ("CVODE", "CVODE-Adams")
+CVODE_METHODS = ("CVODE", "CVODE-BDF", "CVODE-Adams")
 DEFAULT_INTEGRATION_METHOD = "CVODE"
 #: Relative and absolute tolerances of the continuous-time master's integration (CVODE's, solve_ivp's).
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-8, 1e-10
