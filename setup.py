@@ -34,9 +34,9 @@ class OptionalBuildExt(build_ext):
 
 setup(ext_modules=[
     Extension("quadcosim.orchestrator.engine._stepping", ["orchestrator/engine/_stepping.c"],
-              extra_compile_args=["-O2"]),
+              depends=["orchestrator/engine/_transfer.h"], extra_compile_args=["-O2"]),
     Extension("quadcosim.orchestrator.engine._continuous", ["orchestrator/engine/_continuous.c"],
-              extra_compile_args=["-O2"]),
+              depends=["orchestrator/engine/_transfer.h"], extra_compile_args=["-O2"]),
     Extension("quadcosim.orchestrator.engine._csv_writer", ["orchestrator/engine/_csv_writer.c"],
               extra_compile_args=["-O2", "-pthread"], extra_link_args=["-pthread"]),
 ], cmdclass={"build_ext": OptionalBuildExt})

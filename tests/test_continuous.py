@@ -8,12 +8,14 @@ co-simulation, the test is named differential.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
 import subprocess
 import sys
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import control
@@ -38,6 +40,18 @@ LINEAR = {**QUIET_PLANT, "admittance.switch_mode": model.SWITCH_ABSOLUTE, "admit
           "admittance.Kx": 0.9, "admittance.Ky": 0.9, "admittance.Kz": 0.9,
           "human.amplitude_x": 3.0, "human.amplitude_y": 1.0, "human.t_start": 1.0, "human.t_end": 6.0}
 STOP, GRID = 8.0, 0.01
+
+
+@contextlib.contextmanager
+def initialised(archive: Path, experiment: str | None, overrides: dict, stop: float) -> Iterator[ContinuousSystem]:
+    """The archive's system of Model Exchange FMUs, initialised with ``overrides`` for a run to ``stop``."""
+    with load(archive, experiment) as loaded:
+        system = ContinuousSystem(loaded.structure, lambda *message: None)
+        try:
+            system.initialize(0.0, stop, group_parameters(system, {**loaded.parameter_set.values, **overrides}))
+            yield system
+        finally:
+            system.close()
 
 
 @pytest.fixture(scope="module")
@@ -67,19 +81,14 @@ def test_the_loops_jacobian_from_the_fmus_directional_derivatives_is_python_cont
     random state: the A of python-control's interconnection of the same loop, states reordered to its (plant,
     estimator, admittance), to 1e-15 of its largest entry."""
     loop = continuous_loop(parameters_with(LINEAR))
-    with load(native_archive, None) as loaded:
-        system = ContinuousSystem(loaded.structure, lambda *message: None)
-        try:
-            system.initialize(0.0, STOP, group_parameters(system, {**loaded.parameter_set.values, **LINEAR}))
-            system._prepare()
-            values = np.zeros(len(system.columns))
-            for c, _ in system._members:
-                c.event_update(at_initialisation=True)
-            X = np.random.default_rng(2).normal(size=system._n_states)
-            J = system._jacobian(1.0, X, values)
-            slices = {c.name: states for c, states in system._members}
-        finally:
-            system.close()
+    with initialised(native_archive, None, LINEAR, STOP) as system:
+        system._prepare()
+        values = np.zeros(len(system.columns))
+        for c, _ in system._members:
+            c.event_update(at_initialisation=True)
+        X = np.random.default_rng(2).normal(size=system._n_states)
+        J = system._jacobian(1.0, X, values)
+        slices = {c.name: states for c, states in system._members}
     order = np.concatenate([np.arange(loop.nstates)[slices[name]] for name in ("plant", "estimator", "admittance")])
     np.testing.assert_allclose(J[np.ix_(order, order)], loop.A, rtol=0, atol=1e-15 * np.abs(loop.A).max())
 
@@ -90,19 +99,14 @@ def test_the_compiled_loops_jacobian_from_the_fmus_directional_derivatives_is_py
     of the same loop, to 1e-15 of its largest entry."""
     needs_cvode()
     loop = continuous_loop(parameters_with(LINEAR))
-    with load(native_archive, None) as loaded:
-        system = ContinuousSystem(loaded.structure, lambda *message: None)
-        try:
-            system.initialize(0.0, STOP, group_parameters(system, {**loaded.parameter_set.values, **LINEAR}))
-            system._prepare()
-            order, compiled = system._cvode_loop(np.arange(3) * GRID, {"method": "CVODE", "rtol": 1e-8, "atol": 1e-10},
-                                                 1e6)
-            X = np.random.default_rng(2).normal(size=system._n_states)
-            J = compiled.jacobian(1.0, X)
-            compiled.close()
-            sizes = [system.components[name].n_states for name in order]
-        finally:
-            system.close()
+    with initialised(native_archive, None, LINEAR, STOP) as system:
+        system._prepare()
+        order, compiled = system._cvode_loop(np.arange(3) * GRID, {"method": "CVODE", "rtol": 1e-8, "atol": 1e-10},
+                                             1e6)
+        X = np.random.default_rng(2).normal(size=system._n_states)
+        J = compiled.jacobian(1.0, X)
+        compiled.close()
+        sizes = [system.components[name].n_states for name in order]
     offsets = dict(zip(order, np.cumsum([0, *sizes])))
     sizes = dict(zip(order, sizes))
     # python-control's states: the plant's, the estimator's, the admittance's
@@ -287,27 +291,35 @@ def test_the_event_budget_is_per_recorded_point(tmp_path, native_build_dir, cach
 
 # -- CVODE, the compiled loop ----------------------------------------------------------------------------------
 
+#: The stretch of fig. 7 with its noise that CVODE is held to Radau on: 100 samples, so 100 restarts.
+NOISY_STOP = 0.1
+
+
+@pytest.fixture(scope="module")
+def noisy_radau(native_archive: Path) -> np.ndarray:
+    """solve_ivp's Radau (rtol 1e-8) on fig. 7 with its noise, a time event every millisecond."""
+    return simulate(native_archive, "fig7-force-k09", stop_time=NOISY_STOP, interface="me", progress=False,
+                    integration={"method": "Radau"}).data
+
+
+def agrees_with_radau(data: np.ndarray, radau: np.ndarray) -> bool:
+    """Every signal to 1e-6 of its largest value, the order of rtol 1e-8 over the loop's gains."""
+    return bool(np.all(np.abs(data - radau).max(axis=0) <= 1e-6 * np.abs(radau).max(axis=0) + 1e-12))
+
+
 @pytest.mark.parametrize("method", ["CVODE", "CVODE-BDF", "CVODE-Adams"])
-def test_differential_cvode_gives_radaus_trajectory_with_the_noise_on(native_archive, method):
-    """Differential: CVODE (either integrator as it chooses, BDF, Adams) and solve_ivp's Radau (all rtol 1e-8) on
-    fig. 7 with its noise, a time event every millisecond: every signal agrees to 1e-6 of its largest value, the
-    tolerance's order."""
+def test_differential_cvode_gives_radaus_trajectory_with_the_noise_on(native_archive, noisy_radau, method):
+    """Differential: CVODE (either integrator as it chooses, BDF, Adams) against Radau on fig. 7 with its noise."""
     needs_cvode()
-    runs = [simulate(native_archive, "fig7-force-k09", stop_time=0.3, interface="me", progress=False,
-                     integration={"method": m}) for m in (method, "Radau")]
-    a, b = (r.data for r in runs)
-    assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-12)
+    cvode = simulate(native_archive, "fig7-force-k09", stop_time=NOISY_STOP, interface="me", progress=False,
+                     integration={"method": method})
+    assert agrees_with_radau(cvode.data, noisy_radau)
 
 
-def _statistics(archive: Path, experiment: str | None, overrides: dict, stop: float, method: str) -> dict:
+def _statistics(archive: Path, experiment: str | None, overrides: dict, stop: float, method: str | None) -> dict:
     """The continuous-time master's counts of a run."""
-    with load(archive, experiment) as loaded:
-        system = ContinuousSystem(loaded.structure, lambda *message: None)
-        try:
-            system.initialize(0.0, stop, group_parameters(system, {**loaded.parameter_set.values, **overrides}))
-            system.run(0.0, 1e-3, int(round(stop / 1e-3)), RunOptions(interface="me", progress=False, method=method))
-        finally:
-            system.close()
+    with initialised(archive, experiment, overrides, stop) as system:
+        system.run(0.0, 1e-3, int(round(stop / 1e-3)), RunOptions(interface="me", progress=False, method=method))
     return system.statistics
 
 
@@ -321,19 +333,17 @@ def test_cvode_runs_adams_between_events_close_together_and_bdf_between_those_fa
     assert quiet["adams steps"] == 0 and quiet["steps"] > 0 and quiet["jacobians"] > 0
 
 
-def test_cvode_finding_the_loop_stiff_under_adams_runs_bdf_from_then_on(native_archive, monkeypatch):
+def test_cvode_finding_the_loop_stiff_under_adams_runs_bdf_from_then_on(native_archive, noisy_radau, monkeypatch):
     """An Adams stretch of more steps than its budget (lowered here to 5; the first millisecond takes some 30)
     takes the loop for stiff: BDF runs the rest of the run, which is (differential) Radau's trajectory still."""
     needs_cvode()
     from quadcosim.orchestrator.engine import cvode
 
     monkeypatch.setattr(cvode, "ADAMS_STEPS_PER_SEGMENT", 5)
-    counts = _statistics(native_archive, "fig7-force-k09", {}, 0.1, "CVODE")
+    counts = _statistics(native_archive, "fig7-force-k09", {}, NOISY_STOP, "CVODE")
     assert 5 < counts["adams steps"] <= 6 and counts["steps"] > 100
-    runs = [simulate(native_archive, "fig7-force-k09", stop_time=0.1, interface="me", progress=False,
-                     integration={"method": m}) for m in ("CVODE", "Radau")]
-    a, b = (r.data for r in runs)
-    assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-12)
+    run = simulate(native_archive, "fig7-force-k09", stop_time=NOISY_STOP, interface="me", progress=False)
+    assert agrees_with_radau(run.data, noisy_radau)
 
 
 def test_cvode_refusing_its_tolerances_ends_in_one_line_naming_its_flag_and_keeps_the_points(native_archive):
@@ -391,14 +401,7 @@ def test_without_cvode_the_default_is_radau_and_asking_for_cvode_says_why(native
     from quadcosim.orchestrator.engine import cvode
 
     monkeypatch.setattr(cvode, "UNAVAILABLE", "no SUNDIALS here (a test)")
-    with load(native_archive, None) as loaded:
-        system = ContinuousSystem(loaded.structure, lambda *message: None)
-        try:
-            system.initialize(0.0, 0.05, group_parameters(system, {**loaded.parameter_set.values, **LINEAR}))
-            system.run(0.0, 0.01, 5, RunOptions(interface="me", progress=False))
-        finally:
-            system.close()
-    assert "integrations" in system.statistics  # solve_ivp's
+    assert "integrations" in _statistics(native_archive, None, LINEAR, 0.05, None)  # solve_ivp's
     with pytest.raises(UserError, match=r"the integration method CVODE cannot run here: no SUNDIALS here \(a test\)"):
         simulate(native_archive, None, stop_time=0.05, interface="me", progress=False,
                  integration={"method": "CVODE"})

@@ -48,6 +48,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "_transfer.h"
+
 /* -- FMI ---------------------------------------------------------------------------------------------- */
 typedef unsigned int ValueReference;
 enum { fmiOK, fmiWarning, fmiDiscard, fmiError, fmiFatal };
@@ -79,11 +81,6 @@ enum {
     CALL_COMPLETED_STEP, CALL_DIRECTIONAL, CALLS
 };
 
-typedef struct {
-    int64_t n;
-    const ValueReference *refs;
-    const int64_t *columns; /* where each value comes from or goes to */
-} Transfer;
 
 typedef struct {
     void *instance;

@@ -30,6 +30,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "_transfer.h"
+
 typedef void *fmi2Component;
 typedef unsigned int fmi2ValueReference;
 typedef double fmi2Real;
@@ -44,12 +46,6 @@ typedef int Get3Function(void *, const unsigned int[], size_t, double[], size_t)
 typedef int Set3Function(void *, const unsigned int[], size_t, const double[], size_t);
 typedef int DoStep3Function(void *, double, double, bool, bool *, bool *, bool *, double *);
 
-/* Values moved between one FMU and the signal vector in one FMI call. */
-typedef struct {
-    int64_t n;
-    const fmi2ValueReference *refs;
-    const int64_t *columns; /* where each value comes from or goes to */
-} Transfer;
 
 typedef struct {
     fmi2Component instance;
