@@ -188,7 +188,7 @@ typedef struct {
     double t0, h, bound, on_grid, stop_time;
     int64_t max_events, max_evaluations;
     bool completed_steps; /* a member needs fmiCompletedIntegratorStep */
-    double *values, *scratch, *seeds, *partials, *dy; /* dy: dy/dX, n_columns rows of n_states */
+    double *values, *scratch, *row, *partials, *dy; /* row: one of the Jacobian; dy: dy/dX, n_columns rows of n_states */
     double *last_jacobian;             /* the last one evaluated */
     bool have_jacobian, reuse_jacobian; /* one was evaluated; the next call of `jacobian` takes it */
     Context context;
@@ -362,7 +362,7 @@ static void total(const Loop *L, const Member *m, int64_t offset, const double *
 static int jacobian(double t, Vector y, Vector fy, Matrix J, void *data, Vector t1, Vector t2, Vector t3) {
     Loop *L = data;
     double *out = L->cv->matrix_data(J); /* column-major, n_states square */
-    double *row = L->seeds;
+    double *row = L->row;
     const size_t size = (size_t)(L->n_states * L->n_states) * sizeof *out;
     if (L->reuse_jacobian) { /* the first after a restart: the last one, which Newton's iteration can take */
         L->reuse_jacobian = false;
@@ -534,7 +534,7 @@ static void release(Loop *L) {
     if (L->context) cv->context_free(&L->context);
     free(L->values);
     free(L->scratch);
-    free(L->seeds);
+    free(L->row);
     free(L->partials);
     free(L->dy);
     free(L->last_jacobian);
@@ -577,12 +577,12 @@ __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
     for (int64_t j = 0; j < n_members; j++) L->completed_steps |= members[j].completed_step != 0;
     L->values = calloc((size_t)n_columns + 1, sizeof(double));
     L->scratch = calloc((size_t)widest, sizeof(double));
-    L->seeds = calloc((size_t)n_states + 1, sizeof(double));
+    L->row = calloc((size_t)n_states + 1, sizeof(double));
     L->partials = calloc((size_t)n_partials, sizeof(double));
     L->dy = calloc((size_t)(n_columns * n_states) + 1, sizeof(double));
     L->last_jacobian = calloc((size_t)(n_states * n_states) + 1, sizeof(double));
     stop->status = 0;
-    if (!L->values || !L->scratch || !L->seeds || !L->partials || !L->dy || !L->last_jacobian || cv->context_create(0, &L->context))
+    if (!L->values || !L->scratch || !L->row || !L->partials || !L->dy || !L->last_jacobian || cv->context_create(0, &L->context))
         goto failed;
     cv->clear_error_handlers(L->context);
     cv->push_error_handler(L->context, on_error, L);

@@ -57,6 +57,17 @@ FALLBACK_METHOD = "Radau"
 _CHUNK, STEPS_PER_CALL = 1000, 20_000
 
 
+def _events_pile_up(t: float, next_point: float) -> UserError:
+    return UserError(f"more than {MAX_EVENTS_PER_POINT} events at t = {t:.6g} s without reaching the next recorded "
+                     f"point, t = {next_point:.6g} s: the events pile up (a switch chatters, or an FMU's time events "
+                     "come too close)")
+
+
+def _stuck(t: float, next_point: float) -> UserError:
+    return UserError(f"the integration is stuck at t = {t:.6g} s: more than {MAX_EVALUATIONS_PER_POINT} evaluations "
+                     f"of the derivative without reaching the next recorded point, t = {next_point:.6g} s")
+
+
 class ContinuousSystem(System):
     """A system of Model Exchange FMUs instantiated from a `SystemStructure`, ready to run once."""
 
@@ -244,9 +255,10 @@ class ContinuousSystem(System):
             exchange = c.description.modelExchange
             unknowns = knowns = None
             if c.provides_directional_derivatives:
+                input_refs, input_sources = phase(inputs)
                 unknowns = phase(free + fed)[0] + [d.valueReference for d in derivatives]
-                knowns = ([d.derivative.valueReference for d in derivatives] + phase(inputs)[0],
-                          [0] * len(derivatives) + phase(inputs)[1])
+                knowns = ([d.derivative.valueReference for d in derivatives] + input_refs,
+                          [0] * len(derivatives) + input_sources)
             members.append(cvode.Member(c.instance, c.addresses(c.MODEL_EXCHANGE_CALLS, missing_ok=True),
                                         c.n_states, c.n_event_indicators, exchange.needsCompletedIntegratorStep,
                                         name in for_indicators,
@@ -258,17 +270,17 @@ class ContinuousSystem(System):
         """The components the event indicators need evaluated: those with indicators, the sources of their inputs,
         and, where such a source output depends on inputs, the sources of those, and so on."""
         needed = {name for name, c in self.components.items() if c.n_event_indicators}
-        inputs = [(name, i) for name in needed for i in self.components[name].names("input")]
+        pending = [(name, i) for name in needed for i in self.components[name].names("input")]
         feeding = {c.end: c.start for c in self.structure.connections}
-        for _ in range(len(self.structure.connections)):  # each connection is followed once at most
-            if not inputs:
-                break
-            source = feeding.get(inputs.pop())
-            if source is None:
+        seen: set[tuple[str, str]] = set()
+        while pending:  # each input is looked at once: bounded by the inputs
+            key = pending.pop()
+            if key in seen or key not in feeding:
                 continue
-            if source[0] not in needed:
-                needed.add(source[0])
-            inputs += [(source[0], i) for i in depends[source[0]].get(source[1], ())]
+            seen.add(key)
+            component, output = feeding[key]
+            needed.add(component)
+            pending += [(component, i) for i in depends[component].get(output, ())]
         return needed
 
     def _cvode_loop(self, time: np.ndarray, integration: dict, bound: float) -> tuple[list[str], cvode.CvodeLoop]:
@@ -279,7 +291,8 @@ class ContinuousSystem(System):
         h = float(time[1] - time[0]) if len(time) > 1 else 1.0
         return order, cvode.CvodeLoop(members, len(self.columns), X0, next_event, float(time[0]), h, len(time) - 1,
                                       integration["rtol"], integration["atol"], bound, MAX_EVENTS_PER_POINT,
-                                      MAX_EVALUATIONS_PER_POINT, integration["method"])
+                                      MAX_EVALUATIONS_PER_POINT, integration["method"],
+                                      exact_jacobian=self._linearised is not None)
 
     def _integrate_with_cvode(self, time: np.ndarray, record: np.ndarray, integration: dict, bound: float,
                               interrupts: Interrupts, bar: object) -> None:
@@ -306,27 +319,22 @@ class ContinuousSystem(System):
                        record: np.ndarray, first: dict[str, int], bound: float) -> UserError:
         """The error of a failed `cvode.CvodeLoop.run`, in one line."""
         stop, t = loop.stop, loop.stop.time
-        next_point = f"t = {time[min(stop.points, len(time) - 1)]:.6g} s"
+        next_point = float(time[min(stop.points, len(time) - 1)])
         if outcome == cvode.FMI_FAILED:
             name = order[stop.member]
             component = self.components[name]
             return component.failure(component.MODEL_EXCHANGE_CALLS[stop.call], stop.status, t, first[name])
         if outcome == cvode.DIVERGED:
-            i = stop.column
-            return Divergence(f"divergence: {self.columns[i]} = {float(record[stop.points - 1, i])!r} at "
-                              f"t = {time[stop.points - 1]:.6g} s is not finite or exceeds the bound "
-                              f"{bound:g}")
+            return Divergence.of(self.columns[stop.column], record[stop.points - 1, stop.column],
+                                 time[stop.points - 1], bound)
         if outcome == cvode.NOT_FINITE:
             states = [f"{name}.{d.variable.name}" for name in order
                       for d in self.components[name].description.derivatives]
             return Divergence(f"divergence: {states[stop.member]} is not finite at t = {t:.6g} s")
         if outcome == cvode.EVENTS_PILE_UP:
-            return UserError(f"more than {MAX_EVENTS_PER_POINT} events at t = {t:.6g} s without reaching the next "
-                             f"recorded point, {next_point}: the events pile up (a switch chatters, or an FMU's "
-                             "time events come too close)")
+            return _events_pile_up(t, next_point)
         if outcome == cvode.STUCK:
-            return UserError(f"the integration is stuck at t = {t:.6g} s: more than {MAX_EVALUATIONS_PER_POINT} "
-                             f"evaluations of the derivative without reaching the next recorded point, {next_point}")
+            return _stuck(t, next_point)
         if outcome in (cvode.NOT_SETTLED, cvode.TERMINATED):
             return self.components[order[stop.member]].event_failure(outcome == cvode.TERMINATED, t)
         message = stop.message.decode("utf-8", "replace").strip()
@@ -344,22 +352,17 @@ class ContinuousSystem(System):
         k = 0
         evaluations = 0  # since the last recorded point
 
-        def interrupted(t: float) -> None:
-            self._interrupted(interrupts, t)
-
         def derivative(t: float, X: np.ndarray) -> np.ndarray:
             nonlocal evaluations
-            interrupted(t)  # a signal stops the integration where it is, a long one too
+            self._interrupted(interrupts, t)  # a signal stops the integration where it is, a long one too
             self.statistics["derivatives"] += 1
             evaluations += 1
             if evaluations > MAX_EVALUATIONS_PER_POINT:
-                raise UserError(f"the integration is stuck at t = {t:.6g} s: more than {MAX_EVALUATIONS_PER_POINT} "
-                                f"evaluations of the derivative without reaching the next recorded point, "
-                                f"t = {time[min(k, n_steps)]:.6g} s")
+                raise _stuck(t, float(time[min(k, n_steps)]))
             return self._derivative(t, X, values)
 
         def jacobian(t: float, X: np.ndarray) -> np.ndarray:
-            interrupted(t)
+            self._interrupted(interrupts, t)
             self.statistics["jacobians"] += 1
             return self._jacobian(t, X, values)
         # the implicit methods take the loop's Jacobian where every FMU gives its partial derivatives
@@ -376,8 +379,7 @@ class ContinuousSystem(System):
             if bar is not None and k > 1:
                 bar.update(1)
             if bad.size:
-                raise Divergence(f"divergence: {self.columns[bad[0]]} = {float(values[bad[0]])!r} at "
-                                  f"t = {t:.6g} s is not finite or exceeds the bound {bound:g}")
+                raise Divergence.of(self.columns[bad[0]], values[bad[0]], t, bound)
 
         events = [lambda t, X, j=j: self._indicator(t, X, values, j) for j in range(len(self._indicators))]
         for event in events:
@@ -397,9 +399,7 @@ class ContinuousSystem(System):
             events_since = 0 if k != last_k else events_since + 1
             last_k = k
             if events_since > MAX_EVENTS_PER_POINT:
-                raise UserError(f"more than {MAX_EVENTS_PER_POINT} events at t = {t:.6g} s without reaching "
-                                f"the next recorded point, t = {time[k]:.6g} s: the events pile up (a "
-                                "switch chatters, or an FMU's time events come too close)")
+                raise _events_pile_up(t, float(time[k]))
             end = min(next_event, stop, beyond_root if beyond_root is not None else math.inf)
             inside = time[k:][time[k:] < end - on_grid]
             detect = events if beyond_root is None and self._indicators else None
@@ -430,4 +430,4 @@ class ContinuousSystem(System):
             if k <= n_steps and abs(t - time[k]) <= on_grid:
                 keep(float(time[k]), X)
             if k <= n_steps:
-                interrupted(t)
+                self._interrupted(interrupts, t)

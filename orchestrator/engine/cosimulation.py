@@ -100,10 +100,8 @@ class CoSimulation(System):
                         raise self.components[name].failure(self.components[name].loop_calls[stop.call], stop.status,
                                                             float(time[stop.point]), first[name])
                     if outcome == DIVERGED:
-                        i = stop.column
-                        raise Divergence(f"divergence: {self.columns[i]} = {float(values[i])!r} at "
-                                          f"t = {time[stop.point]:.6g} s is not finite or exceeds the "
-                                          f"bound {bound:g}")
+                        raise Divergence.of(self.columns[stop.column], values[stop.column],
+                                            time[stop.point], bound)
                     if bar is not None:
                         bar.update(end - k + 1)
                     k = end + 1

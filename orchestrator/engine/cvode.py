@@ -178,20 +178,20 @@ class CvodeLoop:
     """The loop over `Member` s (in feed-through order), its CVODE set up at ``t0`` from the states ``X0``.
 
     ``next_event`` is the first time event; the outputs are recorded at
-    t_k = t0 + k·h for k = 0..n_steps.  A member without ``unknowns`` that has
-    states makes CVODE difference the loop instead of taking its exact
-    Jacobian.
+    t_k = t0 + k·h for k = 0..n_steps.  ``method`` is one of `METHODS`.  With
+    ``exact_jacobian`` (every member with states or connected inputs gives
+    directional derivatives) BDF takes the loop's Jacobian from them; without,
+    CVODE differences the loop.
     """
 
     def __init__(self, members: Sequence[Member], n_columns: int, X0: np.ndarray, next_event: float, t0: float,
                  h: float, n_steps: int, rtol: float, atol: float, bound: float, max_events: int,
-                 max_evaluations: int, method: str = "CVODE") -> None:
+                 max_evaluations: int, method: str = "CVODE", exact_jacobian: bool = True) -> None:
         if UNAVAILABLE is not None:
             raise ConfigurationError(f"CVODE cannot run: {UNAVAILABLE}")
         self._keep: list[np.ndarray] = []  # the arrays the C structures point into
         self._members = (_Member * len(members))(*[self._member(m) for m in members])
-        exact = all(m.unknowns is not None for m in members if m.n_states or m.knowns) and sum(
-            m.n_states for m in members) > 0
+        exact = exact_jacobian and sum(m.n_states for m in members) > 0
         self.stop = Stop()
         self.statistics = _Statistics()
         self._X0 = np.ascontiguousarray(X0, dtype=float)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -40,7 +41,7 @@ class FMI3Component(Component):
                 status, message.decode("utf-8", "replace"))))
         return fmu
 
-    @property
+    @functools.cached_property
     def provides_directional_derivatives(self) -> bool:
         """Read from the model description itself: fmpy (0.3.32) leaves FMI 3.0's attribute out."""
         root = etree.parse(str(Path(self.unzip_dir) / "modelDescription.xml")).getroot()

@@ -32,6 +32,12 @@ from .structure import ComponentSpec, StructureError, SystemStructure
 class Divergence(UserError):
     """A recorded signal left the bound; the run reports it as `Diverged` (`System._stopped`)."""
 
+    @classmethod
+    def of(cls, column: str, value: float, t: float, bound: float) -> Divergence:
+        """The divergence of signal ``column``, recorded as ``value`` at ``t``."""
+        return cls(f"divergence: {column} = {float(value)!r} at t = {t:.6g} s is not finite or exceeds the "
+                   f"bound {bound:g}")
+
 
 class Interrupted(UserError):
     """A run stopped by a signal (its number is ``signal``)."""
