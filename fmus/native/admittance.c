@@ -20,20 +20,26 @@
 
 struct Derived {
     double A[NX * NX], B[NX * NZ], C[NOUT * NX], D[NOUT * NZ];
-    double out[NOUT * (NX + NZ)]; /* [C D] */
     double step[NX * (NX + NZ)];  /* [Phi Gamma] for the current step */
+    SPARSE_STORAGE(sparse_A, NX, NX);
+    SPARSE_STORAGE(sparse_B, NX, NZ);
+    SPARSE_STORAGE(sparse_out, NOUT, NX + NZ);
 };
 const size_t DERIVED_SIZE = sizeof(Derived);
 
 int model_prepare(const State *s, Derived *d, char *message, size_t size) {
+    double out[NOUT * (NX + NZ)]; /* [C D] */
     int i, j;
     (void)message; (void)size;
     memset(d, 0, sizeof *d);
     admittance_system(s, d->A, d->B, d->C, d->D);
     for (i = 0; i < NOUT; i++) {
-        for (j = 0; j < NX; j++) d->out[i * (NX + NZ) + j] = d->C[i * NX + j];
-        for (j = 0; j < NZ; j++) d->out[i * (NX + NZ) + NX + j] = d->D[i * NZ + j];
+        for (j = 0; j < NX; j++) out[i * (NX + NZ) + j] = d->C[i * NX + j];
+        for (j = 0; j < NZ; j++) out[i * (NX + NZ) + NX + j] = d->D[i * NZ + j];
     }
+    SPARSE_OF(d, sparse_A, NX, NX, d->A);
+    SPARSE_OF(d, sparse_B, NX, NZ, d->B);
+    SPARSE_OF(d, sparse_out, NOUT, NX + NZ, out);
     return 1;
 }
 
@@ -114,7 +120,7 @@ void model_outputs(State *s, const Derived *d, double *out) {
         return;
     }
     operand(s, z, a);
-    matvec(NOUT, NX + NZ, d->out, z, out);
+    sparse_product(&d->sparse_out, z, out);
     for (i = 0; i < 3; i++) out[NOUT + i] = a[i];
 }
 
@@ -146,7 +152,7 @@ void model_derivatives(State *s, const Derived *d, double *dx) {
         return;
     }
     operand(s, z, a);
-    linear_derivative(s, NX, d->A, d->B, z + NX, NZ, dx);
+    linear_derivative(s, &d->sparse_A, &d->sparse_B, z + NX, dx);
 }
 
 /* Where the switch turns: F^i - threshold per axis (switch rules 0 and 1: F^i, |F^i|), |F^| - threshold (rule 2). */

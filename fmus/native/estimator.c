@@ -22,6 +22,8 @@
 struct Derived {
     double A[NA * NA], B[NA * NI]; /* the filter as a system with inputs (u, y) */
     double step[NA * (NA + NI)];
+    SPARSE_STORAGE(sparse_A, NA, NA);
+    SPARSE_STORAGE(sparse_B, NA, NI);
 };
 const size_t DERIVED_SIZE = sizeof(Derived);
 
@@ -76,6 +78,8 @@ int model_prepare(const State *s, Derived *d, char *message, size_t size) {
         for (j = 0; j < NU; j++) d->B[i * NI + j] = Bk[i * NU + j];
         for (j = 0; j < NY; j++) d->B[i * NI + NU + j] = L[i * NY + j];
     }
+    SPARSE_OF(d, sparse_A, NA, NA, d->A);
+    SPARSE_OF(d, sparse_B, NA, NI, d->B);
     return 1;
 }
 
@@ -100,7 +104,7 @@ void model_advance(State *s, const Derived *d, double h) {
 }
 
 void model_derivatives(State *s, const Derived *d, double *dx) {
-    linear_derivative_of(s, NA, d->A, d->B, INPUTS_UY, N_INPUTS_UY, dx);
+    linear_derivative_of(s, &d->sparse_A, &d->sparse_B, INPUTS_UY, N_INPUTS_UY, dx);
 }
 
 void model_seed(State *seed, const State *s) { (void)seed; (void)s; } /* no discrete state */

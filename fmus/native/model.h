@@ -104,13 +104,35 @@ int model_check_step(const State *s, double t, double h, char *message, size_t s
 void matvec(int rows, int cols, const double *M, const double *z, double *out);
 /* x <- [Phi Gamma] (x, u) for the n states s->x and the inputs u = the variables `inputs` (m of them) */
 void advance_linear(State *s, int n, const double *step, const int *inputs, int m);
-/* dx = A x + B z for the n states s->x and the m values z */
-void linear_derivative(const State *s, int n, const double *A, const double *B, const double *z, int m, double *dx);
+/*
+ * A matrix as its nonzero entries, row by row (compressed sparse rows), in storage of the model's Derived
+ * (SPARSE_STORAGE).  Model Exchange evaluates the derivatives and outputs many times a step, and the models'
+ * matrices are mostly zeros (the plant's A and B: 24 nonzero entries of 330).  Skipping a zero entry drops a
+ * term that is +0 or -0, which leaves a sum of finite terms bit for bit what it was: the product equals matvec's.
+ */
+typedef struct {
+    int rows;
+    int *start;     /* row i's entries are start[i] .. start[i + 1] - 1 */
+    int *column;
+    double *value;
+} Sparse;
+/* The members of a Derived that hold the Sparse `name` of a rows x cols matrix, and how it is filled from the
+   dense M. */
+#define SPARSE_STORAGE(name, rows, cols) \
+    Sparse name; \
+    int name##_start[(rows) + 1], name##_column[(rows) * (cols)]; \
+    double name##_value[(rows) * (cols)]
+#define SPARSE_OF(d, name, rows, cols, M) \
+    sparse_of((rows), (cols), (M), &(d)->name, (d)->name##_start, (d)->name##_column, (d)->name##_value)
+void sparse_of(int rows, int cols, const double *M, Sparse *S, int *start, int *column, double *value);
+/* out = S z */
+void sparse_product(const Sparse *S, const double *z, double *out);
+/* dx = A x + B z for the states s->x (A's rows of them) and the values z */
+void linear_derivative(const State *s, const Sparse *A, const Sparse *B, const double *z, double *dx);
 /* z: the m variables `inputs`, as doubles */
 void gather(const State *s, const int *inputs, int m, double *z);
 /* linear_derivative with z the m variables `inputs` */
-void linear_derivative_of(const State *s, int n, const double *A, const double *B, const int *inputs, int m,
-                          double *dx);
+void linear_derivative_of(const State *s, const Sparse *A, const Sparse *B, const int *inputs, int m, double *dx);
 void format_real(double x, char *buf, size_t size); /* as Python's repr */
 
 #endif

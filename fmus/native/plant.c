@@ -13,12 +13,16 @@
 struct Derived {
     double A[N_STATES * N_STATES], B[N_STATES * N_INPUTS_U];
     double step[N_STATES * N_ZOH]; /* [Phi Gamma] for the current step */
+    SPARSE_STORAGE(sparse_A, N_STATES, N_STATES);
+    SPARSE_STORAGE(sparse_B, N_STATES, N_INPUTS_U);
 };
 const size_t DERIVED_SIZE = sizeof(Derived);
 
 int model_prepare(const State *s, Derived *d, char *message, size_t size) {
     (void)message; (void)size;
     plant_system(s, d->A, d->B);
+    SPARSE_OF(d, sparse_A, N_STATES, N_STATES, d->A);
+    SPARSE_OF(d, sparse_B, N_STATES, N_INPUTS_U, d->B);
     return 1;
 }
 
@@ -33,5 +37,5 @@ void model_advance(State *s, const Derived *d, double h) {
 }
 
 void model_derivatives(State *s, const Derived *d, double *dx) {
-    linear_derivative_of(s, N_STATES, d->A, d->B, INPUTS_U, N_INPUTS_U, dx);
+    linear_derivative_of(s, &d->sparse_A, &d->sparse_B, INPUTS_U, N_INPUTS_U, dx);
 }

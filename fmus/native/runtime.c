@@ -30,6 +30,8 @@ struct Instance {
     Derived *derived;
     int prepared;
     double h;
+    int inputs[N_VARIABLES]; /* the value references of the inputs, which every evaluation checks */
+    int n_inputs;
 };
 
 /* A serialised state: STATE_MAGIC, MODEL_DIGEST (this FMU's sources), the State's checksum, then the State. */
@@ -98,19 +100,44 @@ void advance_linear(State *s, int n, const double *step, const int *inputs, int 
     memcpy(s->x, next, sizeof(double) * n);
 }
 
-void linear_derivative(const State *s, int n, const double *A, const double *B, const double *z, int m, double *dx) {
-    double forced[N_STATES > 0 ? N_STATES : 1];
-    int i;
-    matvec(n, n, A, s->x, dx);
-    matvec(n, m, B, z, forced);
-    for (i = 0; i < n; i++) dx[i] += forced[i];
+void sparse_of(int rows, int cols, const double *M, Sparse *S, int *start, int *column, double *value) {
+    int i, j, n = 0;
+    S->rows = rows;
+    S->start = start;
+    S->column = column;
+    S->value = value;
+    for (i = 0; i < rows; i++) {
+        start[i] = n;
+        for (j = 0; j < cols; j++) {
+            if (M[i * cols + j] == 0.0) continue;
+            column[n] = j;
+            value[n++] = M[i * cols + j];
+        }
+    }
+    start[rows] = n;
 }
 
-void linear_derivative_of(const State *s, int n, const double *A, const double *B, const int *inputs, int m,
-                          double *dx) {
+void sparse_product(const Sparse *S, const double *z, double *out) {
+    int i, k;
+    for (i = 0; i < S->rows; i++) {
+        double sum = 0.0;
+        for (k = S->start[i]; k < S->start[i + 1]; k++) sum += S->value[k] * z[S->column[k]];
+        out[i] = sum;
+    }
+}
+
+void linear_derivative(const State *s, const Sparse *A, const Sparse *B, const double *z, double *dx) {
+    double forced[N_STATES > 0 ? N_STATES : 1];
+    int i;
+    sparse_product(A, s->x, dx);
+    sparse_product(B, z, forced);
+    for (i = 0; i < A->rows; i++) dx[i] += forced[i];
+}
+
+void linear_derivative_of(const State *s, const Sparse *A, const Sparse *B, const int *inputs, int m, double *dx) {
     double z[N_VARIABLES];
     gather(s, inputs, m, z);
-    linear_derivative(s, n, A, B, z, m, dx);
+    linear_derivative(s, A, B, z, dx);
 }
 
 /* Parameter v = x, refused unless admissible. */
@@ -178,6 +205,7 @@ static void reset(Instance *c) {
 
 Instance *instance_new(const char *name, int model_exchange, Logger log, void (*logger)(void), void *environment) {
     Instance *c = calloc(1, sizeof *c);
+    int vr;
     if (!c) return NULL;
     c->derived = calloc(1, DERIVED_SIZE);
     if (!c->derived) {
@@ -189,6 +217,8 @@ Instance *instance_new(const char *name, int model_exchange, Logger log, void (*
     c->logger = logger;
     c->environment = environment;
     c->s.model_exchange = model_exchange;
+    for (vr = 0; vr < N_VARIABLES; vr++)
+        if (VARIABLES[vr].causality == INPUT) c->inputs[c->n_inputs++] = vr;
     reset(c);
     return c;
 }
@@ -332,10 +362,11 @@ int instance_set(Instance *c, const char *call, const unsigned int vr[], size_t 
 /* The tunable parameters (which may have changed since initialisation) in order, and the inputs finite at t. */
 static int check_inputs(Instance *i, double t) {
     char value[64], at[64];
-    int vr;
+    int k;
     if (check_order(i) != STATUS_OK) return STATUS_ERROR;
-    for (vr = 0; vr < N_VARIABLES; vr++) {
-        if (VARIABLES[vr].causality == INPUT && !isfinite(i->s.v[vr])) {
+    for (k = 0; k < i->n_inputs; k++) {
+        const int vr = i->inputs[k];
+        if (!isfinite(i->s.v[vr])) {
             format_real(i->s.v[vr], value, sizeof value);
             format_real(t, at, sizeof at);
             return refuse(i, "input %s = %s at t = %s is refused: it must be finite", VARIABLES[vr].name, value, at);
