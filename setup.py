@@ -38,5 +38,6 @@ setup(ext_modules=[
     Extension("quadcosim.orchestrator.engine._continuous", ["orchestrator/engine/_continuous.c"],
               depends=["orchestrator/engine/_transfer.h"], extra_compile_args=["-O2"]),
     Extension("quadcosim.orchestrator.engine._csv_writer", ["orchestrator/engine/_csv_writer.c"],
-              extra_compile_args=["-O2", "-pthread"], extra_link_args=["-pthread"]),
+              depends=["orchestrator/engine/_powers_of_ten.h"], extra_compile_args=["-O2", "-pthread"],
+              extra_link_args=["-pthread"]),
 ], cmdclass={"build_ext": OptionalBuildExt})

@@ -35,45 +35,61 @@ def test_result_as_table_structured_array_and_dataframe(short_run):
     np.testing.assert_array_equal(frame["estimator.Fx"].to_numpy(), r["estimator.Fx"])
 
 
-def test_csv_round_trip(short_run, tmp_path):
+def test_an_experiments_csv_holds_each_recorded_value_as_repr_writes_it(short_run, tmp_path):
+    """Every value in repr's digits, which read back to the bit."""
     path = short_run.write_csv(tmp_path / "run.csv")
+    lines = path.read_text().splitlines()
+    assert lines[0].split(",") == ["time", *short_run.names]
+    table = np.column_stack([short_run.time, short_run.data])
+    for line, values in zip(lines[1:], table.tolist(), strict=True):
+        assert line.split(",") == list(map(repr, values))
     data = np.genfromtxt(path, delimiter=",", names=True, deletechars="")
     np.testing.assert_array_equal(data["plant.y"], short_run["plant.y"])
-    np.testing.assert_array_equal(data["time"], short_run.time)
 
 
-@pytest.mark.parametrize("compiled", [
-    pytest.param(True, marks=pytest.mark.skipif(not COMPILED_CSV, reason="the C formatter was not built")), False])
-def test_csv_values_read_back_exactly_and_times_in_the_fewest_digits_pythons_repr_needs(compiled):
-    """Each formatter against Python's own formatting: the first column (the time) in the digits of repr, the
-    shortest that read back (David Gay's algorithm), and the others as "%.17g"; every value reads back to the
-    bit.  Extremes, signed zeros, NaN, infinities, subnormals, in either place."""
-    rng = np.random.default_rng(5)
-    table = rng.normal(size=(3000, 9)) * 10.0 ** rng.integers(-320, 308, size=(3000, 9))
-    special = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -2.2250738585072014e-308,
-               1.7976931348623157e308, 0.1, 1 / 3, 1e16, 1e17, 123456789012345678.0, 1e-5, -1.5, 2.0**-1074, 1.0]
-    table[:len(special), 0] = special
-    table[0, 1:] = special[:8]
-    table[len(special):len(special) + 9, 0] = 0.001 * np.arange(100, 109)  # times: 0.1, not 0.10000000000000001
-    text = bytes(format_csv(table, compiled)).decode()
-    fields = [line.split(",") for line in text.splitlines()]
-    assert fields[len(special)][0] == "0.1" and [row[0] for row in fields[2:6]] == ["nan", "nan", "inf", "-inf"]
+#: The boundary cases of shortest-digit formatting: signed zeros, NaN, infinities, the extremes, every power of
+#: two (every binade's lower edge, where the gap below is half the gap above) and of ten, values whose shortest
+#: form has 17 digits, and decimals near the doubles' range ends.
+BOUNDARY_VALUES = ([0.0, -0.0, math.nan, -math.nan, math.inf, -math.inf, 5e-324, 1e-323, 2.2250738585072009e-308,
+                    2.2250738585072014e-308, 1.7976931348623157e308, 0.1, 0.3, 1 / 3, 2 / 3, 1e16, 1e17, 1e23,
+                    9007199254740993.0, 123456789012345678.0, 5.0e-324 * 12345, 0.009000000000000001, 1e-5, -1.5]
+                   + [2.0 ** e for e in range(-1074, 1024)] + [10.0 ** e for e in range(-323, 309)]
+                   + [float(f"{m}e{e}") for m in ("1.2345678901234567", "9.999999999999999", "2.718281828459045")
+                      for e in range(-320, 306, 5)])
+CSV_WRITERS = [pytest.param(True, marks=pytest.mark.skipif(not COMPILED_CSV, reason="the C formatter was not built")),
+               False]
 
-    def digits(number: str) -> str:  # the significant digits of a decimal, as repr or "%g" writes it
-        mantissa = number.lstrip("-").split("e")[0].replace(".", "").lstrip("0").rstrip("0")
-        return mantissa or "0"
 
-    for row, values in zip(fields, table.tolist()):
-        for column, (field, value) in enumerate(zip(row, values)):
-            if math.isnan(value):
-                assert field == "nan"
-                continue
-            assert struct.pack("<d", float(field)) == struct.pack("<d", value), (field, value)
-            if column == 0:
-                assert digits(field) == digits(repr(value)), (field, repr(value))
-            else:
-                assert field == f"{value:.17g}", (field, value)
-    assert bytes(format_csv(table[:0], compiled)) == b""
+def _fields(values: np.ndarray, compiled: bool) -> list[str]:
+    """Each value as the CSV writer writes it, in a table of 8 columns."""
+    text = bytes(format_csv(values.reshape(-1, 8), compiled)).decode()
+    return [field for line in text.splitlines() for field in line.split(",")]
+
+
+@pytest.mark.parametrize("compiled", CSV_WRITERS)
+def test_the_csv_writers_write_each_boundary_value_as_repr_does_and_it_reads_back_to_the_bit(compiled):
+    values = np.array(BOUNDARY_VALUES + [-v for v in BOUNDARY_VALUES])
+    values = np.concatenate([values, np.zeros(-len(values) % 8)])
+    for field, value in zip(_fields(values, compiled), values.tolist()):
+        assert field == repr(value), (field, value)
+        assert math.isnan(value) or struct.pack("<d", float(field)) == struct.pack("<d", value)
+    assert bytes(format_csv(values[:0].reshape(0, 8), compiled)) == b""
+
+
+@pytest.mark.skipif(not COMPILED_CSV, reason="the C formatter was not built")
+def test_the_c_writer_writes_ten_million_random_doubles_as_repr_does():
+    """Random bit patterns cover every exponent alike: subnormals, huge and tiny values, all as often."""
+    rng = np.random.default_rng(46)
+    for _ in range(10):
+        values = rng.integers(0, 2 ** 64, size=1_000_000, dtype=np.uint64).view(np.float64)
+        assert _fields(values, compiled=True) == list(map(repr, values.tolist()))
+
+
+def test_the_powers_of_ten_of_the_c_writer_are_those_the_generator_computes_from_exact_integers():
+    """The generator checks its floor-logarithm formulas against exact integer comparisons as it writes."""
+    from quadcosim.orchestrator.engine import generate_powers_of_ten
+
+    assert generate_powers_of_ten.HEADER.read_text() == generate_powers_of_ten.header_text()
 
 
 def test_the_two_csv_writers_write_the_same_text_whatever_the_locale():

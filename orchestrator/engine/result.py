@@ -132,6 +132,8 @@ class Result:
 #: Rows formatted per call of the formatter, which bounds the memory it needs.
 _CSV_BLOCK = 8192
 _CSV = library("_csv_writer")
+#: What the C formatter writes (``_csv_writer.c``'s STYLE_*): `repr`'s text, or printf's ``"%.17g"``.
+STYLE_REPR, STYLE_PRINTF = 0, 1
 #: Whether the C formatter was built; without it, `format_csv` formats in Python.
 COMPILED_CSV = _CSV is not None
 if COMPILED_CSV:
@@ -143,42 +145,26 @@ if COMPILED_CSV:
     _FIELD_WIDTH = _CSV.quadcosim_csv_field_width()
 
 
-def format_csv(table: np.ndarray, compiled: bool | None = None, shortest: int = 1) -> bytes | memoryview:
-    """CSV lines of a 2-D table, ``nan`` for NaN.  Each value of the first ``shortest`` columns (the time) is
-    written in the fewest of 15, 16 or 17 significant digits that read back as the same double (``0.1``, not
-    ``0.10000000000000001``); each other value as ``"%.17g"``, which reads back exactly too, at a third of the
-    cost (a noisy signal needs 16 or 17 digits anyway).
+def format_csv(table: np.ndarray, compiled: bool | None = None, style: int = STYLE_REPR,
+               threads: int | None = None) -> bytes | memoryview:
+    """CSV lines of a 2-D table, each value as Python's `repr` writes it: the fewest significant digits that read
+    back as the same double and, of those, the closest (``0.1``, not ``0.10000000000000001``; ``nan``, ``inf``).
 
-    Formatted in C by as many threads as this process may use cores or, where
-    the C extension was not built (or ``compiled`` is false), by Python's
-    ``%`` formatting, to the same text.  Neither depends on the locale.
+    Formatted in C by as many threads as this process may use cores (Schubfach's shortest digits,
+    ``_csv_writer.c``) or, where the C extension was not built (or ``compiled`` is false), by `repr`
+    itself, to the same text.  Neither depends on the locale.  ``style=STYLE_PRINTF`` has the C writer
+    print ``"%.17g"`` instead, and ``threads`` limits its threads: ``benchmarks/bench_process.py`` measures
+    the two against each other.
     """
     table = np.ascontiguousarray(table, dtype=float)
     rows, columns = table.shape
     if compiled is None:
         compiled = COMPILED_CSV
     if not compiled:
-        few = _fewest_digits(table[:, :shortest])
-        line = ",".join(["%s"] * min(shortest, columns) + ["%.17g"] * max(0, columns - shortest)) + "\n"
-        return "".join([line % (*head, *rest) for head, rest in zip(few.tolist(), table[:, shortest:].tolist())
-                        ]).encode()
+        return "".join([",".join(map(repr, row)) + "\n" for row in table.tolist()]).encode()
     text = np.empty(rows * columns * _FIELD_WIDTH, dtype=np.uint8)
-    length = _format_csv(table.ctypes.data, rows, columns, shortest, len(os.sched_getaffinity(0)), text.ctypes.data)
+    threads = len(os.sched_getaffinity(0)) if threads is None else threads
+    length = _format_csv(table.ctypes.data, rows, columns, style, threads, text.ctypes.data)
     if length < 0:
         raise MemoryError(f"formatting {rows} rows of CSV")
     return memoryview(text)[:length]
-
-
-def _fewest_digits(table: np.ndarray) -> np.ndarray:
-    """Each value of ``table`` as the text of the fewest of 15, 16 or 17 significant digits that read back as it
-    (fewer for a subnormal, which may need any number), ``nan`` for NaN: the C writer's, value for value."""
-    text = np.char.mod("%.15g", table).astype("<U24")  # room for 17 digits
-    for digits in (16, 17):
-        redo = (text.astype(float) != table) & ~np.isnan(table)
-        if not redo.any():
-            break
-        text[redo] = np.char.mod(f"%.{digits}g", table[redo])
-    subnormal = (table != 0) & (np.abs(table) < np.finfo(float).tiny)
-    for i, j in zip(*np.nonzero(subnormal)):
-        text[i, j] = next(t for t in (f"%.{d}g" % table[i, j] for d in range(1, 18)) if float(t) == table[i, j])
-    return text
