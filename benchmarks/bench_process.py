@@ -1,12 +1,17 @@
-"""Whole-process times of the command line, each beside the Python imports it is held to.
+"""Whole-process times of the command line, each beside the Python imports it is held to, and the CSV writer's.
 
     python benchmarks/bench_process.py [--repeat N] [--no-paper]
 
 Each row is the median wall time of N runs of a whole process (start-up, imports, the work
 and the exit), and its ratio to a baseline measured in the same run: ``python -c "import
 numpy"`` for the commands that run nothing, ``import numpy, scipy.linalg`` for a run without
-its figure and ``import numpy, scipy.linalg, matplotlib.pyplot`` for one with it. The FMUs
-are built into a cache of the benchmark's own first, so no row includes a build.
+its figure and ``import numpy, scipy.linalg, matplotlib`` for one with it (the figures need
+no ``matplotlib.pyplot``). The FMUs are built into a cache of the benchmark's own first, so no
+row includes a build.
+
+**The CSV writer.** Then, in this process, the median time (of N) to format the 40,001 × 68
+values of fig. 8's CSV (native, 40 s at 1 ms): in repr's shortest digits on every core, as a run
+writes them, against the same C code printing ``"%.17g"`` on one core; and the two texts' sizes.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ QUADCOSIM = [sys.executable, "-m", "quadcosim", "--quiet"]
 BASELINES = {
     "numpy": [*PYTHON, "import numpy"],
     "numpy, scipy.linalg": [*PYTHON, "import numpy, scipy.linalg"],
-    "numpy, scipy.linalg, matplotlib.pyplot": [*PYTHON, "import numpy, scipy.linalg, matplotlib.pyplot"],
+    "numpy, scipy.linalg, matplotlib": [*PYTHON, "import numpy, scipy.linalg, matplotlib"],
 }
 RUN = ["run", "fig8-circle-force", "--out", "results"]
 
@@ -39,12 +44,12 @@ def commands(paper: bool) -> list[tuple[str, list[str], str]]:
             ("quadcosim describe", [*QUADCOSIM, "describe"], "numpy")]
     for build, flags in (("native", ["--native"]), ("pythonfmu", [])):
         rows.append((f"run fig8-circle-force, {build}", [*QUADCOSIM, *RUN, *flags],
-                     "numpy, scipy.linalg, matplotlib.pyplot"))
+                     "numpy, scipy.linalg, matplotlib"))
         rows.append((f"run fig8-circle-force, {build}, --no-figure", [*QUADCOSIM, *RUN, *flags, "--no-figure"],
                      "numpy, scipy.linalg"))
     if paper:
         rows.append(("paper --native", [*QUADCOSIM, "paper", "--native", "--out", "paper"],
-                     "numpy, scipy.linalg, matplotlib.pyplot"))
+                     "numpy, scipy.linalg, matplotlib"))
     return rows
 
 
@@ -52,6 +57,34 @@ def wall(command: list[str], folder: Path, environment: dict[str, str]) -> float
     start = time.perf_counter()
     subprocess.run(command, cwd=folder, env=environment, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
+
+
+def csv_writer(repeat: int) -> None:
+    """The formatting of fig. 8's CSV: repr's digits on every core against "%.17g" on one."""
+    import numpy as np
+
+    from quadcosim.orchestrator.builds import ensure_built
+    from quadcosim.orchestrator.engine.result import STYLE_PRINTF, format_csv
+    from quadcosim.orchestrator.experiments import simulate
+
+    run = simulate(ensure_built(native=True, progress=False), "fig8-circle-force", progress=False)
+    table = np.column_stack([run.time, run.data])
+
+    def timed(**style: int) -> tuple[float, int]:
+        seconds = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            text = format_csv(table, **style)
+            seconds.append(time.perf_counter() - start)
+        return statistics.median(seconds), len(text)
+    shortest, shortest_bytes = timed()
+    printf, printf_bytes = timed(style=STYLE_PRINTF, threads=1)
+    cores = len(os.sched_getaffinity(0))
+    print(f"\nthe CSV writer: fig8-circle-force's {table.size:,} values ({table.shape[0]:,} x {table.shape[1]}), "
+          f"medians of {repeat}")
+    print(f"  repr's shortest digits, {cores} cores {shortest:9.3f} s {shortest_bytes / 1e6:7.1f} MB "
+          f"{shortest / printf:6.3f} x the next row")
+    print(f"  \"%.17g\", 1 core               {printf:9.3f} s {printf_bytes / 1e6:7.1f} MB")
 
 
 def main() -> None:
@@ -75,6 +108,8 @@ def main() -> None:
         for what, command, baseline in commands(not args.no_paper):
             seconds = statistics.median(wall(command, folder, environment) for _ in range(args.repeat))
             print(f"  {what:58s} {seconds:9.3f} {seconds / baselines[baseline]:11.2f}  import {baseline}")
+        os.environ.update(environment)  # the benchmark's own build
+        csv_writer(args.repeat)
 
 
 if __name__ == "__main__":

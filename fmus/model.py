@@ -26,7 +26,6 @@ from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
-import scipy.linalg
 
 from .interface import ParameterError
 
@@ -160,6 +159,8 @@ def kalman_gain(Ak: np.ndarray, Ck: np.ndarray, W: np.ndarray, V: np.ndarray) ->
     decades apart) this takes the residual from up to 1e-9 of ‖P‖ to about
     1e-15, so that any accurate solver, the native FMUs' own included, agrees.
     """
+    import scipy.linalg  # here: a run of the native FMUs computes none of this, and loads no scipy
+
     a, G = Ak.T, Ck.T @ np.linalg.solve(V, Ck)
     P = scipy.linalg.solve_continuous_are(a, Ck.T, W, V)
     for _ in range(NEWTON_STEPS):
@@ -594,6 +595,8 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
     Returns (Φ, Γ) with x(t+h) = Φ x(t) + Γ u for u held over the step:
     expm([[A, B], [0, 0]] h) = [[Φ, Γ], [0, I]].
     """
+    import scipy.linalg  # here, as in kalman_gain
+
     n, k = B.shape
     block = np.zeros((n + k, n + k))
     block[:n, :n] = A * h

@@ -1,24 +1,34 @@
-"""Figures in the style of the report's Figs. 3-8, and the summary of a run."""
+"""Figures in the style of the report's Figs. 3-8, and the summary of a run.
+
+Each is a `matplotlib.figure.Figure` on an Agg canvas (`new_figure`): no ``matplotlib.pyplot``, whose import
+and global figure manager a figure written once to a file needs neither of.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.ticker import MaxNLocator, ScalarFormatter  # noqa: E402
-
-from ..atomic import replacing  # noqa: E402
-from ..fmus import model  # noqa: E402
-from . import metrics  # noqa: E402
-from .engine.result import Result  # noqa: E402
+from ..atomic import replacing
+from ..fmus import model
+from . import metrics
+from .engine.result import Result
 
 #: Marks the end of a curve, so that one that stays at a point (a fixed reference) still shows.
 _END = {"marker": "o", "markevery": [-1], "markersize": 4}
+
+
+def new_figure(width: float, height: float) -> Figure:
+    """A figure of ``width`` × ``height`` inches on its own Agg canvas, which lays it out and writes its PNG."""
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def altitude(result: Result, component: str = "plant", variable: str = "z") -> np.ndarray:
@@ -28,7 +38,7 @@ def altitude(result: Result, component: str = "plant", variable: str = "z") -> n
 
 def path_figure(result: Result, title: str, out: Path) -> Path:
     """A 3-D path of the vehicle against its reference (Figs. 3 and 4), with x, y and altitude against time."""
-    fig = plt.figure(figsize=(13, 6))
+    fig = new_figure(13, 6)
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     path = np.column_stack([result["plant.x"], result["plant.y"], altitude(result)])
     reference = np.column_stack([result["admittance.xr"], result["admittance.yr"],
@@ -66,7 +76,8 @@ def path_figure(result: Result, title: str, out: Path) -> Path:
 def interaction_figure(result: Result, title: str, out: Path) -> Path:
     """x and y against their references, and the estimated force (Figs. 6-8)."""
     t = result.time
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    fig = new_figure(11, 7)
+    axes = fig.subplots(2, 2)
     for ax, axis in zip(axes[0], "xy"):
         ax.plot(t, result[f"trajectory.{axis}d"], ":", color="gray", label=f"{axis}_d desired", **_END)
         ax.plot(t, result[f"admittance.{axis}r"], "--", label=f"{axis}_r reference", **_END)
@@ -106,7 +117,8 @@ def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
     """The Kalman filter's poles in the complex plane (Fig. 5)."""
     poles = estimator_poles(estimator_parameters)
     distinct, counts = _multiplicities(poles)
-    fig, (whole, near) = plt.subplots(1, 2, figsize=(11, 4.8))
+    fig = new_figure(11, 4.8)
+    whole, near = fig.subplots(1, 2)
     slow = np.abs(distinct) < 20
     for ax, labelled in ((whole, ~slow), (near, slow)):  # the slow ones crowd the left panel: labelled right
         ax.plot(distinct.real, distinct.imag, "x", markersize=8)
@@ -155,23 +167,20 @@ DPI = 110
 PER_PIXEL = True
 
 
-def _save(fig: plt.Figure, out: Path, caption: str, tight: bool = True) -> Path:
-    """Write ``fig`` with ``caption`` under it (whole or not at all), and close it."""
-    try:
-        if tight:
-            fig.tight_layout(rect=(0, 0.06, 1, 1))
-        fig.text(0.5, 0.012, caption, ha="center", va="bottom", fontsize=8, wrap=True)
-        if PER_PIXEL:
-            for ax in fig.axes:
-                _thin_lines(ax, ax.bbox.width * DPI / fig.dpi, ax.bbox.height * DPI / fig.dpi)
-        with replacing(out) as temporary:
-            fig.savefig(temporary, dpi=DPI)
-    finally:
-        plt.close(fig)
+def _save(fig: Figure, out: Path, caption: str, tight: bool = True) -> Path:
+    """Write ``fig`` with ``caption`` under it (whole or not at all)."""
+    if tight:
+        fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.text(0.5, 0.012, caption, ha="center", va="bottom", fontsize=8, wrap=True)
+    if PER_PIXEL:
+        for ax in fig.axes:
+            _thin_lines(ax, ax.bbox.width * DPI / fig.dpi, ax.bbox.height * DPI / fig.dpi)
+    with replacing(out) as temporary:
+        fig.savefig(temporary, dpi=DPI)
     return out
 
 
-def _thin_lines(ax: plt.Axes, width: float, height: float) -> None:
+def _thin_lines(ax: Axes, width: float, height: float) -> None:
     """Keep of each line of ``ax`` (``width`` × ``height`` pixels) only the points its pixels need.
 
     A line against a rising x (time) keeps, in each pixel column, its first, last, lowest and
@@ -286,7 +295,8 @@ def compare_vehicles(name: str, runs: Mapping[str, Result]) -> tuple[str, ...]:
 
 def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
     """Fig. 8 side by side for each form of the admittance: the x-y paths and x(t)."""
-    fig, axes = plt.subplots(2, len(forms), figsize=(5.5 * len(forms), 8), squeeze=False)
+    fig = new_figure(5.5 * len(forms), 8)
+    axes = fig.subplots(2, len(forms), squeeze=False)
     for column, (form, result) in enumerate(forms.items()):
         path, history = axes[0, column], axes[1, column]
         path.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="X_d desired", **_END)
@@ -312,7 +322,8 @@ def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
 
 def vehicles_figure(runs: Mapping[str, Result], title: str, out: Path) -> Path:
     """One experiment with each vehicle overlaid: x, y and the tilt against time."""
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    fig = new_figure(14, 4)
+    axes = fig.subplots(1, 3)
     for (vehicle, result), style in zip(runs.items(), ("-", "--")):
         for ax, axis in zip(axes[:2], "xy"):
             ax.plot(result.time, result[f"plant.{axis}"], style, label=f"{vehicle} vehicle")
@@ -346,7 +357,8 @@ def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seed
     label = lambda name: f"{name} [{units[name]}]" if units and units.get(name) else name
     columns = min(4, len(metrics))
     rows = -(-len(metrics) // columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows + 0.6), squeeze=False)
+    fig = new_figure(4.2 * columns, 3.4 * rows + 0.6)
+    axes = fig.subplots(rows, columns, squeeze=False)
     for ax in axes.flat[len(metrics):]:
         ax.set_visible(False)
     blank = False

@@ -53,11 +53,13 @@ def test_a_line_against_time_keeps_every_peak_and_its_end(tmp_path):
                                       [kept_y[kept_column == c].min(), kept_y[kept_column == c].max()])
 
 
-def modules_loaded_by(*arguments: str, cwd: Path) -> set[str]:
-    """The top-level packages that ``quadcosim ARGUMENTS`` has imported when it ends."""
+def modules_loaded_by(*arguments: str, cwd: Path, whole_names: bool = False) -> set[str]:
+    """The top-level packages (with ``whole_names``, the modules) that ``quadcosim ARGUMENTS`` has imported when
+    it ends."""
+    name = "m" if whole_names else "m.partition('.')[0]"
     code = ("import sys; from quadcosim.orchestrator.cli import main\n"
             "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
-            "print(' '.join(sorted({m.partition('.')[0] for m in sys.modules})), file=sys.stderr)")
+            f"print(' '.join(sorted({{{name} for m in sys.modules}})), file=sys.stderr)")
     process = subprocess.run([sys.executable, "-c", code, *arguments], cwd=cwd, capture_output=True, text=True,
                              timeout=300)
     return set(process.stderr.splitlines()[-1].split())
@@ -80,16 +82,24 @@ def test_a_run_without_its_figure_writes_the_data_alone_and_loads_no_matplotlib(
     assert "matplotlib" not in loaded and "scipy" not in loaded
 
 
+@pytest.mark.parametrize("command", ["run", "sweep", "paper"])
+def test_the_figures_are_drawn_without_pyplot(native_archive, cache, tmp_path, command):
+    """Figures of matplotlib.figure.Figure on the Agg canvas: the paper's Fig. 5 and the sweep's figure too."""
+    arguments = {"run": ["run", "fig8-circle-force", "--stop-time", "2", "--system", str(native_archive)],
+                 "sweep": ["sweep", "fig7-force-k09", "--vary", "admittance.Dx=1,2", "--stop-time", "2",
+                           "--system", str(native_archive)],
+                 "paper": ["paper", "--native"]}[command]
+    loaded = modules_loaded_by(*arguments, "--out", "out", cwd=tmp_path, whole_names=True)
+    assert "matplotlib.figure" in loaded and "matplotlib.pyplot" not in loaded
+    assert list((tmp_path / "out").rglob("*.png"))
+
+
 @pytest.fixture
 def drawn(monkeypatch):
-    """The figures that `figures._save` is given, kept open for the test to read instead of written."""
-    import matplotlib.pyplot as plt
-
+    """The figures that `figures._save` is given, kept for the test to read instead of written."""
     kept = []
     monkeypatch.setattr(figures, "_save", lambda fig, out, caption, tight=True: kept.append((fig, caption)) or out)
-    yield kept
-    for fig, _ in kept:
-        plt.close(fig)
+    return kept
 
 
 def test_a_sweeps_axes_carry_units_no_offset_whole_run_counts_and_a_key_for_cells_without_a_value(drawn, tmp_path):
