@@ -16,6 +16,7 @@ from ..fmus import FMUS, PLANTS
 from .choices import DEFAULT_BUILD, DEFAULT_NATIVE_BUILD, METRICS, PAPER_OUTPUT_INTERVAL, TABLE_FORMATS
 from .engine.compiled import WITHOUT_THEM, library
 from .engine.errors import ConfigurationError, SimulationError, UserError
+from .engine.interrupts import handle_unless_ignored
 from .engine.options import (
     ALGORITHMS,
     DEFAULT_ALGORITHM,
@@ -305,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     warnings.showwarning = _show_warning
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _terminate)
+        handle_unless_ignored(signal.SIGTERM, _terminate)
     try:
         COMMANDS[args.command](args)
     except SimulationError as error:

@@ -86,18 +86,33 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
                                  "component.parameter=start:stop:count")
     try:
         if ":" not in spec:
-            return name, [float(v) for v in spec.split(",")]
-        start, stop, count = spec.split(":")
-        first, last, n = float(start), float(stop), int(count)
-        if n < 1:
-            raise ValueError
+            values = [float(v) for v in spec.split(",")]
+        else:
+            start, stop, count = spec.split(":")
+            first, last, n = float(start), float(stop), int(count)
+            if n < 1:
+                raise ValueError
     except ValueError:
         raise ConfigurationError(f"--vary {text!r}: the values must be numbers, or start:stop:count with a "
                                  "count of at least 1") from None
+    if ":" not in spec:
+        return name, _finite(text, values)
+    _finite(text, [first, last])
     if n > MAX_RUNS:  # before the values are made
         raise ConfigurationError(f"--vary {text!r}: {n:,} values are refused: a sweep takes at most {MAX_RUNS:,} "
                                  "runs")
-    return name, np.linspace(first, last, n).tolist()
+    with np.errstate(over="ignore", invalid="ignore"):  # a span beyond the doubles' range: refused just below
+        values = np.linspace(first, last, n).tolist()
+    return name, _finite(text, values, f"the span from {first!r} to {last!r} overflows")
+
+
+def _finite(text: str, values: list[float], why: str = "") -> list[float]:
+    """``values``, refused (naming ``--vary text`` and the first one) unless every one is finite."""
+    bad = next((v for v in values if not math.isfinite(v)), None)
+    if bad is not None:
+        reason = f" ({why})" if why else ""
+        raise ConfigurationError(f"--vary {text!r}: value {bad!r} is refused{reason}: the values must be finite")
+    return values
 
 
 def seeds_from(master: int, n: int) -> list[int]:
@@ -520,6 +535,10 @@ def _check_grid(vary: Mapping[str, Sequence[object]], seeds: Sequence[int],
                                          f"--vary {name}")
             by[parameter] = name
             varied.append(parameter)
+    both = next((p for p in varied if p in overrides), None)
+    if both is not None:
+        raise ConfigurationError(f"parameter {both} is varied (--vary {by[both]}) and set (--set {both}="
+                                 f"{overrides[both]}): give one of them")
     if seeds and (SEED_PARAMETER in by or SEED_PARAMETER in overrides):
         raise ConfigurationError(f"{SEED_PARAMETER} is given (by --vary or --set) and derived by --seeds "
                                  f"{len(seeds)}: give one of them")

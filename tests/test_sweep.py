@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import shutil
 import signal
 import subprocess
@@ -12,6 +13,7 @@ import sys
 import tempfile
 import time
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -297,6 +299,15 @@ def test_sweep_command_writes_the_table_and_the_figure(native_archive, tmp_path)
     (["--vary", "plant.seed=1,2", "--seeds", "2"], "plant.seed is given (by --vary or --set) and derived by --seeds"),
     (["--set", "plant.seed=4", "--seeds", "2"], "plant.seed is given (by --vary or --set) and derived by --seeds"),
     (["--set", "admittance.Dx=1", "--set", "admittance.Dx=3"], "a parameter is set twice with --set"),
+    # a row must never show a value other than the one it ran
+    (["--vary", "admittance.Kx=0,5", "--set", "admittance.Kx=100"],
+     "parameter admittance.Kx is varied (--vary admittance.Kx) and set (--set admittance.Kx=100): give one"),
+    (["--vary", "admittance.Kx+admittance.Ky=0,5", "--set", "admittance.Ky=1"],
+     "parameter admittance.Ky is varied (--vary admittance.Kx+admittance.Ky) and set"),
+    (["--vary", "admittance.Kx=1e308:inf:3"], "value inf is refused: the values must be finite"),
+    (["--vary", "admittance.Kx=1,nan"], "value nan is refused: the values must be finite"),
+    (["--vary", "admittance.Kx=1e308:-1.7e308:3"],
+     "value nan is refused (the span from 1e+308 to -1.7e+308 overflows): the values must be finite"),
     # refused before anything is made
     (["--vary", "admittance.Dx=1:2:100000", "--vary", "admittance.Dy=1:2:100000"],
      "a sweep of 10,000,000,000 runs is refused: at most 1,000,000"),
@@ -334,11 +345,16 @@ def test_an_ssd_is_refused_with_a_scheduler_before_anything_is_shipped(native_ar
     assert process.returncode == 1 and "ships an .ssp archive to its workers, whole" in process.stderr
 
 
+def _with_signal(number: int, handler: object) -> Callable[[], None]:
+    """A preexec_fn: the child starts with ``handler`` for signal ``number`` whatever this process has."""
+    return lambda: signal.signal(number, handler)
+
+
 def test_ctrl_c_keeps_the_rows_done_marked_incomplete(native_archive, tmp_path):
     process = subprocess.Popen([sys.executable, "-m", "quadcosim", "sweep", EXPERIMENT, "--vary",
                                 "admittance.Dx=0.5:3:400", "--system", str(native_archive), "--workers", "1",
                                 "--out", "out"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
+                               text=True, preexec_fn=_with_signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(6)  # start-up, then some runs
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=120)
@@ -347,3 +363,34 @@ def test_ctrl_c_keeps_the_rows_done_marked_incomplete(native_archive, tmp_path):
     lines = (tmp_path / "out" / "sweep.csv").read_text().splitlines()
     assert lines[0].startswith("# incomplete sweep: interrupted after ")
     assert 0 < len(lines) - 2 < 400
+
+
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM])
+def test_a_sweep_that_ignores_a_signal_runs_on_through_it_in_its_workers_too(native_archive, tmp_path, number):
+    """As a background job of a script ignores SIGINT: the signal, sent to the whole process group, ends no run."""
+    runs = 300
+    process = subprocess.Popen([sys.executable, "-m", "quadcosim", "sweep", EXPERIMENT, "--vary",
+                                f"admittance.Dx=0.5:3:{runs}", "--system", str(native_archive), "--workers", "2",
+                                "--out", "out"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True, preexec_fn=_with_signal(number, signal.SIG_IGN))
+    time.sleep(3)  # start-up, then some runs
+    assert process.poll() is None, "the sweep ended before the signal: give it more runs"
+    os.killpg(process.pid, number)
+    stdout, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    assert stdout.splitlines()[0] == f"{runs} runs: {runs} ok, 0 diverged, 0 error"
+    assert not (tmp_path / "out" / "sweep.csv").read_text().startswith("#")
+
+
+def test_a_run_that_ignores_sigterm_runs_on_through_it_and_draws_its_figure(native_archive, tmp_path):
+    process = subprocess.Popen([sys.executable, "-m", "quadcosim", "run", "fig7-force-k09", "--system",
+                                str(native_archive), "--interface", "me", "--out", "out"], cwd=tmp_path,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=_with_signal(signal.SIGTERM, signal.SIG_IGN))
+    time.sleep(1.5)  # start-up, then the run (20 s of the noisy loop as one ODE: seconds)
+    assert process.poll() is None, "the run ended before the signal: give it a longer one"
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    csv = next((tmp_path / "out").glob("*.csv"))
+    assert not csv.read_text().startswith("#") and list((tmp_path / "out").glob("*.png"))

@@ -34,10 +34,11 @@ import numpy as np
 from . import cvode
 from .component import MAX_EVENT_ITERATIONS
 from .errors import ConfigurationError, UserError
+from .interrupts import Interrupts
 from .options import CVODE_METHODS, DEFAULT_OPTIONS, RunOptions
 from .progress import run_progress
 from .result import Result
-from .system import Divergence, Interrupted, Interrupts, System, check_memory
+from .system import Divergence, Interrupted, System, check_memory
 
 #: The methods that use the Jacobian of the loop: from the FMUs' directional derivatives where they all give
 #: them, else solve_ivp's finite differences.

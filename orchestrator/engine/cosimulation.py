@@ -26,11 +26,12 @@ import signal
 import numpy as np
 
 from .errors import UserError
+from .interrupts import Interrupts
 from .options import DEFAULT_OPTIONS, RunOptions
 from .progress import run_progress
 from .result import Result
 from .stepping import DIVERGED, FMI_FAILED, CompiledLoop, Member, PythonLoop, make_loop
-from .system import Divergence, Interrupted, Interrupts, System, check_memory
+from .system import Divergence, Interrupted, System, check_memory
 
 #: Communication points per call of the loop, between progress updates.
 _CHUNK = 1000

@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import os
 import resource
-import signal
-import threading
 import warnings
 from collections.abc import Mapping
 
@@ -45,33 +43,6 @@ class Interrupted(UserError):
     def __init__(self, message: str, number: int) -> None:
         super().__init__(message)
         self.signal = number
-
-
-class Interrupts:
-    """While a run lasts, SIGINT and SIGTERM are noted, and the run stops between two chunks.
-
-    So no signal lands inside an FMU's code (a pythonfmu FMU would report it as
-    its own fmi2Fatal), and the points computed are kept.  A second signal
-    interrupts at once.  Outside the main thread, signals are left alone.
-    """
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __enter__(self) -> Interrupts:
-        self.received: int | None = None
-        self._previous = {}
-        if threading.current_thread() is threading.main_thread():
-            self._previous = {number: signal.signal(number, self._note) for number in self.SIGNALS}
-        return self
-
-    def _note(self, number: int, frame: object) -> None:
-        if self.received is not None:
-            raise KeyboardInterrupt
-        self.received = number
-
-    def __exit__(self, *exc: object) -> None:
-        for number, handler in self._previous.items():
-            signal.signal(number, handler)
 
 
 def _open_component(name: str, spec: ComponentSpec, log: LogSink | None, interface: str) -> Component:
