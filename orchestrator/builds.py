@@ -156,7 +156,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
     try:
         fmus = native.build_native_fmus(fmu_folder(out, fmi_version), by_fmu, names=_building(progress),
                                         fmi_version=fmi_version)
-    except ParameterError as error:
+    except (ParameterError, native.CompileError) as error:
         raise ConfigurationError(str(error)) from None
     return _write_archives(out, fmus, native=True, fmi_version=fmi_version)
 

@@ -69,3 +69,11 @@ def test_fmpy_runs_each_experiment_from_the_archive_alone_within_order_h(either_
         n = round(stop / step)
         deviation[step] = max(np.abs(rows[s][:n] - ours[s][1:n + 1]).max() for s in STATES)
     assert 1.8 < deviation[2e-3] / deviation[1e-3] < 2.2, deviation
+
+
+def test_fmpys_ssp_master_runs_fmi2_fmus_alone(native3_build_dir):
+    """docs/other-tools.md says so: fmpy's SSP master loads every FMU as FMI 2.0's, so it looks for an FMI 3.0
+    FMU's binary in FMI 2.0's platform folder (binaries/linux64, not binaries/x86_64-linux)."""
+    archive = native3_build_dir / "quadcopter-native-fmi3.ssp"
+    with pytest.raises(Exception, match=r"Cannot find shared library .*binaries/(linux64|win64|darwin64)/"):
+        simulate_ssp(str(archive), stop_time=0.01, step_size=1e-3)

@@ -387,3 +387,53 @@ def test_a_native_fmus_serialised_state_is_the_runtimes_part_and_its_models_own(
         c.exit_initialization()
         serialised = bytes(c.fmu.serializeFMUstate(c.get_state()))
     assert len(serialised) == 3 * 8 + ctypes.sizeof(State)
+
+
+def _stand_in(folder: Path, ziglang: bool = False, cc: bool = False) -> dict[str, str]:
+    """An environment whose ``ziglang`` (a Python package) or ``cc`` (on PATH) is a stand-in that fails."""
+    import os
+    import sys
+
+    folder.mkdir(parents=True)
+    if ziglang:
+        (folder / "ziglang").mkdir()
+        (folder / "ziglang" / "__init__.py").write_text("")
+        (folder / "ziglang" / "__main__.py").write_text("import sys\nsys.exit(126)\n")
+    if cc:
+        (folder / "cc").write_text("#!/bin/sh\necho 'cc: error: a stand-in that fails' >&2\nexit 1\n")
+        (folder / "cc").chmod(0o755)
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(folder), *sys.path]),
+            "PATH": os.pathsep.join([str(folder), os.environ["PATH"]]) if cc else os.environ["PATH"]}
+
+
+def _build(tmp_path: Path, environment: dict[str, str]) -> subprocess.CompletedProcess:
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "quadcosim", "build", "--native", "--out", "out"], cwd=tmp_path,
+                          env=environment, capture_output=True, text=True, timeout=600)
+
+
+ON_LINUX = pytest.mark.skipif(fmpy.platform_tuple != "x86_64-linux", reason="the platforms named are a Linux host's")
+
+
+@ON_LINUX
+def test_a_failing_cross_compiler_leaves_its_platform_out_in_one_line_and_the_hosts_binary_is_built(tmp_path):
+    process = _build(tmp_path, _stand_in(tmp_path / "stand-in", ziglang=True))
+    assert process.returncode == 0 and "Traceback" not in process.stderr, process.stderr
+    warned = [line for line in process.stderr.splitlines() if line.startswith("quadcosim: warning: zig failed")]
+    assert warned and all(": exit status 126; the FMUs carry no " in line for line in warned)
+    assert "darwin64 binary (target x86_64-darwin)" in process.stderr  # Linux builds macOS's with zig alone
+    assert "none for " in process.stderr and "darwin64 (zig failed)" in process.stderr.splitlines()[-1]
+    for fmu in FMUS:
+        with zipfile.ZipFile(tmp_path / "out" / f"{fmu}.fmu") as zf:
+            folders = {Path(name).parts[1] for name in zf.namelist() if name.startswith("binaries/")}
+        assert "linux64" in folders and "darwin64" not in folders
+
+
+@ON_LINUX
+def test_a_failing_host_compiler_ends_the_build_in_one_line_naming_it(tmp_path):
+    process = _build(tmp_path, _stand_in(tmp_path / "stand-in", cc=True))
+    assert process.returncode == 1 and "Traceback" not in process.stderr
+    assert process.stderr.strip().splitlines()[-1] == (
+        "quadcosim: error: cc failed to compile the linux64 binary (target x86_64-linux): exit status 1: cc: error: "
+        "a stand-in that fails")

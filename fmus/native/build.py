@@ -24,6 +24,7 @@ import subprocess
 import sys
 import tempfile
 import uuid
+import warnings
 import zipfile
 from collections.abc import Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -146,10 +147,14 @@ def platforms(compiler: str = COMPILER, fmi_version: int = 2) -> tuple[list[Plat
 def platform_line(fmi_version: int = 2) -> str:
     """One line: the platforms a native build carries binaries for, and why any are missing."""
     built, missing = platforms(fmi_version=fmi_version)
+    failed = {name: f"{compiler} failed" for (version, name), compiler in FAILED_PLATFORMS.items()
+              if version == fmi_version}
+    built = [p for p in built if p.name not in failed]
     line = f"quadcosim: FMI {fmi_version}.0 binaries for " + ", ".join(f"{p.name} ({p.how})" for p in built)
+    if missing or failed:
+        line += "; none for " + ", ".join(f"{name} ({why})" for name, why in {**missing, **failed}.items())
     if missing:
-        line += ("; none for " + ", ".join(f"{name} ({why})" for name, why in missing.items())
-                 + ": pip install 'quadcosim[cross]' for zig's C compiler")
+        line += ": pip install 'quadcosim[cross]' for zig's C compiler"
     return line
 
 
@@ -179,13 +184,39 @@ def universal_binary(slices: Sequence[bytes]) -> bytes:
     return struct.pack(">II", 0xCAFEBABE, len(slices)) + b"".join(records) + body
 
 
+class CompileError(RuntimeError):
+    """A compiler that failed: its message names the compiler, the target and the platform, in one line."""
+
+    def __init__(self, platform: Platform, target: Target, why: str) -> None:
+        super().__init__(f"{target.how} failed to compile the {platform.name} binary (target {target.name}): "
+                         f"{why}")
+        self.platform, self.compiler = platform, target.how
+
+
+class PlatformWarning(UserWarning):
+    """A cross-compiler failed: the FMUs are built without that platform's binary."""
+
+
+#: The platforms whose compiler failed in this process, by (FMI version, platform), and that compiler: their
+#: builds lack them (`platform_line` says so).
+FAILED_PLATFORMS: dict[tuple[int, str], str] = {}
+
+
 def _compile(platform: Platform, sources: Path, compiled: Sequence[str], binary: Path) -> None:
-    """Compile ``platform``'s binary, each target on a thread of its own."""
+    """Compile ``platform``'s binary, each target on a thread of its own; `CompileError` if a compiler fails."""
     outputs = [binary.with_name(f"{binary.stem}.{k}{binary.suffix}") for k in range(len(platform.targets))]
 
     def compile_target(target: Target, output: Path) -> None:
-        subprocess.run([*target.command, f"-I{sources}", *(str(sources / name) for name in compiled), "-o",
-                        str(output), *target.flags], check=True)
+        try:
+            process = subprocess.run([*target.command, f"-I{sources}", *(str(sources / name) for name in compiled),
+                                      "-o", str(output), *target.flags], capture_output=True, text=True)
+        except OSError as error:  # it cannot even be started
+            raise CompileError(platform, target, error.strerror or str(error)) from None
+        if process.returncode != 0:
+            said = [line for line in process.stderr.splitlines() if line.strip()]
+            first = next((line for line in said if "error" in line.lower()), said[0] if said else "")
+            raise CompileError(platform, target, f"exit status {process.returncode}"
+                               + (f": {first.strip()}" if first else ""))
 
     with ThreadPoolExecutor(len(outputs)) as pool:
         list(pool.map(compile_target, platform.targets, outputs))
@@ -268,8 +299,22 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
         binaries = [root / "binaries" / p.name / f"{identifier}{p.suffix}" for p in built]
         for binary in binaries:
             binary.parent.mkdir(parents=True)
+
+        def compile_platform(platform: Platform, binary: Path) -> CompileError | None:
+            try:
+                _compile(platform, sources, compiled, binary)
+            except CompileError as failure:
+                return failure
+            return None
         with ThreadPoolExecutor(len(built)) as pool:
-            list(pool.map(_compile, built, [sources] * len(built), [compiled] * len(built), binaries))
+            failures = [f for f in pool.map(compile_platform, built, binaries) if f is not None]
+        for failure in failures:  # the host's binary is what a run needs; another platform's is left out
+            if any(t.name == fmpy.platform_tuple for t in failure.platform.targets):
+                raise failure
+            shutil.rmtree(root / "binaries" / failure.platform.name)
+            FAILED_PLATFORMS[fmi_version, failure.platform.name] = failure.compiler
+            warnings.warn(f"{failure}; the FMUs carry no {failure.platform.name} binary", PlatformWarning,
+                          stacklevel=2)
         with replacing(fmu) as temporary, zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as zf:
             for path in sorted(root.rglob("*")):
                 if path.is_file():
@@ -284,6 +329,14 @@ def build_native_fmus(out: Path | str, parameters: Mapping[str, Mapping[str, obj
     ``parameters`` are start values by FMU name; ``names`` may be a progress bar over them.
     """
     parameters = parameters or {}
-    return {name: build_native_fmu(name, Path(out) / f"{name}.fmu", parameters.get(name, {}),
-                                   fmi_version=fmi_version)
-            for name in names}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlatformWarning)
+        fmus = {name: build_native_fmu(name, Path(out) / f"{name}.fmu", parameters.get(name, {}),
+                                       fmi_version=fmi_version)
+                for name in names}
+    for message in dict.fromkeys(str(w.message) for w in caught if w.category is PlatformWarning):
+        warnings.warn(message, PlatformWarning, stacklevel=2)  # a platform's failure once, not once an FMU
+    for w in caught:
+        if w.category is not PlatformWarning:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return fmus
