@@ -69,6 +69,19 @@ SWITCH_MODES = (SWITCH_POSITIVE, SWITCH_ABSOLUTE, SWITCH_DWELL)
 #: count as that instant, so that rounding of t = t0 + k·h in different programs
 #: (or a host that adds h to t at every step) cannot move it by a step.
 EDGE_TOLERANCE = 1e-9
+#: Far from 0 a time's own rounding exceeds that: t = t0 + k·h, or h added at every step, is exact to a few
+#: units in the last place of t (2.4e-7 s at a Unix-epoch start, 1.7e9 s).  An instant within this many of them
+#: counts as it too (`time_tolerance`).
+TIME_ULPS = 8
+#: The coarsest rounding of time (`time_tolerance`) a noise sample time may meet: a run whose times are exact to
+#: less than this fraction of `noise_sample_time` is refused.
+NOISE_CLOCK_RESOLUTION = 1e-2
+
+
+def time_tolerance(t: float | np.ndarray, floor: float) -> float | np.ndarray:
+    """How close to an instant near time t another counts as it: ``floor``, or `TIME_ULPS` units in the last
+    place of t where that is more (far from t = 0)."""
+    return np.maximum(floor, TIME_ULPS * np.spacing(np.abs(t)))
 
 
 def _dtype(*values: object) -> type:
@@ -502,9 +515,10 @@ def desired_trajectory(t: float | np.ndarray, mode: int, point: np.ndarray, cent
 def push(t: float | np.ndarray, amplitude: Sequence[float], t_start: float, t_end: float) -> np.ndarray:
     """The human's push: ``amplitude`` for t_start ≤ t < t_end, else zero; (3,) or (3, n).
 
-    Times within `EDGE_TOLERANCE` of an edge count as that edge.
+    Times within `EDGE_TOLERANCE` of an edge (`time_tolerance`: more far from t = 0) count as that edge.
     """
-    on = (t >= t_start - EDGE_TOLERANCE) & (t < t_end - EDGE_TOLERANCE)
+    tolerance = time_tolerance(t, EDGE_TOLERANCE)
+    on = (t >= t_start - tolerance) & (t < t_end - tolerance)
     if isinstance(on, bool):  # one time: a numpy product with a bool costs more than the choice
         return np.array(amplitude, dtype=float) if on else np.zeros(3)
     return np.multiply.outer(np.asarray(amplitude, dtype=float), on)
@@ -523,7 +537,9 @@ class MeasurementNoise:
 
     Sample k covers [k·Ts, (k+1)·Ts) from the start time, with the instants
     just before its start: within `EDGE_TOLERANCE` seconds, or a millionth of
-    Ts where that is less.  The samples come
+    Ts where that is less, or the rounding of the times far from t = 0
+    (`time_tolerance`), which `clock_problem` refuses once it is too coarse
+    for Ts.  The samples come
     from one seeded numpy generator in order, so a run is reproducible for a
     given seed whatever the communication step.  They are drawn `NOISE_BLOCK`
     at a time, which gives the same samples: numpy fills an array as it draws
@@ -544,8 +560,19 @@ class MeasurementNoise:
         self.index = 0
         self.value = self._draw()
 
+    def _tolerance(self, t: float | np.ndarray) -> float | np.ndarray:
+        return time_tolerance(np.maximum(np.abs(t), abs(self.start_time)), self.tolerance)
+
+    def clock_problem(self, t: float) -> str | None:
+        """Why the samples cannot be told apart at times near t, if they cannot (None if they can)."""
+        rounding = float(self._tolerance(t))
+        if self.std.any() and rounding > NOISE_CLOCK_RESOLUTION * self.sample_time:
+            return (f"t = {t!r} s is refused: times there are exact to {rounding:.3g} s, too coarse for "
+                    f"noise_sample_time = {self.sample_time!r} s (at most {NOISE_CLOCK_RESOLUTION!r} of it)")
+        return None
+
     def _index(self, t: float) -> int:
-        samples = (t - self.start_time + self.tolerance) / self.sample_time
+        samples = (t - self.start_time + float(self._tolerance(t))) / self.sample_time
         # a subnormal sample time makes the count overflow: clamped, it is refused as too many samples
         return math.floor(samples) if abs(samples) < _MOST_SAMPLES else int(math.copysign(_MOST_SAMPLES, samples))
 
@@ -577,7 +604,7 @@ class MeasurementNoise:
         Equal to calling `at` for each time in turn: the generator fills an
         array in the same order as it draws one sample after another.
         """
-        k = np.floor((times - self.start_time + self.tolerance) / self.sample_time).astype(int)
+        k = np.floor((times - self.start_time + self._tolerance(times)) / self.sample_time).astype(int)
         if not self.std.any():
             return np.zeros((len(k), 6))
         n = int(k[-1]) - self.index

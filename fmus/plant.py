@@ -39,7 +39,7 @@ class Plant(QuadcosimSlave):
         return np.concatenate((self.xi, self.xi[_MEASURED] + self.noise.at(self.time)))
 
     def _step_problem(self, t: float, h: float) -> str | None:
-        problem = super()._step_problem(t, h)
+        problem = super()._step_problem(t, h) or self.noise.clock_problem(t + h)
         if problem is None and self.noise.samples_until(t + h) > model.MAX_NOISE_SAMPLES_PER_STEP:
             return (f"a step to t = {t + h!r} would draw {self.noise.samples_until(t + h)} noise samples, more than "
                     f"{model.MAX_NOISE_SAMPLES_PER_STEP} in one step: noise_sample_time = {self.noise_sample_time!r} "

@@ -39,7 +39,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Integer, Real
 from pythonfmu import __version__ as PYTHONFMU
 from pythonfmu.enums import Fmi2Status, Fmi2Variability
 
-from . import protocol
+from . import model, protocol
 from . import state as fmu_state
 from .interface import Interface, ParameterError, Variable
 from .model_description import model_description
@@ -206,6 +206,9 @@ class QuadcosimSlave(Fmi2Slave):
         if self.initialized:
             self.refuse("fmi2SetupExperiment is refused: initialisation has already ended")
             return
+        if not math.isfinite(start_time):
+            self.refuse(f"fmi2SetupExperiment is refused: start time {float(start_time)!r} must be finite")
+            return
         self.time = float(start_time)
 
     def terminate(self) -> None:
@@ -238,6 +241,9 @@ class QuadcosimSlave(Fmi2Slave):
             return "cannot step: initialisation did not complete"
         if not math.isfinite(t):
             return f"communication point {t!r} is refused: it must be finite"
+        if abs(t - self.time) > model.time_tolerance(max(abs(t), abs(self.time)), model.EDGE_TOLERANCE):
+            return (f"communication point {t!r} is refused: the FMU is at t = {self.time!r}, where its last step "
+                    "ended (or its initialisation)")
         if not (math.isfinite(h) and h > 0):
             return f"communication step size {h!r} is refused: it must be > 0"
         order = self.interface.order_problem(vars(self))  # tunable ones may have changed since

@@ -77,10 +77,11 @@ def test_the_csv_writers_write_each_boundary_value_as_repr_does_and_it_reads_bac
 
 
 @pytest.mark.skipif(not COMPILED_CSV, reason="the C formatter was not built")
-def test_the_c_writer_writes_ten_million_random_doubles_as_repr_does():
+@pytest.mark.parametrize("millions", [1, pytest.param(10, marks=pytest.mark.slow)])
+def test_the_c_writer_writes_millions_of_random_doubles_as_repr_does(millions):
     """Random bit patterns cover every exponent alike: subnormals, huge and tiny values, all as often."""
-    rng = np.random.default_rng(46)
-    for _ in range(10):
+    rng = np.random.default_rng(46 + millions)
+    for _ in range(millions):
         values = rng.integers(0, 2 ** 64, size=1_000_000, dtype=np.uint64).view(np.float64)
         assert _fields(values, compiled=True) == list(map(repr, values.tolist()))
 

@@ -82,7 +82,7 @@ def test_a_run_without_its_figure_writes_the_data_alone_and_loads_no_matplotlib(
     assert "matplotlib" not in loaded and "scipy" not in loaded
 
 
-@pytest.mark.parametrize("command", ["run", "sweep", "paper"])
+@pytest.mark.parametrize("command", ["run", "sweep", pytest.param("paper", marks=pytest.mark.slow)])
 def test_the_figures_are_drawn_without_pyplot(native_archive, cache, tmp_path, command):
     """Figures of matplotlib.figure.Figure on the Agg canvas: the paper's Fig. 5 and the sweep's figure too."""
     arguments = {"run": ["run", "fig8-circle-force", "--stop-time", "2", "--system", str(native_archive)],

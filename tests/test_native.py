@@ -417,6 +417,7 @@ ON_LINUX = pytest.mark.skipif(fmpy.platform_tuple != "x86_64-linux", reason="the
 
 
 @ON_LINUX
+@pytest.mark.slow  # a whole build
 def test_a_failing_cross_compiler_leaves_its_platform_out_in_one_line_and_the_hosts_binary_is_built(tmp_path):
     process = _build(tmp_path, _stand_in(tmp_path / "stand-in", ziglang=True))
     assert process.returncode == 0 and "Traceback" not in process.stderr, process.stderr

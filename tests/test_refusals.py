@@ -113,7 +113,10 @@ REFUSALS = {
                                      "parameter t_end = 4.0 is refused: it must be >= t_start = 5.0"),
     "push made to end before it starts": ("human", {"t_start": 1.0, "t_end": 2.0}, True, {"t_end": 0.5}, "step",
                                           "parameter t_end = 0.5 is refused: it must be >= t_start = 1.0"),
-    "a jump to t = 1e12": ("plant", {}, True, {}, "jump", "would draw 1000000000000010 noise samples"),
+    "a jump to t = 1e12": ("plant", {}, True, {}, "jump",
+                           "communication point 1000000000000.0 is refused: the FMU is at t = 0.0"),
+    "a step of too many noise samples": ("plant", {"noise_sample_time": 1e-9}, True, {}, "step",
+                                         "noise samples, more than 1000000 in one step: noise_sample_time = 1e-09"),
 }
 
 

@@ -287,7 +287,7 @@ def test_a_deserialised_state_of_another_shape_or_with_a_refused_parameter_is_re
 
 def test_a_subnormal_noise_sample_time_is_refused_at_the_step_not_fatal(open_fmu):
     c = open_fmu("plant", {"noise_sample_time": 5e-324})
-    with pytest.raises(ComponentError, match="noise samples") as error:
+    with pytest.raises(ComponentError, match="noise_sample_time = 5e-324") as error:  # too short for any clock
         c.step(0.0, 1e-3)
     assert error.value.status == fmi2Error
 

@@ -365,6 +365,7 @@ def test_ctrl_c_keeps_the_rows_done_marked_incomplete(native_archive, tmp_path):
     assert 0 < len(lines) - 2 < 400
 
 
+@pytest.mark.slow  # 300 runs
 @pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM])
 def test_a_sweep_that_ignores_a_signal_runs_on_through_it_in_its_workers_too(native_archive, tmp_path, number):
     """As a background job of a script ignores SIGINT: the signal, sent to the whole process group, ends no run."""

@@ -10,7 +10,8 @@
 #include "no_derived.h"
 
 static int pushing(const State *s) {
-    return s->time >= V(t_start) - EDGE_TOLERANCE && s->time < V(t_end) - EDGE_TOLERANCE;
+    const double tolerance = time_tolerance(s->time, EDGE_TOLERANCE);
+    return s->time >= V(t_start) - tolerance && s->time < V(t_end) - tolerance;
 }
 
 void model_start(State *s, const Derived *d) {
@@ -29,7 +30,8 @@ void model_outputs(State *s, const Derived *d, double *out) {
 }
 
 double model_event(State *s, const Derived *d) {
-    const double edges[2] = {V(t_start) - EDGE_TOLERANCE, V(t_end) - EDGE_TOLERANCE};
+    const double tolerance = time_tolerance(s->time, EDGE_TOLERANCE);
+    const double edges[2] = {V(t_start) - tolerance, V(t_end) - tolerance};
     double next = INFINITY;
     int k;
     (void)d;

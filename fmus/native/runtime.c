@@ -100,6 +100,11 @@ void advance_linear(State *s, int n, const double *step, const int *inputs, int 
     memcpy(s->x, next, sizeof(double) * n);
 }
 
+double time_tolerance(double t, double floor) {
+    const double magnitude = fabs(t);
+    return fmax(floor, TIME_ULPS * (nextafter(magnitude, INFINITY) - magnitude));
+}
+
 void sparse_of(int rows, int cols, const double *M, Sparse *S, int *start, int *column, double *value) {
     int i, j, n = 0;
     S->rows = rows;
@@ -233,8 +238,13 @@ void instance_free(Instance *i) {
 }
 
 int instance_setup(Instance *i, const char *call, double start_time) {
+    char value[64];
     NOT_TERMINATED(call);
     if (i->s.initialized) return refuse(i, "%s is refused: initialisation has already ended", call);
+    if (!isfinite(start_time)) {
+        format_real(start_time, value, sizeof value);
+        return refuse(i, "%s is refused: start time %s must be finite", call, value);
+    }
     i->s.time = i->s.start_time = start_time;
     return STATUS_OK;
 }
@@ -384,6 +394,12 @@ int instance_step(Instance *i, const char *call, double t, double h) {
     if (!isfinite(t)) {
         format_real(t, at, sizeof at);
         return refuse(i, "communication point %s is refused: it must be finite", at);
+    }
+    if (fabs(t - i->s.time) > time_tolerance(fmax(fabs(t), fabs(i->s.time)), EDGE_TOLERANCE)) {
+        format_real(t, at, sizeof at);
+        format_real(i->s.time, value, sizeof value);
+        return refuse(i, "communication point %s is refused: the FMU is at t = %s, where its last step ended (or "
+                      "its initialisation)", at, value);
     }
     if (!(h > 0) || !isfinite(h)) {
         format_real(h, value, sizeof value);
@@ -543,6 +559,12 @@ int instance_event_indicators(Instance *i, const char *call, double z[], size_t 
 int instance_event_update(Instance *i, const char *call, double *next_time) {
     if (model_exchange_call(i, call, 0, 0, "values") != STATUS_OK) return STATUS_ERROR;
     if (check_inputs(i, i->s.time) != STATUS_OK) return STATUS_ERROR;
+#ifdef HAS_STEP_CHECK
+    { /* what a step to now would be refused for (a time too far for the noise clock, or too many samples) */
+        char message[1024];
+        if (!model_check_step(&i->s, i->s.time, 0.0, message, sizeof message)) return refuse(i, "%s", message);
+    }
+#endif
 #if HAS_TIME_EVENTS
     *next_time = model_event(&i->s, i->derived);
 #else

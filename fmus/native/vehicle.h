@@ -49,10 +49,18 @@ static void noise_start(State *s, const double variance[2]) {
     draw(&s->m, variance);
 }
 
-/* The index of the noise sample that covers time t (model.MeasurementNoise._index). */
+/* Beyond any count of noise samples a run can draw (model._MOST_SAMPLES). */
+#define MOST_SAMPLES 4611686018427387904.0 /* 2^62 */
+
+/* model.MeasurementNoise._tolerance: how close before a sample's start an instant near t counts as in it. */
+static double noise_tolerance(const State *s, double t) {
+    return time_tolerance(fmax(fabs(t), fabs(s->start_time)), fmin(EDGE_TOLERANCE, 1e-6 * s->m.sample_time));
+}
+
+/* The index of the noise sample that covers time t (model.MeasurementNoise._index), clamped as it is. */
 static double noise_index_at(const State *s, double t) {
-    const double tolerance = fmin(EDGE_TOLERANCE, 1e-6 * s->m.sample_time);
-    return floor((t - s->start_time + tolerance) / s->m.sample_time);
+    const double samples = floor((t - s->start_time + noise_tolerance(s, t)) / s->m.sample_time);
+    return fmax(-MOST_SAMPLES, fmin(MOST_SAMPLES, samples)); /* NaN: a subnormal sample time at t = start */
 }
 
 static const double *noise_at(State *s, double t, const double variance[2]) {
@@ -73,9 +81,20 @@ static double noise_next_time(const State *s, const double variance[2]) {
 }
 
 int model_check_step(const State *s, double t, double h, char *message, size_t size) {
-    char at[64], value[64];
+    const double variance[2] = NOISE_VARIANCE;
+    char at[64], value[64], rounding[64], resolution[64];
     double samples;
     if (!(s->m.sample_time > 0)) return 1;
+    if ((variance[0] != 0.0 || variance[1] != 0.0)
+        && noise_tolerance(s, t + h) > NOISE_CLOCK_RESOLUTION * s->m.sample_time) { /* MeasurementNoise.clock_problem */
+        format_real(t + h, at, sizeof at);
+        format_real(s->m.sample_time, value, sizeof value);
+        snprintf(rounding, sizeof rounding, "%.3g", noise_tolerance(s, t + h));
+        format_real(NOISE_CLOCK_RESOLUTION, resolution, sizeof resolution);
+        snprintf(message, size, "t = %s s is refused: times there are exact to %s s, too coarse for "
+                 "noise_sample_time = %s s (at most %s of it)", at, rounding, value, resolution);
+        return 0;
+    }
     samples = noise_index_at(s, t + h) - (double)s->m.index;
     if (samples <= MAX_NOISE_SAMPLES_PER_STEP) return 1;
     format_real(t + h, at, sizeof at);
