@@ -4,6 +4,7 @@ copy of it declares, a system of FMUs beside it, and a command's clean failure."
 from __future__ import annotations
 
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -56,9 +57,16 @@ def make_system(folder: Path, fmu_paths: dict[str, Path], ssd_text: str = SSD_TE
     return ssd
 
 
+def with_default_signals() -> None:
+    """A preexec_fn: the child takes SIGINT and SIGTERM as a terminal's command does, even where this process
+    ignores them (a test run in the background of a script ignores SIGINT)."""
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, signal.SIG_DFL)
+
+
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "quadcosim", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=300)
+                          text=True, timeout=300, preexec_fn=with_default_signals)
 
 
 def assert_clean_failure(process: subprocess.CompletedProcess, *fragments: str) -> None:

@@ -388,8 +388,13 @@ def test_a_signal_stops_cvode_between_two_calls_of_the_loop_and_keeps_the_points
             timer[0].start()
         return run(self, *arguments)
     monkeypatch.setattr(cvode.CvodeLoop, "run", signalled)
-    with pytest.raises(SimulationError) as error:
-        simulate(native_archive, "fig7-force-k09", stop_time=20.0, interface="me", progress=False)
+    # as a terminal's process takes it, even where this one ignores it (run in the background of a script)
+    previous = signal.signal(number, signal.default_int_handler if number == signal.SIGINT else signal.SIG_DFL)
+    try:
+        with pytest.raises(SimulationError) as error:
+            simulate(native_archive, "fig7-force-k09", stop_time=20.0, interface="me", progress=False)
+    finally:
+        signal.signal(number, previous)
     timer[0].join()
     assert str(error.value).startswith(f"interrupted by {number.name} at t = ")
     partial = error.value.result

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from handmade import cli
 
 from quadcosim.orchestrator.engine.errors import ConfigurationError, SimulationError
 from quadcosim.orchestrator.engine.options import RunOptions
@@ -268,9 +269,6 @@ def test_a_sweep_that_loses_its_scheduler_says_it_is_incomplete_and_fails(native
 
 # -- the command line -------------------------------------------------------------------
 
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "quadcosim", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
 
 
 def test_sweep_command_writes_the_table_and_the_figure(native_archive, tmp_path):
