@@ -22,6 +22,7 @@ from quadcosim.fmus import FMUS, model
 from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.native import build as native
 from quadcosim.orchestrator.cli import main
+from quadcosim.orchestrator.engine.component import ComponentError
 from quadcosim.orchestrator.engine.loading import open_component
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
@@ -438,3 +439,31 @@ def test_a_failing_host_compiler_ends_the_build_in_one_line_naming_it(tmp_path):
     assert process.stderr.strip().splitlines()[-1] == (
         "quadcosim: error: cc failed to compile the linux64 binary (target x86_64-linux): exit status 1: cc: error: "
         "a stand-in that fails")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_serialised_state_of_the_other_interface_is_refused(native_builds, version):
+    """A co-simulation instance's state made a Model Exchange instance of the same FMU a co-simulation one (its
+    Model Exchange calls refused, fmi2DoStep taken), and the other way round."""
+    fmu = native_builds("plant", fmi_version=version)
+    call = "fmi2DeSerializeFMUstate" if version == 2 else "fmi3DeserializeFMUState"
+    opened = {interface: open_component(fmu, f"plant-{interface}", interface=interface) for interface in ("cs", "me")}
+    try:
+        for c in opened.values():
+            c.setup(0.0)
+            c.exit_initialization()
+        serialise = "serializeFMUstate" if version == 2 else "serializeFMUState"
+        deserialise = "deSerializeFMUstate" if version == 2 else "deserializeFMUState"
+        for made, into in (("cs", "me"), ("me", "cs")):
+            data = bytes(getattr(opened[made].fmu, serialise)(opened[made].get_state()))
+            target = opened[into]
+            with pytest.raises(ComponentError, match=call) as error:
+                target._call(call, lambda data=data, target=target: getattr(target.fmu, deserialise)(data))
+            kinds = {"cs": "co-simulation", "me": "Model Exchange"}
+            assert (f"the serialised state is of an instance for {kinds[made]}, and this one was instantiated for "
+                    f"{kinds[into]}") in str(error.value)
+        same = bytes(getattr(opened["me"].fmu, serialise)(opened["me"].get_state()))
+        opened["me"].set_state(getattr(opened["me"].fmu, deserialise)(same))  # its own kind: restored
+    finally:
+        for c in opened.values():
+            c.close()

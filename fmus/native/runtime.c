@@ -645,6 +645,14 @@ int state_deserialize(Instance *i, const char *call, const unsigned char bytes[]
                       (size_t)SERIALIZED_SIZE);
     if (checksum(bytes + sizeof header, sizeof(State)) != header[2])
         return refuse(i, "the serialised state is corrupt: its checksum does not match");
+    {
+        State serialised;
+        memcpy(&serialised, bytes + sizeof header, sizeof serialised);
+        if (!serialised.model_exchange != !i->s.model_exchange)
+            return refuse(i, "%s is refused: the serialised state is of an instance for %s, and this one was "
+                          "instantiated for %s", call, serialised.model_exchange ? "Model Exchange" : "co-simulation",
+                          i->s.model_exchange ? "Model Exchange" : "co-simulation");
+    }
     copy = malloc(sizeof *copy);
     if (!copy || !saved_add(&i->saved, copy)) {
         free(copy);
