@@ -78,10 +78,13 @@ TIME_ULPS = 8
 NOISE_CLOCK_RESOLUTION = 1e-2
 
 
-def time_tolerance(t: float | np.ndarray, floor: float) -> float | np.ndarray:
-    """How close to an instant near time t another counts as it: ``floor``, or `TIME_ULPS` units in the last
-    place of t where that is more (far from t = 0)."""
-    return np.maximum(floor, TIME_ULPS * np.spacing(np.abs(t)))
+def time_tolerance(t: float | np.ndarray, floor: float, origin: float = 0.0) -> float | np.ndarray:
+    """How close to an instant near time t, counted from ``origin``, another counts as it: ``floor``, or
+    `TIME_ULPS` units in the last place of t or of the origin, whichever is further from 0, where that is
+    more."""
+    if isinstance(t, float):  # one time, at every step: math's ulp costs a seventh of numpy's
+        return max(floor, TIME_ULPS * math.ulp(max(abs(t), abs(origin))))
+    return np.maximum(floor, TIME_ULPS * np.spacing(np.maximum(np.abs(t), abs(origin))))
 
 
 def _dtype(*values: object) -> type:
@@ -560,19 +563,16 @@ class MeasurementNoise:
         self.index = 0
         self.value = self._draw()
 
-    def _tolerance(self, t: float | np.ndarray) -> float | np.ndarray:
-        return time_tolerance(np.maximum(np.abs(t), abs(self.start_time)), self.tolerance)
-
     def clock_problem(self, t: float) -> str | None:
         """Why the samples cannot be told apart at times near t, if they cannot (None if they can)."""
-        rounding = float(self._tolerance(t))
-        if self.std.any() and rounding > NOISE_CLOCK_RESOLUTION * self.sample_time:
+        rounding = time_tolerance(t, self.tolerance, self.start_time)
+        if rounding > NOISE_CLOCK_RESOLUTION * self.sample_time and self.std.any():
             return (f"t = {t!r} s is refused: times there are exact to {rounding:.3g} s, too coarse for "
                     f"noise_sample_time = {self.sample_time!r} s (at most {NOISE_CLOCK_RESOLUTION!r} of it)")
         return None
 
     def _index(self, t: float) -> int:
-        samples = (t - self.start_time + float(self._tolerance(t))) / self.sample_time
+        samples = (t - self.start_time + time_tolerance(t, self.tolerance, self.start_time)) / self.sample_time
         # a subnormal sample time makes the count overflow: clamped, it is refused as too many samples
         return math.floor(samples) if abs(samples) < _MOST_SAMPLES else int(math.copysign(_MOST_SAMPLES, samples))
 
@@ -604,7 +604,8 @@ class MeasurementNoise:
         Equal to calling `at` for each time in turn: the generator fills an
         array in the same order as it draws one sample after another.
         """
-        k = np.floor((times - self.start_time + self._tolerance(times)) / self.sample_time).astype(int)
+        tolerance = time_tolerance(np.asarray(times, dtype=float), self.tolerance, self.start_time)
+        k = np.floor((times - self.start_time + tolerance) / self.sample_time).astype(int)
         if not self.std.any():
             return np.zeros((len(k), 6))
         n = int(k[-1]) - self.index

@@ -241,7 +241,7 @@ class QuadcosimSlave(Fmi2Slave):
             return "cannot step: initialisation did not complete"
         if not math.isfinite(t):
             return f"communication point {t!r} is refused: it must be finite"
-        if abs(t - self.time) > model.time_tolerance(max(abs(t), abs(self.time)), model.EDGE_TOLERANCE):
+        if abs(t - self.time) > model.time_tolerance(t, model.EDGE_TOLERANCE, self.time):
             return (f"communication point {t!r} is refused: the FMU is at t = {self.time!r}, where its last step "
                     "ended (or its initialisation)")
         if not (math.isfinite(h) and h > 0):

@@ -10,7 +10,7 @@
 #include "no_derived.h"
 
 static int pushing(const State *s) {
-    const double tolerance = time_tolerance(s->time, EDGE_TOLERANCE);
+    const double tolerance = time_tolerance(s->time, EDGE_TOLERANCE, 0.0);
     return s->time >= V(t_start) - tolerance && s->time < V(t_end) - tolerance;
 }
 
@@ -30,7 +30,7 @@ void model_outputs(State *s, const Derived *d, double *out) {
 }
 
 double model_event(State *s, const Derived *d) {
-    const double tolerance = time_tolerance(s->time, EDGE_TOLERANCE);
+    const double tolerance = time_tolerance(s->time, EDGE_TOLERANCE, 0.0);
     const double edges[2] = {V(t_start) - tolerance, V(t_end) - tolerance};
     double next = INFINITY;
     int k;

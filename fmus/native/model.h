@@ -134,8 +134,8 @@ void gather(const State *s, const int *inputs, int m, double *z);
 /* linear_derivative with z the m variables `inputs` */
 void linear_derivative_of(const State *s, const Sparse *A, const Sparse *B, const int *inputs, int m, double *dx);
 void format_real(double x, char *buf, size_t size); /* as Python's repr */
-/* model.time_tolerance: how close to an instant near time t another counts as it, `floor` or TIME_ULPS units in
-   the last place of t */
-double time_tolerance(double t, double floor);
+/* model.time_tolerance: how close to an instant near time t, counted from `origin`, another counts as it: `floor`,
+   or TIME_ULPS units in the last place of t or of the origin, whichever is further from 0 */
+double time_tolerance(double t, double floor, double origin);
 
 #endif

@@ -100,8 +100,8 @@ void advance_linear(State *s, int n, const double *step, const int *inputs, int 
     memcpy(s->x, next, sizeof(double) * n);
 }
 
-double time_tolerance(double t, double floor) {
-    const double magnitude = fabs(t);
+double time_tolerance(double t, double floor, double origin) {
+    const double magnitude = fmax(fabs(t), fabs(origin));
     return fmax(floor, TIME_ULPS * (nextafter(magnitude, INFINITY) - magnitude));
 }
 
@@ -395,7 +395,7 @@ int instance_step(Instance *i, const char *call, double t, double h) {
         format_real(t, at, sizeof at);
         return refuse(i, "communication point %s is refused: it must be finite", at);
     }
-    if (fabs(t - i->s.time) > time_tolerance(fmax(fabs(t), fabs(i->s.time)), EDGE_TOLERANCE)) {
+    if (fabs(t - i->s.time) > time_tolerance(t, EDGE_TOLERANCE, i->s.time)) {
         format_real(t, at, sizeof at);
         format_real(i->s.time, value, sizeof value);
         return refuse(i, "communication point %s is refused: the FMU is at t = %s, where its last step ended (or "

@@ -52,9 +52,9 @@ static void noise_start(State *s, const double variance[2]) {
 /* Beyond any count of noise samples a run can draw (model._MOST_SAMPLES). */
 #define MOST_SAMPLES 4611686018427387904.0 /* 2^62 */
 
-/* model.MeasurementNoise._tolerance: how close before a sample's start an instant near t counts as in it. */
+/* As model.MeasurementNoise: how close before a sample's start an instant near t counts as in it. */
 static double noise_tolerance(const State *s, double t) {
-    return time_tolerance(fmax(fabs(t), fabs(s->start_time)), fmin(EDGE_TOLERANCE, 1e-6 * s->m.sample_time));
+    return time_tolerance(t, fmin(EDGE_TOLERANCE, 1e-6 * s->m.sample_time), s->start_time);
 }
 
 /* The index of the noise sample that covers time t (model.MeasurementNoise._index), clamped as it is. */
