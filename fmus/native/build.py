@@ -198,7 +198,7 @@ class PlatformWarning(UserWarning):
 
 
 #: The platforms whose compiler failed in this process, by (FMI version, platform), and that compiler: their
-#: builds lack them (`platform_line` says so).
+#: builds lack them (`platform_line` says so), and the first failure is the one warned of.
 FAILED_PLATFORMS: dict[tuple[int, str], str] = {}
 
 
@@ -312,9 +312,10 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
             if any(t.name == fmpy.platform_tuple for t in failure.platform.targets):
                 raise failure
             shutil.rmtree(root / "binaries" / failure.platform.name)
-            FAILED_PLATFORMS[fmi_version, failure.platform.name] = failure.compiler
-            warnings.warn(f"{failure}; the FMUs carry no {failure.platform.name} binary", PlatformWarning,
-                          stacklevel=2)
+            if (fmi_version, failure.platform.name) not in FAILED_PLATFORMS:  # said once, not once an FMU
+                FAILED_PLATFORMS[fmi_version, failure.platform.name] = failure.compiler
+                warnings.warn(f"{failure}; the FMUs carry no {failure.platform.name} binary", PlatformWarning,
+                              stacklevel=2)
         with replacing(fmu) as temporary, zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as zf:
             for path in sorted(root.rglob("*")):
                 if path.is_file():
@@ -329,14 +330,6 @@ def build_native_fmus(out: Path | str, parameters: Mapping[str, Mapping[str, obj
     ``parameters`` are start values by FMU name; ``names`` may be a progress bar over them.
     """
     parameters = parameters or {}
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", PlatformWarning)
-        fmus = {name: build_native_fmu(name, Path(out) / f"{name}.fmu", parameters.get(name, {}),
-                                       fmi_version=fmi_version)
-                for name in names}
-    for message in dict.fromkeys(str(w.message) for w in caught if w.category is PlatformWarning):
-        warnings.warn(message, PlatformWarning, stacklevel=2)  # a platform's failure once, not once an FMU
-    for w in caught:
-        if w.category is not PlatformWarning:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return fmus
+    return {name: build_native_fmu(name, Path(out) / f"{name}.fmu", parameters.get(name, {}),
+                                   fmi_version=fmi_version)
+            for name in names}

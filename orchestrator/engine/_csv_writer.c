@@ -126,17 +126,14 @@ static uint64_t shortest(double v, int *e) {
     const uint64_t vb = round_to_odd(g1, g0, cb << h), vbl = round_to_odd(g1, g0, cbl << h),
                    vbr = round_to_odd(g1, g0, cbr << h);
     const uint64_t s = vb >> 2;
+    *e = k;
     if (s >= 10) { /* the multiples of 10^(k+1) on either side (for s < 10, the lower one is 0) */
         const uint64_t sp10 = 10 * (s / 10), tp10 = sp10 + 10;
         const int upin = vbl + out <= sp10 << 2, wpin = (tp10 << 2) + out <= vbr;
-        if (upin != wpin) {
-            *e = k;
-            return strip_zeros(upin ? sp10 : tp10, e);
-        }
+        if (upin != wpin) return strip_zeros(upin ? sp10 : tp10, e);
     }
     const uint64_t t = s + 1;
     const int uin = vbl + out <= s << 2, win = (t << 2) + out <= vbr;
-    *e = k;
     if (uin != win) return strip_zeros(uin ? s : t, e);
     const int64_t cmp = (int64_t)(vb - ((s + t) << 1)); /* 4v against the midpoint of s and t, scaled alike */
     return strip_zeros(cmp < 0 || (cmp == 0 && (s & 1) == 0) ? s : t, e);
