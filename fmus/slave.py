@@ -78,7 +78,9 @@ class QuadcosimSlave(Fmi2Slave):
         self._meta = SimpleNamespace(input_slots={}, output_slots={}, get_plans={}, set_plans={},
                                      inputs_finite=False)
         self.time = 0.0
-        self.initialized = self.terminated = False
+        # Where the FMI state machine is, which the binary enforces (fmi_states.h) and learns from here when an
+        # FMU state is restored: initialisation has begun, has ended, the instance is terminated.
+        self.initializing = self.initialized = self.terminated = False
         self.stale = True
         #: Counts parameter changes, so that what depends on tunable parameters can be cached.
         self.parameter_changes = 0
@@ -195,17 +197,16 @@ class QuadcosimSlave(Fmi2Slave):
         """Log ``message`` with status fmi2Error.
 
         The FMU's binary (``shim/status_shim.c``) then returns fmi2Error from
-        the current FMI call.  No Python exception is raised: pythonfmu would
-        turn it into fmi2Fatal and discard the instance.
+        the current FMI call, which leaves the instance terminated.  No Python
+        exception is raised: pythonfmu would turn it into fmi2Fatal and discard
+        the instance.
         """
         self.log(message, Fmi2Status.error)
+        self.terminated = True
 
-    # -- FMI calling sequence -----------------------------------------------
+    # -- FMI calling sequence: the binary has checked that each call is allowed in the state it is made in ---
     def setup_experiment(self, start_time: float, stop_time: float | None = None,
                          tolerance: float | None = None) -> None:
-        if self.initialized:
-            self.refuse("fmi2SetupExperiment is refused: initialisation has already ended")
-            return
         if not math.isfinite(start_time):
             self.refuse(f"fmi2SetupExperiment is refused: start time {float(start_time)!r} must be finite")
             return
@@ -214,16 +215,16 @@ class QuadcosimSlave(Fmi2Slave):
     def terminate(self) -> None:
         self.terminated = True  # fmi2Reset makes a new instance
 
+    def enter_initialization_mode(self) -> None:
+        self.initializing = True
+
     def exit_initialization_mode(self) -> None:
-        if self.initialized:
-            self.refuse("fmi2ExitInitializationMode is refused: initialisation has already ended")
-            return
         try:
             self._start_checked()
         except ParameterError as error:
             self.refuse(str(error))
             return
-        self.initialized = True
+        self.initializing, self.initialized = False, True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         problem = self._step_problem(current_time, step_size)
@@ -235,10 +236,6 @@ class QuadcosimSlave(Fmi2Slave):
         return True
 
     def _step_problem(self, t: float, h: float) -> str | None:
-        if self.terminated:
-            return "fmi2DoStep is refused: the FMU was terminated (fmi2Reset starts it again)"
-        if not self.initialized:
-            return "cannot step: initialisation did not complete"
         if not math.isfinite(t):
             return f"communication point {t!r} is refused: it must be finite"
         if abs(t - self.time) > model.time_tolerance(t, model.EDGE_TOLERANCE, self.time):
@@ -327,7 +324,9 @@ class QuadcosimSlave(Fmi2Slave):
             for array, getters, convert in meta.shim_parameters:
                 array[:] = [convert(get()) for get in getters]
         return (answer | (protocol.ANSWER_LOGGED if self.log_queue else 0)
-                | (protocol.ANSWER_INITIALIZED if self.initialized else 0))
+                | (protocol.ANSWER_INITIALIZED if self.initialized else 0)
+                | (protocol.ANSWER_TERMINATED if self.terminated else 0)
+                | (protocol.ANSWER_INITIALIZING if self.initializing else 0))
 
     # -- deep state save and restore ------------------------------------------
     # pythonfmu's identity of the instance, and what is fixed by the declarations, are not state.

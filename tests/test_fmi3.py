@@ -149,7 +149,8 @@ REFUSED = {
 
 @pytest.mark.parametrize("case", list(REFUSED))
 def test_fmi3_fmu_refuses_what_the_fmi2_fmu_refuses_with_the_same_message(native_builds, case):
-    """The same refusal, fmi3Error for fmi2Error, and the same message but for the calls' names."""
+    """The same refusal, fmi3Error for fmi2Error, and the same message but for the calls' names (and FMI 2.0's
+    name of Step Mode, stepComplete)."""
     def refusal(fmu: Path) -> tuple[str, str]:
         with open_component(fmu, "admittance") as c, pytest.raises(ComponentError) as error:
             REFUSED[case](c)
@@ -158,7 +159,8 @@ def test_fmi3_fmu_refuses_what_the_fmi2_fmu_refuses_with_the_same_message(native
     call2, text2 = refusal(native_builds("admittance"))
     assert call3.startswith("fmi3") and call2.startswith("fmi2")
     assert "returned fmi3Error" in text3
-    expected = text2.replace(call2, call3).replace("fmi2Error", "fmi3Error").replace("fmi2", "fmi3")
+    expected = (text2.replace(call2, call3).replace("fmi2Error", "fmi3Error").replace("fmi2", "fmi3")
+                .replace("stepComplete", "Step Mode"))
     assert text3 == expected
 
 
@@ -196,7 +198,9 @@ def test_fmi3_state_is_saved_restored_and_serialised(fmi3_fmus):
         slave.deserializeFMUState(bytes(corrupt))
     assert messages[-1] == "the serialised state is corrupt: its checksum does not match"
     slave.freeFMUState(saved)
-    slave.terminate()
+    with pytest.raises(Exception, match="fmi3DoStep"):  # the refusal left the instance Terminated (FMI 3.0, 2.3.1)
+        slave.doStep(0.03, 1e-3)
+    assert messages[-1].startswith("fmi3DoStep is refused: the instance is Terminated")
     slave.freeInstance()
 
 

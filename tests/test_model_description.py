@@ -101,10 +101,12 @@ def _deserialize_refused(c: Component, data: bytes) -> ComponentError:
 
 def test_serialized_state_is_plain_data_that_cannot_run_code(open_fmu, tmp_path):
     plant = open_fmu("plant")
+    before = plant.get_state()
     target = tmp_path / "created-by-unpickling"
     _deserialize_refused(plant, pickle.dumps(_CreatesAFile(target)))
     assert not target.exists()
-    plant.step(0.0, 0.01)  # the instance is still usable
+    plant.set_state(before)  # FMI 2.0's way back from an error, which left the instance terminated
+    plant.step(0.0, 0.01)
 
 
 @pytest.mark.parametrize("damage", ["other FMU", "truncated", "corrupt", "empty"])

@@ -326,32 +326,36 @@ def test_noise_sample_times_are_the_same_in_both_builds(native_builds, fmu_paths
 
 def test_every_entry_point_checks_its_instance_and_its_pointers(native_builds):
     """As Reference-FMUs do: a NULL instance is fmi2Error, and a NULL array or out-pointer is a refusal that
-    names the call and the argument, never a crash."""
+    names the call and the argument, never a crash.  Each refusal leaves the instance terminated (FMI's error
+    state): it is restored from a state taken before each call."""
     with open_component(native_builds("plant"), "plant") as c:
         c.setup(0.0)
         c.exit_initialization()
         dll, instance = c.fmu.dll, c.fmu.component
+        before = c.get_state()
         assert dll.fmi2DoStep(None, 0.0, 0.01, 1) == fmi2Error
         assert dll.fmi2GetReal(None, None, 0, None) == fmi2Error
         refused = {
-            "fmi2GetReal is refused: its argument vr is NULL": dll.fmi2GetReal(instance, None, 1, None),
-            "fmi2SetReal is refused: its argument values is NULL": dll.fmi2SetReal(
+            "fmi2GetReal is refused: its argument vr is NULL": lambda: dll.fmi2GetReal(instance, None, 1, None),
+            "fmi2SetReal is refused: its argument values is NULL": lambda: dll.fmi2SetReal(
                 instance, (fmi2ValueReference * 1)(0), 1, None),
-            "fmi2GetInteger is refused: its argument vr is NULL": dll.fmi2GetInteger(instance, None, 2, None),
-            "fmi2SetBoolean is refused: its argument vr is NULL": dll.fmi2SetBoolean(instance, None, 1, None),
-            "fmi2GetFMUstate is refused: its argument state is NULL": dll.fmi2GetFMUstate(instance, None),
-            "fmi2SerializedFMUstateSize is refused: its argument size is NULL": dll.fmi2SerializedFMUstateSize(
+            "fmi2GetInteger is refused: its argument vr is NULL": lambda: dll.fmi2GetInteger(instance, None, 2, None),
+            "fmi2SetBoolean is refused: its argument vr is NULL": lambda: dll.fmi2SetBoolean(instance, None, 1, None),
+            "fmi2GetFMUstate is refused: its argument state is NULL": lambda: dll.fmi2GetFMUstate(instance, None),
+            "fmi2SerializedFMUstateSize is refused: its argument size is NULL": lambda: dll.fmi2SerializedFMUstateSize(
                 instance, None, None),
-            "fmi2DeSerializeFMUstate is refused: its argument bytes is NULL": dll.fmi2DeSerializeFMUstate(
+            "fmi2DeSerializeFMUstate is refused: its argument bytes is NULL": lambda: dll.fmi2DeSerializeFMUstate(
                 instance, None, 8, None),
-            "fmi2GetRealStatus is refused: its argument value is NULL": dll.fmi2GetRealStatus(instance, 0, None),
+            "fmi2GetRealStatus is refused: its argument value is NULL": lambda: dll.fmi2GetRealStatus(
+                instance, 0, None),
         }
-        messages = [text for status, text in c.messages if status == fmi2Error]
-        for message, status in refused.items():
-            assert status == fmi2Error and message in messages, message
+        for message, call in refused.items():
+            c.set_state(before)
+            assert call() == fmi2Error, message
+            assert c.messages[-1] == (fmi2Error, message)
+        c.set_state(before)
         assert dll.fmi2GetReal(instance, None, 0, None) == fmi2OK  # no values: nothing to point at
-        c.step(0.0, 0.01)  # and the instance still runs
-
+        c.step(0.0, 0.01)  # and the instance runs on
 
 
 #: Each native FMU's discrete state beyond its continuous states (its ``ModelData``, fmus/native/*_data.h), as
@@ -379,7 +383,7 @@ def test_a_native_fmus_serialised_state_is_the_runtimes_part_and_its_models_own(
     class State(ctypes.Structure):
         _fields_ = [("v", ctypes.c_double * len(interface.variables)),
                     ("x", ctypes.c_double * max(native.n_states, 1)), ("time", ctypes.c_double),
-                    ("start_time", ctypes.c_double), ("initialized", ctypes.c_int), ("model_exchange", ctypes.c_int),
+                    ("start_time", ctypes.c_double), ("state", ctypes.c_int), ("model_exchange", ctypes.c_int),
                     ("m", ModelData)]
 
     fmu = native_builds(component)

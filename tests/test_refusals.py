@@ -61,22 +61,27 @@ def test_non_positive_step_is_refused(open_fmu, h):
         open_fmu("human").step(0.0, h)
 
 
-def test_the_calling_sequence_is_enforced_and_reset_starts_again(open_fmu):
-    """FMI 2.0's state machine: fmi2SetupExperiment belongs before initialisation, nothing steps after
-    fmi2Terminate, and fmi2Reset returns the instance to its start."""
+def test_the_calling_sequence_is_enforced_an_error_terminates_and_reset_starts_again(open_fmu):
+    """FMI 2.0's state machine: fmi2SetupExperiment belongs before initialisation, an error leaves the instance
+    terminated (as FMI 3.0 says in so many words), nothing steps after fmi2Terminate, and fmi2Reset returns the
+    instance to its start."""
     c = open_fmu("human", {"amplitude_x": 2.0, "t_end": 1.0})
     dll, instance = c.fmu.dll, c.fmu.component
     assert dll.fmi2SetupExperiment(instance, 0, 0.0, 0.0, 0, 0.0) == fmi2Error
-    assert c.messages[-1] == (fmi2Error, "fmi2SetupExperiment is refused: initialisation has already ended")
-    c.step(0.0, 0.01)
-    assert dll.fmi2Terminate(instance) == fmi2OK
-    assert dll.fmi2DoStep(instance, 0.01, 0.01, 1) == fmi2Error
-    assert "fmi2DoStep is refused: the FMU was terminated" in c.messages[-1][1]
+    assert c.messages[-1] == (fmi2Error, "fmi2SetupExperiment is refused: the instance is in stepComplete, and "
+                                         "fmi2SetupExperiment is allowed in Instantiated")
+    assert dll.fmi2DoStep(instance, 0.0, 0.01, 1) == fmi2Error
+    assert c.messages[-1][1].startswith("fmi2DoStep is refused: the instance is Terminated, by fmi2Terminate or an "
+                                        "earlier error (fmi2Reset starts it again)")
     assert dll.fmi2Reset(instance) == fmi2OK
     c.setup(0.0, parameters={"amplitude_x": 3.0, "t_end": 1.0})
     c.exit_initialization()
     c.step(0.0, 0.01)
     assert c.get(["Fx"]) == [3.0]
+    assert dll.fmi2Terminate(instance) == fmi2OK
+    assert dll.fmi2DoStep(instance, 0.01, 0.01, 1) == fmi2Error
+    assert "fmi2DoStep is refused: the instance is Terminated" in c.messages[-1][1]
+    assert c.get(["Fx"]) == [3.0]  # the getters remain: FMI 2.0's terminated state allows them
 
 
 def _refused(c: Component, action: str) -> ComponentError:
@@ -96,9 +101,11 @@ REFUSALS = {
     "negative seed": ("plant", {"seed": -1}, False, {}, "exit", "parameter seed = -1 is refused: it must be >= 0"),
     "NaN input": ("plant", {}, True, {"Fx": float("nan")}, "step", "input Fx = nan"),
     "zero step": ("human", {}, True, {}, "zero step", "step size 0.0"),
-    "step before initialisation": ("human", {}, False, {}, "step", "initiali"),
+    "step before initialisation": ("human", {}, False, {}, "step",
+                                   "fmi2DoStep is refused: the instance is in Initialization Mode"),
     "NaN communication point": ("human", {}, True, {}, "NaN time", "communication point nan"),
-    "second exitInitializationMode": ("human", {}, True, {}, "exit", "initialisation has already ended"),
+    "second exitInitializationMode": ("human", {}, True, {}, "exit", "fmi2ExitInitializationMode is refused: the "
+                                      "instance is in stepComplete"),
     "tunable parameter set bad after initialisation": ("controller", {}, True, {"kxp": float("nan")}, None,
                                                        "parameter kxp = nan is refused: it must be finite"),
     "tunable threshold set bad after initialisation": ("admittance", {}, True, {"threshold": -1.0}, None,

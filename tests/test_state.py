@@ -151,10 +151,13 @@ def test_the_binarys_fast_path_gives_what_the_python_class_gives(fmu_paths, comp
             kind = rng.choice([k for k, pool in fixed.items() if pool])
             refs = pick(fixed[kind])[:1]
             value = {"Real": 3.5, "Integer": 1, "Boolean": True}[kind]
+            before = (fmu.get_state(), truth._get_fmu_state())
             with pytest.raises(FMICallException):
                 setters[kind][0](refs, [value])
             setters[kind][1](refs, [value])
             truth.log_queue.clear()
+            fmu.set_state(before[0])  # the refusal left the instance terminated: back to before it
+            truth._set_fmu_state(before[1])
     assert forwarded == [[]] * len(forwarded), "a read went to Python instead of the buffers"
     fmu.close()
 
@@ -189,17 +192,23 @@ def _raw_status(call: object) -> int:
 
 
 def test_unknown_and_mistyped_value_references_are_refused_and_the_instance_lives_on(open_fmu):
-    """pythonfmu alone makes each of these fmi2Fatal, and the third crashes the host."""
+    """pythonfmu alone makes each of these fmi2Fatal, and the third crashes the host.  Here each is fmi2Error,
+    which leaves the instance terminated (FMI 2.0's error state); a state taken before brings it back."""
     c = open_fmu("plant", QUIET)
     m, seed = _vr(c, "m"), _vr(c, "seed")
+    before = c.get_state()
     for call in (lambda: c.fmu.setReal([10**6], [1.0]), lambda: c.fmu.getReal([10**6]),
                  lambda: c.fmu.setReal([2**32 - 1], [1.0]), lambda: c.fmu.setReal([seed], [1e300]),
                  lambda: c.fmu.setInteger([m], [3]), lambda: c.fmu.getInteger([m]),
                  lambda: c.fmu.getBoolean([seed]), lambda: c.fmu.setString([0], ["x"])):
+        c.set_state(before)
         assert _raw_status(call) == fmi2Error
-    assert "value reference 1000000 is not a Real variable of this FMU" in " ".join(t for _, t in c.messages)
-    assert f"value reference {m} is not an Integer variable of this FMU" in " ".join(t for _, t in c.messages)
-    c.step(0.0, 1e-3)  # still alive
+    said = " ".join(t for _, t in c.messages)
+    assert "value reference 1000000 is not a Real variable of this FMU" in said
+    assert f"value reference {m} is not an Integer variable of this FMU" in said
+    assert "the instance is Terminated" not in said  # each was refused for its reference, not for its state
+    c.set_state(before)
+    c.step(0.0, 1e-3)  # alive
     assert c.get(["m"]) == [2.0] and c.fmu.getInteger([seed]) == [0]
 
 

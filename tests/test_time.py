@@ -56,10 +56,13 @@ def test_a_start_time_that_is_not_finite_is_refused_by_every_native_kind(open_na
 
 
 def _refuses_points_away_from_its_time(c: Component) -> None:
+    before = c.get_state()  # each refusal leaves the instance terminated: it is restored to before
     for t in (-1e300, 0.5, 1e-3):
+        c.set_state(before)
         with pytest.raises(ComponentError, match=re.escape(f"communication point {t!r} is refused: the FMU is at "
                                                           "t = 0.0, where its last step ended")):
             c.step(t, 1e-3)
+    c.set_state(before)
     c.step(0.0, 1e-3)
     c.step(2e-3 * 0.5 * (1 + 2 ** -52), 1e-3)  # 1e-3 off by its rounding: taken
     c.step(0.002, 1e-3)

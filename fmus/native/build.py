@@ -51,7 +51,7 @@ HERE = Path(__file__).resolve().parent
 SHARED = ("runtime.c", "runtime.h", "model.h", "linalg.c", "linalg.h", "vehicle.h", "no_derived.h")
 #: The C that both builds share (``fmus/include/``), which every native FMU's sources hold too.
 COMMON = HERE.parent / "include"
-COMMON_HEADERS = ("saved_states.h",)
+COMMON_HEADERS = ("saved_states.h", "fmi_states.h")
 #: Beside them, each FMU's sources hold the header of its model's discrete state (`NativeModel.model_data`).
 #: By FMI version: the C file of its entry points, and the standard's headers it includes.
 ENTRY_POINTS = {2: "fmi2.c", 3: "fmi3.c"}

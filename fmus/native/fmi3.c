@@ -25,7 +25,7 @@ static void log_error(void (*logger)(void), void *environment, const char *name,
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String categories[]) {
-    INSTANCE(c);
+    ENTRY(fmi3SetDebugLogging);
     (void)on;
     if (n > 0) NOT_NULL(categories, "fmi3SetDebugLogging");
     return fmi3OK;
@@ -87,25 +87,26 @@ void fmi3FreeInstance(fmi3Instance c) { instance_free(c); }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
-    INSTANCE(c);
+    ENTRY(fmi3EnterInitializationMode);
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     if (instance_setup(i, "fmi3EnterInitializationMode", startTime) != STATUS_OK) return fmi3Error;
-    return instance_enter_initialization(i, "fmi3EnterInitializationMode");
+    instance_enter_initialization(i);
+    return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
-    INSTANCE(c);
-    return instance_exit_initialization(i, "fmi3ExitInitializationMode");
+    ENTRY(fmi3ExitInitializationMode);
+    return instance_exit_initialization(i);
 }
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
-    INSTANCE(c);
+    ENTRY(fmi3Terminate);
     instance_terminate(i);
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance c) {
-    INSTANCE(c);
+    ENTRY(fmi3Reset);
     instance_reset(i);
     return fmi3OK;
 }
@@ -113,13 +114,13 @@ fmi3Status fmi3Reset(fmi3Instance c) {
 /* The checks that every fmi3Get and fmi3Set function makes before it reads its arguments: every variable is a
    scalar, so there are as many values as value references. */
 #define ARGUMENTS_CALL(call) \
-    INSTANCE(c); \
+    ENTRY(call); \
     if (n > 0) { \
-        NOT_NULL(vr, call); \
-        NOT_NULL(values, call); \
+        NOT_NULL(vr, #call); \
+        NOT_NULL(values, #call); \
     } \
     if (nValues != n) \
-        return refuse(i, "%s is refused: %zu values for %zu value references (every variable is a scalar)", call, \
+        return refuse(i, "%s is refused: %zu values for %zu value references (every variable is a scalar)", #call, \
                       nValues, n)
 
 /* The independent variable, time, whose value reference follows every other variable's (model description). */
@@ -128,7 +129,7 @@ fmi3Status fmi3Reset(fmi3Instance c) {
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Float64 values[],
                           size_t nValues) {
     size_t k;
-    ARGUMENTS_CALL("fmi3GetFloat64");
+    ARGUMENTS_CALL(fmi3GetFloat64);
     for (k = 0; k < n && vr[k] != TIME_REFERENCE; k++) {}
     if (k == n) return instance_get(i, "fmi3GetFloat64", vr, n, values, REAL); /* one evaluation of the outputs */
     for (k = 0; k < n; k++) {
@@ -140,39 +141,39 @@ fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Float64 values[],
                           size_t nValues) {
-    ARGUMENTS_CALL("fmi3SetFloat64");
+    ARGUMENTS_CALL(fmi3SetFloat64);
     return instance_set(i, "fmi3SetFloat64", vr, n, values, REAL);
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Int32 values[], size_t nValues) {
-    GET_EACH("fmi3GetInt32", INTEGER, (fmi3Int32)x);
+    GET_EACH(fmi3GetInt32, INTEGER, (fmi3Int32)x);
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Int32 values[],
                         size_t nValues) {
-    SET_EACH("fmi3SetInt32", INTEGER, values[k]);
+    SET_EACH(fmi3SetInt32, INTEGER, values[k]);
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, fmi3Boolean values[],
                           size_t nValues) {
-    GET_EACH("fmi3GetBoolean", BOOLEAN, x != 0.0);
+    GET_EACH(fmi3GetBoolean, BOOLEAN, x != 0.0);
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const fmi3Boolean values[],
                           size_t nValues) {
-    SET_EACH("fmi3SetBoolean", BOOLEAN, values[k] ? 1.0 : 0.0);
+    SET_EACH(fmi3SetBoolean, BOOLEAN, values[k] ? 1.0 : 0.0);
 }
 
 /* The get and set of a type this FMU has no variables of: nothing to do for no values, else a refusal. */
 #define ABSENT_TYPE(Type, type) \
     fmi3Status fmi3Get##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t n, type values[], \
                              size_t nValues) { \
-        ARGUMENTS_CALL("fmi3Get" #Type); \
+        ARGUMENTS_CALL(fmi3Get##Type); \
         return n ? refuse(i, "this FMU has no " #Type " variables") : fmi3OK; \
     } \
     fmi3Status fmi3Set##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const type values[], \
                              size_t nValues) { \
-        ARGUMENTS_CALL("fmi3Set" #Type); \
+        ARGUMENTS_CALL(fmi3Set##Type); \
         return n ? refuse(i, "this FMU has no " #Type " variables") : fmi3OK; \
     }
 ABSENT_TYPE(Float32, fmi3Float32)
@@ -188,21 +189,21 @@ ABSENT_TYPE(String, fmi3String)
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n, size_t sizes[], fmi3Binary values[],
                          size_t nValues) {
     (void)sizes;
-    ARGUMENTS_CALL("fmi3GetBinary");
+    ARGUMENTS_CALL(fmi3GetBinary);
     return n ? refuse(i, "this FMU has no Binary variables") : fmi3OK;
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t n, const size_t sizes[],
                          const fmi3Binary values[], size_t nValues) {
     (void)sizes;
-    ARGUMENTS_CALL("fmi3SetBinary");
+    ARGUMENTS_CALL(fmi3SetBinary);
     return n ? refuse(i, "this FMU has no Binary variables") : fmi3OK;
 }
 
 fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
                       fmi3Float64 *lastSuccessfulTime) {
-    INSTANCE(c);
+    ENTRY(fmi3DoStep);
     (void)noSetFMUStatePriorToCurrentPoint;
     NOT_NULL(eventHandlingNeeded, "fmi3DoStep");
     NOT_NULL(terminateSimulation, "fmi3DoStep");
@@ -215,32 +216,32 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h, fmi3Boolean 
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *state) {
-    INSTANCE(c);
+    ENTRY(fmi3GetFMUState);
     return state_get(i, "fmi3GetFMUState", state);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState state) {
-    INSTANCE(c);
+    ENTRY(fmi3SetFMUState);
     return state_set(i, "fmi3SetFMUState", state);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *state) {
-    INSTANCE(c);
+    ENTRY(fmi3FreeFMUState);
     return state_free(i, "fmi3FreeFMUState", state);
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState state, size_t *size) {
-    INSTANCE(c);
+    ENTRY(fmi3SerializedFMUStateSize);
     return state_size(i, "fmi3SerializedFMUStateSize", state, size);
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState state, fmi3Byte bytes[], size_t size) {
-    INSTANCE(c);
+    ENTRY(fmi3SerializeFMUState);
     return state_serialize(i, "fmi3SerializeFMUState", state, bytes, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_t size, fmi3FMUState *state) {
-    INSTANCE(c);
+    ENTRY(fmi3DeserializeFMUState);
     return state_deserialize(i, "fmi3DeserializeFMUState", bytes, size, state);
 }
 
@@ -288,7 +289,7 @@ NOT_SUPPORTED(fmi3ActivateModelPartition, fmi3ValueReference clock, fmi3Float64 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                         const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                         size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-    INSTANCE(c);
+    ENTRY(fmi3GetDirectionalDerivative);
     if (nUnknowns > 0) {
         NOT_NULL(unknowns, "fmi3GetDirectionalDerivative");
         NOT_NULL(sensitivity, "fmi3GetDirectionalDerivative");
@@ -307,8 +308,9 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference
 /* -- Model Exchange ------------------------------------------------------------------------------------------ */
 
 fmi3Status fmi3EnterEventMode(fmi3Instance c) {
-    INSTANCE(c);
-    return instance_model_exchange(i, "fmi3EnterEventMode");
+    ENTRY(fmi3EnterEventMode);
+    instance_enter(i, EVENT_MODE);
+    return fmi3OK;
 }
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesNeedUpdate,
@@ -316,14 +318,14 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesN
                                     fmi3Boolean *valuesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
     double next;
-    INSTANCE(c);
+    ENTRY(fmi3UpdateDiscreteStates);
     NOT_NULL(discreteStatesNeedUpdate, "fmi3UpdateDiscreteStates");
     NOT_NULL(terminateSimulation, "fmi3UpdateDiscreteStates");
     NOT_NULL(nominalsChanged, "fmi3UpdateDiscreteStates");
     NOT_NULL(valuesChanged, "fmi3UpdateDiscreteStates");
     NOT_NULL(nextEventTimeDefined, "fmi3UpdateDiscreteStates");
     NOT_NULL(nextEventTime, "fmi3UpdateDiscreteStates");
-    if (instance_event_update(i, "fmi3UpdateDiscreteStates", &next) != fmi3OK) return fmi3Error;
+    if (instance_event_update(i, &next) != fmi3OK) return fmi3Error;
     *discreteStatesNeedUpdate = *terminateSimulation = *nominalsChanged = *valuesChanged = false;
     *nextEventTimeDefined = isfinite(next);
     *nextEventTime = isfinite(next) ? next : 0.0;
@@ -331,65 +333,66 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesN
 }
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
-    INSTANCE(c);
-    return instance_model_exchange(i, "fmi3EnterContinuousTimeMode");
+    ENTRY(fmi3EnterContinuousTimeMode);
+    instance_enter(i, CONTINUOUS_TIME_MODE);
+    return fmi3OK;
 }
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
-    INSTANCE(c);
+    ENTRY(fmi3CompletedIntegratorStep);
     (void)noSetFMUStatePriorToCurrentPoint;
     NOT_NULL(enterEventMode, "fmi3CompletedIntegratorStep");
     NOT_NULL(terminateSimulation, "fmi3CompletedIntegratorStep");
     *enterEventMode = *terminateSimulation = false;
-    return instance_model_exchange(i, "fmi3CompletedIntegratorStep");
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) {
-    INSTANCE(c);
+    ENTRY(fmi3SetTime);
     return instance_set_time(i, "fmi3SetTime", time);
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t nx) {
-    INSTANCE(c);
+    ENTRY(fmi3SetContinuousStates);
     if (nx > 0) NOT_NULL(x, "fmi3SetContinuousStates");
     return instance_states(i, "fmi3SetContinuousStates", (double *)x, nx, 1);
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx) {
-    INSTANCE(c);
+    ENTRY(fmi3GetContinuousStates);
     if (nx > 0) NOT_NULL(x, "fmi3GetContinuousStates");
     return instance_states(i, "fmi3GetContinuousStates", x, nx, 0);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominals[], size_t nx) {
-    INSTANCE(c);
+    ENTRY(fmi3GetNominalsOfContinuousStates);
     if (nx > 0) NOT_NULL(nominals, "fmi3GetNominalsOfContinuousStates");
     return instance_nominals(i, "fmi3GetNominalsOfContinuousStates", nominals, nx);
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 derivatives[], size_t nx) {
-    INSTANCE(c);
+    ENTRY(fmi3GetContinuousStateDerivatives);
     if (nx > 0) NOT_NULL(derivatives, "fmi3GetContinuousStateDerivatives");
     return instance_derivatives(i, "fmi3GetContinuousStateDerivatives", derivatives, nx);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 indicators[], size_t n) {
-    INSTANCE(c);
+    ENTRY(fmi3GetEventIndicators);
     if (n > 0) NOT_NULL(indicators, "fmi3GetEventIndicators");
     return instance_event_indicators(i, "fmi3GetEventIndicators", indicators, n);
 }
 
 /* The sizes the model description declares; the same in either interface. */
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n) {
-    INSTANCE(c);
+    ENTRY(fmi3GetNumberOfContinuousStates);
     NOT_NULL(n, "fmi3GetNumberOfContinuousStates");
     *n = N_STATES;
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) {
-    INSTANCE(c);
+    ENTRY(fmi3GetNumberOfEventIndicators);
     NOT_NULL(n, "fmi3GetNumberOfEventIndicators");
     *n = N_EVENT_INDICATORS;
     return fmi3OK;

@@ -40,7 +40,7 @@ typedef struct {
     double v[N_VARIABLES];  /* every variable by value reference; outputs unused */
     double x[N_STATES > 0 ? N_STATES : 1];
     double time, start_time;
-    int initialized;
+    int state;          /* of the FMI state machine (runtime.h): restored with the rest */
     int model_exchange; /* the instance was instantiated for Model Exchange */
     ModelData m;        /* the model's discrete state: its own, which only its C file reads */
 } State;

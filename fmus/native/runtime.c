@@ -20,7 +20,6 @@
 
 struct Instance {
     State s;
-    int terminated; /* Terminate was called: only Reset and FreeInstance remain */
     char name[256];
     Logger log;
     void (*logger)(void);
@@ -65,18 +64,29 @@ void format_real(double x, char *buf, size_t size) {
     }
 }
 
-#define NOT_TERMINATED(call) \
-    if (i->terminated) return refuse(i, "%s is refused: the FMU was terminated (%sReset starts it again)", call, FMI)
+static void log_error(Instance *i, const char *format, va_list args) {
+    char message[1024];
+    vsnprintf(message, sizeof message, format, args);
+    if (i->logger) i->log(i->logger, i->environment, i->name, message);
+}
 
 int refuse(Instance *i, const char *format, ...) {
-    char message[1024];
     va_list args;
     va_start(args, format);
-    vsnprintf(message, sizeof message, format, args);
+    log_error(i, format, args);
     va_end(args);
-    if (i->logger) i->log(i->logger, i->environment, i->name, message);
+    i->s.state = TERMINATED;
     return STATUS_ERROR;
 }
+
+int instance_allows(Instance *i, const char *call, int mask) {
+    char message[512];
+    if (!state_refusal(i->s.state, i->s.model_exchange, FMI, call, mask, message, sizeof message))
+        return STATUS_OK;
+    return refuse(i, "%s", message);
+}
+
+void instance_enter(Instance *i, int state) { i->s.state = state; }
 
 void matvec(int rows, int cols, const double *M, const double *z, double *out) {
     int i, j;
@@ -204,7 +214,8 @@ static void reset(Instance *c) {
     int vr;
     memset(&c->s, 0, sizeof c->s);
     c->s.model_exchange = model_exchange;
-    c->prepared = c->terminated = 0;
+    c->s.state = INSTANTIATED;
+    c->prepared = 0;
     for (vr = 0; vr < N_VARIABLES; vr++) c->s.v[vr] = VARIABLES[vr].start;
 }
 
@@ -239,8 +250,6 @@ void instance_free(Instance *i) {
 
 int instance_setup(Instance *i, const char *call, double start_time) {
     char value[64];
-    NOT_TERMINATED(call);
-    if (i->s.initialized) return refuse(i, "%s is refused: initialisation has already ended", call);
     if (!isfinite(start_time)) {
         format_real(start_time, value, sizeof value);
         return refuse(i, "%s is refused: start time %s must be finite", call, value);
@@ -249,22 +258,16 @@ int instance_setup(Instance *i, const char *call, double start_time) {
     return STATUS_OK;
 }
 
-int instance_enter_initialization(Instance *i, const char *call) {
-    NOT_TERMINATED(call);
-    if (i->s.initialized) return refuse(i, "%s is refused: initialisation has already ended", call);
-    return STATUS_OK;
-}
+void instance_enter_initialization(Instance *i) { i->s.state = INITIALIZATION_MODE; }
 
-int instance_exit_initialization(Instance *i, const char *call) {
-    NOT_TERMINATED(call);
-    if (i->s.initialized) return refuse(i, "%s is refused: initialisation has already ended", call);
+int instance_exit_initialization(Instance *i) {
     if (prepare(i) != STATUS_OK) return STATUS_ERROR;
     model_start(&i->s, i->derived);
-    i->s.initialized = 1;
+    i->s.state = i->s.model_exchange ? EVENT_MODE : STEP_MODE;
     return STATUS_OK;
 }
 
-void instance_terminate(Instance *i) { i->terminated = 1; }
+void instance_terminate(Instance *i) { i->s.state = TERMINATED; }
 
 void instance_reset(Instance *i) { reset(i); }
 
@@ -273,6 +276,19 @@ double instance_time(const Instance *i) { return i->s.time; }
 /* The value references of the continuous states, their derivatives and the event indicators, which follow the
    variables'. */
 #define IS_LOCAL_REFERENCE(vr) ((vr) >= N_VARIABLES && (vr) < N_REFERENCES)
+
+/* Whether initialisation has not ended: the instance is Instantiated or in Initialization Mode. */
+#define BEFORE_INITIALIZED(c) ((c)->s.state & (INSTANTIATED | INITIALIZATION_MODE))
+
+/* The State that outputs, states and derivatives are of: the instance's, or before initialisation ends, `trial`,
+   started from the values set so far.  NULL (a refusal) if the parameters are not admissible. */
+static State *evaluated(Instance *c, State *trial) {
+    if (prepare(c) != STATUS_OK) return NULL;
+    if (!BEFORE_INITIALIZED(c)) return &c->s;
+    *trial = c->s;
+    model_start(trial, c->derived);
+    return trial;
+}
 
 /* STATUS_ERROR (and a refusal of `call`) unless every reference names a variable of `kind`. */
 static int check_references(Instance *c, const char *call, const unsigned int vr[], size_t n, int kind) {
@@ -295,9 +311,9 @@ int instance_get(Instance *c, const char *call, const unsigned int vr[], size_t 
     int indicators = 0;
 #endif
     State trial;
-    State *now = &c->s; /* what the outputs, states and derivatives are of */
+    State *now = NULL; /* what the outputs, states and derivatives are of, once needed */
     size_t k;
-    int prepared = 0, outputs = 0;
+    int outputs = 0;
     if (check_references(c, call, vr, n, kind) != STATUS_OK) return STATUS_ERROR;
     for (k = 0; k < n; k++) {
         const unsigned int r = vr[k];
@@ -305,15 +321,7 @@ int instance_get(Instance *c, const char *call, const unsigned int vr[], size_t 
             values[k] = c->s.v[r];
             continue;
         }
-        if (!prepared) {
-            if (prepare(c) != STATUS_OK) return STATUS_ERROR;
-            if (!c->s.initialized) { /* before initialisation ends, they follow the values set so far */
-                trial = c->s;
-                model_start(&trial, c->derived);
-                now = &trial;
-            }
-            prepared = 1;
-        }
+        if (!now && !(now = evaluated(c, &trial))) return STATUS_ERROR;
         if (r < N_VARIABLES) {
             if (!outputs) model_outputs(now, c->derived, out);
             outputs = 1;
@@ -343,8 +351,6 @@ int instance_set(Instance *c, const char *call, const unsigned int vr[], size_t 
     size_t k;
     char value[64];
     if (check_references(c, call, vr, n, kind) != STATUS_OK) return STATUS_ERROR;
-    if (c->terminated)
-        return refuse(c, "a set is refused: the FMU was terminated (%sReset starts it again)", FMI);
     for (k = 0; k < n; k++) {
         const Variable *v = &VARIABLES[vr[k]];
         if (IS_LOCAL_REFERENCE(vr[k]))
@@ -353,7 +359,10 @@ int instance_set(Instance *c, const char *call, const unsigned int vr[], size_t 
                           "%sSetContinuousStates)", call, vr[k], FMI);
         if (v->causality == OUTPUT) return refuse(c, "output %s cannot be set", v->name);
         if (v->causality == PARAMETER) {
-            if (c->s.initialized) { /* checked now: no later call would */
+            if (c->s.state == CONTINUOUS_TIME_MODE) /* FMI: only inputs change between events */
+                return refuse(c, "%s is refused: parameter %s cannot be set in Continuous-Time Mode, only in Event "
+                              "Mode", call, v->name);
+            if (!BEFORE_INITIALIZED(c)) { /* checked now: no later call would */
                 if (!v->tunable) {
                     format_real(values[k], value, sizeof value);
                     return refuse(c, "parameter %s = %s is refused: %s is fixed once initialisation has ended",
@@ -387,9 +396,6 @@ static int check_inputs(Instance *i, double t) {
 
 int instance_step(Instance *i, const char *call, double t, double h) {
     char value[64], at[64];
-    NOT_TERMINATED(call);
-    if (i->s.model_exchange) return refuse(i, "%s is refused: the FMU was instantiated for Model Exchange", call);
-    if (!i->s.initialized) return refuse(i, "cannot step: initialisation did not complete");
     /* values are formatted only for a message: Python's repr costs microseconds */
     if (!isfinite(t)) {
         format_real(t, at, sizeof at);
@@ -435,11 +441,10 @@ int instance_directional_derivative(Instance *i, const char *call, const unsigne
 #if IS_LINEAR
     double out[N_OUTPUTS > 0 ? N_OUTPUTS : 1], dx[N_STATES > 0 ? N_STATES : 1] = {0.0};
     char value[64];
-    State v;
+    State v, trial;
+    const State *now;
     size_t k;
     unsigned int r;
-    NOT_TERMINATED(call);
-    if (!i->s.initialized) return refuse(i, "%s is refused: initialisation did not complete", call);
     for (k = 0; k < nk; k++) {
         if (!IS_INPUT(knowns[k]) && !IS_STATE(knowns[k]))
             return refuse(i, "%s is refused: known %u is not an input or a continuous state of this FMU", call,
@@ -453,8 +458,8 @@ int instance_directional_derivative(Instance *i, const char *call, const unsigne
         if (!IS_OUTPUT(unknowns[k]) && !IS_DERIVATIVE(unknowns[k]))
             return refuse(i, "%s is refused: unknown %u is not an output or a state derivative of this FMU", call,
                           unknowns[k]);
-    if (prepare(i) != STATUS_OK) return STATUS_ERROR;
-    v = i->s;
+    if (!(now = evaluated(i, &trial))) return STATUS_ERROR;
+    v = *now;
     for (r = 0; r < N_VARIABLES; r++)
         if (IS_INPUT(r)) v.v[r] = 0.0;
     memset(v.x, 0, sizeof v.x);
@@ -462,7 +467,7 @@ int instance_directional_derivative(Instance *i, const char *call, const unsigne
         if (IS_INPUT(knowns[k])) v.v[knowns[k]] += seed[k];
         else v.x[knowns[k] - N_VARIABLES] += seed[k];
     }
-    model_seed(&v, &i->s);
+    model_seed(&v, now);
     model_outputs(&v, i->derived, out);
 #if N_STATES > 0
     model_derivatives(&v, i->derived, dx);
@@ -479,29 +484,20 @@ int instance_directional_derivative(Instance *i, const char *call, const unsigne
 
 /* -- Model Exchange ------------------------------------------------------------------------------------------ */
 
-int instance_model_exchange(Instance *i, const char *call) {
-    NOT_TERMINATED(call);
-    if (!i->s.model_exchange) return refuse(i, "%s is refused: the FMU was instantiated for co-simulation", call);
-    return STATUS_OK;
-}
-
 /* STATUS_ERROR, and the refusal of `call`, unless it passes n values of the `expected` that the FMU has. */
 static int check_count(Instance *i, const char *call, size_t n, size_t expected, const char *what) {
     if (n != expected) return refuse(i, "%s is refused: n = %zu, and this FMU has %zu %s", call, n, expected, what);
     return STATUS_OK;
 }
 
-/* The checks of a call that reads or sets n values of which the FMU has `expected`, after initialisation. */
-static int model_exchange_call(Instance *i, const char *call, size_t n, size_t expected, const char *what) {
-    if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
-    if (!i->s.initialized) return refuse(i, "%s is refused: initialisation did not complete", call);
-    if (check_count(i, call, n, expected, what) != STATUS_OK) return STATUS_ERROR;
-    return prepare(i); /* after a state was set, again */
+/* The State of a call that reads n values of which the FMU has `expected` (see `evaluated`); NULL if refused. */
+static State *counted(Instance *i, const char *call, size_t n, size_t expected, const char *what, State *trial) {
+    if (check_count(i, call, n, expected, what) != STATUS_OK) return NULL;
+    return evaluated(i, trial); /* after a state was set, prepared again */
 }
 
 int instance_set_time(Instance *i, const char *call, double t) {
     char at[64];
-    if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
     if (!isfinite(t)) {
         format_real(t, at, sizeof at);
         return refuse(i, "%s is refused: time %s must be finite", call, at);
@@ -513,7 +509,9 @@ int instance_set_time(Instance *i, const char *call, double t) {
 int instance_states(Instance *i, const char *call, double x[], size_t n, int set) {
     char value[64];
     size_t k;
-    if (model_exchange_call(i, call, n, N_STATES, "continuous states") != STATUS_OK) return STATUS_ERROR;
+    State trial;
+    const State *now = counted(i, call, n, N_STATES, "continuous states", &trial);
+    if (!now) return STATUS_ERROR;
     for (k = 0; k < n && set; k++) {
         if (!isfinite(x[k])) {
             format_real(x[k], value, sizeof value);
@@ -521,25 +519,24 @@ int instance_states(Instance *i, const char *call, double x[], size_t n, int set
         }
     }
     for (k = 0; k < n; k++) {
-        if (set) i->s.x[k] = x[k];
-        else x[k] = i->s.x[k];
+        if (set) i->s.x[k] = x[k]; /* in Continuous-Time Mode alone (the masks), where now is the instance's */
+        else x[k] = now->x[k];
     }
     return STATUS_OK;
 }
 
 int instance_nominals(Instance *i, const char *call, double x[], size_t n) {
     size_t k;
-    if (instance_model_exchange(i, call) != STATUS_OK) return STATUS_ERROR;
     if (check_count(i, call, n, N_STATES, "continuous states") != STATUS_OK) return STATUS_ERROR;
     for (k = 0; k < n; k++) x[k] = 1.0;
     return STATUS_OK;
 }
 
 int instance_derivatives(Instance *i, const char *call, double dx[], size_t n) {
-    if (model_exchange_call(i, call, n, N_STATES, "continuous states") != STATUS_OK) return STATUS_ERROR;
-    if (check_inputs(i, i->s.time) != STATUS_OK) return STATUS_ERROR;
+    State trial, *now = counted(i, call, n, N_STATES, "continuous states", &trial);
+    if (!now || check_inputs(i, now->time) != STATUS_OK) return STATUS_ERROR;
 #if N_STATES > 0
-    model_derivatives(&i->s, i->derived, dx);
+    model_derivatives(now, i->derived, dx);
 #else
     (void)dx;
 #endif
@@ -547,17 +544,18 @@ int instance_derivatives(Instance *i, const char *call, double dx[], size_t n) {
 }
 
 int instance_event_indicators(Instance *i, const char *call, double z[], size_t n) {
-    if (model_exchange_call(i, call, n, N_EVENT_INDICATORS, "event indicators") != STATUS_OK) return STATUS_ERROR;
+    State trial, *now = counted(i, call, n, N_EVENT_INDICATORS, "event indicators", &trial);
+    if (!now) return STATUS_ERROR;
 #if N_EVENT_INDICATORS > 0
-    model_event_indicators(&i->s, i->derived, z);
+    model_event_indicators(now, i->derived, z);
 #else
     (void)z;
 #endif
     return STATUS_OK;
 }
 
-int instance_event_update(Instance *i, const char *call, double *next_time) {
-    if (model_exchange_call(i, call, 0, 0, "values") != STATUS_OK) return STATUS_ERROR;
+int instance_event_update(Instance *i, double *next_time) {
+    if (prepare(i) != STATUS_OK) return STATUS_ERROR; /* after a state was set, again */
     if (check_inputs(i, i->s.time) != STATUS_OK) return STATUS_ERROR;
 #ifdef HAS_STEP_CHECK
     { /* what a step to now would be refused for (a time too far for the noise clock, or too many samples) */

@@ -144,14 +144,16 @@ void fast_leave(Shim *s) {
     s->fast.direct_valid = s->fast.through_valid = s->fast.parameters_valid = 0;
 }
 
-/* Start (or stop) using the buffers, as Python's own state says. */
 void fast_follow_state(Shim *s) {
     int bits;
     s->fast.stepping = 0;
     if (!s->fast.slave) return;
     bits = fast_exchange(s, 0, 0.0, 0.0);
-    s->fast.stepping = bits >= 0 && (bits & ANSWER_INITIALIZED);
     fast_leave(s);
+    if (bits < 0) return;
+    s->fast.stepping = (bits & ANSWER_INITIALIZED) != 0;
+    s->state = (bits & ANSWER_TERMINATED) ? TERMINATED : (bits & ANSWER_INITIALIZED) ? STEP_MODE
+               : (bits & ANSWER_INITIALIZING) ? INITIALIZATION_MODE : INSTANTIATED;
 }
 
 /* A bit of what fast_needs finds besides: an output is among the references. */

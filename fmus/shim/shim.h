@@ -10,6 +10,7 @@
 #include <stddef.h>
 
 #include "fmi2Functions.h"
+#include "fmi_states.h"
 #include "saved_states.h"
 
 /* What this binary and slave.py agree on (INNER_NAME, PYTHON_RUNTIME, NEW_SLAVES and the EXCHANGE_, FLAG_ and
@@ -113,6 +114,7 @@ typedef struct {
     fmi2Component component;
     const fmi2CallbackFunctions *host;
     fmi2CallbackFunctions callbacks;
+    int state;        /* of the FMI state machine (fmi_states.h); an error leaves it Terminated */
     int error_logged;
     int host_logging; /* the host's loggingOn, as last set */
     Fast fast;
@@ -143,6 +145,7 @@ void fast_attach(Fast *f);
 void fast_detach(Fast *f);
 int fast_exchange(Shim *s, int what, double t, double h);
 void fast_leave(Shim *s);
+/* After a state was set: use the buffers, and take the state machine's state, as Python's own state says. */
 void fast_follow_state(Shim *s);
 int fast_needs(const Fast *f, const fmi2ValueReference vr[], size_t n, unsigned int groups);
 /* Serve a read from `buffer`: 1 and *status (before `settle`), or 0 if the call must be forwarded. */
@@ -152,9 +155,10 @@ int fast_read(Shim *s, const fmi2ValueReference vr[], size_t n, unsigned int gro
 /* -- status_shim.c ----------------------------------------------------------------------------------------- */
 void log_through(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                  fmi2String message, ...);
-/* fmi2Error where the Python side logged an error during the call, else the call's status. */
+/* fmi2Error where the Python side logged an error during the call, else the call's status; an error leaves the
+   instance Terminated. */
 fmi2Status settle(Shim *s, fmi2Status status);
-/* Log a refusal of the current call and return fmi2Error. */
+/* Log a refusal of the current call and return fmi2Error; the instance is then Terminated. */
 fmi2Status refuse(Shim *s, const char *format, ...);
 /* The calls forwarded to pythonfmu as they are, for the pieces that stand in front of them. */
 fmi2Status forward_fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state);

@@ -82,7 +82,10 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
         if (view) py.decref(view);
         python_leave(call);
         pass_on_messages(s->component);
-        if (refused) return fmi2Error;
+        if (refused) {
+            s->state = TERMINATED;
+            return fmi2Error;
+        }
     }
     status = forward_fmi2DeSerializeFMUstate(c, bytes, size, state);
     if (status <= fmi2Warning && !saved_add(&s->saved, *state)) return fmi2Error;
@@ -94,7 +97,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     if (!c) return fmi2Error;
     if (!saved_has(&((Shim *)c)->saved, state)) return refuse_state((Shim *)c, "fmi2SetFMUstate");
     status = forward_fmi2SetFMUstate(c, state);
-    if (c && ((Shim *)c)->fast.stepping) fast_follow_state((Shim *)c);
+    if (status <= fmi2Warning) fast_follow_state((Shim *)c); /* the state machine's state too */
     return status;
 }
 

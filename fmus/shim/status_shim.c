@@ -76,7 +76,8 @@ void log_through(fmi2ComponentEnvironment env, fmi2String name, fmi2Status statu
 }
 
 fmi2Status settle(Shim *s, fmi2Status status) {
-    if (s->error_logged && status < fmi2Error) return fmi2Error;
+    if (s->error_logged && status < fmi2Error) status = fmi2Error;
+    if (status >= fmi2Error) s->state = TERMINATED;
     return status;
 }
 
@@ -88,8 +89,20 @@ fmi2Status refuse(Shim *s, const char *format, ...) {
     vsnprintf(message, sizeof message, format, arguments);
     va_end(arguments);
     log_through(s, s->name, fmi2Error, "logStatusError", message);
+    s->state = TERMINATED;
     return fmi2Error;
 }
+
+/* 1 (and the refusal) unless the instance's state is one of `mask`'s, the states `call` is allowed in (the
+   masks of fmi_states.h, the native FMUs' own).  The FMU state functions are allowed in every state. */
+static int refused_call(Shim *s, const char *call, int mask) {
+    char message[512];
+    if (!state_refusal(s->state, 0, "fmi2", call, mask, message, sizeof message)) return 0;
+    refuse(s, "%s", message);
+    return 1;
+}
+#define ALLOWED(name) \
+    if (refused_call(s, #name, MASK_##name)) return fmi2Error
 
 
 /* 1 (and a refusal) unless every reference names a variable of one of `groups` (bits 1 << SERVED_*), the
@@ -169,6 +182,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!s) return NULL;
     s->host = functions;
     s->host_logging = loggingOn;
+    s->state = INSTANTIATED;
     snprintf(s->name, sizeof s->name, "%s", instanceName ? instanceName : "");
     if (functions) s->callbacks = *functions;
     s->callbacks.logger = log_through;
@@ -193,31 +207,33 @@ void fmi2FreeInstance(fmi2Component c) {
     free(s);
 }
 
-/* fn: forward the FMI call `name` to pythonfmu. */
-#define FORWARD_AS(fn, name, params, args)                                      \
+/* fn: forward the FMI call `name` to pythonfmu, after `check`. */
+#define FORWARD_AS(fn, name, params, args, check)                               \
     fn params {                                                                \
         Shim *s = (Shim *)c;                                                   \
         if (!s) return fmi2Error;                                              \
+        check;                                                                 \
         s->error_logged = 0;                                                   \
         fast_leave(s);                                                         \
         return settle(s, inner.name args);                                     \
     }
-#define FORWARD(name, params, args) FORWARD_AS(fmi2Status name, name, params, args)
-/* For the calls the fast path handles, the forwarding function is `forward_<name>`. */
-#define FORWARD_STATIC(name, params, args) FORWARD_AS(fmi2Status forward_##name, name, params, args)
+#define FORWARD(name, params, args) FORWARD_AS(fmi2Status name, name, params, args, ALLOWED(name))
+/* For the calls that stand in front of them, the forwarding function is `forward_<name>`: each checks the state
+   itself. */
+#define FORWARD_STATIC(name, params, args) FORWARD_AS(fmi2Status forward_##name, name, params, args, (void)0)
 
 /* Filtered here (see log_through): pythonfmu keeps logging on, for every category. */
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
     (void)n;
     (void)categories;
     if (!c) return fmi2Error;
-    ((Shim *)c)->host_logging = on;
+    ((Shim *)c)->host_logging = on; /* in any state (MASK_fmi2SetDebugLogging) */
     return fmi2OK;
 }
 FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
                               fmi2Boolean stopDefined, fmi2Real stop),
         (s->component, tolDefined, tol, start, stopDefined, stop))
-FORWARD(fmi2EnterInitializationMode, (fmi2Component c), (s->component))
+FORWARD_STATIC(fmi2EnterInitializationMode, (fmi2Component c), (s->component))
 FORWARD_STATIC(fmi2ExitInitializationMode, (fmi2Component c), (s->component))
 FORWARD_STATIC(fmi2Terminate, (fmi2Component c), (s->component))
 FORWARD_STATIC(fmi2Reset, (fmi2Component c), (s->component))
@@ -259,32 +275,77 @@ FORWARD(fmi2GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference
 FORWARD_STATIC(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior),
         (s->component, t, h, noSetPrior))
 FORWARD(fmi2CancelStep, (fmi2Component c), (s->component))
-FORWARD(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (s->component, k, v))
 FORWARD(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (s->component, k, v))
-FORWARD(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (s->component, k, v))
-FORWARD(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (s->component, k, v))
-FORWARD(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (s->component, k, v))
+
+/* The other status inquiries, answered as the native FMUs answer them: the FMU never asks to terminate, and every
+   other inquiry is of a step pending or discarded, which no step is, so fmi2Discard (FMI 2.0, section 4.2.3). */
+#define NOT_AVAILABLE(name, value_type)                                                                   \
+    fmi2Status name(fmi2Component c, const fmi2StatusKind k, value_type *v) {                             \
+        Shim *s = (Shim *)c;                                                                             \
+        (void)k; (void)v;                                                                                \
+        if (!s) return fmi2Error;                                                                        \
+        ALLOWED(name);                                                                                   \
+        return fmi2Discard;                                                                              \
+    }
+NOT_AVAILABLE(fmi2GetStatus, fmi2Status)
+NOT_AVAILABLE(fmi2GetIntegerStatus, fmi2Integer)
+NOT_AVAILABLE(fmi2GetStringStatus, fmi2String)
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) {
+    Shim *s = (Shim *)c;
+    if (!s) return fmi2Error;
+    ALLOWED(fmi2GetBooleanStatus);
+    if (!v) return refuse(s, "fmi2GetBooleanStatus is refused: its argument value is NULL");
+    if (k != fmi2Terminated) return fmi2Discard;
+    *v = fmi2False;
+    return fmi2OK;
+}
+
+/* The transitions of the state machine: each call is forwarded, and on success, the instance is in its state. */
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    Shim *s = (Shim *)c;
+    fmi2Status status;
+    if (!s) return fmi2Error;
+    ALLOWED(fmi2EnterInitializationMode);
+    status = forward_fmi2EnterInitializationMode(c);
+    if (status <= fmi2Warning) s->state = INITIALIZATION_MODE;
+    return status;
+}
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    fmi2Status status = forward_fmi2ExitInitializationMode(c);
-    if (c && status <= fmi2Warning) fast_follow_state((Shim *)c);
+    Shim *s = (Shim *)c;
+    fmi2Status status;
+    if (!s) return fmi2Error;
+    ALLOWED(fmi2ExitInitializationMode);
+    status = forward_fmi2ExitInitializationMode(c);
+    if (status <= fmi2Warning) {
+        s->state = STEP_MODE;
+        fast_follow_state(s);
+    }
     return status;
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    fmi2Status status = forward_fmi2Terminate(c);
-    if (c) ((Shim *)c)->fast.stepping = 0;
+    Shim *s = (Shim *)c;
+    fmi2Status status;
+    if (!s) return fmi2Error;
+    ALLOWED(fmi2Terminate);
+    status = forward_fmi2Terminate(c);
+    s->fast.stepping = 0;
+    s->state = TERMINATED;
     return status;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
+    Shim *s = (Shim *)c;
     fmi2Status status;
+    if (!s) return fmi2Error; /* allowed in every state (MASK_fmi2Reset) */
     fast_expect();
     status = forward_fmi2Reset(c);
-    if (c) { /* pythonfmu made a new Python instance */
-        fast_detach(&((Shim *)c)->fast);
-        fast_attach(&((Shim *)c)->fast);
-    }
+    /* pythonfmu made a new Python instance */
+    fast_detach(&s->fast);
+    fast_attach(&s->fast);
+    if (status <= fmi2Warning) s->state = INSTANTIATED;
     return status;
 }
 
@@ -292,8 +353,10 @@ fmi2Status fmi2Reset(fmi2Component c) {
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
     Shim *s = (Shim *)c;
     size_t i;
-    if (s && refused_references(s, "fmi2SetReal", vr, n, v, READS_REAL, "Real")) return fmi2Error;
-    if (!s || fast_needs(&s->fast, vr, n, 1u << SERVED_INPUT) < 0) return forward_fmi2SetReal(c, vr, n, v);
+    if (!s) return fmi2Error;
+    ALLOWED(fmi2SetReal);
+    if (refused_references(s, "fmi2SetReal", vr, n, v, READS_REAL, "Real")) return fmi2Error;
+    if (fast_needs(&s->fast, vr, n, 1u << SERVED_INPUT) < 0) return forward_fmi2SetReal(c, vr, n, v);
     for (i = 0; i < n; i++) s->fast.reals[s->fast.slot[vr[i]].index] = v[i];
     s->fast.through_valid = 0;
     if (s->fast.after_step) {
@@ -303,36 +366,27 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     return fmi2OK;
 }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    fmi2Status status;
-    if (c && refused_references((Shim *)c, "fmi2GetReal", vr, n, v, READS_REAL, "Real")) return fmi2Error;
-    if (c && fast_read((Shim *)c, vr, n, READS_REAL, ((Shim *)c)->fast.reals, sizeof *v, v, &status))
-        return settle((Shim *)c, status);
-    return forward_fmi2GetReal(c, vr, n, v);
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
-    fmi2Status status;
-    if (c && refused_references((Shim *)c, "fmi2GetInteger", vr, n, v, 1u << SERVED_INTEGER, "Integer"))
-        return fmi2Error;
-    if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_INTEGER, ((Shim *)c)->fast.integers, sizeof *v, v, &status))
-        return settle((Shim *)c, status);
-    return forward_fmi2GetInteger(c, vr, n, v);
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
-    fmi2Status status;
-    if (c && refused_references((Shim *)c, "fmi2GetBoolean", vr, n, v, 1u << SERVED_BOOLEAN, "Boolean"))
-        return fmi2Error;
-    if (c && fast_read((Shim *)c, vr, n, 1u << SERVED_BOOLEAN, ((Shim *)c)->fast.booleans, sizeof *v, v, &status))
-        return settle((Shim *)c, status);
-    return forward_fmi2GetBoolean(c, vr, n, v);
-}
+/* The getters the buffers serve: the state, the references, then the buffer or Python. */
+#define GETTER(name, value_type, groups, type, buffer)                                                      \
+    fmi2Status name(fmi2Component c, const fmi2ValueReference vr[], size_t n, value_type v[]) {              \
+        Shim *s = (Shim *)c;                                                                                 \
+        fmi2Status status;                                                                                   \
+        if (!s) return fmi2Error;                                                                            \
+        ALLOWED(name);                                                                                       \
+        if (refused_references(s, #name, vr, n, v, groups, type)) return fmi2Error;                          \
+        if (fast_read(s, vr, n, groups, s->fast.buffer, sizeof *v, v, &status)) return settle(s, status);   \
+        return forward_##name(c, vr, n, v);                                                                  \
+    }
+GETTER(fmi2GetReal, fmi2Real, READS_REAL, "Real", reals)
+GETTER(fmi2GetInteger, fmi2Integer, 1u << SERVED_INTEGER, "Integer", integers)
+GETTER(fmi2GetBoolean, fmi2Boolean, 1u << SERVED_BOOLEAN, "Boolean", booleans)
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     Shim *s = (Shim *)c;
     int bits;
-    if (!s || !s->fast.stepping) return forward_fmi2DoStep(c, t, h, noSetPrior);
+    if (!s) return fmi2Error;
+    ALLOWED(fmi2DoStep);
+    if (!s->fast.stepping) return forward_fmi2DoStep(c, t, h, noSetPrior);
     s->error_logged = 0;
     s->fast.direct_valid = s->fast.through_valid = 0;
     bits = fast_exchange(s, EXCHANGE_STEP | (s->fast.eager ? EXCHANGE_OUTPUTS : 0), t, h);
@@ -346,7 +400,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
 /* The calls that only the references' check stands in front of. */
 #define CHECKED(name, value_type, groups, type)                                                         \
     fmi2Status name(fmi2Component c, const fmi2ValueReference vr[], size_t n, value_type v[]) {          \
-        if (c && refused_references((Shim *)c, #name, vr, n, v, groups, type)) return fmi2Error;        \
+        Shim *s = (Shim *)c;                                                                           \
+        if (!s) return fmi2Error;                                                                      \
+        ALLOWED(name);                                                                                 \
+        if (refused_references(s, #name, vr, n, v, groups, type)) return fmi2Error;                    \
         return forward_##name(c, vr, n, v);                                                            \
     }
 CHECKED(fmi2SetInteger, const fmi2Integer, 1u << SERVED_INTEGER, "Integer")

@@ -107,6 +107,7 @@ class Component:
         self.variables = {v.name: v for v in description.modelVariables if v.causality != "independent"}
         self.time: float | None = None
         self.initializing = False  # between EnterInitializationMode and ExitInitializationMode
+        self.running = False  # initialised, and no call failed since: Terminate is allowed
         self.fmu = self._instantiate(kind.modelIdentifier, interface, logging)
 
     def _instantiate(self, identifier: str, interface: str, logging: bool) -> object:
@@ -127,6 +128,7 @@ class Component:
             raise self._failure(call, error.status, first) from None
 
     def _failure(self, call: str, status: int, first_message: int) -> ComponentError:
+        self.running = False  # FMI: an error leaves the instance Terminated
         errors = [m for s, m in self.messages[first_message:] if s >= fmi2Error]
         return ComponentError(self.name, call, status, self.time, errors[0] if errors else "", self.initializing)
 
@@ -319,7 +321,7 @@ class Component:
 
     def exit_initialization(self) -> None:
         self._fmpy((f"{self.PREFIX}ExitInitializationMode", "exitInitializationMode"))
-        self.initializing = False
+        self.initializing, self.running = False, True
 
     def step(self, t: float, h: float) -> None:
         self.time = t
@@ -328,7 +330,7 @@ class Component:
     def reset(self) -> None:
         """Reset: back to the state after instantiation, for another run of the same instance."""
         self.messages.clear()
-        self.initializing = False
+        self.initializing = self.running = False
         self._fmpy((f"{self.PREFIX}Reset", "reset"))
 
     def get_state(self) -> object:
@@ -338,11 +340,13 @@ class Component:
         self._fmpy(self.STATE_CALLS[1], state)
 
     def close(self) -> None:
-        """terminate (if it still can) and freeInstance, then remove the unpacked files."""
-        try:
-            self.fmu.terminate()
-        except FMICallException:
-            pass
+        """terminate (where FMI allows it: initialised, and no error since) and freeInstance, then remove the
+        unpacked files."""
+        if self.running:
+            try:
+                self.fmu.terminate()
+            except FMICallException:
+                pass
         self.fmu.freeInstance()
         self._forget()
         shutil.rmtree(self.unzip_dir, ignore_errors=True)

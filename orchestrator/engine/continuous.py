@@ -112,11 +112,12 @@ class ContinuousSystem(System):
     def _columns(self, name: str, outputs: list[str]) -> np.ndarray:
         return np.array([self.column[f"{name}.{o}"] for o in outputs], dtype=int)
 
-    def _evaluate(self, t: float, X: np.ndarray, values: np.ndarray) -> None:
-        """Give every FMU time t and its states of X, and propagate the outputs into ``values`` and the inputs."""
+    def _evaluate(self, t: float, X: np.ndarray | None, values: np.ndarray) -> None:
+        """Give every FMU time t and its states of X, and propagate the outputs into ``values`` and the inputs.
+        In event mode, where FMI sets no states, X is None: each FMU keeps its own."""
         for c, states in self._members:
             c.set_time(t)
-            if c.n_states:
+            if c.n_states and X is not None:
                 c.set_states(X[states])
         for read, columns in self._free:
             values[columns] = read()
@@ -234,7 +235,7 @@ class ContinuousSystem(System):
     def _initial_event(self, t: float, values: np.ndarray) -> float:
         """The event of initialisation, every FMU leaving it for continuous-time mode; returns the first time
         event."""
-        self._evaluate(t, self._states(), values)
+        self._evaluate(t, None, values)
         return min(c.event_update(at_initialisation=True) for c, _ in self._members)
 
     # -- CVODE ----------------------------------------------------------------------

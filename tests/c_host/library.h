@@ -31,7 +31,7 @@ static const char *load_error(void) { return dlerror(); }
 
 /* The hosts' arguments, UNZIPPED_FMU MODEL_IDENTIFIER STEPS STEP_SIZE ..., read, and the FMU's binary for
    `platform` loaded: 0, or the host's exit status after a message (2: too few arguments, 1: no binary). */
-static int open_fmu(int argc, char **argv, const char *platform, long *steps, double *h, Library *library) {
+static inline int open_fmu(int argc, char **argv, const char *platform, long *steps, double *h, Library *library) {
     char path[4096];
     if (argc < 5) {
         fprintf(stderr, "usage: %s UNZIPPED_FMU MODEL_IDENTIFIER STEPS STEP_SIZE [VR=VALUE ...] -- [VR ...]\n",
