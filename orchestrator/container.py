@@ -8,7 +8,9 @@ the archive is (the FMI 3.0 native archive), else of FMI 2.0.  The container is 
 from the archive's SSD and one experiment's parameter set:
 
 * every connection of the SSD is a link between the embedded FMUs;
-* the experiment's values are the embedded FMUs' start values;
+* the experiment's values are the embedded FMUs' start values: the toolbox's,
+  which its runtime sets at instantiation; in FMI 3.0, each native FMU's own,
+  built into it (`_build_in`);
 * the parameters a user would change (`EXPOSED_PARAMETERS`: the admittance's
   M, D and K, and the push) are the container's parameters, named as
   ``--set`` names them (``admittance.Kx``) and starting at the experiment's
@@ -95,6 +97,7 @@ def build_container(archive: Path | str, experiment: str, out: Path | str) -> Pa
         descriptions = {name: model_description_of(name, spec) for name, spec in structure.components.items()}
         identifier = variant_name(experiment)  # a C name, as FMI wants a model identifier
         fmi3 = all(md.fmiVersion.startswith("3") for md in descriptions.values())
+        built_in = _build_in(folder, descriptions, experiment_set.values) if fmi3 else set()
         container = FMUContainer(identifier, folder, fmi_version=3 if fmi3 else 2)
         for name in structure.components:
             container.get_fmu(f"{name}.fmu")
@@ -106,7 +109,8 @@ def build_container(archive: Path | str, experiment: str, out: Path | str) -> Pa
             container.add_input(key, f"{component}.fmu", name)
         for key, value in experiment_set.values.items():
             component, _, name = key.partition(".")
-            container.add_start_value(f"{component}.fmu", name, _start_text(value))
+            if component not in built_in:
+                container.add_start_value(f"{component}.fmu", name, _start_text(value))
         for key in EXPOSED_OUTPUTS:
             component, _, name = key.partition(".")
             container.add_output(f"{component}.fmu", name, key)
@@ -121,6 +125,35 @@ def build_container(archive: Path | str, experiment: str, out: Path | str) -> Pa
             for info in source.infolist():
                 packed.writestr(info, description if info.filename == "modelDescription.xml" else source.read(info))
     return out
+
+
+def _build_in(folder: Path, descriptions: Mapping[str, object], values: Mapping[str, object]) -> set[str]:
+    """Build each native FMU in ``folder`` (``<component>.fmu``) whose parameters ``values`` set again, with those
+    values as its own start values; the components so built.
+
+    FMU Manipulation Toolbox's FMI 3.0 runtime sets the toolbox's start values in fmi3EnterInitializationMode,
+    over whatever the importer set before it (where fmpy's ``start_values`` go), so that a user's value of a
+    container parameter would be lost.  Built into the FMU, the experiment's value is the FMU's start, and the
+    user's holds.  A value of a container parameter of another FMU is refused, for the same reason.
+    """
+    from ..fmus.native.build import build_native_fmu, component_of
+
+    by_component: dict[str, dict[str, object]] = {}
+    for key, value in values.items():
+        component, _, name = key.partition(".")
+        by_component.setdefault(component, {})[name] = value
+    built = set()
+    for component, parameters in by_component.items():
+        kind = component_of(descriptions[component])
+        if kind is not None:
+            build_native_fmu(kind, folder / f"{component}.fmu", parameters, fmi_version=3)
+            built.add(component)
+        elif exposed := sorted(f"{component}.{name}" for name in parameters
+                               if f"{component}.{name}" in EXPOSED_PARAMETERS):
+            raise ConfigurationError(f"an FMI 3.0 container cannot take {', '.join(exposed)} of component "
+                                     f"{component}, which is not a quadcosim native FMU: the container's runtime "
+                                     "sets the experiment's value again at initialisation, over a user's")
+    return built
 
 
 def _described(container: Path, descriptions: Mapping[str, object], text: str) -> bytes:

@@ -72,6 +72,43 @@ def test_the_containers_parameters_change_the_run_as_set_does(containers, native
     assert abs(ran["plant.x"][-1]) > 1.0  # K = 0: the push moved the vehicle for good
 
 
+def _another_value(name: str, start: float) -> float:
+    """An admissible value of container parameter ``name`` other than ``start``: an earlier start of the push and a
+    later end keep them in order; the rest only need to stay >= 0."""
+    return max(start - 0.25, 0.0) if name == "human.t_start" else 1.5 * start + 0.25
+
+
+def _each_parameter_holds_a_users_value(fmu) -> None:
+    """Every container parameter, set as fmpy's simulate_fmu sets start values (before initialisation), reads
+    back its value once the run has begun; NaN and inf are refused by the FMU, not taken."""
+    md = fmpy.read_model_description(str(fmu))
+    starts = {v.name: float(v.start) for v in md.modelVariables if v.name in EXPOSED_PARAMETERS}
+    assert set(starts) == set(EXPOSED_PARAMETERS)
+    for name, start in starts.items():
+        value = _another_value(name, start)
+        ran = fmpy.simulate_fmu(str(fmu), stop_time=2e-3, step_size=1e-3, start_values={name: value}, output=[name])
+        assert ran[name][0] == value != start, name
+    for value in (float("nan"), float("inf")):
+        with pytest.raises(Exception, match="ExitInitializationMode"):
+            fmpy.simulate_fmu(str(fmu), stop_time=2e-3, step_size=1e-3, start_values={"human.t_start": value})
+
+
+def test_each_fmi2_container_parameter_holds_a_users_value(containers):
+    _each_parameter_holds_a_users_value(containers["fig7-force-k09"])
+
+
+@pytest.mark.slow
+def test_each_fmi3_container_parameter_holds_a_users_value(native3_build_dir, tmp_path):
+    """FMU Manipulation Toolbox's FMI 3.0 runtime sets its start values again at initialisation: the FMI 3.0
+    container carries the experiment's values in its FMUs instead, and a user's value holds."""
+    fmu = build_container(native3_build_dir / archive_name(native=True, fmi_version=3), "fig7-force-k09",
+                          tmp_path / "fig7.fmu")
+    _each_parameter_holds_a_users_value(fmu)
+    ran = fmpy.simulate_fmu(str(fmu), stop_time=3.0, step_size=1e-3, start_values={"human.t_start": 1.5},
+                            output=["human.Fx"])
+    assert ran["time"][np.flatnonzero(ran["human.Fx"])[0]] == pytest.approx(1.5, abs=1e-9)  # the push moved too
+
+
 def test_the_container_describes_its_parameters_outputs_and_experiment(containers):
     md = fmpy.read_model_description(str(containers["fig8-circle-force"]))
     published = catalogue.parameter_sets()["fig8-circle-force"]

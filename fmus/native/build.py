@@ -59,6 +59,8 @@ FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.
                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
 #: The FMI versions a native build can write.
 FMI_VERSIONS = tuple(ENTRY_POINTS)
+#: The generationTool of the native FMUs' model descriptions, by which `component_of` knows them.
+GENERATION_TOOL = "quadcosim native build"
 
 
 #: The C compiler that builds the host's own binary (any compiler that takes cc's options will do).
@@ -237,6 +239,14 @@ def build_native_fmu(component: str, fmu: Path, parameters: Mapping[str, object]
         raise ParameterError(f"{component}.{error.name}", error.value, error.rule) from None
 
 
+def component_of(description: object) -> str | None:
+    """The component (of `quadcosim.fmus.FMUS`) of a native FMU built here, from its model description (fmpy's
+    ``ModelDescription``); None for any other FMU."""
+    if description.generationTool != GENERATION_TOOL:
+        return None
+    return next((name for name in FMUS if INTERFACES[name].model_name == description.modelName), None)
+
+
 def build_description(model_identifier: str, source_files: Sequence[str]) -> bytes:
     """FMI 3.0's ``sources/buildDescription.xml``: the C99 files that build the binary."""
     root = Element("fmiBuildDescription", fmiVersion="3.0")
@@ -288,7 +298,7 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
         (sources / "model_equations.h").write_text(equations_h)
         if fmi_version == 3:
             (sources / "buildDescription.xml").write_bytes(build_description(identifier, compiled))
-        description = model_description(interface, guid=guid, generation_tool="quadcosim native build",
+        description = model_description(interface, guid=guid, generation_tool=GENERATION_TOOL,
                                          needs_execution_tool=False, source_files=compiled, starts=starts,
                                          fmi_version=fmi_version, states=native.state_outputs(interface),
                                          model_exchange=True, event_indicators=native.event_indicators,
