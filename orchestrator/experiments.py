@@ -47,10 +47,14 @@ class Setting:
             raise ConfigurationError(f"unknown vehicle {self.plant!r}; the vehicles are {', '.join(PLANTS)}")
         object.__setattr__(self, "overrides", dict(self.overrides))
 
-    def built_system(self) -> Path | str:
-        """The system run: ``system``, or the cached build it names."""
+    def built_system(self, experiment: str | Path | None = None) -> Path | str:
+        """The system run: ``system``, or the cached build it names.  Before that build, ``experiment`` is
+        refused unless it is an SSV or one of the shipped experiments, which the build's archives hold (a
+        ``system`` given has experiments of its own, checked when it is read)."""
         if self.system is not None:
             return self.system
+        if experiment is not None and Path(experiment).suffix != ".ssv":
+            catalogue.check(str(experiment))
         return ensure_built(plant=self.plant, native=self.native or self.options.interface == "me",
                             progress=self.options.progress)
 
@@ -219,7 +223,7 @@ def run_experiment(experiment: str | Path, setting: Setting = PUBLISHED, out: Pa
     name = name or result_name(experiment, setting)
     out = Path(out)
     data = out / f"{name}.{options.file_format}"
-    system = setting.built_system()
+    system = setting.built_system(experiment)
 
     def written(result: Result) -> Result:
         every = 1 if options.output_interval is None else steps_per_output(options.output_interval,
@@ -360,7 +364,8 @@ def paper(out: Path | str = Path("results"), progress: bool | None = None, nativ
             if error.signal is not None:
                 raise
             result = error.result
-            ended.append(f"{name}, {other} vehicle: {error}")
+            ended.append(f"{name}, {other} vehicle: stopped early, as a vehicle outside the linear regime that the "
+                         f"controller is designed for may; an expected finding, not a failure ({error})")
         compared.append(figures.compare_vehicles(name, {plant: runs[name], other: result}))
         if name in OVERLAID:
             figures.vehicles_figure({plant: runs[name], other: result},

@@ -36,7 +36,7 @@ from ..atomic import replacing, scratch_folder
 from .choices import TABLE_FORMATS
 from .engine import names
 from .engine.cosimulation import CoSimulation
-from .engine.errors import ConfigurationError, Diverged, SimulationError
+from .engine.errors import ConfigurationError, Diverged, SimulationError, suggest
 from .engine.loading import load, model_description_of
 from .engine.options import RunOptions
 from .engine.progress import ProgressLines, on_a_terminal
@@ -415,7 +415,8 @@ def chosen_metrics(metrics: Iterable[str | Metric] | None) -> dict[str, Metric]:
         elif metric in METRICS:
             chosen[metric] = METRICS[metric]
         else:
-            raise ConfigurationError(f"unknown metric {metric!r}; the metrics are {', '.join(METRICS)}")
+            raise ConfigurationError(f"unknown metric {metric!r}{suggest(metric, METRICS)}; the metrics are "
+                                     f"{', '.join(METRICS)}")
     return chosen
 
 
@@ -483,7 +484,7 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
                                  "its workers, whole; give an archive, not an SSD")
     if out is not None:
         _check_out(Path(out))
-    system = Path(setting.built_system())
+    system = Path(setting.built_system(experiment))
     runs = grid(vary, noise)
     chosen = chosen_metrics(metrics)
     units = _check_names(system, experiment, [*varied, *overrides, *([SEED_PARAMETER] if noise else [])])

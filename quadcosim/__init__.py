@@ -33,3 +33,9 @@ def __getattr__(name: str) -> object:
 
         return getattr(orchestrator, name)
     raise AttributeError(f"module 'quadcosim' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The module's own names and the lazily imported API, so that tab completion finds ``simulate`` and
+    ``sweep`` before they are imported."""
+    return sorted({*globals(), *__all__})

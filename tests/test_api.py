@@ -235,7 +235,7 @@ def test_a_reader_that_stops_early_ends_describe_quietly(archive, tmp_path):
 
 def test_unknown_names_get_the_closest_ones(archive):
     with pytest.raises(ConfigurationError, match=r"component admittance has no parameter 'K'; did you mean "
-                                                 r"K[xyz], K[xyz], K[xyz]\? \('quadcosim describe admittance'"):
+                                                 r"Kx, Ky, Kz\? \('quadcosim describe admittance'"):  # declared order
         simulate(archive, "fig7-force-k09", stop_time=0.01, overrides={"admittance.K": 2})
     with pytest.raises(ConfigurationError, match="unknown component 'admitance' .*did you mean admittance\\?"):
         simulate(archive, "fig7-force-k09", stop_time=0.01, overrides={"admitance.Kx": 2})
@@ -314,6 +314,19 @@ def test_output_interval_off_the_step_and_unknown_outputs_are_refused(archive, t
     with pytest.raises(ConfigurationError, match="no output matches 'plant.xx'; did you mean"):
         run_experiment("fig7-force-k09", Setting(RunOptions(stop_time=0.1, outputs=["plant.xx"]), system=archive),
                        tmp_path)
+
+
+def test_tab_completion_finds_the_api_before_it_is_imported():
+    """dir(quadcosim) is what an interpreter completes from: the lazily imported names are in it."""
+    import ast
+    import subprocess
+    import sys
+
+    listed = subprocess.run([sys.executable, "-c", "import quadcosim, sys; print(dir(quadcosim)); "
+                             "print('quadcosim.orchestrator' in sys.modules)"], capture_output=True, text=True,
+                            check=True).stdout.splitlines()
+    assert {"simulate", "sweep", "Result", "RunOptions", "SimulationError"} <= set(ast.literal_eval(listed[0]))
+    assert listed[1] == "False"  # listing them imported nothing
 
 
 def test_everything_installs_under_the_one_name_quadcosim(tmp_path):

@@ -29,6 +29,18 @@ def test_a_misspelt_experiment_gets_the_closest_names(archive, tmp_path):
                          "unknown experiment 'fig7-forc-k09'; did you mean fig7-force-k09")
 
 
+@pytest.mark.parametrize("command", [["run"], ["run", "--native"], ["sweep", "--vary", "admittance.Kx=0,1"],
+                                     ["sweep", "--pythonfmu", "--vary", "admittance.Kx=0,1"]])
+def test_a_misspelt_experiment_is_refused_before_any_build(command, tmp_path, monkeypatch):
+    """With an empty cache, the name is checked first: no build of a minute ends in 'unknown experiment'.
+    (`build --container` checks its names first too: test_container.py.)"""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "empty-cache"))
+    process = cli(command[0], "fig7-force-k9", *command[1:], cwd=tmp_path)
+    assert_clean_failure(process, "unknown experiment 'fig7-force-k9'; did you mean fig7-force-k09")
+    assert "building" not in process.stderr
+    assert not any((tmp_path / "empty-cache").rglob("*.fmu"))
+
+
 def test_a_bad_boolean_is_refused_with_the_values_a_boolean_takes(archive, tmp_path):
     assert_clean_failure(cli("run", "fig7-force-k09", "--system", str(archive), "--set", "admittance.bypass=yes",
                              cwd=tmp_path), "admittance.bypass = 'yes' is not a Boolean: true, false, 1 or 0")

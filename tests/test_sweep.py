@@ -288,7 +288,7 @@ def test_sweep_command_writes_the_table_and_the_figure(native_archive, tmp_path)
     (["--vary", "admittance.Dx"], "--vary 'admittance.Dx' is not of the form"),
     (["--vary", "admittance.Dmax=1,2"], "component admittance has no parameter 'Dmax'"),
     (["--vary", "drone.m=1,2"], "unknown component 'drone'"),
-    (["--metrics", "peak_height"], "unknown metric 'peak_height'"),
+    (["--metrics", "peak_height"], "unknown metric 'peak_height'; did you mean peak_displacement"),
     (["--seeds", "-1"], "seeds = -1 is refused"),
     (["--vary", "admittance.Dx=1,2", "--vary", "admittance.Dx=3"], "a parameter is varied twice with --vary"),
     # a row must never show a value it did not run

@@ -9,7 +9,14 @@ from collections.abc import Iterable
 def suggest(name: str, known: Iterable[str]) -> str:
     """``"; did you mean a, b?"`` for the names of ``known`` closest to ``name``, or ``""``, for the errors that
     refuse an unknown name."""
-    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
+    matcher = difflib.SequenceMatcher(b=name)
+    scored = []
+    for candidate in known:
+        matcher.set_seq1(candidate)
+        if matcher.ratio() >= 0.5:
+            scored.append((matcher.ratio(), candidate))
+    # the closest first; names as close as each other in the order they are known in (Kx, Ky, Kz)
+    close = [candidate for _, candidate in sorted(scored, key=lambda pair: -pair[0])[:3]]
     return f"; did you mean {', '.join(close)}?" if close else ""
 
 
