@@ -20,7 +20,9 @@ from .engine.interrupts import handle_unless_ignored
 from .engine.options import (
     ALGORITHMS,
     DEFAULT_ALGORITHM,
+    DEFAULT_ATOL,
     DEFAULT_INTEGRATION_METHOD,
+    DEFAULT_RTOL,
     DIVERGENCE_BOUND,
     FORMATS,
     INTEGRATION_METHODS,
@@ -91,6 +93,7 @@ def _parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", parents=[after], help="run one experiment, write its CSV and figure")
     run.add_argument("experiment", help="an experiment name (see 'list') or an SSV file")
+    run.add_argument("--start-time", type=float, help="start time [s] (default: the SSD's, 0)")
     run.add_argument("--stop-time", type=float, help="stop time [s] (default: the experiment's)")
     run.add_argument("--step", type=float, help="communication step [s] (default: the SSD's, 0.001)")
     run.add_argument("--set", type=_assignment, action="append", default=[], metavar="COMPONENT.PARAM=VALUE",
@@ -109,6 +112,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--method", choices=INTEGRATION_METHODS, default=None,
                      help=f"with --interface me: the integrator, {DEFAULT_INTEGRATION_METHOD} (SUNDIALS, compiled; the "
                      "default) or one of scipy's solve_ivp methods")
+    run.add_argument("--rtol", type=float,
+                     help=f"with --interface me: the relative tolerance (default {DEFAULT_RTOL:g})")
+    run.add_argument("--atol", type=float,
+                     help=f"with --interface me: the absolute tolerance (default {DEFAULT_ATOL:g})")
     run.add_argument("--bound", type=float, default=DIVERGENCE_BOUND,
                      help="stop when a signal leaves [-bound, bound] or is not finite (default 1e6)")
     run.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
@@ -231,13 +238,15 @@ def _run(args: argparse.Namespace) -> None:
     from . import experiments
 
     overrides = _overrides(args.set)
-    if args.method is not None and args.interface != "me":
-        raise ConfigurationError("--method chooses the continuous-time master's integrator: add --interface me")
+    for option, value in (("--method", args.method), ("--rtol", args.rtol), ("--atol", args.atol)):
+        if value is not None and args.interface != "me":
+            raise ConfigurationError(f"{option} sets the continuous-time master's integration: add --interface me")
     if args.system and (args.native or args.plant != "linear"):
         raise ConfigurationError("--native and --plant choose a built system: give them or --system, not both")
-    options = RunOptions(stop_time=args.stop_time, step_size=args.step, output_interval=args.output_interval,
-                         outputs=args.outputs, file_format=args.file_format, interface=args.interface,
-                         algorithm=args.algorithm, method=args.method, bound=args.bound,
+    options = RunOptions(start_time=args.start_time, stop_time=args.stop_time, step_size=args.step,
+                         output_interval=args.output_interval, outputs=args.outputs, file_format=args.file_format,
+                         interface=args.interface, algorithm=args.algorithm, method=args.method, rtol=args.rtol,
+                         atol=args.atol, bound=args.bound,
                          progress=False if args.quiet else None)
     setting = experiments.Setting(options, overrides, args.plant, args.native, args.system)
     _, written = experiments.run_experiment(args.experiment, setting, args.out,

@@ -187,13 +187,14 @@ def changes(setting: Setting = PUBLISHED) -> str:
 
 
 def differences(setting: Setting = PUBLISHED) -> list[str]:
-    """What a run changes from the published one: the values set, the step, the stop time, the vehicle,
-    the native FMUs, the algorithm, the system run, the interface and its integration method, each as
-    ``name=value``."""
+    """What a run changes from the published one: the values set, the start time, the step, the stop time, the
+    vehicle, the native FMUs, the algorithm, the system run, the interface and its integration method and
+    tolerances, each as ``name=value``."""
     options, system = setting.options, setting.system
     if system is not None:  # an unpacked archive's SSD is known by its folder
         system = Path(system).parent.name if Path(system).stem == "SystemStructure" else Path(system).stem
     listed = [f"{key}={value}" for key, value in setting.overrides.items()]
+    listed += [f"start={options.start_time!r}"] if options.start_time is not None else []
     listed += [f"step={options.step_size!r}"] if options.step_size is not None else []
     listed += [f"stop={options.stop_time!r}"] if options.stop_time is not None else []
     listed += [f"plant={setting.plant}"] if setting.plant != "linear" else []
@@ -202,6 +203,8 @@ def differences(setting: Setting = PUBLISHED) -> list[str]:
     listed += [f"system={system}"] if system is not None else []
     listed += [f"interface={options.interface}"] if options.interface != "cs" else []
     listed += [f"method={options.method}"] if options.method is not None else []
+    listed += [f"rtol={options.rtol!r}"] if options.rtol is not None else []
+    listed += [f"atol={options.atol!r}"] if options.atol is not None else []
     return listed
 
 

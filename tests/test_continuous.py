@@ -230,8 +230,31 @@ def test_the_command_line_takes_the_integration_method_and_names_the_run_after_i
     assert a.shape == b.shape  # each signal to 1e-6 of its largest value: rtol 1e-8's order, fig. 3's torques 3e4
     assert np.all(np.abs(a - b).max(axis=0) <= 1e-6 * np.abs(b).max(axis=0) + 1e-9)
     refused = run("--method", "BDF")
-    assert refused.returncode == 1 and "--method chooses the continuous-time master's integrator" in refused.stderr
+    assert refused.returncode == 1 and "--method sets the continuous-time master's integration" in refused.stderr
     assert "Traceback" not in refused.stderr
+
+
+@pytest.mark.slow
+def test_differential_the_command_lines_tolerances_and_start_time_are_the_apis(tmp_path, native_build_dir, cache):
+    """``--rtol``, ``--atol`` and ``--start-time`` on the command line, as FMPy's and OMSimulator's users give
+    them: the file holds what `simulate` gives for the same settings, value for value; without ``--interface me``
+    a tolerance is refused, naming it."""
+    def run(*arguments: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "quadcosim", "--quiet", "run", "fig3-regulation",
+                               "--stop-time", "0.5", "--no-figure", "--out", str(tmp_path), *arguments,
+                               *(arg for name in QUIET_PLANT for arg in ("--set", f"{name}=0"))],
+                              capture_output=True, text=True, timeout=600)
+    ran = run("--interface", "me", "--rtol", "1e-5", "--atol", "1e-7", "--start-time", "0.25")
+    assert ran.returncode == 0, ran.stderr[-800:]
+    [written] = ran.stdout.split()
+    expected = simulate("fig3-regulation", start_time=0.25, stop_time=0.5, overrides=dict.fromkeys(QUIET_PLANT, 0),
+                        interface="me", integration={"rtol": 1e-5, "atol": 1e-7}, progress=False)
+    table = np.loadtxt(written, delimiter=",", skiprows=1)
+    assert table[0, 0] == 0.25 and table[-1, 0] == 0.5
+    np.testing.assert_array_equal(table[:, 1:], expected.data)
+    for option in ("--rtol", "--atol"):
+        refused = run(option, "1e-5")
+        assert refused.returncode == 1 and f"{option} sets the continuous-time master's integration" in refused.stderr
 
 
 #: A push far beyond any double's square: the loop's states overflow to inf within a second of it.
