@@ -14,7 +14,7 @@ import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
-from fmpy import read_model_description
+from fmpy import platform_tuple, read_model_description
 from lxml import etree
 
 from .. import ssp
@@ -134,14 +134,16 @@ def build_system(out: Path | str = DEFAULT_BUILD, progress: bool | None = False)
 
 
 def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mapping[str, object] | None = None,
-                        progress: bool | None = False, fmi_version: int = 2) -> dict[str, Path]:
+                        progress: bool | None = False, fmi_version: int = 2,
+                        host_only: bool = False) -> dict[str, Path]:
     """Build the native FMUs and an archive per vehicle; return the archives by vehicle.
 
     ``overrides`` (``{"component.parameter": value}``, strings allowed) become
     the FMUs' start values, in whichever vehicle is the plant; every parameter
     stays settable, as in the pythonfmu FMUs.  With ``fmi_version=3`` the FMUs
     are FMI 3.0's, in `fmu_folder`, and the archives are named so
-    (`archive_name`), beside FMI 2.0's.
+    (`archive_name`), beside FMI 2.0's.  The FMUs carry a binary for every
+    platform this machine builds for, or with ``host_only`` for the host's.
     """
     from ..fmus.declarations import parameter_kinds
     from ..fmus.interface import ParameterError
@@ -155,7 +157,7 @@ def build_native_system(out: Path | str = DEFAULT_NATIVE_BUILD, overrides: Mappi
     by_fmu = {**by_component, **{fmu: by_component.get("plant", {}) for fmu in PLANTS.values()}}
     try:
         fmus = native.build_native_fmus(fmu_folder(out, fmi_version), by_fmu, names=_building(progress),
-                                        fmi_version=fmi_version)
+                                        fmi_version=fmi_version, host_only=host_only)
     except (ParameterError, native.CompileError) as error:
         raise ConfigurationError(str(error)) from None
     return _write_archives(out, fmus, native=True, fmi_version=fmi_version)
@@ -189,7 +191,8 @@ def _build_once(out: Path, wanted: str, products: list[Path], build: Callable[[]
 def ensure_built(out: Path | str | None = None, plant: str = "linear", native: bool = False,
                  progress: bool | None = None, fmi_version: int = 2) -> Path:
     """The archive of vehicle ``plant`` (with ``native``, of the native FMUs, in FMI ``fmi_version``) in ``out``,
-    by default in `cache_folder`, built if it is not there or was built from other sources.
+    by default in `cache_folder`, built if it is not there or was built from other sources.  The native FMUs carry
+    the host's binary alone: what a run needs (``quadcosim build --native`` builds every platform's).
 
     A build says so in a line on stderr, and shows its progress on a terminal, unless ``progress`` is False.
     """
@@ -197,14 +200,12 @@ def ensure_built(out: Path | str | None = None, plant: str = "linear", native: b
     folder = "native" + ("-fmi3" if fmi_version == 3 else "") if native else "fmus"
     out = Path(out) if out is not None else cache_folder() / folder
     if native:
-        sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"), *ssp.DIR.glob("*.ss[dv]")]
-        from ..fmus.native import build as native
-
-        # the platforms too: a machine that gained a cross-compiler builds again, with their binaries
-        wanted = _digest(sources, *(p.name for p in native.platforms(fmi_version=fmi_version)[0]))
+        sources = [*FMU_SOURCES.glob("*.py"), *(FMU_SOURCES / "native").glob("*.[chp]*"),
+                   *(FMU_SOURCES / "include").glob("*.h"), *ssp.DIR.glob("*.ss[dv]")]
+        wanted = _digest(sources, platform_tuple)
 
         def build_into(out: Path, progress: bool | None) -> object:
-            return build_native_system(out, progress=progress, fmi_version=fmi_version)
+            return build_native_system(out, progress=progress, fmi_version=fmi_version, host_only=True)
     else:
         sources = [*FMU_SOURCES.glob("*.py"), shim.BINARY, *ssp.DIR.glob("*.ss[dv]")]
         wanted, build_into = _digest(sources, sys.version, shim.python_runtime()), build_system

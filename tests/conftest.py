@@ -27,7 +27,7 @@ from quadcosim.fmus import FMUS
 from quadcosim.fmus.build import build_fmu
 from quadcosim.fmus.native.build import build_native, build_native_fmu
 from quadcosim.fmus.native.generate import NativeModel
-from quadcosim.orchestrator.builds import archive_name, ensure_built, fmu_folder
+from quadcosim.orchestrator.builds import archive_name, ensure_built
 from quadcosim.orchestrator.engine.component import Component
 from quadcosim.orchestrator.engine.loading import cache_folder, open_component
 
@@ -162,22 +162,26 @@ def native_archive(native_build_dir: Path) -> Path:
 
 
 class NativeBuilds:
-    """Native FMUs built on demand, one per (component, start values other than the defaults, FMI version)."""
+    """Native FMUs built on demand, one per (component, start values other than the defaults, FMI version), with
+    the host's binary alone unless ``every_platform`` (the tests of the other platforms' binaries): a cross build
+    takes seconds an FMU."""
 
     def __init__(self, folder: Path) -> None:
         self.folder, self.built = folder, {}
 
-    def __call__(self, component: str, parameters: Mapping[str, object] | None = None, fmi_version: int = 2) -> Path:
-        key = (component, tuple(sorted((parameters or {}).items())), fmi_version)
+    def __call__(self, component: str, parameters: Mapping[str, object] | None = None, fmi_version: int = 2,
+                 every_platform: bool = False) -> Path:
+        key = (component, tuple(sorted((parameters or {}).items())), fmi_version, every_platform)
         if key not in self.built:
             if shutil.which("cc") is None:
                 pytest.skip("no C compiler for the native build")
             fmu = self.folder / f"{len(self.built)}" / f"{component}.fmu"
             if component in DECLARED_FOR_TESTS:
                 self.built[key] = build_native(declared_interface(component), DECLARED_FOR_TESTS[component], fmu,
-                                               parameters, fmi_version=fmi_version)
+                                               parameters, fmi_version=fmi_version, host_only=not every_platform)
             else:
-                self.built[key] = build_native_fmu(component, fmu, parameters, fmi_version=fmi_version)
+                self.built[key] = build_native_fmu(component, fmu, parameters, fmi_version=fmi_version,
+                                                   host_only=not every_platform)
         return self.built[key]
 
 
@@ -193,10 +197,10 @@ def native3_build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def fmi3_fmus(native3_build_dir: Path, native_builds: NativeBuilds) -> dict[str, Path]:
-    """The FMI 3.0 FMU of every component under test."""
-    fmus = {name: fmu_folder(native3_build_dir, 3) / f"{name}.fmu" for name in FMUS}
-    return {name: fmus.get(name) or native_builds(name, fmi_version=3) for name in UNDER_TEST}
+def fmi3_fmus(native_builds: NativeBuilds) -> dict[str, Path]:
+    """The FMI 3.0 FMU of every component under test, with every platform's binary (the session's archives carry
+    the host's alone, as a run's do)."""
+    return {name: native_builds(name, fmi_version=3, every_platform=True) for name in UNDER_TEST}
 
 
 def extract_member(fmu: Path, member: str, folder: Path) -> Path:

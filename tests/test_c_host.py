@@ -510,7 +510,8 @@ def win64_hosts(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[int, Pat
 @pytest.mark.parametrize("component", list(FMUS))
 def test_native_fmu_runs_on_win64_under_wine_with_the_linux64_numbers(host, win64_hosts, native_builds, tmp_path,
                                                                      component):
-    assert_wine_gives_the_linux_numbers(host, win64_hosts, native_builds(component), tmp_path / "fmu")
+    assert_wine_gives_the_linux_numbers(host, win64_hosts, native_builds(component, every_platform=True),
+                                        tmp_path / "fmu")
 
 
 @pytest.mark.slow
@@ -537,7 +538,8 @@ def test_windows_dll_exports_every_entry_point_and_needs_only_windows_system_dll
                                                                                   component, fmi_version):
     """Each DLL (FMI 2.0's win64, FMI 3.0's x86_64-windows) exports every fmi2 or fmi3 function the Linux binary
     does, and imports from Windows' own DLLs alone."""
-    fmu = request.getfixturevalue("fmi3_fmus")[component] if fmi_version == 3 else native_builds(component)
+    fmu = (request.getfixturevalue("fmi3_fmus")[component] if fmi_version == 3
+           else native_builds(component, every_platform=True))
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
     folder = {2: "win64", 3: "x86_64-windows"}[fmi_version]
     with zipfile.ZipFile(fmu) as zf:

@@ -247,11 +247,16 @@ def test_differential_the_command_lines_tolerances_and_start_time_are_the_apis(t
     ran = run("--interface", "me", "--rtol", "1e-5", "--atol", "1e-7", "--start-time", "0.25")
     assert ran.returncode == 0, ran.stderr[-800:]
     [written] = ran.stdout.split()
-    expected = simulate("fig3-regulation", start_time=0.25, stop_time=0.5, overrides=dict.fromkeys(QUIET_PLANT, 0),
-                        interface="me", integration={"rtol": 1e-5, "atol": 1e-7}, progress=False)
+    # simulate() in a process of its own, as the command line's run is: both start from a fresh process
+    script = ("import sys, numpy as np; from quadcosim.orchestrator.experiments import simulate; "
+              "r = simulate('fig3-regulation', start_time=0.25, stop_time=0.5, "
+              f"overrides={dict.fromkeys(QUIET_PLANT, 0)!r}, interface='me', "
+              "integration={'rtol': 1e-5, 'atol': 1e-7}, progress=False); "
+              "np.save(sys.argv[1], r.data)")
+    subprocess.run([sys.executable, "-c", script, str(tmp_path / "api.npy")], check=True, timeout=600)
     table = np.loadtxt(written, delimiter=",", skiprows=1)
     assert table[0, 0] == 0.25 and table[-1, 0] == 0.5
-    np.testing.assert_array_equal(table[:, 1:], expected.data)
+    np.testing.assert_array_equal(table[:, 1:], np.load(tmp_path / "api.npy"))
     for option in ("--rtol", "--atol"):
         refused = run(option, "1e-5")
         assert refused.returncode == 1 and f"{option} sets the continuous-time master's integration" in refused.stderr

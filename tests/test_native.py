@@ -220,7 +220,7 @@ def test_darwin64_binary_is_universal_exports_fmi2_and_links_libsystem_alone(nat
     and an arm64 slice; each exports every fmi2 function the linux64 binary does, loads libSystem alone, and
     takes every symbol it does not define from it."""
     macho = lief_macho()
-    fmu = native_builds(component)
+    fmu = native_builds(component, every_platform=True)
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
     folder = extract(fmu, tmp_path)
     dylib = folder / "binaries" / "darwin64" / f"{identifier}.dylib"
@@ -471,3 +471,13 @@ def test_a_serialised_state_of_the_other_interface_is_refused(native_builds, ver
     finally:
         for c in opened.values():
             c.close()
+
+
+def test_the_build_a_run_makes_carries_the_hosts_binary_alone(native_build_dir):
+    """A run's build (`ensure_built`, which the session's archives are) compiles what the run needs: the host's
+    binary, whatever cross-compilers are installed; `quadcosim build --native` builds every platform's."""
+    fmus = sorted(native_build_dir.glob("*.fmu"))
+    assert len(fmus) == len(FMUS)
+    for fmu in fmus:
+        with zipfile.ZipFile(fmu) as zf:
+            assert {name.split("/")[1] for name in zf.namelist() if name.startswith("binaries/")} == {"linux64"}

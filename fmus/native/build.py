@@ -131,10 +131,13 @@ def _target(name: str, compiler: str) -> Target | str:
     return Target(name, (*zig, "-target", ZIG_TARGETS[name]), tuple(flags), "zig")
 
 
-def platforms(compiler: str = COMPILER, fmi_version: int = 2) -> tuple[list[Platform], dict[str, str]]:
+def platforms(compiler: str = COMPILER, fmi_version: int = 2,
+              host_only: bool = False) -> tuple[list[Platform], dict[str, str]]:
     """The platforms (folders of ``binaries/``) this machine builds binaries for in FMI ``fmi_version``, and why
-    it builds none for each other one."""
+    it builds none for each other one; with ``host_only``, the host's platform alone (and no reasons)."""
     folders = FMI2_PLATFORMS if fmi_version == 2 else {name: (name,) for name in ZIG_TARGETS}
+    if host_only:
+        folders = {folder: names for folder, names in folders.items() if fmpy.platform_tuple in names}
     built, missing = [], {}
     for folder, names in folders.items():
         targets = [_target(name, compiler) for name in names]
@@ -229,12 +232,13 @@ def _compile(platform: Platform, sources: Path, compiled: Sequence[str], binary:
 
 
 def build_native_fmu(component: str, fmu: Path, parameters: Mapping[str, object] | None = None,
-                     compiler: str = COMPILER, fmi_version: int = 2) -> Path:
+                     compiler: str = COMPILER, fmi_version: int = 2, host_only: bool = False) -> Path:
     """Compile and pack the native FMU of ``component`` (of `quadcosim.fmus.FMUS`); see `build_native`."""
     from .generate import NATIVE_MODELS
 
     try:
-        return build_native(INTERFACES[component], NATIVE_MODELS[component], fmu, parameters, compiler, fmi_version)
+        return build_native(INTERFACES[component], NATIVE_MODELS[component], fmu, parameters, compiler, fmi_version,
+                            host_only)
     except ParameterError as error:
         raise ParameterError(f"{component}.{error.name}", error.value, error.rule) from None
 
@@ -258,13 +262,13 @@ def build_description(model_identifier: str, source_files: Sequence[str]) -> byt
 
 
 def build_native(interface: Interface, native: NativeModel, fmu: Path, parameters: Mapping[str, object] | None = None,
-                 compiler: str = COMPILER, fmi_version: int = 2) -> Path:
+                 compiler: str = COMPILER, fmi_version: int = 2, host_only: bool = False) -> Path:
     """Generate the headers of a component, compile and pack its native FMU of FMI ``fmi_version`` (2 or 3).
 
     ``parameters`` are start values other than the declared ones.  Raises
     `KeyError` for a name the interface does not have and `ParameterError`
     for an inadmissible value.  The FMU carries a binary for each of the
-    `platforms` this machine can build.
+    `platforms` this machine can build, or with ``host_only`` for the host's alone.
     """
     from .generate import config_h, model_equations_h  # sympy: imported by builds alone
 
@@ -305,7 +309,7 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
                                          directional_derivatives=native.linear)
         (root / "modelDescription.xml").write_bytes(parseString(tostring(description, "UTF-8"))
                                                     .toprettyxml(encoding="UTF-8"))
-        built = platforms(compiler, fmi_version)[0]
+        built = platforms(compiler, fmi_version, host_only)[0]
         binaries = [root / "binaries" / p.name / f"{identifier}{p.suffix}" for p in built]
         for binary in binaries:
             binary.parent.mkdir(parents=True)
@@ -334,12 +338,13 @@ def build_native(interface: Interface, native: NativeModel, fmu: Path, parameter
 
 
 def build_native_fmus(out: Path | str, parameters: Mapping[str, Mapping[str, object]] | None = None,
-                      names: Iterable[str] = FMUS, fmi_version: int = 2) -> dict[str, Path]:
-    """Build the FMUs ``names`` (by default all of `FMUS`) natively into ``out/<name>.fmu``.
+                      names: Iterable[str] = FMUS, fmi_version: int = 2, host_only: bool = False) -> dict[str, Path]:
+    """Build the FMUs ``names`` (by default all of `FMUS`) natively into ``out/<name>.fmu``, with ``host_only``
+    for the host's platform alone.
 
     ``parameters`` are start values by FMU name; ``names`` may be a progress bar over them.
     """
     parameters = parameters or {}
     return {name: build_native_fmu(name, Path(out) / f"{name}.fmu", parameters.get(name, {}),
-                                   fmi_version=fmi_version)
+                                   fmi_version=fmi_version, host_only=host_only)
             for name in names}
