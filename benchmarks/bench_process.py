@@ -9,6 +9,10 @@ its figure and ``import numpy, scipy.linalg, matplotlib`` for one with it (the f
 no ``matplotlib.pyplot``). The FMUs are built into a cache of the benchmark's own first, so no
 row includes a build.
 
+**The first run.** Then the median (of N, at most 3) of a first ``run fig7-force-k09 --native``,
+each into an empty cache of its own: the build of the host's binaries it waits for (whatever
+cross-compilers are installed, a run builds no other platform's) and a run of 10 ms.
+
 **The CSV writer.** Then, in this process, the median time (of N) to format the 40,001 × 68
 values of fig. 8's CSV (native, 40 s at 1 ms): in repr's shortest digits on every core, as a run
 writes them, against the same C code printing ``"%.17g"`` on one core; and the two texts' sizes.
@@ -57,6 +61,18 @@ def wall(command: list[str], folder: Path, environment: dict[str, str]) -> float
     start = time.perf_counter()
     subprocess.run(command, cwd=folder, env=environment, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
+
+
+def first_run(folder: Path, environment: dict[str, str], repeat: int) -> None:
+    """A first ``run --native`` on this machine: the host's build, then the run."""
+    from quadcosim.fmus.native.build import platforms
+
+    seconds = [wall([*QUADCOSIM, "run", "fig7-force-k09", "--native", "--no-figure", "--stop-time", "0.01", "--out",
+                     "first"], folder, {**environment, "XDG_CACHE_HOME": str(folder / f"empty-cache-{k}")})
+               for k in range(repeat)]
+    every = ", ".join(p.name for p in platforms()[0])
+    print(f"\nthe first run fig7-force-k09 --native into an empty cache, median of {repeat}: "
+          f"{statistics.median(seconds):.1f} s (the host's binaries alone; quadcosim build --native builds {every})")
 
 
 def csv_writer(repeat: int) -> None:
@@ -108,6 +124,7 @@ def main() -> None:
         for what, command, baseline in commands(not args.no_paper):
             seconds = statistics.median(wall(command, folder, environment) for _ in range(args.repeat))
             print(f"  {what:58s} {seconds:9.3f} {seconds / baselines[baseline]:11.2f}  import {baseline}")
+        first_run(folder, environment, min(args.repeat, 3))
         os.environ.update(environment)  # the benchmark's own build
         csv_writer(args.repeat)
 
