@@ -51,7 +51,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     ENTRY(fmi2EnterInitializationMode);
-    instance_enter_initialization(i);
+    instance_enter(i, INITIALIZATION_MODE);
     return fmi2OK;
 }
 
@@ -62,7 +62,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2Terminate(fmi2Component c) {
     ENTRY(fmi2Terminate);
-    instance_terminate(i);
+    instance_enter(i, TERMINATED);
     return fmi2OK;
 }
 

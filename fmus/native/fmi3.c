@@ -90,7 +90,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
     ENTRY(fmi3EnterInitializationMode);
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     if (instance_setup(i, "fmi3EnterInitializationMode", startTime) != STATUS_OK) return fmi3Error;
-    instance_enter_initialization(i);
+    instance_enter(i, INITIALIZATION_MODE);
     return fmi3OK;
 }
 
@@ -101,7 +101,7 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
     ENTRY(fmi3Terminate);
-    instance_terminate(i);
+    instance_enter(i, TERMINATED);
     return fmi3OK;
 }
 

@@ -64,17 +64,13 @@ void format_real(double x, char *buf, size_t size) {
     }
 }
 
-static void log_error(Instance *i, const char *format, va_list args) {
-    char message[1024];
-    vsnprintf(message, sizeof message, format, args);
-    if (i->logger) i->log(i->logger, i->environment, i->name, message);
-}
-
 int refuse(Instance *i, const char *format, ...) {
+    char message[1024];
     va_list args;
     va_start(args, format);
-    log_error(i, format, args);
+    vsnprintf(message, sizeof message, format, args);
     va_end(args);
+    if (i->logger) i->log(i->logger, i->environment, i->name, message);
     i->s.state = TERMINATED;
     return STATUS_ERROR;
 }
@@ -258,8 +254,6 @@ int instance_setup(Instance *i, const char *call, double start_time) {
     return STATUS_OK;
 }
 
-void instance_enter_initialization(Instance *i) { i->s.state = INITIALIZATION_MODE; }
-
 int instance_exit_initialization(Instance *i) {
     if (prepare(i) != STATUS_OK) return STATUS_ERROR;
     model_start(&i->s, i->derived);
@@ -267,7 +261,6 @@ int instance_exit_initialization(Instance *i) {
     return STATUS_OK;
 }
 
-void instance_terminate(Instance *i) { i->s.state = TERMINATED; }
 
 void instance_reset(Instance *i) { reset(i); }
 

@@ -38,14 +38,13 @@ int refuse(Instance *i, const char *format, ...);
 /* STATUS_OK if the instance is in one of the states of `mask` (and of its interface), else the refusal of `call`
    naming the state it is in and the states `call` is allowed in. */
 int instance_allows(Instance *i, const char *call, int mask);
-/* Model Exchange: EnterEventMode and EnterContinuousTimeMode (the masks have checked the state). */
+/* A transition the entry point's mask has allowed: into Initialization Mode, Event Mode, Continuous-Time Mode or
+   Terminated. */
 void instance_enter(Instance *i, int state);
-/* The start time, refused unless finite; then the transitions of initialisation and its end (Event Mode or Step
-   Mode, once the parameters are prepared), of Terminate and of Reset (back to Instantiated). */
+/* The start time, refused unless finite; then the end of initialisation (Event Mode or Step Mode, once the
+   parameters are prepared), and Reset (back to Instantiated). */
 int instance_setup(Instance *i, const char *call, double start_time);
-void instance_enter_initialization(Instance *i);
 int instance_exit_initialization(Instance *i);
-void instance_terminate(Instance *i);
 void instance_reset(Instance *i);
 double instance_time(const Instance *i);
 /* Get or set the n variables vr, each of `kind`, as doubles. */
