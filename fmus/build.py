@@ -36,7 +36,7 @@ def vendored_package() -> str:
     return f"quadcosim_fmus_{digest.hexdigest()[:12]}"
 
 
-def build_fmus(out: Path | str = Path("build/fmus"), shim_binary: Path = shim.BINARY,
+def build_fmus(out: Path | str, shim_binary: Path = shim.BINARY,
                names: Iterable[str] = FMUS) -> dict[str, Path]:
     """Build the FMUs ``names`` (by default every one of `FMUS`) into ``out/<name>.fmu``.
 

@@ -10,8 +10,8 @@ from pathlib import Path
 #: The formats of a sweep's table.
 TABLE_FORMATS = ("csv", "parquet")
 #: Where ``quadcosim build`` writes, unless told otherwise.
-DEFAULT_BUILD = Path("build/fmus")
-DEFAULT_NATIVE_BUILD = Path("build/native")
+DEFAULT_BUILD = Path("quadcosim-build/fmus")
+DEFAULT_NATIVE_BUILD = Path("quadcosim-build/native")
 #: The built-in metrics of a sweep, functions of `quadcosim.orchestrator.metrics` by these names.
 METRICS = ("peak_displacement", "final_displacement", "rms_tracking_error", "switch_delay", "peak_force_estimate",
            "force_estimation_rms", "settling_time")

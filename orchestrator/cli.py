@@ -187,17 +187,24 @@ def _build(args: argparse.Namespace) -> None:
         from .container import build_container, toolbox
 
         toolbox()
+    if not args.native and (args.set or args.fmi != 2):
+        raise ConfigurationError("--set applies to native builds only: add --native (the pythonfmu FMUs take "
+                                 "their values when a run sets them)" if args.set else
+                                 "--fmi 3 applies to native builds only: add --native (the pythonfmu FMUs are "
+                                 "FMI 2.0's)")
+    out = args.out or (DEFAULT_NATIVE_BUILD if args.native else DEFAULT_BUILD)
+    overrides = _overrides(args.set)
+    fresh = builds.up_to_date(out, args.native, overrides, args.fmi)
     if args.native:
-        archives = builds.build_native_system(args.out or DEFAULT_NATIVE_BUILD, _overrides(args.set),
-                                              progress=False if args.quiet else None, fmi_version=args.fmi)
+        archives = builds.build_native_system(out, overrides, progress=False if args.quiet else None,
+                                              fmi_version=args.fmi)
         from ..fmus.native.build import platform_line  # the build imported it
 
         print(platform_line(args.fmi), file=sys.stderr)
-    elif args.set or args.fmi != 2:
-        raise ConfigurationError(f"{'--set' if args.set else '--fmi 3'} applies to native builds only: "
-                                 "add --native (the pythonfmu FMUs are FMI 2.0's)")
     else:
-        archives = builds.build_system(args.out or DEFAULT_BUILD, progress=False if args.quiet else None)
+        archives = builds.build_system(out, progress=False if args.quiet else None)
+    if fresh:
+        print(f"quadcosim: {out} was built from these sources already: nothing rebuilt", file=sys.stderr)
     folder = next(iter(archives.values())).parent
     for name in FMUS:
         print(builds.fmu_folder(folder, args.fmi) / f"{name}.fmu")

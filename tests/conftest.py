@@ -27,7 +27,7 @@ from quadcosim.fmus import FMUS
 from quadcosim.fmus.build import build_fmu
 from quadcosim.fmus.native.build import build_native, build_native_fmu
 from quadcosim.fmus.native.generate import NativeModel
-from quadcosim.orchestrator.builds import archive_name, ensure_built
+from quadcosim.orchestrator.builds import archive_name, cached_build, ensure_built
 from quadcosim.orchestrator.engine.component import Component
 from quadcosim.orchestrator.engine.loading import cache_folder, open_component
 
@@ -107,9 +107,9 @@ def cache(build_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, requ
     """A user cache for the test, already holding the session's builds (the native one where a C compiler is),
     so that a run finds them up to date."""
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
-    shutil.copytree(build_dir, cache_folder() / "fmus")
+    shutil.copytree(build_dir, cached_build())
     if shutil.which("cc") is not None:
-        shutil.copytree(request.getfixturevalue("native_build_dir"), cache_folder() / "native")
+        shutil.copytree(request.getfixturevalue("native_build_dir"), cached_build(native=True))
     return cache_folder()
 
 

@@ -175,15 +175,13 @@ def test_a_build_says_in_a_line_that_it_builds_and_where(tmp_path, capsys, monke
     """The first run waits for a build: a line before it says so (the build itself is stood in for here)."""
     from quadcosim.orchestrator import builds
 
-    def build_into(out, progress):
-        for archive in (out / builds.archive_name(vehicle, False) for vehicle in builds.PLANTS):
-            out.mkdir(parents=True, exist_ok=True)
-            archive.write_bytes(b"")
-            for path in builds.experiment_archives(archive).values():
-                path.parent.mkdir(exist_ok=True)
-                path.write_bytes(b"")
+    def write_archives(out, fmus, native):
+        for path in builds._products(out, native):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(b"")
 
-    monkeypatch.setattr(builds, "build_system", build_into)
+    monkeypatch.setattr(builds, "build_fmus", lambda out, names: {})
+    monkeypatch.setattr(builds, "_write_archives", write_archives)
     builds.ensure_built(tmp_path / "cache")
     assert capsys.readouterr().err == (f"quadcosim: building the pythonfmu FMUs and their archives into "
                                        f"{tmp_path / 'cache'}, once for these sources\n")

@@ -21,6 +21,7 @@ from fmpy.validation import validate_fmu
 from quadcosim.fmus import FMUS, model
 from quadcosim.fmus.declarations import INTERFACES
 from quadcosim.fmus.native import build as native
+from quadcosim.orchestrator import builds
 from quadcosim.orchestrator.cli import main
 from quadcosim.orchestrator.engine.component import ComponentError
 from quadcosim.orchestrator.engine.loading import open_component
@@ -259,7 +260,7 @@ def test_run_native_uses_one_build_for_every_experiment(archive, cache, tmp_path
     for experiment in ("fig6-force-k0", "fig7-force-k09"):  # K = 0 and K = 0.9 from one archive
         assert main(["run", experiment, "--native", *quiet, "--out", "native"]) == 0
         assert main(["run", experiment, "--system", str(archive), *quiet, "--out", "python"]) == 0
-    assert [p.name for p in (cache / "native").glob("*.ssp")] != []
+    assert list(builds.cached_build(native=True).glob("*.ssp")) != []  # the cache's build
     assert not (tmp_path / "build").exists()  # nothing is built into the working folder unasked
     for experiment in ("fig6-force-k0", "fig7-force-k09"):
         [native], [python] = ((tmp_path / folder).glob(f"{experiment}--*.csv") for folder in ("native", "python"))

@@ -79,12 +79,14 @@ def test_first_runs_started_together_share_one_whole_build(tmp_path):
                               "--out", f"out{i}"], cwd=tmp_path, env=environment, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE) for i in range(2)]
     assert [run.wait(timeout=600) for run in runs] == [0, 0], [run.stderr.read() for run in runs]
-    archives = list((tmp_path / "cache" / "quadcosim" / "fmus").glob("*.ssp"))
+    folders = list((tmp_path / "cache" / "quadcosim" / "builds").glob("fmus-*"))
+    assert len(folders) == 1  # one build
+    archives = list(folders[0].glob("*.ssp"))
     assert len(archives) == 2  # one per vehicle
     for archive in archives:
         with zipfile.ZipFile(archive) as zf:
             assert zf.testzip() is None
-    assert not (tmp_path / "build").exists()  # nothing in the working folder
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cache", "out0", "out1"]  # nothing else in the folder
 
 
 def test_a_build_is_judged_by_what_it_was_built_from_not_by_file_times(build_dir, tmp_path):
@@ -93,7 +95,7 @@ def test_a_build_is_judged_by_what_it_was_built_from_not_by_file_times(build_dir
     archive = builds.ensure_built(out)
     os.utime(archive, (0, 0))  # older than every source
     assert builds.ensure_built(out).stat().st_mtime == 0  # not rebuilt: the same sources
-    (out / "built-with.txt").write_text("other sources\n")
+    (out / "built-with-pythonfmu.txt").write_text("other sources\n")
     assert builds.ensure_built(out).stat().st_mtime > 0  # rebuilt
 
 
