@@ -5,6 +5,10 @@ site_description: Admittance control for physical human-quadcopter interaction, 
 repo_url: https://github.com/quadcosim/quadcosim
 docs_dir: docs
 strict: true
+hooks:
+  - docs/package_tree.py
+exclude_docs: |
+  package_tree.py
 
 theme:
   name: readthedocs
@@ -53,10 +57,9 @@ plugins:
   - mkdocstrings:
       handlers:
         python:
-          # The installed package, not the repository's quadcosim/: its subpackages are the
-          # repository's top-level folders (setuptools' package-dir), joined only when installed.
-          # So the search starts in a folder without a quadcosim/ (the docs), then sys.path.
-          paths: [docs]
+          # The package as installed, laid out from the repository's folders by the hook
+          # docs/package_tree.py (an editable install joins them only at import time).
+          paths: [.package-tree]
           options:
             docstring_style: numpy
             show_source: false

@@ -80,7 +80,7 @@ def _parser() -> argparse.ArgumentParser:
                        help="also pack the loop as one FMU per experiment (default: every experiment), for tools "
                        "that import FMUs but not SSP, into OUT/containers/ (with --fmi 3, FMI 3.0 containers into "
                        "OUT/fmi3/containers/; needs pip install "
-                       "'quadcosim[container]')")
+                       "fmu-manipulation-toolbox)")
 
     commands.add_parser("list", parents=[after], help="list the experiments")
 

@@ -2,7 +2,7 @@
 
 `build_container` packs the six FMUs of an archive into one co-simulation FMU
 with FMU Manipulation Toolbox (PyPI ``fmu-manipulation-toolbox``,
-``pip install 'quadcosim[container]'``), whose runtime ships in its wheel for
+``pip install fmu-manipulation-toolbox``, the extra ``[container]``), whose runtime ships in its wheel for
 Linux and Windows on x86_64.  The container is of FMI 3.0 where every FMU of
 the archive is (the FMI 3.0 native archive), else of FMI 2.0.  The container is written
 from the archive's SSD and one experiment's parameter set:
@@ -58,7 +58,7 @@ def toolbox() -> type:
         from fmu_manipulation_toolbox.container import FMUContainer
     except ImportError:
         raise ConfigurationError("a container FMU is built with FMU Manipulation Toolbox, which is not installed: "
-                                 "pip install 'quadcosim[container]'") from None
+                                 "pip install fmu-manipulation-toolbox (the extra [container] of quadcosim)") from None
     return FMUContainer
 
 

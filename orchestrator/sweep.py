@@ -324,7 +324,8 @@ def _dask(job: Job, runs: list[Run], scheduler: str) -> Iterator[dict[str, objec
     try:
         from distributed import Client, as_completed
     except ImportError:
-        raise ConfigurationError("--scheduler needs dask.distributed: pip install 'quadcosim[sweep]'") from None
+        raise ConfigurationError("--scheduler needs dask.distributed: pip install 'dask[distributed]' (the extra "
+                                 "[sweep] of quadcosim)") from None
     archive = Path(job.system).read_bytes()
     digest = hashlib.sha1(archive).hexdigest()[:16]
     with _quiet_distributed():
@@ -467,7 +468,7 @@ def sweep(experiment: str, vary: Mapping[str, Sequence[object]] | None = None, s
         On Ctrl-C: its ``frame`` holds the rows done, with ``frame.attrs["incomplete"]`` saying so,
         and they are written to ``out`` first.
     """
-    import pandas as pd  # optional: pip install 'quadcosim[sweep]'
+    import pandas as pd  # optional: the extra [sweep]
 
     vary, options, overrides = dict(vary or {}), setting.options, setting.overrides
     noise = seeds_from(0, seeds) if isinstance(seeds, int) else [int(s) for s in seeds]

@@ -435,7 +435,7 @@ QEMU = shutil.which("qemu-aarch64")
 aarch64 = pytest.mark.skipif(QEMU is None or not (ARM64_SYSROOT / "lib" / "ld-linux-aarch64.so.1").exists()
                              or native.zig_cc() is None,
                              reason="qemu-aarch64 (qemu-user), the arm64 C library (libc6-arm64-cross) or zig "
-                             "(pip install 'quadcosim[cross]') is not installed")
+                             "(pip install ziglang) is not installed")
 
 
 @pytest.fixture(scope="module")
@@ -558,7 +558,7 @@ def test_a_win64_dll_from_zig_runs_under_wine_with_the_linux64_numbers(host, win
     """Where mingw-w64 is missing, zig's C compiler builds the win64 DLL (its first build compiles zig's own
     mingw C library, a few minutes, then cached): the same numbers under wine, Windows' own DLLs alone."""
     if native.zig_cc() is None:
-        pytest.skip("zig is not installed: pip install 'quadcosim[cross]'")
+        pytest.skip("zig is not installed: pip install ziglang")
     monkeypatch.setattr(native, "WIN64_COMPILER", "no-such-mingw-gcc")
     fmu = native.build_native_fmu("plant", tmp_path / "plant.fmu")
     assert_wine_gives_the_linux_numbers(host, win64_hosts, fmu, tmp_path / "fmu")
@@ -567,7 +567,7 @@ def test_a_win64_dll_from_zig_runs_under_wine_with_the_linux64_numbers(host, win
 
 def test_a_container_of_the_loop_runs_in_the_c_host_as_the_jacobi_master(host, native_archive, tmp_path):
     """The whole loop as one FMU (``quadcosim build --container``), in a host that is no Python process."""
-    pytest.importorskip("fmu_manipulation_toolbox", reason="pip install 'quadcosim[container]'")
+    pytest.importorskip("fmu_manipulation_toolbox", reason="pip install fmu-manipulation-toolbox")
     fmu = build_container(native_archive, "fig7-force-k09", tmp_path / "fig7-force-k09.fmu")
     md = fmpy.read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}

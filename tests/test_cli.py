@@ -187,7 +187,8 @@ def test_native_build_says_which_platforms_it_built_for(tmp_path, monkeypatch, c
     assert main(["build", "--native", "--out", str(tmp_path / "linux")]) == 0
     assert capsys.readouterr().err.strip() == (
         "quadcosim: FMI 2.0 binaries for linux64 (cc); none for win64 (neither no-such-mingw-gcc nor zig is "
-        "installed), darwin64 (zig is not installed): pip install 'quadcosim[cross]' for zig's C compiler")
+        "installed), darwin64 (zig is not installed): pip install ziglang for zig's C compiler (the extra [cross] of "
+        "quadcosim)")
     with zipfile.ZipFile(tmp_path / "linux" / "plant.fmu") as zf:
         assert {n.split("/")[1] for n in zf.namelist() if n.startswith("binaries/")} == {"linux64"}
 

@@ -18,7 +18,7 @@ from quadcosim.orchestrator.builds import archive_name
 from quadcosim.orchestrator.container import EXPOSED_OUTPUTS, EXPOSED_PARAMETERS, build_container
 from quadcosim.orchestrator.experiments import simulate
 
-pytest.importorskip("fmu_manipulation_toolbox", reason="pip install 'quadcosim[container]'")
+pytest.importorskip("fmu_manipulation_toolbox", reason="pip install fmu-manipulation-toolbox")
 
 
 @pytest.fixture(scope="module")

@@ -325,9 +325,7 @@ def documented_block(language: str, after: str) -> str:
 def test_the_ecos_and_libcosim_instructions_run_as_written(native_archive, tmp_path):
     """docs/other-tools.md's ecos command lines and libcosim snippet, verbatim, in a folder holding the
     native build where the page says it is."""
-    build = tmp_path / "build"
-    build.mkdir()
-    shutil.copytree(native_archive.parent, build / "native")
+    shutil.copytree(native_archive.parent, tmp_path / "quadcosim-build" / "native")
     environment = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
                    "TMPDIR": str(tmp_path)}  # ecos leaves its unpacked archives in TMPDIR
     ecos = subprocess.run(["bash", "-euo", "pipefail", "-c", documented_block("bash", "**ecos**")], cwd=tmp_path,

@@ -226,7 +226,7 @@ def test_darwin64_binary_is_universal_exports_fmi2_and_links_libsystem_alone(nat
     folder = extract(fmu, tmp_path)
     dylib = folder / "binaries" / "darwin64" / f"{identifier}.dylib"
     if not dylib.exists():
-        pytest.skip("no darwin64 binary: pip install 'quadcosim[cross]' for zig's C compiler")
+        pytest.skip("no darwin64 binary: pip install ziglang")
     exported = linux_exports(fmu, tmp_path / "linux")
     assert {"fmi2Instantiate", "fmi2DoStep", "fmi2SerializeFMUstate"} <= exported
     universal = macho.parse(str(dylib))
@@ -245,7 +245,7 @@ def test_fmi3_darwin_binaries_are_of_their_cpu_export_fmi3_and_link_libsystem_al
     fmu = fmi3_fmus[component]
     identifier = fmpy.read_model_description(str(fmu)).coSimulation.modelIdentifier
     if platform not in {p.name for p in native.platforms(fmi_version=3)[0]}:
-        pytest.skip(f"no {platform} binary: pip install 'quadcosim[cross]' for zig's C compiler")
+        pytest.skip(f"no {platform} binary: pip install ziglang")
     dylib = extract_member(fmu, f"binaries/{platform}/{identifier}.dylib", tmp_path)
     fat = lief_macho().parse(str(dylib))
     assert fat.size == 1 and str(fat.at(0).header.cpu_type) == cpu

@@ -85,7 +85,7 @@ def test_every_connector_mismatch_is_reported_at_once(fmu_paths, tmp_path):
 def test_the_swapping_pages_stock_pythonfmu_push_source_swaps_in_for_the_human(archive, tmp_path):
     """docs/swapping.md's example, as written there: built with stock pythonfmu (no units, no shim)."""
     text = (Path(__file__).parents[1] / "docs" / "swapping.md").read_text()
-    source = re.search(r"Save this as\n`push_source.py`:\n\n```python\n(.*?)```", text, re.S).group(1)
+    source = re.search(r"Save this as\n`push_source.py`:\n\n(?:<!--.*?-->\n)?```python\n(.*?)```", text, re.S).group(1)
     (tmp_path / "push_source.py").write_text(source)
     subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "push_source.py"], cwd=tmp_path, check=True,
                    capture_output=True)
@@ -374,7 +374,7 @@ def test_a_swapped_fmu_with_an_integer_output_runs_and_says_it_is_not_recorded(a
     """docs/swapping.md's push source with one more output, an Integer: the master reads Real outputs alone (it
     read every output with fmi2GetReal), and says which it leaves out."""
     text = (Path(__file__).parents[1] / "docs" / "swapping.md").read_text()
-    source = re.search(r"Save this as\n`push_source.py`:\n\n```python\n(.*?)```", text, re.S).group(1)
+    source = re.search(r"Save this as\n`push_source.py`:\n\n(?:<!--.*?-->\n)?```python\n(.*?)```", text, re.S).group(1)
     source = source.replace("from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real",
                             "from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real")
     source = source.replace("        for name in (\"Fx\", \"Fy\", \"Fz\"):",

@@ -1,6 +1,6 @@
 """Native FMUs: C FMUs that need no Python, compiled with ``cc``, and cross-compiled for win64
 (with mingw-w64 where it is installed, else with zig) and darwin64 (with zig, both CPUs in one
-universal binary) where zig's C compiler is installed (``pip install 'quadcosim[cross]'``).
+universal binary) where zig's C compiler is installed (``pip install ziglang``, the extra ``[cross]``).
 
 Each component's model is a C file of this folder (``plant.c``, ``estimator.c``,
 ...), beside the FMI plumbing they share (``runtime.c``) and the linear algebra
@@ -159,7 +159,7 @@ def platform_line(fmi_version: int = 2) -> str:
     if missing or failed:
         line += "; none for " + ", ".join(f"{name} ({why})" for name, why in {**missing, **failed}.items())
     if missing:
-        line += ": pip install 'quadcosim[cross]' for zig's C compiler"
+        line += ": pip install ziglang for zig's C compiler (the extra [cross] of quadcosim)"
     return line
 
 

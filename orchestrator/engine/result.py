@@ -86,7 +86,7 @@ class Result:
         """Write the result in the format its name ends with: ``.csv``, ``.csv.gz`` or ``.parquet``.
 
         CSV and gzipped CSV are `write_csv`'s text.  Parquet (needs pyarrow,
-        ``pip install 'quadcosim[parquet]'``) holds the same columns, with the
+        ``pip install pyarrow``) holds the same columns, with the
         reason of an incomplete run in the file's metadata under ``incomplete run``.
         """
         path = Path(path)
@@ -98,7 +98,8 @@ class Result:
                 import pyarrow as pa
                 import pyarrow.parquet as pq
             except ImportError:
-                raise ConfigurationError("parquet needs pyarrow: pip install 'quadcosim[parquet]'") from None
+                raise ConfigurationError("parquet needs pyarrow: pip install pyarrow (the extra [parquet] of "
+                                         "quadcosim)") from None
             table = pa.table({"time": self.time, **{n: self.data[:, i] for i, n in enumerate(self.names)}})
             if not self.complete:
                 table = table.replace_schema_metadata({"incomplete run": self.error})
