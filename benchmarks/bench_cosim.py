@@ -44,10 +44,10 @@ from quadcosim.orchestrator.builds import ensure_built
 from quadcosim.orchestrator.container import build_container
 from quadcosim.orchestrator.engine.cosimulation import CoSimulation
 from quadcosim.orchestrator.engine.errors import ConfigurationError
+from quadcosim.orchestrator.engine.grid import steps_between
 from quadcosim.orchestrator.engine.loading import load
 from quadcosim.orchestrator.engine.options import LOOPS, RunOptions
 from quadcosim.orchestrator.engine.result import Result
-from quadcosim.orchestrator.engine.simulation import steps_between
 from quadcosim.orchestrator.engine.stepping import DEFAULT_LOOP
 from quadcosim.orchestrator.engine.structure import read_ssv
 from quadcosim.orchestrator.engine.system import group_parameters

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import os
 import signal
@@ -124,7 +125,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--outputs", type=lambda text: [p.strip() for p in text.split(",") if p.strip()],
                      metavar="NAME,...", help="write only these outputs; glob patterns allowed (plant.*,estimator.F?)")
     run.add_argument("--format", choices=FORMATS, default="csv", dest="file_format",
-                     help="the file format (default csv; parquet needs pyarrow)")
+                     help="the file format (default csv; parquet needs pyarrow; mat: the MAT file of Dymola and "
+                     "OpenModelica results)")
     run.add_argument("--no-figure", action="store_false", dest="draw",
                      help="write the data file alone, without drawing the figure (for scripts: matplotlib is not "
                      "even loaded)")
@@ -138,6 +140,13 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument("--native", action="store_true", help="run the native FMUs (C, no Python)")
     paper.add_argument("--plant", choices=list(PLANTS), default="linear",
                        help="the vehicle the figures show; the summary compares it with the other (default linear)")
+    plot = commands.add_parser("plot", parents=[after], help="plot chosen signals of a result file against time")
+    plot.add_argument("result", type=Path, metavar="RESULT", help="a result: .csv, .csv.gz, .parquet or .mat")
+    plot.add_argument("signals", nargs="+", metavar="SIGNAL",
+                      help="the signals to plot (plant.x admittance.xr); glob patterns allowed ('estimator.F?')")
+    plot.add_argument("--out", type=Path, default=None,
+                      help="the figure (default: RESULT's name with -plot.png, beside it)")
+
     sweep = commands.add_parser("sweep", parents=[after], help="run an experiment over a grid of parameters and "
                                 "noise seeds, on local cores or a Dask cluster; one row of metrics per run")
     sweep.add_argument("experiment", help="an experiment name (see 'list')")
@@ -295,7 +304,20 @@ def _sweep(args: argparse.Namespace) -> None:
 
 
 #: The function of each subcommand.
-COMMANDS = {"build": _build, "describe": _describe, "list": _list, "run": _run, "paper": _paper, "sweep": _sweep}
+def _plot(args: argparse.Namespace) -> None:
+    """``quadcosim plot``: chosen signals of a result file, a panel per unit."""
+    from .engine.result import read_result
+    from .figures import signals_figure
+
+    result = read_result(args.result).select(args.signals)  # a pattern that matches nothing is refused here
+    names = list(dict.fromkeys(n for pattern in args.signals for n in fnmatch.filter(result.names, pattern)))
+    stem = args.result.name.removesuffix(".gz").rsplit(".", 1)[0]
+    out = args.out or args.result.with_name(f"{stem}-plot.png")
+    print(signals_figure(result, names, f"{args.result.name}: {', '.join(args.signals)}", out))
+
+
+COMMANDS = {"build": _build, "describe": _describe, "list": _list, "run": _run, "paper": _paper, "plot": _plot,
+            "sweep": _sweep}
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *where: object) -> None:

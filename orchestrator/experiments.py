@@ -23,9 +23,9 @@ from .choices import PAPER_OUTPUT_INTERVAL
 from .engine import simulation
 from .engine.component import LogSink
 from .engine.errors import ConfigurationError, SimulationError
+from .engine.grid import steps_per_output
 from .engine.options import DEFAULT_ALGORITHM, DIVERGENCE_BOUND, RunOptions
 from .engine.result import Result
-from .engine.simulation import steps_per_output
 
 
 @dataclass(frozen=True)

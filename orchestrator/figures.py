@@ -113,6 +113,25 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
                          "marks where each curve ends, so that a fixed point still shows.")
 
 
+def signals_figure(result: Result, names: list[str], title: str, out: Path) -> Path:
+    """The signals ``names`` of ``result`` against time, a panel per unit in the order the names first use it,
+    each labelled with its unit (``quadcosim plot``)."""
+    by_unit: dict[str, list[str]] = {}
+    for name in names:
+        by_unit.setdefault(result.units[name], []).append(name)
+    fig = new_figure(9, 1.2 + 2.4 * len(by_unit))
+    axes = fig.subplots(len(by_unit), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (unit, names) in zip(axes, by_unit.items()):
+        for name in names:
+            ax.plot(result.time, result[name], label=name)
+        ax.set_ylabel(f"[{unit}]" if unit else "(no unit)")
+        ax.legend(fontsize=8, loc="best")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, out, caption="" if result.complete else f"Incomplete run: {result.error}")
+
+
 def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
     """The Kalman filter's poles in the complex plane (Fig. 5)."""
     poles = estimator_poles(estimator_parameters)

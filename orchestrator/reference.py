@@ -20,6 +20,7 @@ import numpy as np
 from ..fmus import COMPONENTS, model
 from ..fmus.declarations import ESTIMATOR, INTERFACES, TRAJECTORY, parameter_kinds
 from .engine import names
+from .engine.grid import communication_points
 
 
 def default_parameters(component: str) -> dict[str, float | int | bool]:
@@ -111,7 +112,7 @@ def simulate_reference(stop_time: float, step_size: float,
     """Simulate the closed loop of Fig. 2 monolithically.
 
     Returns arrays by ``component.variable`` name (the co-simulation's column
-    names), plus ``time``, sampled at t_k = t0 + k·h for k = 0 … N with
+    names), plus ``time``, sampled at the points t_k = t0 + k·h for k = 0 … N (`communication_points`) with
     N = round((stop − t0)/h).  Only the switch of the admittance controller is
     not linear; it is applied at each step to the estimated force, as in the
     admittance FMU, and the rest of the step is `loop_matrices`.
@@ -121,7 +122,7 @@ def simulate_reference(stop_time: float, step_size: float,
     T, O = loop_matrices(P, step_size)
 
     n_steps = int(round((stop_time - start_time) / step_size))
-    time = start_time + step_size * np.arange(n_steps + 1)
+    time = communication_points(start_time, step_size, n_steps)  # the master's own points
     desired = model.desired_trajectory(time, tr["mode"], _axes(tr, "p"), _axes(tr, "c"),
                                        tr["radius"], tr["omega"], tr["climb"])
     push = model.push(time, [hu[f"amplitude_{axis}"] for axis in "xyz"], hu["t_start"], hu["t_end"])

@@ -40,8 +40,9 @@ def test_an_experiments_csv_holds_each_recorded_value_as_repr_writes_it(short_ru
     path = short_run.write_csv(tmp_path / "run.csv")
     lines = path.read_text().splitlines()
     assert lines[0].split(",") == ["time", *short_run.names]
+    assert lines[1].startswith("# units: s,")
     table = np.column_stack([short_run.time, short_run.data])
-    for line, values in zip(lines[1:], table.tolist(), strict=True):
+    for line, values in zip(lines[2:], table.tolist(), strict=True):
         assert line.split(",") == list(map(repr, values))
     data = np.genfromtxt(path, delimiter=",", names=True, deletechars="")
     np.testing.assert_array_equal(data["plant.y"], short_run["plant.y"])
@@ -121,8 +122,8 @@ def test_csv_of_many_blocks_reads_back_exactly(tmp_path):
     n = 20_001  # more than two blocks of the formatter
     result = Result(["a", "b"], np.arange(n) * 1e-3, rng.normal(size=(n, 2)), error="stopped")
     lines = result.write_csv(tmp_path / "r.csv").read_text().splitlines()
-    assert lines[:2] == ["# incomplete run: stopped", "time,a,b"] and len(lines) == n + 2
-    back = np.loadtxt(tmp_path / "r.csv", delimiter=",", skiprows=2)
+    assert lines[:3] == ["# incomplete run: stopped", "time,a,b", "# units: s,,"] and len(lines) == n + 3
+    back = np.loadtxt(tmp_path / "r.csv", delimiter=",", skiprows=3)
     np.testing.assert_array_equal(back, np.column_stack([result.time, result.data]))
 
 

@@ -121,7 +121,7 @@ def test_divergence_stops_the_run_and_keeps_what_was_computed(archive, tmp_path)
     assert lines[0].startswith("# incomplete run: divergence")
     assert lines[1].startswith("time,")
     last_time = float(lines[-1].split(",")[0])
-    assert 1.0 < last_time < 12.0 and len(lines) - 2 == round(last_time / 1e-3) + 1
+    assert 1.0 < last_time < 12.0 and len(lines) - 3 == round(last_time / 1e-3) + 1
 
 
 @pytest.mark.parametrize("loop", LOOPS_BUILT)
@@ -132,7 +132,7 @@ def test_divergence_in_either_loop_keeps_every_point_up_to_the_first_one_out_of_
     result = error.value.result
     assert "divergence: plant." in str(error.value)
     assert np.abs(result.data[:-1]).max() <= 1e6 and np.abs(result.data[-1]).max() > 1e6
-    np.testing.assert_array_equal(result.time, 1e-3 * np.arange(len(result)))
+    np.testing.assert_array_equal(result.time, np.arange(len(result)) / 1000)  # the decimal k/1000
 
 
 def test_unknown_loop_is_refused(archive):

@@ -1,7 +1,8 @@
 """The loop as one FMU (``orchestrator/container.py``), run by fmpy and held to quadcosim's Jacobi run.
 
 Differential: the container and ``--algorithm jacobi`` are two masters over the same FMUs; the toolbox's
-parallel mode steps every FMU on the outputs of the point before, as jacobi does, so they must agree to the bit.
+parallel mode steps every FMU on the outputs of the point before, as jacobi does, so they must agree to the bit
+(but for the time fmpy gives them: `assert_runs_as_jacobi`).
 """
 
 from __future__ import annotations
@@ -32,16 +33,27 @@ def run_container(fmu, stop_time: float, **start_values) -> np.ndarray:
                              start_values=start_values)
 
 
+def assert_runs_as_jacobi(ran: np.ndarray, jacobi: object, experiment: str) -> None:
+    """fmpy steps the container at k·h, the master at the decimal k/1000: the two points are at most an ulp apart.
+    Where the trajectory reads the time (the spiral, the circle), X_d(t) moves by |dX_d/dt|·ulp(t) < 1e-14 m for
+    it, which the stable loop passes on, so the runs agree to 1e-12; elsewhere no FMU reads the time but at the
+    push's edges (with their tolerance of 1e-9 s), and they agree to the bit."""
+    np.testing.assert_allclose(ran["time"], jacobi.time, rtol=2.3e-16, atol=0)
+    moving = catalogue.parameter_sets()[experiment].values.get("trajectory.mode", 0) != 0
+    for name in EXPOSED_OUTPUTS:
+        if moving:
+            np.testing.assert_allclose(ran[name], jacobi[name], rtol=0, atol=1e-12, err_msg=name)
+        else:
+            np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
+
+
 @pytest.mark.parametrize("experiment", catalogue.names())
 def test_each_experiments_container_is_valid_and_runs_as_the_jacobi_master_bit_for_bit(containers, native_archive,
                                                                                      experiment):
     fmu = containers[experiment]
     assert validate_fmu(str(fmu)) == []
     jacobi = simulate(native_archive, experiment, algorithm="jacobi", progress=False)
-    ran = run_container(fmu, float(jacobi.time[-1]))
-    np.testing.assert_array_equal(ran["time"], jacobi.time)
-    for name in EXPOSED_OUTPUTS:
-        np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
+    assert_runs_as_jacobi(run_container(fmu, float(jacobi.time[-1])), jacobi, experiment)
 
 
 @pytest.mark.slow
@@ -57,10 +69,7 @@ def test_an_fmi3_container_of_the_fmi3_archive_is_valid_and_runs_as_the_fmi2_jac
     assert md.fmiVersion == "3.0"
     assert all(v.unit for v in md.modelVariables if v.name in EXPOSED_OUTPUTS)
     jacobi = simulate(native_archive, experiment, algorithm="jacobi", progress=False)
-    ran = run_container(fmu, float(jacobi.time[-1]))
-    np.testing.assert_array_equal(ran["time"], jacobi.time)
-    for name in EXPOSED_OUTPUTS:
-        np.testing.assert_array_equal(ran[name], jacobi[name], err_msg=name)
+    assert_runs_as_jacobi(run_container(fmu, float(jacobi.time[-1])), jacobi, experiment)
 
 
 def test_the_containers_parameters_change_the_run_as_set_does(containers, native_archive):

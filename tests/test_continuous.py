@@ -210,7 +210,7 @@ def test_run_interface_me_from_the_command_line(tmp_path, native_build_dir, cach
                              capture_output=True, text=True, timeout=600)
     assert process.returncode == 0, process.stderr[-800:]
     written = process.stdout.split()
-    assert len(written) == 1 and len(Path(written[0]).read_text().splitlines()) == 1 + 501
+    assert len(written) == 1 and len(Path(written[0]).read_text().splitlines()) == 2 + 501  # the header and the units
 
 
 def test_the_command_line_takes_the_integration_method_and_names_the_run_after_it(tmp_path, native_build_dir, cache):
@@ -291,7 +291,7 @@ def test_an_integration_that_overflows_ends_in_one_line_and_keeps_its_points(tmp
     line, csv = _failed_run(tmp_path, capsys, "--method", method, *OVERFLOWING)
     assert fragment in line
     assert csv[0].startswith("# incomplete run: ") and fragment in csv[0]
-    assert len(csv) - 2 == 1000  # t = 0 … 0.999 s, every millisecond before the push at 1 s
+    assert len(csv) - 3 == 1000  # t = 0 … 0.999 s, every millisecond before the push at 1 s
 
 
 def test_an_integration_that_is_stuck_is_stopped_within_its_budget_of_evaluations(tmp_path, native_build_dir, cache,
@@ -303,7 +303,7 @@ def test_an_integration_that_is_stuck_is_stopped_within_its_budget_of_evaluation
     monkeypatch.setattr(continuous, "MAX_EVALUATIONS_PER_POINT", 2_000)
     line, csv = _failed_run(tmp_path, capsys, "--method", "LSODA", *OVERFLOWING)
     assert "the integration is stuck at t = 1 s: more than 2000 evaluations of the derivative" in line
-    assert len(csv) - 2 == 1000
+    assert len(csv) - 3 == 1000
 
 
 @pytest.mark.parametrize("method", ["CVODE", "Radau"])
@@ -314,7 +314,7 @@ def test_the_event_budget_is_per_recorded_point(tmp_path, native_build_dir, cach
     stopped = re.search(r"more than 1000 events at t = (\S+) s without reaching the next recorded point, "
                         r"t = 0.001 s", line)
     assert stopped and 0.99e-9 <= float(stopped.group(1)) <= 1.01e-9, line
-    assert len(csv) - 2 == 1  # the initial point alone
+    assert len(csv) - 3 == 1  # the initial point alone
 
 
 # -- CVODE, the compiled loop ----------------------------------------------------------------------------------

@@ -27,5 +27,5 @@ def test_fmu_error_mid_run_names_component_time_status_and_keeps_results(fmu_pat
     result = error.value.result
     assert not result.complete and result.error == text
     # t = 0 … fail_time were computed
-    np.testing.assert_array_equal(result.time, 1e-3 * np.arange(round(fail_time / 1e-3) + 1))
+    np.testing.assert_array_equal(result.time, np.arange(round(fail_time / 1e-3) + 1) / 1000)
     assert np.isfinite(result.data).all()

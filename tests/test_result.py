@@ -51,7 +51,7 @@ def test_a_signal_stops_the_run_and_keeps_the_points_computed(fmu_paths, signall
     [csv] = (tmp_path / "out").glob("fig3-regulation--*.csv")  # named after the --set values
     lines = csv.read_text().splitlines()
     assert lines[0].startswith(f"# incomplete run: interrupted by {number.name}")
-    times = np.array([float(line.split(",")[0]) for line in lines[2:]])
+    times = np.array([float(line.split(",")[0]) for line in lines[3:]])
     np.testing.assert_allclose(times, 1e-3 * np.arange(len(times)), rtol=0, atol=1e-12)
     assert 1.2 <= times[-1] < 3.0  # up to the end of the chunk the signal came in
     assert not list((tmp_path / "out").glob(".*part*"))
@@ -67,9 +67,9 @@ def test_two_runs_into_one_folder_each_leave_a_whole_csv(archive, tmp_path):
     [csv] = (tmp_path / "out").glob("*.csv")
     assert csv.name == "fig7-force-k09--stop=3.0,system=quadcopter.csv"
     lines = csv.read_text().splitlines()
-    assert len(lines) - 1 in (3001, 1501)  # one run's CSV, whole: not a splice of both
-    interval = 3.0 / (len(lines) - 2)
-    assert abs(float(lines[-1].split(",")[0]) - 3.0) < 1e-9 and abs(float(lines[2].split(",")[0]) - interval) < 1e-9
+    assert len(lines) - 2 in (3001, 1501)  # one run's CSV, whole: not a splice of both
+    interval = 3.0 / (len(lines) - 3)
+    assert abs(float(lines[-1].split(",")[0]) - 3.0) < 1e-9 and abs(float(lines[3].split(",")[0]) - interval) < 1e-9
     assert not list((tmp_path / "out").glob(".*part*"))
 
 

@@ -303,9 +303,9 @@ def test_noise_streams_agree_too(archive):
         np.testing.assert_allclose(cosim[signal], reference[signal], atol=1e-9, rtol=0)
 
 
-def test_time_is_start_plus_k_h(quiet_runs):
+def test_time_is_the_decimal_k_over_1000(quiet_runs):
     cosim, _ = quiet_runs["fig6-force-k0"]
-    np.testing.assert_array_equal(cosim.time, 0.0 + 1e-3 * np.arange(20001))
+    np.testing.assert_array_equal(cosim.time, np.arange(20001) / 1000)
 
 
 def test_initial_outputs_propagate_through_connections_before_t0(archive, quiet_runs):

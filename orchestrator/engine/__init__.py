@@ -4,6 +4,7 @@ One module per concept, each importing only those below it:
 
 - `options`: a run's settings (`RunOptions`), validated once;
 - `structure`: reading and writing SSD, SSV and ``.ssp`` files;
+- `grid`: a run's time grid, its decimal communication points;
 - `loading`: an archive unpacked and a system read with its parameter set;
 - `component`: one FMU instance, a class per FMI version (`component.open_component`);
 - `system`: what both masters share (`System`): ordering, signals, initialisation, reset and close;

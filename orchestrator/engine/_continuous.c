@@ -20,7 +20,7 @@
  * states, the outputs propagating between updates, until none needs another;
  * then CVODE restarts from the states after it (CVodeReInit keeps its memory,
  * linear solver and options), with the first step of the last restart.  The outputs are recorded at each
- * t_k = t0 + k h from CVODE's interpolant; a point at an event is recorded
+ * t_k = time[k] from CVODE's interpolant; a point at an event is recorded
  * after it.
  *
  * The loop's Jacobian dXdot/dX comes from the members' directional
@@ -185,7 +185,8 @@ typedef struct {
     const Sundials *cv;
     const Member *members;
     int64_t n_members, n_columns, n_states, n_indicators, n_steps;
-    double t0, h, bound, on_grid, stop_time;
+    const double *time; /* the points t_k, k = 0..n_steps (the grid's, orchestrator/engine/grid.py) */
+    double h, bound, on_grid, stop_time;
     int64_t max_events, max_evaluations;
     bool completed_steps; /* a member needs fmiCompletedIntegratorStep */
     double *values, *scratch, *row, *partials, *dy; /* row: one of the Jacobian; dy: dy/dX, n_columns rows of n_states */
@@ -509,7 +510,7 @@ static int set_up(Loop *L, int which, double rtol, double atol, bool exact_jacob
     const Sundials *cv = L->cv;
     void *memory = L->integrators[which].memory = cv->create(which == ADAMS ? CV_ADAMS : CV_BDF, L->context);
     if (!memory) return -1;
-    int flag = cv->init(memory, derivative, L->t0, L->X);
+    int flag = cv->init(memory, derivative, L->time[0], L->X);
     if (!flag) flag = cv->tolerances(memory, rtol, atol);
     if (!flag) flag = cv->set_user_data(memory, L);
     if (!flag && which == ADAMS) flag = cv->set_nonlinear_solver(memory, L->fixed_point);
@@ -546,7 +547,7 @@ __attribute__((visibility("default"))) void quadcosim_continuous_free(Loop *L) {
 }
 
 /*
- * A loop over `members` (in feed-through order), its CVODE set up at t0 from the states X0 (in member order),
+ * A loop over `members` (in feed-through order), its CVODE set up at time[0] from the states X0 (in member order),
  * after the event of initialisation; `next_event` is the first time event.  CVODE runs BDF with Newton's
  * iteration (the loop's exact Jacobian where `exact_jacobian`, else CVODE's differences), Adams-Moulton with
  * functional iteration, for a loop that is not stiff, or either segment by segment (`method`, METHOD_*; see
@@ -555,7 +556,7 @@ __attribute__((visibility("default"))) void quadcosim_continuous_free(Loop *L) {
  */
 __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
     const Sundials *cv, const Member *members, int64_t n_members, int64_t n_columns, const double *X0,
-    double next_event, double t0, double h, int64_t n_steps, double rtol, double atol, double bound,
+    double next_event, const double *time, double h, int64_t n_steps, double rtol, double atol, double bound,
     int64_t max_events, int64_t max_evaluations, bool exact_jacobian, int method, double short_segment,
     int64_t adams_steps, Stop *stop) {
     Loop *L = calloc(1, sizeof *L);
@@ -570,9 +571,9 @@ __attribute__((visibility("default"))) Loop *quadcosim_continuous_new(
         if (m->linearised) n_partials += m->knowns.n * (m->free.n + m->fed.n + m->n_states);
     }
     *L = (Loop){.cv = cv, .members = members, .n_members = n_members, .n_columns = n_columns,
-                .n_states = n_states, .n_indicators = n_indicators, .n_steps = n_steps, .t0 = t0, .h = h,
-                .bound = bound, .on_grid = 1e-9 * h, .stop_time = t0 + h * (double)n_steps,
-                .max_events = max_events, .max_evaluations = max_evaluations, .t = t0, .next_event = next_event,
+                .n_states = n_states, .n_indicators = n_indicators, .n_steps = n_steps, .time = time, .h = h,
+                .bound = bound, .on_grid = 1e-9 * h, .stop_time = time[n_steps],
+                .max_events = max_events, .max_evaluations = max_evaluations, .t = time[0], .next_event = next_event,
                 .stop = stop, .method = method, .short_segment = short_segment, .adams_steps = adams_steps};
     for (int64_t j = 0; j < n_members; j++) L->completed_steps |= members[j].completed_step != 0;
     L->values = calloc((size_t)n_columns + 1, sizeof(double));
@@ -694,7 +695,7 @@ __attribute__((visibility("default"))) int quadcosim_continuous_run(Loop *L, dou
         /* the points up to L->t: after a restart the one at L->t; after a step those it passed, from CVODE's
            interpolant (a point at an event comes after it) */
         while (L->k <= k_end) {
-            const double t_k = L->t0 + L->h * (double)L->k;
+            const double t_k = L->time[L->k];
             if (fabs(t_k - L->t) <= L->on_grid) {
                 if (L->pending_event) break;
                 if (record_point(L, record, t_k, X)) goto out;

@@ -8,7 +8,7 @@
  * master costs a few array copies per FMI call.  It is loaded with ctypes;
  * the Python module it also forms carries no functions.
  *
- * At each point t_k = t0 + k h:
+ * At each point t_k = time[k] (the grid's decimal points, orchestrator/engine/grid.py), with step h:
  *   1. get the outputs that depend on no input, into the signal vector;
  *   2. for each member in order, set the inputs that feed its outputs, then
  *      get those outputs;
@@ -136,12 +136,12 @@ static fmi2Status step(const Member *m, double t, double h) {
  */
 __attribute__((visibility("default"))) int quadcosim_run(
     const Member *members, int64_t n_members, double *values, int64_t n_columns, double *record,
-    int64_t k_begin, int64_t k_end, int64_t n_steps, double t0, double h, double bound, double *scratch,
+    int64_t k_begin, int64_t k_end, int64_t n_steps, const double *time, double h, double bound, double *scratch,
     double *seconds, Stop *stop) {
     Clock clock = {seconds, {0, 0}};
     stop->point = stop->points = k_begin;
     for (int64_t k = k_begin; k <= k_end; k++) {
-        const double t = t0 + h * (double)k;
+        const double t = time[k];
         stop->point = k;
         for (int64_t j = 0; j < n_members; j++) {
             const Member *m = &members[j];

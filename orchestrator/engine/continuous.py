@@ -34,6 +34,7 @@ import numpy as np
 from . import cvode
 from .component import MAX_EVENT_ITERATIONS
 from .errors import ConfigurationError, UserError
+from .grid import communication_points
 from .interrupts import Interrupts
 from .options import CVODE_METHODS, DEFAULT_OPTIONS, RunOptions
 from .progress import run_progress
@@ -210,7 +211,7 @@ class ContinuousSystem(System):
             integration["method"] = FALLBACK_METHOD
         check_memory(n_steps + 1, len(self.columns))
         self._prepare()
-        time = start_time + step_size * np.arange(n_steps + 1)
+        time = communication_points(start_time, step_size, n_steps)
         record = np.empty((n_steps + 1, len(self.columns)))
         self._recorded = 0  # rows of record written
         bar = run_progress(n_steps, step_size, options.progress, options.label)
@@ -224,7 +225,7 @@ class ContinuousSystem(System):
         finally:
             if bar is not None:
                 bar.close()
-        return Result(self.columns, time, record, step_size=step_size)
+        return self._result(time, record, step_size)
 
     @staticmethod
     def _interrupted(interrupts: Interrupts, t: float) -> None:
@@ -291,7 +292,7 @@ class ContinuousSystem(System):
         next_event = self._initial_event(float(time[0]), np.zeros(len(self.columns)))
         X0 = np.concatenate([self.components[name].states() for name in order] + [np.zeros(0)])
         h = float(time[1] - time[0]) if len(time) > 1 else 1.0
-        return order, cvode.CvodeLoop(members, len(self.columns), X0, next_event, float(time[0]), h, len(time) - 1,
+        return order, cvode.CvodeLoop(members, len(self.columns), X0, next_event, time, h,
                                       integration["rtol"], integration["atol"], bound, MAX_EVENTS_PER_POINT,
                                       MAX_EVALUATIONS_PER_POINT, integration["method"],
                                       exact_jacobian=self._linearised is not None)

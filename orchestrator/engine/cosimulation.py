@@ -26,6 +26,7 @@ import signal
 import numpy as np
 
 from .errors import UserError
+from .grid import communication_points
 from .interrupts import Interrupts
 from .options import DEFAULT_OPTIONS, RunOptions
 from .progress import run_progress
@@ -85,7 +86,7 @@ class CoSimulation(System):
         bound = options.bound
         order, plan = self._plan(options.loop, options.algorithm, timed)
         record = np.empty((n_steps + 1, len(self.columns)))  # rows are exposed only once written
-        time = start_time + step_size * np.arange(n_steps + 1)
+        time = communication_points(start_time, step_size, n_steps)
         values = np.zeros(len(self.columns))
         bar = run_progress(n_steps, step_size, options.progress, options.label)
         k, points = 0, 0
@@ -94,7 +95,7 @@ class CoSimulation(System):
                 while k <= n_steps:
                     end = min(k + _CHUNK - 1, n_steps)
                     first = {name: len(c.messages) for name, c in self.components.items()}
-                    outcome, stop = plan.run(values, record, k, end, n_steps, start_time, step_size, bound)
+                    outcome, stop = plan.run(values, record, time, k, end, n_steps, step_size, bound)
                     points = stop.points
                     if outcome == FMI_FAILED:
                         name = order[stop.member]
@@ -116,4 +117,4 @@ class CoSimulation(System):
                 bar.close()
             self.call_seconds = {(name, call): float(plan.seconds[j, i]) for j, name in enumerate(order)
                                  for i, call in enumerate(self.components[name].loop_calls)}
-        return Result(self.columns, time, record, step_size=step_size)
+        return self._result(time, record, step_size)

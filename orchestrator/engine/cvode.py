@@ -121,8 +121,8 @@ if _LIBRARY is not None:
     _new = _LIBRARY.quadcosim_continuous_new
     _new.restype = ctypes.c_void_p
     _new.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Member), ctypes.c_int64, ctypes.c_int64,
-                     ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.c_double, ctypes.c_double,
-                     ctypes.c_int64, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_int64,
+                     ctypes.POINTER(ctypes.c_double), ctypes.c_double, ctypes.POINTER(ctypes.c_double),
+                     ctypes.c_double, ctypes.c_int64, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_int64,
                      ctypes.c_int64, ctypes.c_bool, ctypes.c_int, ctypes.c_double, ctypes.c_int64,
                      ctypes.POINTER(Stop)]
     _run = _LIBRARY.quadcosim_continuous_run
@@ -175,17 +175,17 @@ class Member:
 
 
 class CvodeLoop:
-    """The loop over `Member` s (in feed-through order), its CVODE set up at ``t0`` from the states ``X0``.
+    """The loop over `Member` s (in feed-through order), its CVODE set up at ``time[0]`` from the states ``X0``.
 
     ``next_event`` is the first time event; the outputs are recorded at
-    t_k = t0 + k·h for k = 0..n_steps.  ``method`` is one of `METHODS`.  With
+    the points ``time``, t_k for k = 0..n_steps, ``h`` apart.  ``method`` is one of `METHODS`.  With
     ``exact_jacobian`` (every member with states or connected inputs gives
     directional derivatives) BDF takes the loop's Jacobian from them; without,
     CVODE differences the loop.
     """
 
-    def __init__(self, members: Sequence[Member], n_columns: int, X0: np.ndarray, next_event: float, t0: float,
-                 h: float, n_steps: int, rtol: float, atol: float, bound: float, max_events: int,
+    def __init__(self, members: Sequence[Member], n_columns: int, X0: np.ndarray, next_event: float,
+                 time: np.ndarray, h: float, rtol: float, atol: float, bound: float, max_events: int,
                  max_evaluations: int, method: str = "CVODE", exact_jacobian: bool = True) -> None:
         if UNAVAILABLE is not None:
             raise ConfigurationError(f"CVODE cannot run: {UNAVAILABLE}")
@@ -195,8 +195,10 @@ class CvodeLoop:
         self.stop = Stop()
         self.statistics = _Statistics()
         self._X0 = np.ascontiguousarray(X0, dtype=float)
+        self._time = np.ascontiguousarray(time, dtype=float)
         self._loop = _new(_FUNCTIONS, self._members, len(members), n_columns,
-                          self._X0.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), next_event, t0, h, n_steps,
+                          self._X0.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), next_event,
+                          self._time.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), h, len(self._time) - 1,
                           rtol, atol, bound, max_events, max_evaluations, exact, METHODS.index(method),
                           SHORT_SEGMENT, ADAMS_STEPS_PER_SEGMENT, ctypes.byref(self.stop))
         if not self._loop:

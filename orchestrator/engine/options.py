@@ -37,7 +37,7 @@ DEFAULT_INTEGRATION_METHOD = "CVODE"
 #: Relative and absolute tolerances of the continuous-time master's integration (CVODE's, solve_ivp's).
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-8, 1e-10
 #: The file formats a run can be written in, by their name's ending.
-FORMATS = ("csv", "csv.gz", "parquet")
+FORMATS = ("csv", "csv.gz", "parquet", "mat")
 #: Default bound on every recorded signal; beyond it the run is stopped.
 DIVERGENCE_BOUND = 1e6
 

@@ -8,7 +8,7 @@ import fnmatch
 import gzip
 import io
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import BinaryIO
 
@@ -22,15 +22,19 @@ from .errors import ConfigurationError, suggest
 class Result:
     """Every recorded signal at every communication point.
 
-    Columns are named ``component.variable``; ``time`` is separate.  A run
+    Columns are named ``component.variable``; ``time`` is separate, in seconds.  A run
     that stopped early has ``complete`` false and its reason in ``error``.
     ``step_size`` is the interval the points were recorded at, where the run says it.
+    ``units`` and ``descriptions`` are each column's as its FMU declares them ("" where none).
     """
 
     def __init__(self, names: Sequence[str], time: np.ndarray, data: np.ndarray,
-                 error: str | None = None, step_size: float | None = None) -> None:
+                 error: str | None = None, step_size: float | None = None,
+                 units: Mapping[str, str] | None = None, descriptions: Mapping[str, str] | None = None) -> None:
         self.names = list(names)
         self.step_size = step_size
+        self.units = {n: (units or {}).get(n, "") for n in self.names}
+        self.descriptions = {n: (descriptions or {}).get(n, "") for n in self.names}
         self.time = np.asarray(time, dtype=float)
         self.data = np.asarray(data, dtype=float).reshape(len(self.time), len(self.names))
         self.error = error
@@ -69,7 +73,7 @@ class Result:
     def every(self, k: int) -> Result:
         """Every ``k``-th point (0, k, 2k, …), as an output interval of k steps records them."""
         return Result(self.names, self.time[::k], self.data[::k], self.error,
-                      None if self.step_size is None else self.step_size * k)
+                      None if self.step_size is None else self.step_size * k, self.units, self.descriptions)
 
     def select(self, patterns: Sequence[str]) -> Result:
         """The columns matching any of the glob ``patterns`` (``plant.*``, ``estimator.F?``), in their order.
@@ -80,17 +84,21 @@ class Result:
             if not fnmatch.filter(self.names, pattern):
                 raise ConfigurationError(f"no output matches {pattern!r}{suggest(pattern, self.names)}")
         keep = [i for i, name in enumerate(self.names) if any(fnmatch.fnmatchcase(name, p) for p in patterns)]
-        return Result([self.names[i] for i in keep], self.time, self.data[:, keep], self.error, self.step_size)
+        return Result([self.names[i] for i in keep], self.time, self.data[:, keep], self.error, self.step_size,
+                      self.units, self.descriptions)
 
     def write(self, path: Path | str) -> Path:
-        """Write the result in the format its name ends with: ``.csv``, ``.csv.gz`` or ``.parquet``.
+        """Write the result in the format its name ends with: ``.csv``, ``.csv.gz``, ``.parquet`` or ``.mat``.
 
         CSV and gzipped CSV are `write_csv`'s text.  Parquet (needs pyarrow,
-        ``pip install pyarrow``) holds the same columns, with the
-        reason of an incomplete run in the file's metadata under ``incomplete run``.
+        ``pip install pyarrow``) holds the same columns, each field's unit in its
+        metadata under ``unit``, and the reason of an incomplete run in the file's
+        metadata under ``incomplete run``.  MAT is `write_mat`'s.
         """
         path = Path(path)
-        if path.name.endswith(".csv.gz"):
+        if path.suffix == ".mat":
+            self.write_mat(path)
+        elif path.name.endswith(".csv.gz"):
             with replacing(path) as temporary, gzip.open(temporary, "wb", compresslevel=6) as f:
                 self._write_csv_text(f)
         elif path.suffix == ".parquet":
@@ -100,7 +108,9 @@ class Result:
             except ImportError:
                 raise ConfigurationError("parquet needs pyarrow: pip install pyarrow (the extra [parquet] of "
                                          "quadcosim)") from None
-            table = pa.table({"time": self.time, **{n: self.data[:, i] for i, n in enumerate(self.names)}})
+            fields = [pa.field(n, pa.float64(), metadata={"unit": u} if u else None)
+                      for n, u in [("time", "s"), *self.units.items()]]
+            table = pa.table([self.time, *self.data.T], schema=pa.schema(fields))
             if not self.complete:
                 table = table.replace_schema_metadata({"incomplete run": self.error})
             with replacing(path) as temporary:
@@ -110,7 +120,9 @@ class Result:
         return path
 
     def write_csv(self, path: Path | str) -> Path:
-        """Write ``time`` and every signal; an incomplete run starts with a ``#`` line saying why.
+        """Write ``time`` and every signal: a header of the names, then a ``# units:`` line (each column's unit,
+        comma-separated, ``s`` for time: numpy and ``pandas.read_csv(..., comment="#")`` skip it), then a row per
+        point.  An incomplete run starts with a ``#`` line saying why.
 
         The file appears whole or not at all: it is written under a temporary
         name and renamed.
@@ -123,11 +135,102 @@ class Result:
     def _write_csv_text(self, f: BinaryIO) -> None:
         names = io.StringIO()  # a name with a comma or a quote is quoted, as RFC 4180 says
         csv.writer(names, lineterminator="\n").writerow(["time", *self.names])
+        units = ",".join(["s", *self.units.values()])
         header = "" if self.complete else f"# incomplete run: {self.error}\n"
-        f.write((header + names.getvalue()).encode())
+        f.write((header + names.getvalue() + f"# units: {units}\n").encode())
         for first in range(0, len(self.time), _CSV_BLOCK):  # a block at a time: no copy of the whole record
             last = first + _CSV_BLOCK
             f.write(format_csv(np.column_stack([self.time[first:last], self.data[first:last]])))
+
+    def write_mat(self, path: Path | str) -> Path:
+        """Write a MAT file (version 4) as Dymola and OpenModelica write their results ("Atrajectory" 1.1,
+        ``binTrans``), which DyMat, BuildingsPy and MATLAB read.
+
+        ``name`` and ``description`` hold each variable (``time`` first) a column each, the description ending
+        in its unit in brackets (``Position x [m]``); ``dataInfo`` places each in ``data_2``, a row per
+        variable and a column per point; ``data_1`` holds time's first and last values.  An incomplete run's
+        reason is the text ``incomplete_run``.  Written whole or not at all, as `write_csv`.
+        """
+        from scipy.io import savemat  # scipy: loaded for this format only
+
+        path = Path(path)
+        names = ["time", *self.names]
+        descriptions = ["Time [s]", *(" ".join(filter(None, [self.descriptions[n], f"[{u}]" if u else ""]))
+                                     for n, u in self.units.items())]
+        info = np.array([[0, 1, 0, -1], *([2, k + 2, 0, -1] for k in range(len(self.names)))], dtype=np.int32).T
+        matrices = {"Aclass": _text_matrix(["Atrajectory", "1.1", "", "binTrans"], by_column=False),
+                    "name": _text_matrix(names), "description": _text_matrix(descriptions),
+                    "dataInfo": np.ascontiguousarray(info),
+                    "data_1": np.array([[self.time[0], self.time[-1]] if len(self.time) else [0.0, 0.0]]),
+                    "data_2": np.ascontiguousarray(np.vstack([self.time, self.data.T]))}
+        if not self.complete:
+            matrices["incomplete_run"] = _text_matrix([self.error], by_column=False)
+        with replacing(path) as temporary:
+            savemat(temporary, matrices, format="4")
+        return path
+
+
+def read_result(path: Path | str) -> Result:
+    """The result in a file that `Result.write` wrote, in any of its formats, with each column's unit and an
+    incomplete run's reason (and, from a MAT file, each column's description).  A file it cannot read is a
+    `ConfigurationError` naming it."""
+    path = Path(path)
+    try:
+        if path.suffix == ".mat":
+            return _read_mat(path)
+        if path.suffix == ".parquet":
+            return _read_parquet(path)
+        return _read_csv(path)
+    except (OSError, ValueError, KeyError, IndexError) as error:
+        raise ConfigurationError(f"cannot read the result file {path}: {error}") from None
+
+
+def _read_csv(path: Path) -> Result:
+    opener = gzip.open if path.name.endswith(".gz") else open
+    with opener(path, "rt", newline="") as f:
+        text = f.read()
+    comments = [line for line in text.splitlines()[:3] if line.startswith("#")]
+    error = next((line[len("# incomplete run: "):] for line in comments if line.startswith("# incomplete run: ")),
+                 None)
+    units = next((line[len("# units: "):].split(",") for line in comments if line.startswith("# units: ")), [])
+    body = io.StringIO(text)
+    header = next(csv.reader(line for line in body if not line.startswith("#")))
+    if header[:1] != ["time"]:
+        raise ValueError(f"its header does not start with time: {header[:3]}")
+    table = np.loadtxt(body, delimiter=",", comments="#", ndmin=2).reshape(-1, len(header))
+    return Result(header[1:], table[:, 0], table[:, 1:], error, units=dict(zip(header[1:], units[1:])))
+
+
+def _read_parquet(path: Path) -> Result:
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    names = table.column_names[1:]
+    units = {f.name: (f.metadata or {}).get(b"unit", b"").decode() for f in table.schema}
+    error = (table.schema.metadata or {}).get(b"incomplete run")
+    return Result(names, table.column(0).to_numpy(), np.column_stack([table.column(n).to_numpy() for n in names]),
+                  error.decode() if error else None, units=units)
+
+
+def _read_mat(path: Path) -> Result:
+    from scipy.io import loadmat
+
+    mat = loadmat(path, chars_as_strings=False)
+    columns = ["".join(column).rstrip() for column in zip(*mat["name"])]
+    descriptions = ["".join(column).rstrip() for column in zip(*mat["description"])]
+    rows = [abs(int(k)) - 1 for k in mat["dataInfo"][1]]
+    units = {n: d[d.rindex("[") + 1:-1] if d.endswith("]") else "" for n, d in zip(columns, descriptions)}
+    described = {n: d[:d.rindex("[")].rstrip() if d.endswith("]") else d for n, d in zip(columns, descriptions)}
+    error = "".join(mat["incomplete_run"][0]).rstrip() if "incomplete_run" in mat else None
+    data = mat["data_2"][rows[1:]].T
+    return Result(columns[1:], mat["data_2"][0], data, error, units=units, descriptions=described)
+
+
+def _text_matrix(texts: Sequence[str], by_column: bool = True) -> np.ndarray:
+    """A MAT character matrix of ``texts``, padded with blanks: a text per column, or per row."""
+    width = max([1, *map(len, texts)])
+    rows = np.array([list(text.ljust(width)) for text in texts])
+    return np.ascontiguousarray(rows.T if by_column else rows)  # scipy writes a version 4 matrix in C order
 
 
 #: Rows formatted per call of the formatter, which bounds the memory it needs.

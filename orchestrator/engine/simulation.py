@@ -8,9 +8,7 @@ only: what an experiment's name means is the study's business.
 
 from __future__ import annotations
 
-import math
 import sys
-import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -18,53 +16,12 @@ from fmpy.fmi2 import fmi2Error
 
 from .component import LogSink
 from .errors import ConfigurationError
+from .grid import communication_point, steps_between, steps_per_output
 from .loading import load
-from .options import DEFAULT_OPTIONS, RunOptions, check_step_size
+from .options import DEFAULT_OPTIONS, RunOptions
 from .result import Result
 from .structure import ParameterSet, SystemStructure
 from .system import group_parameters
-
-#: The most steps a run may take (its record would need petabytes long before).
-MAX_STEPS = 1e15
-
-
-class TimeGridWarning(UserWarning):
-    """A stop time that is not on the grid t0 + k·h: the run ends at the last point before it."""
-
-
-def steps_between(start_time: float, stop_time: float, step_size: float) -> int:
-    """The number n of steps h from t0 to the stop time: the run's points are t0 + k·h, k = 0 … n.
-
-    The run ends at the last point not after the stop time (within 1e-9 of a
-    step): a stop time off that grid gives a `TimeGridWarning`, and one less
-    than one step after the start is refused, as are h ≤ 0 and a stop time
-    that is not finite.
-    """
-    check_step_size(step_size)
-    if not (math.isfinite(stop_time) and math.isfinite(start_time) and stop_time > start_time):
-        raise ConfigurationError(f"stop time {stop_time!r} is refused: it must be after the start "
-                                 f"time {start_time!r}")
-    steps = (stop_time - start_time) / step_size
-    if not steps < MAX_STEPS:  # an inf too: a subnormal step
-        raise ConfigurationError(f"step size {step_size!r} is refused: from {start_time!r} to {stop_time!r} s it "
-                                 f"makes {steps:.3g} steps, more than {MAX_STEPS:.0e}")
-    n = int(math.floor(steps + 1e-9))
-    if n < 1:
-        raise ConfigurationError(f"stop time {stop_time!r} is refused: it is less than one step "
-                                 f"({step_size!r} s) after the start time {start_time!r}")
-    if abs(steps - round(steps)) > 1e-9:
-        warnings.warn(f"stop time {stop_time!r} is not a whole number of steps of {step_size!r} s after the start: "
-                      f"the run ends at t = {start_time + n * step_size!r}", TimeGridWarning, stacklevel=2)
-    return n
-
-
-def steps_per_output(interval: float, step: float) -> int:
-    """The output interval in steps; refused unless it is a whole number of steps of the run."""
-    k = round(interval / step) if math.isfinite(interval) and interval > 0 else 0
-    if k < 1 or abs(k * step - interval) > 1e-9 * interval:
-        raise ConfigurationError(f"output interval {interval!r} is refused: it must be a whole number of steps "
-                                 f"of {step!r} s")
-    return k
 
 
 def run_grid(structure: SystemStructure, pset: ParameterSet | None,
@@ -125,7 +82,7 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, option
         try:
             values = dict(loaded.parameter_set.values) if loaded.parameter_set else {}
             values.update(overrides or {})
-            running.initialize(start, start + n_steps * h, group_parameters(running, values))
+            running.initialize(start, communication_point(start, h, n_steps), group_parameters(running, values))
             return running.run(start, h, n_steps, options)
         finally:
             running.close()

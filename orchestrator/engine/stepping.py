@@ -67,7 +67,7 @@ if _LIBRARY is not None:
     _run = _LIBRARY.quadcosim_run
     _run.restype = ctypes.c_int
     _run.argtypes = [ctypes.POINTER(_Member), ctypes.c_int64, _double_pointer, ctypes.c_int64, _double_pointer,
-                     ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double, ctypes.c_double,
+                     ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, _double_pointer, ctypes.c_double,
                      ctypes.c_double, _double_pointer, _double_pointer, ctypes.POINTER(Stop)]
 
 Phase = tuple[Sequence[int], Sequence[int]]
@@ -122,9 +122,10 @@ class CompiledLoop:
                                                                                       m.feed, m.inputs)],
                        m.fmi_version)
 
-    def run(self, values: np.ndarray, record: np.ndarray, k_begin: int, k_end: int, n_steps: int,
-            t0: float, h: float, bound: float) -> tuple[int, Stop]:
-        """Points ``k_begin`` to ``k_end`` of the loop; returns `DONE`, `FMI_FAILED` or `DIVERGED`.
+    def run(self, values: np.ndarray, record: np.ndarray, time: np.ndarray, k_begin: int, k_end: int,
+            n_steps: int, h: float, bound: float) -> tuple[int, Stop]:
+        """Points ``k_begin`` to ``k_end`` of the loop, point k at ``time[k]`` and each step ``h``; returns `DONE`,
+        `FMI_FAILED` or `DIVERGED`.
 
         ``values`` (the signal vector) and ``record`` (one row per point) are
         float64 C-contiguous arrays, updated in place.
@@ -132,7 +133,8 @@ class CompiledLoop:
         stop = Stop()
         seconds = self.seconds.ctypes.data_as(_double_pointer) if self.timed else None
         outcome = _run(self._members, len(self._members), values.ctypes.data_as(_double_pointer), self.n_columns,
-                       record.ctypes.data_as(_double_pointer), k_begin, k_end, n_steps, t0, h, bound,
+                       record.ctypes.data_as(_double_pointer), k_begin, k_end, n_steps,
+                       time.ctypes.data_as(_double_pointer), h, bound,
                        self._scratch.ctypes.data_as(_double_pointer), seconds, ctypes.byref(stop))
         return outcome, stop
 
@@ -215,8 +217,8 @@ class PythonLoop:
                          for m in members]
         self.seconds = np.zeros((len(members), len(CALLS)))
 
-    def run(self, values: np.ndarray, record: np.ndarray, k_begin: int, k_end: int, n_steps: int,
-            t0: float, h: float, bound: float) -> tuple[int, Stop]:
+    def run(self, values: np.ndarray, record: np.ndarray, time: np.ndarray, k_begin: int, k_end: int,
+            n_steps: int, h: float, bound: float) -> tuple[int, Stop]:
         """As `CompiledLoop.run`."""
         stop = Stop(point=k_begin, points=k_begin)
         base = values.ctypes.data
@@ -240,7 +242,7 @@ class PythonLoop:
             return FMI_FAILED, stop
 
         for k in range(k_begin, k_end + 1):
-            t = t0 + h * k
+            t = float(time[k])
             stop.point = k
             for j, instance, get_real, transfer, address in state:
                 status = get_real(instance, transfer.refs_address, transfer.n, address)

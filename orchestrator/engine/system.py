@@ -102,6 +102,7 @@ class System:
         # the master exchanges and records Real signals (`_check_connectors` refuses a connection of any other)
         self.columns = [f"{c}.{o}" for c, comp in self.components.items() for o in comp.names("output", "Real")]
         self.column = {name: i for i, name in enumerate(self.columns)}
+        self.units, self.descriptions = self._declared()
 
     def _check_connectors(self) -> None:
         """Each SSD connector against its FMU's variable, and each connection's units as the FMUs declare them.
@@ -221,9 +222,27 @@ class System:
             self.components[name].exit_initialization()
         return values
 
+    def _declared(self) -> tuple[dict[str, str], dict[str, str]]:
+        """Each column's unit and description as its FMU declares them; a unit the FMU leaves out is the SSD
+        connector's (as `_check_connectors` warns), and one neither declares is ""."""
+        units, descriptions = {}, {}
+        for column in self.columns:
+            component, name = column.split(".", 1)
+            variable = self.components[component].variables[name]
+            connector = self.structure.components[component].connectors.get(name)
+            declared = variable.unit or (variable.declaredType.unit if variable.declaredType is not None else None)
+            units[column] = declared or (connector.unit if connector is not None else None) or ""
+            descriptions[column] = variable.description or ""
+        return units, descriptions
+
+    def _result(self, time: np.ndarray, record: np.ndarray, step_size: float | None = None,
+                error: str | None = None) -> Result:
+        """The `Result` of a run's points, with the columns' units and descriptions."""
+        return Result(self.columns, time, record, error, step_size, self.units, self.descriptions)
+
     def _stopped(self, error: UserError, time: np.ndarray, record: np.ndarray, points: int) -> SimulationError:
         """The error that ends a run stopped by ``error``, holding its first ``points`` points."""
-        partial = Result(self.columns, time[:points], record[:points], error=str(error))
+        partial = self._result(time[:points], record[:points], error=str(error))
         stopped = Diverged if isinstance(error, Divergence) else SimulationError
         return stopped(str(error), partial, getattr(error, "signal", None))
 
