@@ -18,14 +18,15 @@ from pathlib import Path
 from ..atomic import replacing
 from ..fmus import PLANTS
 from . import catalogue, metrics
-from .builds import ensure_built
-from .choices import PAPER_OUTPUT_INTERVAL
+from .builds import archive_name, ensure_built
+from .choices import DEFAULT_NATIVE_BUILD, PAPER_OUTPUT_INTERVAL
 from .engine import simulation
 from .engine.component import LogSink
-from .engine.errors import ConfigurationError, SimulationError
+from .engine.errors import ConfigurationError, InterfaceError, SimulationError
 from .engine.grid import steps_per_output
 from .engine.options import DEFAULT_ALGORITHM, DIVERGENCE_BOUND, RunOptions
 from .engine.result import Result
+from .engine.structure import read_ssv
 
 
 @dataclass(frozen=True)
@@ -146,7 +147,24 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, stop_t
     options = RunOptions(start_time=start_time, stop_time=stop_time, step_size=step_size, interface=interface,
                          algorithm=algorithm, loop=loop, bound=bound, progress=progress, label=label, **integration)
     system, parameter_set = _system_of(system, parameter_set, Setting(options, plant=plant, native=native))
-    return simulation.simulate(system, parameter_set, options, overrides, log, fmu_dir, allow_external_fmus)
+    return _simulate(system, parameter_set, options, overrides, log, fmu_dir, allow_external_fmus)
+
+
+def _simulate(system: Path | str, parameter_set: Path | str | None, options: RunOptions,
+              overrides: Mapping[str, object] | None = None, log: LogSink | None = None,
+              fmu_dir: Path | str | None = None, allow_external_fmus: bool = False) -> Result:
+    """The engine's `simulate <quadcosim.orchestrator.engine.simulation.simulate>`, and where a system's FMU
+    lacks Model Exchange, what the study knows: its pythonfmu FMUs are co-simulation FMUs, its native ones offer
+    both."""
+    try:
+        return simulation.simulate(system, parameter_set, options, overrides, log, fmu_dir, allow_external_fmus)
+    except InterfaceError as error:
+        if error.interface != "me":
+            raise
+        native = DEFAULT_NATIVE_BUILD / archive_name(native=True)
+        raise InterfaceError(f"{error}: quadcosim's pythonfmu FMUs are co-simulation FMUs, and its native FMUs "
+                             f"offer Model Exchange too: run the native archive ('quadcosim build --native' writes "
+                             f"{native}), or an experiment's name alone, which runs the native build", "me") from None
 
 
 def _system_of(system: Path | str, parameter_set: Path | str | None,
@@ -234,8 +252,8 @@ def run_experiment(experiment: str | Path, setting: Setting = PUBLISHED, out: Pa
         return (result.select(options.outputs) if options.outputs else result).every(every)
 
     try:
-        result = simulation.simulate(system, experiment, _labelled(options, name), setting.overrides,
-                                     allow_external_fmus=allow_external_fmus)
+        result = _simulate(system, experiment, _labelled(options, name), setting.overrides,
+                           allow_external_fmus=allow_external_fmus)
     except SimulationError as error:
         written(error.result).write(data)
         # the figure of what was computed replaces an earlier run's, which would not match the file
@@ -292,10 +310,12 @@ def figure(result: Result, title: str, out: Path) -> Path | None:
 
 
 def title_of(experiment: str | Path, changed: Sequence[str] = ()) -> str:
-    """An experiment's description and, on a line of its own, what the run ``changed`` (`differences`)
-    from it, so that the description is read as the published run's."""
+    """An experiment's description (a shipped one's, or a user's SSV's ``description``, else its file's name)
+    and, on a line of its own, what the run ``changed`` (`differences`) from it, so that the description is read
+    as the published run's."""
     stem = Path(experiment).stem
-    title = catalogue.experiments().get(stem, stem)
+    title = catalogue.experiments().get(stem) or (Path(experiment).suffix == ".ssv"
+                                                  and read_ssv(experiment).description) or stem
     if changed:
         title += "\nchanged from it: " + ", ".join(changed)
     return title

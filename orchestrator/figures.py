@@ -373,7 +373,10 @@ def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seed
     ok = frame[frame["status"] == "ok"]
     if len(varied) > 2 or (not varied and not with_seeds) or not metrics:
         return None
-    label = lambda name: f"{name} [{units[name]}]" if units and units.get(name) else name
+    def label(name: str) -> str:  # a metric in words ("peak displacement"), a parameter by its name
+        words = name if "." in name else name.replace("_", " ")
+        return f"{words} [{units[name]}]" if units and units.get(name) else words
+
     columns = min(4, len(metrics))
     rows = -(-len(metrics) // columns)
     fig = new_figure(4.2 * columns, 3.4 * rows + 0.6)
@@ -404,7 +407,11 @@ def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seed
                 ax.legend(fontsize=7)
             ax.set_xlabel(label(varied[0]))
             ax.set_ylabel(label(metric))
+            ax.yaxis.set_major_formatter(ScalarFormatter(useOffset=False))  # no "+2.497" above the axis
             ax.grid(alpha=0.3)
+            missing = int(ok[metric].isna().sum())
+            if missing:
+                ax.set_title(f"{missing} of {len(ok)} runs without a value, left out of the curve", fontsize=8)
         else:
             table = ok.pivot_table(index=varied[1], columns=varied[0], values=metric, aggfunc="mean").reindex(
                 index=sorted(frame[varied[1]].unique()), columns=sorted(frame[varied[0]].unique()))

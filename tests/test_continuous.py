@@ -188,6 +188,8 @@ def test_continuous_master_refuses_what_it_cannot_run(archive, native_archive, c
     with pytest.raises(UserError) as error:
         calls[case]()
     assert expected[case] in str(error.value)
+    if case == "pythonfmu":  # and where FMUs that offer it are
+        assert "'quadcosim build --native' writes quadcosim-build/native/quadcopter-native.ssp" in str(error.value)
 
 
 def test_a_run_leaving_the_bound_stops_there_and_keeps_the_points_before(native_archive):

@@ -3,6 +3,7 @@ wanted; the light commands load neither matplotlib nor scipy."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
+from quadcosim import ssp
 from quadcosim.orchestrator import experiments, figures
 from quadcosim.orchestrator.experiments import simulate
 
@@ -113,7 +115,7 @@ def test_a_sweeps_axes_carry_units_no_offset_whole_run_counts_and_a_key_for_cell
     fig, caption = drawn[-1]
     heatmap, bar = fig.axes
     assert (heatmap.get_xlabel(), heatmap.get_ylabel(), heatmap.get_title()) == (
-        "admittance.Dx [N.s/m]", "admittance.Kx [N/m]", "peak_displacement [m]")
+        "admittance.Dx [N.s/m]", "admittance.Kx [N/m]", "peak displacement [m]")
     fig.canvas.draw()
     assert bar.yaxis.get_offset_text().get_text() == ""  # values differing in the 6th decimal: no "1e-6+2.49"
     assert "Hatched cells: no run there gave a value" in caption
@@ -121,9 +123,18 @@ def test_a_sweeps_axes_carry_units_no_offset_whole_run_counts_and_a_key_for_cell
     seeds = pd.DataFrame({"settling_time": [0.5, nan, 0.7, 0.6, nan], "status": ["ok"] * 5})
     figures.sweep_figure(seeds, [], ["settling_time"], True, tmp_path / "b.png", {"settling_time": "s"})
     histogram = drawn[-1][0].axes[0]
-    assert histogram.get_xlabel() == "settling_time [s]"
+    assert histogram.get_xlabel() == "settling time [s]"
     assert histogram.get_title() == "2 of 5 runs without a value"
     assert all(float(tick).is_integer() for tick in histogram.get_yticks())
+
+    curve = pd.DataFrame({"admittance.Dx": [0.5, 0.5, 1.0, 1.0, 1.5, 1.5],
+                          "settling_time": [nan, nan, 2.4971, 2.4972, 2.4973, nan], "status": ["ok"] * 6})
+    figures.sweep_figure(curve, ["admittance.Dx"], ["settling_time"], True, tmp_path / "c.png", {"settling_time": "s"})
+    line = drawn[-1][0].axes[0]
+    assert (line.get_xlabel(), line.get_ylabel()) == ("admittance.Dx", "settling time [s]")
+    assert line.get_title() == "3 of 6 runs without a value, left out of the curve"
+    drawn[-1][0].canvas.draw()
+    assert line.yaxis.get_offset_text().get_text() == ""  # values differing in the 4th decimal: no "+2.497"
 
 
 def test_a_changed_runs_title_says_what_changed_below_the_published_description():
@@ -178,3 +189,14 @@ def test_the_circle_summary_measures_a_known_amplitude_and_lag_on_part_of_a_turn
     result = Result(list(columns), t, np.column_stack(list(columns.values())))
     _, ratio, lag, peak, final = figures.circle_summary("form", result, push_start=20.0)
     assert (ratio, lag, peak, final) == ("0.500", "30.0", "0.00", "0.000")
+
+
+def test_a_users_ssv_is_titled_with_its_description_else_its_name(tmp_path):
+    text = (ssp.DIR / "fig7-force-k09.ssv").read_text()
+    described = tmp_path / "my-push.ssv"
+    described.write_text(re.sub(r'(<ssv:ParameterSet[^>]*?) description="[^"]*"', r"\1", text)
+                         .replace("<ssv:ParameterSet ", '<ssv:ParameterSet description="A softer push, K = 0.5" ', 1))
+    assert experiments.title_of(described) == "A softer push, K = 0.5"
+    bare = tmp_path / "bare.ssv"
+    bare.write_text(re.sub(r'(<ssv:ParameterSet[^>]*?) description="[^"]*"', r"\1", text))
+    assert experiments.title_of(bare) == "bare"

@@ -28,6 +28,14 @@ class ConfigurationError(UserError, ValueError):
     """An unknown experiment, component or parameter, a bad value, or a bad step or stop time."""
 
 
+class InterfaceError(ConfigurationError):
+    """An FMU that does not offer the FMI interface a run asks for: ``interface``, ``"cs"`` or ``"me"``."""
+
+    def __init__(self, message: str, interface: str) -> None:
+        super().__init__(message)
+        self.interface = interface
+
+
 class SimulationError(UserError, RuntimeError):
     """A run that stopped early.  ``result`` (a `quadcosim.orchestrator.engine.result.Result`) holds what was
     computed up to then.

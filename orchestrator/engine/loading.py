@@ -19,7 +19,7 @@ from fmpy.model_description import ModelDescription
 
 from ...atomic import scratch_folder
 from .component import Component, LogSink
-from .errors import ConfigurationError, UserError, suggest
+from .errors import ConfigurationError, InterfaceError, suggest
 from .fmi2 import FMI2Component
 from .fmi3 import FMI3Component
 from .structure import (
@@ -74,9 +74,10 @@ COMPONENT_CLASSES = {2: FMI2Component, 3: FMI3Component}
 
 
 def open_component(fmu: Path | str, name: str, log: LogSink | None = None, logging: bool = True,
-                   interface: str = "cs") -> Component:
+                   interface: str = "cs", shown: str | None = None) -> Component:
     """Instantiate the FMU ``fmu`` as ``name``, for ``interface`` (``"cs"``, or ``"me"`` for Model Exchange), with
-    the class of its FMI version; a clear error for an FMU that offers no such interface."""
+    the class of its FMI version; a clear error, naming the FMU as ``shown`` (by default its path), for an FMU
+    that offers no such interface."""
     unzip_dir = fmpy.extract(str(fmu), str(scratch_folder("quadcosim-fmu")))
     try:
         description = read_model_description(unzip_dir)
@@ -84,7 +85,7 @@ def open_component(fmu: Path | str, name: str, log: LogSink | None = None, loggi
         kind = description.modelExchange if interface == "me" else description.coSimulation
         if kind is None or version not in COMPONENT_CLASSES or interface not in COMPONENT_CLASSES[version].INTERFACES:
             what = "a Model Exchange" if interface == "me" else "a co-simulation"
-            raise UserError(f"component {name}: FMU {fmu} is not {what} FMU")
+            raise InterfaceError(f"component {name}: FMU {shown or fmu} is not {what} FMU", interface)
         return COMPONENT_CLASSES[version](unzip_dir, description, name, log, logging, interface)
     except BaseException:
         shutil.rmtree(unzip_dir, ignore_errors=True)

@@ -50,7 +50,7 @@ def _open_component(name: str, spec: ComponentSpec, log: LogSink | None, interfa
     with a clear error."""
     check_fmu(name, spec)
     try:
-        return open_component(spec.source, name, log, interface=interface)
+        return open_component(spec.source, name, log, interface=interface, shown=spec.shown)
     except UserError:
         raise
     except Exception as error:  # fmpy's: no modelDescription.xml, no binary for this platform, ...
