@@ -31,6 +31,14 @@ def new_figure(width: float, height: float) -> Figure:
     return fig
 
 
+def legend_above(ax: Axes, ncols: int | None = None) -> None:
+    """``ax``'s legend in a row (``ncols`` entries to a row) just above it, outside the data, so that it hides
+    no curve."""
+    labels = ax.get_legend_handles_labels()[1]
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=ncols or len(labels), fontsize=8, frameon=False,
+              borderaxespad=0.2, handlelength=2.5, columnspacing=1.2)
+
+
 def altitude(result: Result, component: str = "plant", variable: str = "z") -> np.ndarray:
     """−z: the altitude, as the figures draw it (z points down)."""
     return -result[f"{component}.{variable}"]
@@ -58,19 +66,22 @@ def path_figure(result: Result, title: str, out: Path) -> Path:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("altitude −z [m]", labelpad=10)
-    ax.legend(fontsize=8, loc="upper left")
+    legend_above(ax, ncols=3)
     histories = [fig.add_subplot(3, 2, 2 * row + 2) for row in range(3)]
     for ax, label, column in zip(histories, ("x [m]", "y [m]", "altitude −z [m]"), range(3)):
         ax.plot(result.time, reference[:, column], "--", label="reference")
         ax.plot(result.time, path[:, column], label="vehicle")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    histories[0].legend(fontsize=8)
+    legend_above(histories[0])
     histories[-1].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10)
-    return _save(fig, out, caption="The vehicle's path against the reference X_r it is given. z points down: the "
-                                   "altitude drawn is −z, so z = 10 m is 10 m below the start. "
-                                   "Right: the same against time, for settling and overshoot.")
+    moving = np.ptp(reference[len(reference) // 2:], axis=0).max() > 1e-6  # in the second half of the run
+    told = ("The vehicle's path along the moving reference X_r it is given" if moving else
+            "The vehicle's path to the fixed reference X_r it is given")
+    return _save(fig, out, caption=f"{told}. z points down: the altitude drawn is −z, so z = 10 m is 10 m below the "
+                                   "start. Right: the same against time, "
+                                   + ("for the lag behind X_r." if moving else "for settling and overshoot."))
 
 
 def interaction_figure(result: Result, title: str, out: Path) -> Path:
@@ -84,15 +95,15 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
         ax.plot(t, result[f"plant.{axis}"], label=f"{axis} vehicle")
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{axis} [m]")
-        ax.legend(fontsize=8)
+        legend_above(ax)
         ax.grid(alpha=0.3)
     ax = axes[1, 0]
-    for axis in "xy":
-        ax.plot(t, result[f"human.F{axis}"], ":", label=f"F{axis} push")
-        ax.plot(t, result[f"estimator.F{axis}"], label=f"F{axis} estimated")
+    for axis, color in zip("xy", ("C2", "C3")):  # each push and its estimate in one colour
+        ax.plot(t, result[f"human.F{axis}"], ":", color=color, label=f"F{axis} push")
+        ax.plot(t, result[f"estimator.F{axis}"], color=color, label=f"F{axis} estimated")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("force [N]")
-    ax.legend(fontsize=8)
+    legend_above(ax)
     ax.grid(alpha=0.3)
     ax = axes[1, 1]
     ax.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="desired", **_END)
@@ -101,12 +112,12 @@ def interaction_figure(result: Result, title: str, out: Path) -> Path:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=8)
+    legend_above(ax)
     ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
     # fixed margins: tight_layout would cost a third of the drawing time of these long lines
-    top = 0.93 - 0.03 * title.count("\n")  # a changed run's title has a second line
-    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.135, top=top, wspace=0.2, hspace=0.3)
+    top = 0.9 - 0.03 * title.count("\n")  # a changed run's title has a second line
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.135, top=top, wspace=0.2, hspace=0.42)
     return _save(fig, out, tight=False,
                  caption="Top: x and y of the vehicle, its reference X_r and the desired X_d. Bottom left: the "
                          "human's push F and the filter's estimate. Bottom right: the path in the x-y plane. A dot "
@@ -125,7 +136,7 @@ def signals_figure(result: Result, names: list[str], title: str, out: Path) -> P
         for name in names:
             ax.plot(result.time, result[name], label=name)
         ax.set_ylabel(f"[{unit}]" if unit else "(no unit)")
-        ax.legend(fontsize=8, loc="best")
+        legend_above(ax)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10)
@@ -143,8 +154,9 @@ def poles_figure(estimator_parameters: Mapping[str, float], out: Path) -> Path:
         ax.plot(distinct.real, distinct.imag, "x", markersize=8)
         repeated = [i for i in np.argsort(distinct.real) if labelled[i] and counts[i] > 1]
         for k, i in enumerate(repeated):  # coincident poles would hide each other; neighbours' labels alternate
+            # left of the pole, away from the imaginary axis that the right panel ends on
             ax.annotate(f"×{counts[i]}", (distinct[i].real, distinct[i].imag), textcoords="offset points",
-                        xytext=(4, 6) if k % 2 == 0 else (4, -14), fontsize=8, annotation_clip=True)
+                        xytext=(-5, 6) if k % 2 == 0 else (-5, -14), ha="right", fontsize=8, annotation_clip=True)
         ax.axvline(0, color="black", linewidth=0.8)
         ax.set_xlabel("real [1/s]")
         ax.set_ylabel("imaginary [1/s]")
@@ -312,50 +324,64 @@ def compare_vehicles(name: str, runs: Mapping[str, Result]) -> tuple[str, ...]:
     return (name, *(f"{d:.2e}" for d in differences), *(f"{tilt(r).max():.2f}" for r in (first, second)), ended)
 
 
+#: X_d drawn wide and light under the others, so that it shows where X_r runs on it.
+_UNDER = {"color": "0.6", "linewidth": 4, "alpha": 0.45, "solid_capstyle": "butt"}
+
+
 def forms_figure(forms: Mapping[str, Result], out: Path) -> Path:
-    """Fig. 8 side by side for each form of the admittance: the x-y paths and x(t)."""
-    fig = new_figure(5.5 * len(forms), 8)
-    axes = fig.subplots(2, len(forms), squeeze=False)
+    """Fig. 8 side by side for each form of the admittance: the x-y paths and x(t), the columns on the same
+    ranges."""
+    fig = new_figure(5.5 * len(forms), 8.4)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.88, wspace=0.2, hspace=0.35)
+    axes = fig.subplots(2, len(forms), squeeze=False, sharex="row", sharey="row")
     for column, (form, result) in enumerate(forms.items()):
         path, history = axes[0, column], axes[1, column]
-        path.plot(result["trajectory.xd"], result["trajectory.yd"], ":", color="gray", label="X_d desired", **_END)
+        path.plot(result["trajectory.xd"], result["trajectory.yd"], label="X_d desired", **_UNDER)
         path.plot(result["admittance.xr"], result["admittance.yr"], "--", label="X_r reference", **_END)
         path.plot(result["plant.x"], result["plant.y"], label="vehicle", **_END)
-        path.set_aspect("equal", adjustable="datalim")
+        path.set_aspect("equal", adjustable="box")
         path.set_xlabel("x [m]")
         path.set_ylabel("y [m]")
-        path.set_title(form, fontsize=9)
-        history.plot(result.time, result["trajectory.xd"], ":", color="gray", label="x_d")
+        history.plot(result.time, result["trajectory.xd"], label="x_d", **_UNDER)
         history.plot(result.time, result["admittance.xr"], "--", label="x_r")
         history.plot(result.time, result["plant.x"], label="x")
         history.set_xlabel("t [s]")
         history.set_ylabel("x [m]")
         for ax in (path, history):
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
+            legend_above(ax)
+        path.set_title(form, fontsize=9, pad=22)  # above the legend
     fig.suptitle("Fig. 8 with each form of the admittance", fontsize=10)
-    return _save(fig, out, caption="Left: eq. (16) as published, X_d entering through the spring only. Right: "
-                                   "eq. (15), tracking X_d's motion. Top: x-y paths, a dot where each ends; "
-                                   "bottom: x against time.")
+    return _save(fig, out, tight=False,
+                 caption="Left: eq. (16) as published, X_d entering through the spring only. Right: "
+                         "eq. (15), tracking X_d's motion: X_r runs on X_d (the wide grey line) until the push. "
+                         "Top: x-y paths, a dot where each ends; bottom: x against time. Both columns share "
+                         "their ranges.")
 
 
 def vehicles_figure(runs: Mapping[str, Result], title: str, out: Path) -> Path:
-    """One experiment with each vehicle overlaid: x, y and the tilt against time."""
-    fig = new_figure(14, 4)
-    axes = fig.subplots(1, 3)
-    for (vehicle, result), style in zip(runs.items(), ("-", "--")):
-        for ax, axis in zip(axes[:2], "xy"):
-            ax.plot(result.time, result[f"plant.{axis}"], style, label=f"{vehicle} vehicle")
-            ax.set_ylabel(f"{axis} [m]")
-        axes[2].plot(result.time, tilt(result), style, label=f"{vehicle} vehicle")
-    axes[2].set_ylabel("tilt [deg]")
-    for ax in axes:
-        ax.set_xlabel("t [s]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+    """One experiment with each vehicle: x, y and the tilt against time, overlaid (top), and the second vehicle's
+    less the first's (bottom), where the two curves above lie too close to tell apart."""
+    fig = new_figure(14, 6.6)
+    axes = fig.subplots(2, 3, sharex=True)
+    (first, one), (second, other) = runs.items()
+    n = min(len(one), len(other))  # the points both have: a run that stopped early has fewer
+    signals = {"x [m]": lambda r: r["plant.x"], "y [m]": lambda r: r["plant.y"], "tilt [deg]": tilt}
+    for column, (label, signal) in enumerate(signals.items()):
+        top, bottom = axes[:, column]
+        for (vehicle, result), style in zip(runs.items(), ("-", "--")):
+            top.plot(result.time, signal(result), style, label=f"{vehicle} vehicle")
+        bottom.plot(one.time[:n], signal(other)[:n] - signal(one)[:n], color="C2", label=f"{second} − {first}")
+        top.set_ylabel(label)
+        bottom.set_ylabel(f"difference, {label}")
+        bottom.set_xlabel("t [s]")
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
+            legend_above(ax)
     fig.suptitle(title, fontsize=10)
     return _save(fig, out, caption="The same experiment with the linear near-hover vehicle and the nonlinear rigid "
-                                   "body; the tilt is the angle of the thrust axis from the vertical.")
+                                   "body; the tilt is the angle of the thrust axis from the vertical. Bottom: the "
+                                   f"{second} vehicle's value less the {first}'s.")
 
 
 def format_table(columns: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
@@ -404,7 +430,7 @@ def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seed
             ax.plot(mean.index, mean.values, "o-", label="mean over the seeds" if with_seeds else None)
             if with_seeds:
                 ax.fill_between(mean.index, low.values, high.values, alpha=0.25, label="min to max")
-                ax.legend(fontsize=7)
+                legend_above(ax)
             ax.set_xlabel(label(varied[0]))
             ax.set_ylabel(label(metric))
             ax.yaxis.set_major_formatter(ScalarFormatter(useOffset=False))  # no "+2.497" above the axis

@@ -161,7 +161,7 @@ def test_the_3d_path_states_z_down_and_shows_start_and_goal_apart(drawn, native_
     assert {"start", "X_r at the end", "vehicle at the end"} <= set(labels)
 
 
-def test_fig5s_multiplicity_labels_do_not_overlap(drawn, tmp_path):
+def test_fig5s_multiplicity_labels_overlap_neither_each_other_nor_the_imaginary_axis(drawn, tmp_path):
     from quadcosim.orchestrator.reference import default_parameters
 
     figures.poles_figure(default_parameters("estimator"), tmp_path / "fig5.png")
@@ -173,6 +173,8 @@ def test_fig5s_multiplicity_labels_do_not_overlap(drawn, tmp_path):
         assert boxes, "no multiplicity is labelled"
         for i, first in enumerate(boxes):
             assert not any(first.overlaps(second) for second in boxes[i + 1:])
+        axis = ax.transData.transform((0.0, 0.0))[0]  # the vertical line at Re s = 0, in pixels
+        assert not any(box.x0 <= axis <= box.x1 for box in boxes)
 
 
 def test_the_circle_summary_measures_a_known_amplitude_and_lag_on_part_of_a_turn_off_the_origin():
@@ -200,3 +202,62 @@ def test_a_users_ssv_is_titled_with_its_description_else_its_name(tmp_path):
     bare = tmp_path / "bare.ssv"
     bare.write_text(re.sub(r'(<ssv:ParameterSet[^>]*?) description="[^"]*"', r"\1", text))
     assert experiments.title_of(bare) == "bare"
+
+
+def legends_over_lines(fig) -> list[str]:
+    """Each legend box of ``fig`` that covers a point of a drawn line, of any panel: matplotlib gives the box's
+    extent and every point's, in pixels, once the figure is drawn (a 3-D line's points as projected)."""
+    fig.canvas.draw()
+    legends = [*(ax.get_legend() for ax in fig.axes if ax.get_legend() is not None), *fig.legends]
+    covered = []
+    for legend in legends:
+        box = legend.get_window_extent()
+        for ax in fig.axes:
+            for line in ax.get_lines():
+                points = line.get_transform().transform(np.asarray(line.get_xydata(), dtype=float))
+                inside = ((box.x0 < points[:, 0]) & (points[:, 0] < box.x1)
+                          & (box.y0 < points[:, 1]) & (points[:, 1] < box.y1))
+                if inside.any():
+                    texts = [t.get_text() for t in legend.get_texts()]
+                    covered.append(f"the legend of {texts} covers {inside.sum()} points of {line.get_label()!r}")
+    return covered
+
+
+def test_no_legend_of_paper_covers_a_curve_and_each_comparison_can_be_told_apart(drawn, cache, native_archive,
+                                                                                   tmp_path):
+    """Every figure that ``quadcosim paper`` draws, each legend against every line's every point; and what each
+    figure compares is drawn so that a reader can tell the curves apart."""
+    experiments.paper(tmp_path / "out", progress=False, native=True)
+    assert len(drawn) >= 10
+    for fig, _caption in drawn:
+        assert legends_over_lines(fig) == [], fig.get_suptitle()
+    by_title = {fig.get_suptitle(): fig for fig, _ in drawn}
+    fig8 = next(f for f, c in drawn if f.get_suptitle().startswith("Fig. 8: ") and c.startswith("Top: x and y"))
+    force = {line.get_label(): line.get_color() for line in fig8.axes[2].get_lines()}
+    assert force["Fx push"] == force["Fx estimated"] != force["Fy push"] == force["Fy estimated"]
+    forms = by_title["Fig. 8 with each form of the admittance"]
+    paths, histories = forms.axes[:2], forms.axes[2:]  # row by row
+    for row in (paths, histories):
+        assert row[0].get_xlim() == row[1].get_xlim() and row[0].get_ylim() == row[1].get_ylim()
+    for ax in forms.axes:  # X_d wider than X_r, so that it shows where X_r runs on it
+        desired, reference = ax.get_lines()[:2]
+        assert desired.get_linewidth() > 2 * reference.get_linewidth()
+    [vehicles] = [f for f, c in drawn if "Bottom: the nonlinear vehicle's value less the linear's" in c
+                  and "K = 0.9 N/m, X_d at the origin" in f.get_suptitle()]
+    top_x, bottom_x = vehicles.axes[0], vehicles.axes[3]
+    linear, nonlinear = (line.get_ydata(orig=True) for line in top_x.get_lines())
+    n = min(len(linear), len(nonlinear))
+    np.testing.assert_array_equal(bottom_x.get_lines()[0].get_ydata(orig=True), nonlinear[:n] - linear[:n])
+    assert 1e-4 < np.abs(nonlinear[:n] - linear[:n]).max() < 0.1  # centimetres apart: too close to tell above
+
+
+def test_no_legend_of_plot_or_a_sweep_covers_a_curve(drawn, native_archive, tmp_path):
+    pd = pytest.importorskip("pandas")
+    result = simulate(native_archive, "fig8-circle-force", progress=False)
+    figures.signals_figure(result, ["plant.x", "admittance.xr", "estimator.Fx", "estimator.Fy"], "plot",
+                           tmp_path / "p.png")
+    frame = pd.DataFrame({"admittance.Dx": np.repeat([0.5, 1.0, 1.5, 2.0], 3),
+                          "peak_displacement": np.linspace(2.6, 1.4, 12), "status": ["ok"] * 12})
+    figures.sweep_figure(frame, ["admittance.Dx"], ["peak_displacement"], True, tmp_path / "s.png")
+    for fig, _caption in drawn:
+        assert legends_over_lines(fig) == []
