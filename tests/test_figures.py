@@ -231,6 +231,10 @@ def test_no_legend_of_paper_covers_a_curve_and_each_comparison_can_be_told_apart
     assert len(drawn) >= 10
     for fig, _caption in drawn:
         assert legends_over_lines(fig) == [], fig.get_suptitle()
+        changed = [line for line in fig.get_suptitle().splitlines() if line.startswith("changed from it")]
+        # what paper --native changes, and the tracking run's own change: nothing else (no system=quadcopter)
+        assert changed in ([], ["changed from it: native"],
+                           ["changed from it: admittance.track_desired_motion=True, native"]), fig.get_suptitle()
     by_title = {fig.get_suptitle(): fig for fig, _ in drawn}
     fig8 = next(f for f, c in drawn if f.get_suptitle().startswith("Fig. 8: ") and c.startswith("Top: x and y"))
     force = {line.get_label(): line.get_color() for line in fig8.axes[2].get_lines()}
@@ -261,3 +265,13 @@ def test_no_legend_of_plot_or_a_sweep_covers_a_curve(drawn, native_archive, tmp_
     figures.sweep_figure(frame, ["admittance.Dx"], ["peak_displacement"], True, tmp_path / "s.png")
     for fig, _caption in drawn:
         assert legends_over_lines(fig) == []
+
+
+@pytest.mark.slow
+def test_papers_figures_say_nothing_changed_but_the_other_forms(drawn, cache, tmp_path):
+    """``quadcosim paper`` runs the published experiments: no figure's title has a "changed from it" line, but
+    the run of Fig. 8 in the other form of the admittance, which says so."""
+    experiments.paper(tmp_path / "out", progress=False)
+    assert len(drawn) >= 10
+    changed = [fig.get_suptitle().splitlines()[-1] for fig, _ in drawn if "changed from it" in fig.get_suptitle()]
+    assert changed == ["changed from it: admittance.track_desired_motion=True"]
