@@ -437,7 +437,8 @@ def sweep_figure(frame: object, varied: list[str], metrics: list[str], with_seed
             ax.grid(alpha=0.3)
             missing = int(ok[metric].isna().sum())
             if missing:
-                ax.set_title(f"{missing} of {len(ok)} runs without a value, left out of the curve", fontsize=8)
+                ax.set_title(f"{missing} of {len(ok)} runs without a value, left out of the curve", fontsize=8,
+                             pad=18 if with_seeds else None)  # above the legend
         else:
             table = ok.pivot_table(index=varied[1], columns=varied[0], values=metric, aggfunc="mean").reindex(
                 index=sorted(frame[varied[1]].unique()), columns=sorted(frame[varied[0]].unique()))

@@ -223,6 +223,7 @@ def legends_over_lines(fig) -> list[str]:
     return covered
 
 
+@pytest.mark.slow
 def test_no_legend_of_paper_covers_a_curve_and_each_comparison_can_be_told_apart(drawn, cache, native_archive,
                                                                                    tmp_path):
     """Every figure that ``quadcosim paper`` draws, each legend against every line's every point; and what each

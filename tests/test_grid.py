@@ -43,6 +43,7 @@ def test_a_step_without_a_short_decimal_is_the_plain_product():
     np.testing.assert_array_equal(communication_points(0.5, step, 100), 0.5 + step * np.arange(101))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("experiment", catalogue.names())
 def test_every_experiments_csv_time_reads_as_decimals(experiment, cache, tmp_path, monkeypatch):
     """The time column of the CSV that ``quadcosim run`` writes, as text: k/1000, as a person writes it."""
