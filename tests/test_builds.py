@@ -78,10 +78,11 @@ def test_the_cache_keeps_the_most_recently_used_builds(cache):
         (folder / "built-with-pythonfmu.txt").write_text("older sources\n")
         os.utime(folder / "built-with-pythonfmu.txt", (1000 + k, 1000 + k))
         old.append(folder)
+    gone = len(list(root.glob("*/built-with-*.txt"))) - builds.KEPT_BUILDS  # the session's builds are newer
     builds.ensure_built(progress=False)
     kept = {p.parent.name for p in root.glob("*/built-with-*.txt")}
     assert len(kept) == builds.KEPT_BUILDS and builds.cached_build().name in kept
-    assert not old[0].exists() and not old[1].exists() and old[2].exists()  # the least recently used go
+    assert [folder.exists() for folder in old] == [False] * gone + [True] * (len(old) - gone)  # the oldest go
 
 
 def _second_environment(tmp_path: Path) -> Path:

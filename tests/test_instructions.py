@@ -88,8 +88,10 @@ def test_every_instruction_is_run_here_or_elsewhere_or_says_why_not():
 
 
 def _needs_native(instruction: Instruction) -> bool:
-    return bool(re.search(r"--native|--interface me|native=True|quadcosim-build/native|setting=Setting",
-                          instruction.text))
+    """Whether the instruction runs native FMUs, which need a C compiler (``quadcosim sweep`` runs them by
+    default)."""
+    return bool(re.search(r"--native|--interface me|native=True|quadcosim-build/native|setting=Setting"
+                          r"|quadcosim sweep", instruction.text))
 
 
 @pytest.fixture

@@ -50,7 +50,8 @@ def test_the_csv_names_each_columns_unit_on_its_second_line(run, declared, tmp_p
     path = run.write(tmp_path / "run.csv")
     header, units = path.read_text().splitlines()[:2]
     assert units == "# units: " + ",".join(["s", *(declared[n][0] for n in header.split(",")[1:])])
-    frame = pd.read_csv(path, comment="#", float_precision="round_trip")  # pandas 2.2 rounds otherwise
+    exact = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}  # 3.0: the default
+    frame = pd.read_csv(path, comment="#", **exact)
     np.testing.assert_array_equal(frame["plant.x"].to_numpy(), run["plant.x"])
     table = np.genfromtxt(path, delimiter=",", names=True, deletechars="")
     np.testing.assert_array_equal(table["estimator.Fx"], run["estimator.Fx"])
