@@ -189,7 +189,7 @@ def _read_csv(path: Path) -> Result:
     opener = gzip.open if path.name.endswith(".gz") else open
     with opener(path, "rt", newline="") as f:
         text = f.read()
-    comments = [line for line in text.splitlines()[:3] if line.startswith("#")]
+    comments = [line.rstrip("\r") for line in text.split("\n", 3)[:3] if line.startswith("#")]  # the first lines
     error = next((line[len("# incomplete run: "):] for line in comments if line.startswith("# incomplete run: ")),
                  None)
     units = next((line[len("# units: "):].split(",") for line in comments if line.startswith("# units: ")), [])
