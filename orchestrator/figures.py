@@ -212,12 +212,8 @@ def _save(fig: Figure, out: Path, caption: str, tight: bool = True) -> Path:
 
 
 def _thin_lines(ax: Axes, width: float, height: float) -> None:
-    """Keep of each line of ``ax`` (``width`` × ``height`` pixels) only the points its pixels need.
-
-    A line against a rising x (time) keeps, in each pixel column, its first, last, lowest and
-    highest points, so every peak and every vertical stroke stays; any other line (a path in
-    the plane or in 3-D) keeps a point after each half pixel of its travel, and its last point.
-    """
+    """Keep of each line of ``ax`` (``width`` × ``height`` pixels) only the points its pixels need
+    (`kept_points`)."""
     if ax.name == "3d":
         x0, x1, y0, y1, z0, z1 = ax.get_w_lims()
         scale = np.array([(x1 - x0), (y1 - y0), (z1 - z0)]) / max(width, height)
@@ -226,17 +222,30 @@ def _thin_lines(ax: Axes, width: float, height: float) -> None:
         scale = np.array([(x1 - x0) / width, (y1 - y0) / height])
     for line in ax.get_lines():
         points = np.column_stack(line.get_data_3d() if ax.name == "3d" else line.get_data()).astype(float)
-        if len(points) <= 4 * width or not np.isfinite(points).all() or not np.all(scale > 0):
+        if len(points) <= 4 * width:
             continue
-        if ax.name != "3d" and np.all(np.diff(points[:, 0]) > 0):
-            keep = _per_column(np.floor((points[:, 0] - x0) / scale[0]).astype(np.int64), points[:, 1])
-        else:
-            travel = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0) / scale, axis=1))])
-            keep = np.union1d(np.unique(np.floor(2 * travel), return_index=True)[1], [len(points) - 1])
+        keep = kept_points(points, scale, x0, by_column=ax.name != "3d")
         if ax.name == "3d":
             line.set_data_3d(*points[keep].T)
         else:
             line.set_data(*points[keep].T)
+
+
+def kept_points(points: np.ndarray, scale: np.ndarray, x0: float, by_column: bool = True) -> np.ndarray:
+    """The indices of the points of a line (rows of ``points``) that a drawing of ``scale`` data units a pixel
+    (per axis), whose first column starts at ``x0``, needs.
+
+    A line against a rising x (time; ``by_column``) keeps, in each pixel column, its first, last, lowest
+    and highest points, so every peak and every vertical stroke stays; any other line (a path in the
+    plane or in 3-D) keeps a point after each half pixel of its travel, and its last point.  A line
+    with a value not finite, or a scale of zero, keeps every point.
+    """
+    if not np.isfinite(points).all() or not np.all(scale > 0):
+        return np.arange(len(points))
+    if by_column and np.all(np.diff(points[:, 0]) > 0):
+        return _per_column(np.floor((points[:, 0] - x0) / scale[0]).astype(np.int64), points[:, 1])
+    travel = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0) / scale, axis=1))])
+    return np.union1d(np.unique(np.floor(2 * travel), return_index=True)[1], [len(points) - 1])
 
 
 def _per_column(column: np.ndarray, y: np.ndarray) -> np.ndarray:

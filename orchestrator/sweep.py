@@ -26,7 +26,7 @@ import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import AbstractContextManager, contextmanager
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -35,14 +35,12 @@ import numpy as np
 from ..atomic import replacing, scratch_folder
 from .choices import TABLE_FORMATS
 from .engine import names
-from .engine.cosimulation import CoSimulation
 from .engine.errors import ConfigurationError, Diverged, SimulationError, suggest
 from .engine.loading import load, model_description_of
 from .engine.options import RunOptions
 from .engine.progress import ProgressLines, on_a_terminal
 from .engine.result import Result
-from .engine.simulation import run_grid
-from .engine.system import group_parameters
+from .engine.simulation import LoadedSystem
 from .experiments import PUBLISHED, Setting
 from .metrics import METRIC_UNITS, METRICS, Metric
 
@@ -159,29 +157,14 @@ class _WorkerSystem:
     """A worker's system: the archive unpacked and its FMUs instantiated once, reset between runs."""
 
     def __init__(self, job: Job) -> None:
-        context = load(job.system, job.experiment, running=False)  # the sweep warned, once, before the runs
-        loaded = context.__enter__()
-        self.structure, self.parameter_set = loaded.structure, loaded.parameter_set
-        self.cosim = CoSimulation(self.structure, log=lambda *message: None)
-        self.used = False
+        # the sweep warned, once, before the runs, of an archive's Python
+        self.loaded = LoadedSystem(job.system, job.experiment, log=lambda *message: None, running=False)
         # Closed by `close`, or else when the worker process exits (multiprocessing runs these finalizers, not
         # atexit, in a forked worker): the unpacked archive and the FMUs' folders are removed either way.
-        self.close = multiprocessing.util.Finalize(self, _close_system, (self.cosim, context), exitpriority=0)
+        self.close = multiprocessing.util.Finalize(self, self.loaded.close, exitpriority=0)
 
     def run(self, job: Job, run: Run) -> Result:
-        if self.used:
-            self.cosim.reset()
-        self.used = True
-        start, h, n_steps = run_grid(self.structure, self.parameter_set, job.options)
-        values = {**(self.parameter_set.values if self.parameter_set else {}), **job.overrides, **run.values}
-        self.cosim.initialize(start, start + n_steps * h, group_parameters(self.cosim, values))
-        return self.cosim.run(start, h, n_steps, job.options)
-
-
-
-def _close_system(cosim: CoSimulation, context: AbstractContextManager) -> None:
-    cosim.close()
-    context.__exit__(None, None, None)
+        return self.loaded.run(job.options, {**job.overrides, **run.values})
 
 
 _WORKER = threading.local()

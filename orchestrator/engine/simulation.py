@@ -2,14 +2,17 @@
 
 `simulate` loads a system (an ``.ssp`` archive or an SSD) once, instantiates
 its FMUs for the interface `RunOptions` names, sets the parameter set and the
-overrides, initialises and runs it, and closes it.  It knows systems and FMUs
-only: what an experiment's name means is the study's business.
+overrides, initialises and runs it, and closes it.  `LoadedSystem` keeps a
+co-simulated system loaded for many runs (a sweep's, an interactive page's).
+It knows systems and FMUs only: what an experiment's name means is the study's
+business.
 """
 
 from __future__ import annotations
 
 import sys
 from collections.abc import Mapping
+from contextlib import ExitStack
 from pathlib import Path
 
 from fmpy.fmi2 import fmi2Error
@@ -86,6 +89,42 @@ def simulate(system: Path | str, parameter_set: Path | str | None = None, option
             return running.run(start, h, n_steps, options)
         finally:
             running.close()
+
+
+class LoadedSystem:
+    """A system co-simulated many times: loaded and its FMUs instantiated once, and reset (``fmiXReset``) between
+    runs, so that a run costs its loop, not an unpacking and a load.
+
+    Each `run` is `simulate`'s run of the same system, parameter set and overrides.  An FMU that failed may not
+    reset: after a run raises, `close` it and load the system anew.  Not for two threads at once.
+    """
+
+    def __init__(self, system: Path | str, parameter_set: Path | str | None = None, log: LogSink | None = None,
+                 running: bool = True) -> None:
+        from .cosimulation import CoSimulation
+
+        with ExitStack() as stack:
+            loaded = stack.enter_context(load(system, parameter_set, running=running))
+            self.structure, self.parameter_set = loaded.structure, loaded.parameter_set
+            self.cosimulation = CoSimulation(self.structure, log if log is not None else _print_log)
+            stack.callback(self.cosimulation.close)
+            self._opened = stack.pop_all()
+        self._used = False
+
+    def run(self, options: RunOptions = DEFAULT_OPTIONS, overrides: Mapping[str, object] | None = None) -> Result:
+        """Run once, as `simulate` would with these ``options`` (co-simulation) and ``overrides``."""
+        if self._used:
+            self.cosimulation.reset()
+        self._used = True
+        start, h, n_steps = run_grid(self.structure, self.parameter_set, options)
+        values = {**(self.parameter_set.values if self.parameter_set else {}), **(overrides or {})}
+        self.cosimulation.initialize(start, communication_point(start, h, n_steps),
+                                     group_parameters(self.cosimulation, values))
+        return self.cosimulation.run(start, h, n_steps, options)
+
+    def close(self) -> None:
+        """Free the FMUs and the unpacked archive's hold (again: nothing)."""
+        self._opened.close()
 
 
 def _print_log(component: str, status: int, message: str) -> None:
