@@ -25,6 +25,7 @@ nav:
       - Running experiments: running.md
       - What is refused: refused.md
       - Sweeps: sweeps.md
+      - The web page: app.md
       - Swapping blocks: swapping.md
       - Other tools: other-tools.md
   - How it works:

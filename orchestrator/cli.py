@@ -175,6 +175,16 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--format", choices=TABLE_FORMATS, default="csv", dest="file_format",
                        help="the table's format (default csv; parquet needs pyarrow)")
     sweep.add_argument("--keep-series", action="store_true", help="also write every run's full time series")
+
+    app = commands.add_parser("app", parents=[after], help="serve the study as a web page on 127.0.0.1: change a "
+                              "parameter, see the loop run again (pip install 'quadcosim[app]')")
+    app.add_argument("systems", nargs="*", type=Path, metavar="SSV_OR_ARCHIVE",
+                     help="a user's SSV (run in the shipped system) or .ssp/SSD (its experiments) to offer too")
+    app.add_argument("--port", type=int, default=8050, help="the port on 127.0.0.1 (default 8050; 0: a free one)")
+    fmus = app.add_mutually_exclusive_group()
+    fmus.add_argument("--native", action="store_true", help="the native FMUs (the default where a C compiler "
+                      "builds them)")
+    fmus.add_argument("--pythonfmu", action="store_true", help="the pythonfmu FMUs (the default without one)")
     return parser
 
 
@@ -316,8 +326,15 @@ def _plot(args: argparse.Namespace) -> None:
     print(signals_figure(result, names, f"{args.result.name}: {', '.join(args.signals)}", out))
 
 
+def _app(args: argparse.Namespace) -> None:
+    """``quadcosim app``: the page, until Ctrl-C."""
+    from .app import serve
+
+    serve(args.systems, args.port, native=True if args.native else False if args.pythonfmu else None)
+
+
 COMMANDS = {"build": _build, "describe": _describe, "list": _list, "run": _run, "paper": _paper, "plot": _plot,
-            "sweep": _sweep}
+            "sweep": _sweep, "app": _app}
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *where: object) -> None:
