@@ -142,6 +142,7 @@ def test_a_users_ssv_and_archive_join_the_experiments(browser, user_cache, archi
         tab.close()
 
 
+@pytest.mark.slow
 def test_the_downloaded_ssv_and_csv_are_the_run_on_the_page(page, tmp_path):
     choose(page, "fig6-force-k0")
     set_value(page, "admittance.Dx", "2.5")
@@ -174,6 +175,16 @@ def test_the_page_loads_nothing_from_outside_127_0_0_1(browser, server):
         [u for u in asked if not u.startswith(server)]
 
 
+@pytest.mark.slow
+def test_a_slider_moved_sets_its_number_and_runs(page):
+    choose(page, "fig7-force-k09")
+    slider = page.locator(field("admittance.Kx").replace('"type":"value"', '"type":"slider"')).bounding_box()
+    page.mouse.click(slider["x"] + 0.8 * slider["width"], slider["y"] + slider["height"] / 2)  # 80% of 0 to 5 N/m
+    value = float(page.input_value(field("admittance.Kx")))
+    assert abs(value - 4.0) < 0.1 and f"Kx={value!r}:" in settled(page, "Kx=")
+
+
+@pytest.mark.slow
 def test_a_pinned_run_stays_under_the_next_ones(page):
     choose(page, "fig7-force-k09")
     page.click("#pin")
@@ -188,6 +199,7 @@ def test_a_pinned_run_stays_under_the_next_ones(page):
                            ".some(t => t.meta && t.meta.pinned)")
 
 
+@pytest.mark.slow
 def test_a_block_of_the_diagram_lists_its_parameters_and_plots_its_signals(page):
     page.click("#diagram .points path >> nth=4", force=True)  # the plant, fourth of Fig. 2's blocks
     page.wait_for_selector(".parameters")
@@ -249,3 +261,12 @@ def test_a_bad_start_is_one_line(arguments, said):
     done = subprocess.run([sys.executable, "-m", "quadcosim.orchestrator.cli", "app", *arguments],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 1 and said in done.stderr and "Traceback" not in done.stderr
+
+
+def test_sigterm_stops_the_server_and_says_so(user_cache):
+    process = subprocess.Popen([sys.executable, "-m", "quadcosim.orchestrator.cli", "app", "--port", "0"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=user_cache)
+    assert "http://127.0.0.1:" in process.stdout.readline()
+    process.terminate()
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 0 and stderr.strip().endswith("quadcosim app: stopped"), stderr

@@ -56,9 +56,8 @@ def serve(systems: Sequence[Path] = (), port: int = DEFAULT_PORT, native: bool |
     print(f"quadcosim app: http://{HOST}:{server.server_port}/ ({len(session.experiments)} experiments, {fmus} "
           "FMUs; Ctrl-C stops it)", flush=True)
     try:
-        server.serve_forever()
-    except KeyboardInterrupt:
-        print("quadcosim app: stopped", file=sys.stderr)
+        server.serve_forever()  # werkzeug's returns on Ctrl-C, and on SIGTERM (the command line's KeyboardInterrupt)
     finally:
         server.server_close()
         session.close()
+    print("quadcosim app: stopped", file=sys.stderr)
