@@ -18,7 +18,7 @@ from ...fmus import PLANTS
 from .. import metrics
 from ..engine.loading import load
 from . import plots
-from .session import NOISE, STEP, VEHICLE, Parameter, Session
+from .session import NOISE, STEP, VEHICLE, Experiment, Parameter, Session
 
 #: The page's controls, by group: the parameters of the shipped system it offers, as ``component.parameter``.
 CONTROLS = {
@@ -220,7 +220,7 @@ def _range(low: float | None, high: float | None) -> str:
     return f"≥ {low:g}" if low is not None else f"≤ {high:g}" if high is not None else ""
 
 
-def _control(p: Parameter, session: Session, experiment: object) -> html.Div:
+def _control(p: Parameter, session: Session, experiment: Experiment) -> html.Div:
     """A parameter's control: a switch, a choice, or a slider beside a number, with its unit, range and
     description."""
     label = html.Label(f"{p.name}" + (f" [{p.unit}]" if p.unit else ""), title=p.description)
@@ -250,7 +250,7 @@ def _control(p: Parameter, session: Session, experiment: object) -> html.Div:
                     className="parameter")
 
 
-def _span(p: Parameter, session: Session, experiment: object) -> tuple[float, float]:
+def _span(p: Parameter, session: Session, experiment: Experiment) -> tuple[float, float]:
     """A slider's span: the declared range, else `SPANS`, else from 0 (or the declared minimum) to twice the
     published value; a push's window spans the run."""
     if p.name in ("human.t_start", "human.t_end"):
