@@ -53,10 +53,12 @@ def serve(systems: Sequence[Path] = (), port: int = DEFAULT_PORT, native: bool |
     except OSError as error:
         raise ConfigurationError(f"cannot serve on {HOST}:{port}: {error.strerror or error}") from None
     fmus = "native" if session.native else "pythonfmu"
-    print(f"quadcosim app: http://{HOST}:{server.server_port}/ ({len(session.experiments)} experiments, {fmus} "
-          "FMUs; Ctrl-C stops it)", flush=True)
     try:
-        server.serve_forever()  # werkzeug's returns on Ctrl-C, and on SIGTERM (the command line's KeyboardInterrupt)
+        print(f"quadcosim app: http://{HOST}:{server.server_port}/ ({len(session.experiments)} experiments, {fmus} "
+              "FMUs; Ctrl-C stops it)", flush=True)
+        server.serve_forever()
+    except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (the command line's): the way a server is stopped
+        pass  # (werkzeug's loop ends on it by itself, but not before the loop has started)
     finally:
         server.server_close()
         session.close()
