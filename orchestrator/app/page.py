@@ -16,7 +16,6 @@ from dash import ALL, MATCH, Dash, Input, Output, State, dcc, html, no_update
 
 from ...fmus import PLANTS
 from .. import metrics
-from ..engine.loading import load
 from . import plots
 from .session import NOISE, STEP, VEHICLE, Experiment, Parameter, Session
 
@@ -126,8 +125,7 @@ def _callbacks(app: Dash, session: Session) -> None:
             if shown:
                 groups.append(html.Fieldset([html.Legend(group), *(_control(p, session, experiment)
                                                                    for p in shown)]))
-        with load(session.system_of(experiment), running=False) as loaded:
-            structure = loaded.structure
+        structure, _ = session.structure(experiment)
         connections = [(*c.start, *c.end) for c in structure.connections]
         return groups, plots.diagram(connections, list(structure.components))
 
@@ -254,7 +252,7 @@ def _span(p: Parameter, session: Session, experiment: Experiment) -> tuple[float
     """A slider's span: the declared range, else `SPANS`, else from 0 (or the declared minimum) to twice the
     published value; a push's window spans the run."""
     if p.name in ("human.t_start", "human.t_end"):
-        pset = session.parameter_set(experiment)
+        _, pset = session.structure(experiment)
         return 0.0, float(pset.stop_time if pset and pset.stop_time else max(1.0, 2 * p.published))
     for prefix, span in SPANS.items():
         if p.name.startswith(prefix):

@@ -21,12 +21,13 @@ from ...fmus import PLANTS
 from .. import catalogue
 from ..builds import ensure_built
 from ..describe import describe
+from ..engine import names
 from ..engine.errors import ConfigurationError, SimulationError, UserError
 from ..engine.loading import load
 from ..engine.options import RunOptions
 from ..engine.result import Result
 from ..engine.simulation import LoadedSystem
-from ..engine.structure import ParameterSet, write_ssv
+from ..engine.structure import ParameterSet, SystemStructure, write_ssv
 from ..experiments import title_of
 
 #: The page's own settings beside the FMUs' parameters: the step, the vehicle and the noise switch.
@@ -97,6 +98,7 @@ class Session:
             for name in named:
                 self._add(Experiment(f"{path.stem}: {name}", f"{path.name}, experiment {name}", name, path))
         self._lock = threading.Lock()
+        self._built: dict[str, Path] = {}
         self._loaded: dict[tuple[Path, str | None], LoadedSystem] = {}
         self._described: dict[Path, dict[str, dict[str, object]]] = {}
         self._parameters: dict[tuple[str, str], dict[str, Parameter]] = {}
@@ -115,10 +117,13 @@ class Session:
     # -- what an experiment offers ---------------------------------------------------------
 
     def system_of(self, experiment: Experiment, vehicle: str = "linear") -> Path:
-        """The archive or SSD ``experiment`` runs in: its own, or the build of ``vehicle``."""
+        """The archive or SSD ``experiment`` runs in: its own, or the build of ``vehicle`` (found or built once a
+        session, not at every run: `ensure_built` hashes the sources to tell)."""
         if experiment.system is not None:
             return experiment.system
-        return Path(ensure_built(plant=vehicle, native=self.native, progress=False))
+        if vehicle not in self._built:
+            self._built[vehicle] = Path(ensure_built(plant=vehicle, native=self.native, progress=False))
+        return self._built[vehicle]
 
     def components(self, experiment: Experiment, vehicle: str = "linear") -> dict[str, dict[str, object]]:
         """`describe` of the experiment's system: every component's variables, as declared (read once)."""
@@ -127,9 +132,11 @@ class Session:
             self._described[system] = describe(system)
         return self._described[system]
 
-    def parameter_set(self, experiment: Experiment, vehicle: str = "linear") -> ParameterSet | None:
+    def structure(self, experiment: Experiment, vehicle: str = "linear") -> tuple[SystemStructure,
+                                                                                    ParameterSet | None]:
+        """The experiment's system structure and its parameter set, in one reading of its SSD."""
         with load(self.system_of(experiment, vehicle), experiment.parameter_set, running=False) as loaded:
-            return loaded.parameter_set
+            return loaded.structure, loaded.parameter_set
 
     def parameters(self, experiment: Experiment, vehicle: str = "linear") -> dict[str, Parameter]:
         """Every parameter of the experiment's system with its published value (the parameter set's, else the
@@ -139,7 +146,7 @@ class Session:
         return self._parameters[experiment.name, vehicle]
 
     def _read_parameters(self, experiment: Experiment, vehicle: str) -> dict[str, Parameter]:
-        pset = self.parameter_set(experiment, vehicle)
+        structure, pset = self.structure(experiment, vehicle)
         published = pset.values if pset else {}
         found = {}
         for component, described in self.components(experiment, vehicle).items():
@@ -148,11 +155,10 @@ class Session:
                     continue
                 name = f"{component}.{v['name']}"
                 value = published.get(name, v["start"])
-                found[name] = Parameter(name, v["type"], _typed(value, v["type"]), v["unit"] or "",
+                found[name] = Parameter(name, v["type"], _typed(name, value, v["type"]), v["unit"] or "",
                                         v["description"] or "", v["min"], v["max"])
-        with load(self.system_of(experiment, vehicle), running=False) as loaded:
-            step = loaded.structure.step_size
-        found[STEP] = Parameter(STEP, "Real", step, "s", "Communication step h of the co-simulation", 0.0)
+        found[STEP] = Parameter(STEP, "Real", structure.step_size, "s", "Communication step h of the co-simulation",
+                                0.0)
         found[VEHICLE] = Parameter(VEHICLE, "String", "linear", "", "The vehicle: the linear near-hover model or "
                                    "the nonlinear rigid body")
         if all(name in found for name in NOISE_VARIANCES):
@@ -176,7 +182,7 @@ class Session:
                 raise ConfigurationError(f"unknown parameter {name!r} of experiment {experiment.name!r}")
             if value is None or value == "":
                 raise ConfigurationError(f"{name}: enter a value")
-            checked[name] = _typed(value, parameters[name].type)
+            checked[name] = _typed(name, value, parameters[name].type)
         changed = {name: value for name, value in checked.items() if "." in name and not name.startswith("run.")
                    and value != parameters[name].published}
         if NOISE in checked and not checked[NOISE] and parameters[NOISE].published:
@@ -256,9 +262,8 @@ class Session:
         parameter values.)"""
         experiment = self.experiment(name)
         overrides, vehicle, _ = self.overrides(experiment, values)
-        pset = self.parameter_set(experiment, vehicle)
-        with load(self.system_of(experiment, vehicle), running=False) as loaded:
-            stop = pset.stop_time if pset and pset.stop_time is not None else loaded.structure.stop_time
+        structure, pset = self.structure(experiment, vehicle)
+        stop = pset.stop_time if pset and pset.stop_time is not None else structure.stop_time
         base = pset or ParameterSet(name, "")
         changed = ", ".join(f"{k}={_text(v)}" for k, v in overrides.items()) or "nothing"
         return write_ssv(replace(base, name=f"{Path(base.name).stem}-app", values={**base.values, **overrides},
@@ -266,21 +271,10 @@ class Session:
                                  stop_time=stop), out)
 
 
-def _typed(value: object, kind: str) -> float | int | bool | str:
-    """A page's value (a number, a string, a checklist's list) as the parameter's type."""
-    if kind == "String":
-        return str(value)
-    if kind == "Boolean":
-        return bool(value) if not isinstance(value, str) else value.lower() in ("true", "1", "on")
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"{value!r} is not a number") from None
-    if kind == "Integer":
-        if number != int(number):
-            raise ConfigurationError(f"{value!r} is not an integer")
-        return int(number)
-    return number
+def _typed(name: str, value: object, kind: str) -> float | int | bool | str:
+    """A page's value (a number, a checklist's list, the vehicle's name) as the parameter's type: an FMI type's
+    as ``--set`` converts it (`names.convert`)."""
+    return str(value) if kind == "String" else names.convert(name, kind, value)
 
 
 def _text(value: object) -> str:
